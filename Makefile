@@ -1,0 +1,39 @@
+# Two entry points: `make bench` (main job) and `make test` (test suite).
+# Both create the virtual environment .venv on first use.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip
+TORCH_VERSION := 2.13.0
+
+.PHONY: test bench lint perf clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+$(VENV)/.test-installed: $(PY) pyproject.toml
+	$(PIP) install --quiet -e ".[test,dev]"
+	touch $@
+
+# torch first, pinned: otherwise pip resolves stable-baselines3's torch to a CUDA build.
+$(VENV)/.rl-installed: $(PY) pyproject.toml
+	$(PIP) install --quiet "torch==$(TORCH_VERSION)"
+	$(PIP) install --quiet -e ".[rl]"
+	touch $@
+
+test: $(VENV)/.test-installed
+	$(PY) -m pytest -q
+
+bench: $(VENV)/.rl-installed
+	$(PY) -m benchmarks.demo
+
+perf: $(VENV)/.test-installed
+	$(PY) -m benchmarks.perf env
+
+lint: $(VENV)/.test-installed
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+clean:
+	rm -rf $(VENV) build dist *.egg-info

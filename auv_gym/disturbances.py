@@ -1,0 +1,760 @@
+"""External disturbances for the BlueROV2 environment.
+
+Frames and units
+----------------
+* World frame: NED -- x north, y east, z down (m, m/s).
+* Body frame: FRD -- x forward, y right (starboard), z down.
+* A disturbance produces a :class:`DisturbanceSample` per control step:
+
+  - ``wrench``: the body-frame disturbance ``Delta = [X, Y, Z, Mz]`` of the paper's
+    eqs. (4)-(8), in N, N, N and N m, applied to the vehicle as an external force and
+    yaw moment (not as an acceleration -- divide by the mass yourself if you need one);
+  - ``current``: the world-frame (NED) water velocity in m/s.  It does not push the
+    vehicle directly; it enters the plant through the velocity relative to the water
+    (added mass and drag act on ``nu - nu_c``).
+
+* Some effects are realised by the MuJoCo plant itself rather than by a force we
+  compute: a :class:`Tether` is a chain of bodies built into the model.  Such
+  disturbances set :attr:`Disturbance.physical` and describe themselves through
+  :meth:`Disturbance.tether`; their ``sample`` is zero.
+
+Timing: zero-order hold
+-----------------------
+``sample(t, dt)`` is called exactly once per control step, with ``t`` the time (s) since
+the start of the episode at the *start* of the step and ``dt`` the control period (s),
+in increasing ``t``.  The returned value is held constant over ``[t, t + dt)``.  The
+profiles are evaluated at ``t`` (no averaging over the step); stochastic ones draw their
+noise once per call.
+
+Randomness
+----------
+All noise comes from the :class:`numpy.random.Generator` passed to
+:meth:`Disturbance.reset` (called at every environment reset); nothing uses numpy's
+global random state, so an episode is reproducible from the environment seed.
+Composite disturbances (:class:`Sequence`, :class:`Sum`) hand each child its own
+generator spawned from that one, so children draw independent streams.
+
+Profiles
+--------
+Per-axis amplitudes are 4-vectors ``(aX, aY, aZ, aMz)`` (N, N, N, N m); a scalar is
+broadcast onto the mask ``axes`` (default ``(1, 1, 0, 0)``: surge and sway force only).
+:func:`make_disturbance` builds any of them by name from :data:`DISTURBANCES`.
+:class:`PaperDisturbance` is the authors' simulated profile (sine / combined sine /
+square wave switching at 30 s and 60 s, see ``/work/shared/paper/authors-implementation.md``)
+and ``"sine_combined_square"`` its noise-free analogue built from the generic profiles.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import numbers
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = [
+    "DEFAULT_AXES",
+    "DISTURBANCES",
+    "CombinedSine",
+    "Disturbance",
+    "DisturbanceSample",
+    "OceanCurrent",
+    "PaperDisturbance",
+    "Sequence",
+    "Sine",
+    "SquareWave",
+    "Sum",
+    "Tether",
+    "TetherSpec",
+    "Zero",
+    "make_disturbance",
+    "sine_combined_square",
+]
+
+_TWO_PI = 2.0 * math.pi
+
+#: Default axis mask for scalar amplitudes: force on body x and y only.
+DEFAULT_AXES: tuple[float, float, float, float] = (1.0, 1.0, 0.0, 0.0)
+
+# Fourier decomposition of the oscillatory part of the authors' 30-60 s profile
+#   0.5 sin^4(2 pi t/T) + cos^3(pi t/T) + sin^2(pi t/T) + sin(2 pi t/T)
+#   = 11/16 + sum_k w_k sin(2 pi t / (p_k T) + phi_k)
+# with y = pi t / T: 3/4 cos y + 1/4 cos 3y + (sin 2y - 1/2 cos 2y) - 1/4 cos 4y
+# + 1/16 cos 8y.  Periods are given as multiples p_k of T.
+_PAPER_PERIOD_FACTORS = (2.0, 2.0 / 3.0, 1.0, 0.5, 0.25)
+_PAPER_WEIGHTS = (0.75, 0.25, 0.5 * math.sqrt(5.0), 0.25, 1.0 / 16.0)
+_PAPER_PHASES = (0.5 * math.pi, 0.5 * math.pi, math.atan2(-0.5, 1.0), -0.5 * math.pi, 0.5 * math.pi)
+_PAPER_MEAN = 11.0 / 16.0
+_PAPER_T = 10.0
+
+
+# ---------------------------------------------------------------------------- helpers
+def _finite(name: str, value: object) -> float:
+    """``value`` as a float, else ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a finite real number, got {value!r}")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return out
+
+
+def _positive(name: str, value: object) -> float:
+    """``value`` as a float, else ValueError unless finite and > 0."""
+    out = _finite(name, value)
+    if out <= 0.0:
+        raise ValueError(f"{name} must be positive, got {value!r}")
+    return out
+
+
+def _nonnegative(name: str, value: object) -> float:
+    """``value`` as a float, else ValueError unless finite and >= 0."""
+    out = _finite(name, value)
+    if out < 0.0:
+        raise ValueError(f"{name} must be non-negative, got {value!r}")
+    return out
+
+
+def _array(name: str, value: object, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """``value`` as a finite float array (of ``shape`` if given), else ValueError."""
+    if isinstance(value, bool | np.bool_) or isinstance(value, str | bytes):
+        raise ValueError(f"{name} must be numeric, got {value!r}")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric, got {value!r}") from exc
+    if arr.dtype == object or (shape is not None and arr.shape != shape):
+        raise ValueError(f"{name} must have shape {shape}, got {np.shape(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr
+
+
+def _axis_vector(name: str, value: ArrayLike, axes: np.ndarray) -> np.ndarray:
+    """A per-axis 4-vector: a scalar is broadcast onto the mask ``axes``."""
+    arr = _array(name, value)
+    if arr.ndim == 0:
+        return float(arr) * axes
+    if arr.shape != (4,):
+        raise ValueError(f"{name} must be a scalar or have 4 elements, got shape {arr.shape}")
+    return arr
+
+
+def _axes(axes: ArrayLike) -> np.ndarray:
+    return _array("axes", axes, (4,))
+
+
+def _check_step(t: float, dt: float) -> tuple[float, float]:
+    """Validate the arguments of :meth:`Disturbance.sample`."""
+    t_f = float(t)
+    dt_f = float(dt)
+    if not math.isfinite(t_f):
+        raise ValueError(f"t must be finite, got {t!r}")
+    if not (math.isfinite(dt_f) and dt_f > 0.0):
+        raise ValueError(f"dt must be finite and positive, got {dt!r}")
+    return t_f, dt_f
+
+
+def _spawn(rng: np.random.Generator, n: int) -> list[np.random.Generator]:
+    """``n`` independent child generators derived deterministically from ``rng``."""
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    try:
+        return list(rng.spawn(n))
+    except (AttributeError, TypeError, ValueError):
+        # Bit generators built without a SeedSequence cannot spawn: derive seeds instead.
+        seeds = rng.integers(0, 2**63 - 1, size=(n, 4), dtype=np.int64)
+        return [np.random.default_rng(np.random.SeedSequence(s.tolist())) for s in seeds]
+
+
+def _freeze(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr
+
+
+# ---------------------------------------------------------------------------- data types
+@dataclass(frozen=True, eq=False)
+class DisturbanceSample:
+    """One control step's disturbance (held over ``[t, t + dt)``).
+
+    Attributes:
+        wrench: (4,) body-frame FRD ``[X, Y, Z, Mz]`` in N, N, N, N m, applied as an
+            external force/moment on the vehicle.
+        current: (3,) world-frame NED water velocity in m/s.
+
+    Both arrays are read-only float64 copies.
+    """
+
+    wrench: np.ndarray
+    current: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "wrench", _freeze(_array("wrench", self.wrench, (4,))))
+        object.__setattr__(self, "current", _freeze(_array("current", self.current, (3,))))
+
+    @classmethod
+    def zero(cls) -> DisturbanceSample:
+        """No wrench, still water."""
+        return cls(np.zeros(4), np.zeros(3))
+
+
+@dataclass(frozen=True, eq=False)
+class TetherSpec:
+    """A physical tether to build into the MuJoCo model (a chain of ``segments`` links).
+
+    Attributes:
+        anchor: (3,) world-frame NED anchor point in m; default on the pool's
+            ``y = -2.5`` m wall, 1 m deep.
+        length: unstretched length in m (> 0).
+        segments: number of links (integer >= 1).
+        mass_per_length: linear mass density in kg/m (> 0).
+        drag: linear drag coefficient per vertex in N s/m (>= 0).
+        stiffness: axial stiffness of one link in N/m (> 0); a link pulls only when
+            stretched beyond ``length / segments`` (it is slack when shorter).
+
+    The mass density includes the water the tether entrains; the vertices are neutrally
+    buoyant. Defaults are chosen so the vertex oscillation ``sqrt(2 k / m_vertex)`` stays
+    well inside the stability region of RK4 at the pool's 5 ms physics step.
+    """
+
+    anchor: np.ndarray = field(default_factory=lambda: np.array([0.0, -2.5, 1.0]))
+    length: float = 3.0
+    segments: int = 6
+    mass_per_length: float = 0.05
+    drag: float = 0.5
+    stiffness: float = 500.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "anchor", _freeze(_array("anchor", self.anchor, (3,))))
+        object.__setattr__(self, "length", _positive("length", self.length))
+        seg = self.segments
+        if isinstance(seg, bool) or not isinstance(seg, numbers.Integral) or seg < 1:
+            raise ValueError(f"segments must be an integer >= 1, got {seg!r}")
+        object.__setattr__(self, "segments", int(seg))
+        object.__setattr__(
+            self, "mass_per_length", _positive("mass_per_length", self.mass_per_length)
+        )
+        object.__setattr__(self, "drag", _nonnegative("drag", self.drag))
+        object.__setattr__(self, "stiffness", _positive("stiffness", self.stiffness))
+
+    @property
+    def mass(self) -> float:
+        """Total tether mass in kg."""
+        return self.length * self.mass_per_length
+
+    def _key(self) -> tuple[object, ...]:
+        return (
+            tuple(self.anchor.tolist()),
+            self.length,
+            self.segments,
+            self.mass_per_length,
+            self.drag,
+            self.stiffness,
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, TetherSpec):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+
+# ---------------------------------------------------------------------------- base class
+class Disturbance(ABC):
+    """Abstract disturbance: a body wrench and a world current per control step.
+
+    Subclasses implement :meth:`sample`; stochastic ones draw from ``self._rng``, the
+    generator stored by :meth:`reset`.
+    """
+
+    #: True for effects realised by the MuJoCo plant itself (the tether).
+    physical: ClassVar[bool] = False
+
+    _rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start a new episode: store ``rng`` for noise and restart internal state."""
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        self._rng = rng
+
+    @abstractmethod
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        """Disturbance for the control step starting at ``t``.
+
+        Args:
+            t: seconds since the start of the episode (start of the control step).
+            dt: control period in s; the value is held over ``[t, t + dt)``.
+        """
+
+    def tether(self) -> TetherSpec | None:
+        """The physical tether to build into the model, if any."""
+        return None
+
+    def _require_rng(self) -> np.random.Generator:
+        if self._rng is None:
+            raise RuntimeError(f"{type(self).__name__}.reset(rng) must be called before sample")
+        return self._rng
+
+
+# ---------------------------------------------------------------------------- profiles
+class Zero(Disturbance):
+    """No disturbance: zero wrench, still water."""
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        _check_step(t, dt)
+        return DisturbanceSample.zero()
+
+
+class Sine(Disturbance):
+    """``wrench = offset + A sin(2 pi t / period + phase)`` per axis.
+
+    Args:
+        amplitude: ``A``, 4-vector (N, N, N, N m) or scalar broadcast onto ``axes``.
+        period: s (> 0).
+        phase: rad.
+        offset: 4-vector or scalar broadcast onto ``axes`` (N / N m).
+        axes: 4-vector mask for scalar ``amplitude``/``offset``.
+    """
+
+    def __init__(
+        self,
+        amplitude: ArrayLike,
+        period: float,
+        phase: float = 0.0,
+        offset: ArrayLike = 0.0,
+        axes: ArrayLike = DEFAULT_AXES,
+    ) -> None:
+        mask = _axes(axes)
+        self.amplitude = _axis_vector("amplitude", amplitude, mask)
+        self.period = _positive("period", period)
+        self.phase = _finite("phase", phase)
+        self.offset = _axis_vector("offset", offset, mask)
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        t, _ = _check_step(t, dt)
+        s = math.sin(_TWO_PI * t / self.period + self.phase)
+        return DisturbanceSample(self.offset + self.amplitude * s, np.zeros(3))
+
+
+class CombinedSine(Disturbance):
+    """A sum of sines of different periods (the "combined sine" of the paper's ref. [14]).
+
+    ``wrench = offset + A * sum_k weights[k] sin(2 pi t / periods[k] + phases[k])``.
+
+    With ``periods=None`` the harmonics are those of the authors' 30-60 s profile
+    ``0.5 sin^4(2 pi t/T) + cos^3(pi t/T) + sin^2(pi t/T) + sin(2 pi t/T)`` with
+    ``T = 10`` s, without its mean 11/16: periods (20, 20/3, 10, 5, 2.5) s, weights
+    (3/4, 1/4, sqrt(5)/2, 1/4, 1/16) and phases (pi/2, pi/2, -atan(1/2), -pi/2, pi/2);
+    ``weights``/``phases`` then default to those values.  With explicit ``periods``,
+    ``weights`` default to ones and ``phases`` to zeros.
+
+    Args:
+        amplitude: ``A``, 4-vector (N, N, N, N m) or scalar broadcast onto ``axes``.
+        periods: s, each > 0.
+        weights: dimensionless, same length as ``periods``.
+        phases: rad, same length as ``periods``.
+        offset: 4-vector or scalar broadcast onto ``axes`` (N / N m).
+        axes: 4-vector mask for scalar ``amplitude``/``offset``.
+    """
+
+    def __init__(
+        self,
+        amplitude: ArrayLike,
+        periods: Iterable[float] | None = None,
+        weights: Iterable[float] | None = None,
+        phases: Iterable[float] | None = None,
+        offset: ArrayLike = 0.0,
+        axes: ArrayLike = DEFAULT_AXES,
+    ) -> None:
+        mask = _axes(axes)
+        self.amplitude = _axis_vector("amplitude", amplitude, mask)
+        self.offset = _axis_vector("offset", offset, mask)
+        if periods is None:
+            periods = [f * _PAPER_T for f in _PAPER_PERIOD_FACTORS]
+            weights = _PAPER_WEIGHTS if weights is None else weights
+            phases = _PAPER_PHASES if phases is None else phases
+        if isinstance(periods, Iterable) and not isinstance(periods, np.ndarray | str | bytes):
+            periods = list(periods)
+        p = _array("periods", periods)
+        if p.ndim != 1 or p.size == 0:
+            raise ValueError(f"periods must be a non-empty 1-D sequence, got shape {p.shape}")
+        if np.any(p <= 0.0):
+            raise ValueError(f"periods must all be positive, got {p.tolist()}")
+        n = p.size
+        w = np.ones(n) if weights is None else _array("weights", weights, (n,))
+        ph = np.zeros(n) if phases is None else _array("phases", phases, (n,))
+        self.periods, self.weights, self.phases = p, w, ph
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        t, _ = _check_step(t, dt)
+        s = float(np.sum(self.weights * np.sin(_TWO_PI * t / self.periods + self.phases)))
+        return DisturbanceSample(self.offset + self.amplitude * s, np.zeros(3))
+
+
+class SquareWave(Disturbance):
+    """``+A`` for the first ``duty`` fraction of each period, ``-A`` after, plus ``offset``.
+
+    The phase within the period is ``(t / period) mod 1``; the value is ``+A`` for
+    phase < duty, so with ``duty = 0.5`` it equals ``A sign(sin(2 pi t / period))``
+    away from the edges (at an edge the new level applies).
+
+    Args:
+        amplitude: ``A``, 4-vector (N, N, N, N m) or scalar broadcast onto ``axes``.
+        period: s (> 0).
+        offset: 4-vector or scalar broadcast onto ``axes`` (N / N m).
+        duty: fraction of the period at ``+A``, in [0, 1].
+        axes: 4-vector mask for scalar ``amplitude``/``offset``.
+    """
+
+    def __init__(
+        self,
+        amplitude: ArrayLike,
+        period: float,
+        offset: ArrayLike = 0.0,
+        duty: float = 0.5,
+        axes: ArrayLike = DEFAULT_AXES,
+    ) -> None:
+        mask = _axes(axes)
+        self.amplitude = _axis_vector("amplitude", amplitude, mask)
+        self.period = _positive("period", period)
+        self.offset = _axis_vector("offset", offset, mask)
+        self.duty = _finite("duty", duty)
+        if not 0.0 <= self.duty <= 1.0:
+            raise ValueError(f"duty must be in [0, 1], got {duty!r}")
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        t, _ = _check_step(t, dt)
+        frac = (t / self.period) % 1.0
+        level = 1.0 if frac < self.duty else -1.0
+        return DisturbanceSample(self.offset + self.amplitude * level, np.zeros(3))
+
+
+def _unique_tether(children: Iterable[Disturbance], owner: str) -> TetherSpec | None:
+    specs = [s for s in (c.tether() for c in children) if s is not None]
+    if len(specs) > 1:
+        raise ValueError(f"{owner}: at most one part may carry a tether, got {len(specs)}")
+    return specs[0] if specs else None
+
+
+class Sequence(Disturbance):
+    """Piecewise schedule: segment ``k`` is active for ``start_k <= t < start_{k+1}``.
+
+    Args:
+        segments: list of ``(start, disturbance)`` with start times in s; the first
+            start must be 0 and starts must increase strictly.
+        time: ``"global"`` passes the episode time ``t`` to the active child,
+            ``"local"`` passes ``t - start``.
+
+    Only the active child is sampled at each step (inactive children's internal state,
+    e.g. a Gauss-Markov current, does not advance).  A tether carried by any child
+    (at most one) is reported by :meth:`tether` and is present for the whole episode.
+    ``t < 0`` uses the first segment.
+    """
+
+    TIME_MODES: ClassVar[tuple[str, ...]] = ("global", "local")
+
+    def __init__(self, segments: list[tuple[float, Disturbance]], time: str = "global") -> None:
+        if time not in self.TIME_MODES:
+            raise ValueError(f"time must be one of {', '.join(self.TIME_MODES)}; got {time!r}")
+        try:
+            segs = list(segments)
+        except TypeError as exc:
+            raise ValueError("segments must be a list of (start, disturbance) pairs") from exc
+        if not segs:
+            raise ValueError("segments must not be empty")
+        starts: list[float] = []
+        children: list[Disturbance] = []
+        for i, seg in enumerate(segs):
+            if not isinstance(seg, tuple | list) or len(seg) != 2:
+                raise ValueError(f"segments[{i}] must be a (start, disturbance) pair")
+            start = _finite(f"segments[{i}] start", seg[0])
+            if not isinstance(seg[1], Disturbance):
+                raise ValueError(f"segments[{i}] disturbance must be a Disturbance")
+            if i == 0 and start != 0.0:
+                raise ValueError(f"segments: first start must be 0, got {start!r}")
+            if i > 0 and start <= starts[-1]:
+                raise ValueError(f"segments: starts must increase strictly, got {start!r}")
+            starts.append(start)
+            children.append(seg[1])
+        self.time = time
+        self.starts: tuple[float, ...] = tuple(starts)
+        self.children: tuple[Disturbance, ...] = tuple(children)
+        self._tether = _unique_tether(children, "Sequence")
+
+    def reset(self, rng: np.random.Generator) -> None:
+        super().reset(rng)
+        for child, child_rng in zip(self.children, _spawn(rng, len(self.children)), strict=True):
+            child.reset(child_rng)
+
+    def active(self, t: float) -> int:
+        """Index of the segment active at time ``t`` (s)."""
+        return max(bisect.bisect_right(self.starts, t) - 1, 0)
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        t, dt = _check_step(t, dt)
+        k = self.active(t)
+        t_child = t if self.time == "global" else t - self.starts[k]
+        return self.children[k].sample(t_child, dt)
+
+    def tether(self) -> TetherSpec | None:
+        return self._tether
+
+
+class Sum(Disturbance):
+    """Superposition of disturbances: wrenches add, currents add.
+
+    The tether is the one of whichever part has one (at most one part may).
+    """
+
+    def __init__(self, *parts: Disturbance) -> None:
+        if not parts:
+            raise ValueError("parts: Sum needs at least one disturbance")
+        for i, part in enumerate(parts):
+            if not isinstance(part, Disturbance):
+                raise ValueError(f"parts[{i}] must be a Disturbance, got {type(part).__name__}")
+        self.parts: tuple[Disturbance, ...] = tuple(parts)
+        self._tether = _unique_tether(parts, "Sum")
+
+    def reset(self, rng: np.random.Generator) -> None:
+        super().reset(rng)
+        for part, part_rng in zip(self.parts, _spawn(rng, len(self.parts)), strict=True):
+            part.reset(part_rng)
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        t, dt = _check_step(t, dt)
+        wrench = np.zeros(4)
+        current = np.zeros(3)
+        for part in self.parts:
+            s = part.sample(t, dt)
+            wrench += s.wrench
+            current += s.current
+        return DisturbanceSample(wrench, current)
+
+    def tether(self) -> TetherSpec | None:
+        return self._tether
+
+
+class OceanCurrent(Disturbance):
+    """Constant world-frame current plus an optional first-order Gauss-Markov deviation.
+
+    ``current = velocity + c``, where on each NED axis ``dc = -c / tau dt + noise``,
+    discretised exactly over each step::
+
+        c_{k+1} = a c_k + sigma sqrt(1 - a^2) n_k,   a = exp(-dt / tau),  n_k ~ N(0, 1)
+
+    so the stationary standard deviation is ``sigma`` and the lag-1 autocorrelation is
+    ``a``.  At :meth:`reset` the deviation ``c_0`` is drawn from the stationary
+    distribution ``N(0, sigma^2)`` (so the process is stationary from the first step).
+    ``sample(t, dt)`` returns ``velocity + c_k`` and then advances to ``c_{k+1}`` with
+    that call's ``dt``.  The wrench is zero: the current acts through the vehicle's
+    velocity relative to the water.
+
+    Args:
+        velocity: (3,) mean world NED current in m/s.
+        tau: correlation time in s (> 0; scalar or per axis (3,)); ``None`` for a
+            constant current (then ``sigma`` must be 0).
+        sigma: stationary std in m/s (>= 0; scalar or per axis (3,)).
+    """
+
+    def __init__(
+        self,
+        velocity: ArrayLike = (0.0, 0.0, 0.0),
+        tau: ArrayLike | None = None,
+        sigma: ArrayLike = 0.0,
+    ) -> None:
+        self.velocity = _array("velocity", velocity, (3,))
+        sig = _array("sigma", sigma)
+        if sig.ndim == 0:
+            sig = np.full(3, float(sig))
+        if sig.shape != (3,) or np.any(sig < 0.0):
+            raise ValueError(f"sigma must be a non-negative scalar or 3-vector, got {sigma!r}")
+        self.sigma = sig
+        if tau is None:
+            if np.any(sig > 0.0):
+                raise ValueError("tau must be given (positive) when sigma > 0")
+            self.tau: np.ndarray | None = None
+        else:
+            ta = _array("tau", tau)
+            if ta.ndim == 0:
+                ta = np.full(3, float(ta))
+            if ta.shape != (3,) or np.any(ta <= 0.0):
+                raise ValueError(f"tau must be a positive scalar or 3-vector, got {tau!r}")
+            self.tau = ta
+        self._c = np.zeros(3)
+
+    @property
+    def stochastic(self) -> bool:
+        """Whether the Gauss-Markov part is active (sigma > 0 on some axis)."""
+        return self.tau is not None and bool(np.any(self.sigma > 0.0))
+
+    def reset(self, rng: np.random.Generator) -> None:
+        super().reset(rng)
+        if self.stochastic:
+            self._c = self.sigma * rng.standard_normal(3)
+        else:
+            self._c = np.zeros(3)
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        t, dt = _check_step(t, dt)
+        out = DisturbanceSample(np.zeros(4), self.velocity + self._c)
+        if self.stochastic:
+            rng = self._require_rng()
+            assert self.tau is not None
+            a = np.exp(-dt / self.tau)
+            self._c = a * self._c + self.sigma * np.sqrt(1.0 - a * a) * rng.standard_normal(3)
+        return out
+
+
+class Tether(Disturbance):
+    """A physical tether (see :class:`TetherSpec`), realised by the MuJoCo plant.
+
+    :meth:`sample` is zero; the environment builds :meth:`tether` into the model.
+    Arguments are those of :class:`TetherSpec` (anchor m NED, length m, segments,
+    mass_per_length kg/m, drag N s/m per vertex, stiffness N/m per link).
+    """
+
+    physical: ClassVar[bool] = True
+
+    def __init__(
+        self,
+        anchor: ArrayLike = (0.0, -2.5, 1.0),
+        length: float = 3.0,
+        segments: int = 6,
+        mass_per_length: float = 0.05,
+        drag: float = 0.5,
+        stiffness: float = 500.0,
+    ) -> None:
+        self.spec = TetherSpec(
+            anchor=anchor,  # type: ignore[arg-type]  # validated in TetherSpec
+            length=length,
+            segments=segments,
+            mass_per_length=mass_per_length,
+            drag=drag,
+            stiffness=stiffness,
+        )
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        _check_step(t, dt)
+        return DisturbanceSample.zero()
+
+    def tether(self) -> TetherSpec:
+        return self.spec
+
+
+class PaperDisturbance(Disturbance):
+    """The authors' simulated disturbance, case 4 of ``src/wind_generation.cpp``.
+
+    Source: the final simulation branch of the authors' code (``mobula_ros1@figure8``),
+    as documented in ``/work/shared/paper/authors-implementation.md``, scenario
+    ``paper-sim``.  A force in N on body x and y (component vector (1, 1, 0), the same
+    value on both), with ``M = max_force``, ``T = period`` and ``t`` from the start::
+
+        t < 30:        2 M sin(2 pi t / T)
+        30 <= t < 60:  5 M (0.5 sin^4(2 pi t/T) + cos^3(pi t/T) + sin^2(pi t/T)
+                            + sin(2 pi t/T)) + n,    n ~ N(0, noise_std^2)
+        t >= 60:       1.0 + 5 M sign(sin(2 pi t / 20))
+
+    The noise ``n`` (N) is drawn once per call and is the same on x and y.  For
+    ``t >= 60`` the 1.0 N offset is also applied on z (the authors' code adds it to z);
+    otherwise ``Z = 0``.  ``Mz = 0``.  Defaults: M = 3 N, T = 10 s, noise_std = 0.1 N,
+    giving +-6 N, about -19.6..35.4 N, and +16 / -14 N in the three phases.  Unlike the
+    authors' code (which adds it as an acceleration after dividing by the total mass),
+    this is a force.  ``sign(0) = 0`` as in the original.
+    """
+
+    def __init__(
+        self, max_force: float = 3.0, period: float = 10.0, noise_std: float = 0.1
+    ) -> None:
+        self.max_force = _finite("max_force", max_force)
+        self.period = _positive("period", period)
+        self.noise_std = _nonnegative("noise_std", noise_std)
+
+    def sample(self, t: float, dt: float) -> DisturbanceSample:
+        t, _ = _check_step(t, dt)
+        m, big_t = self.max_force, self.period
+        z = 0.0
+        if t < 30.0:
+            f = 2.0 * m * math.sin(_TWO_PI * t / big_t)
+        elif t < 60.0:
+            s2 = math.sin(_TWO_PI * t / big_t)
+            s1 = math.sin(math.pi * t / big_t)
+            c1 = math.cos(math.pi * t / big_t)
+            f = 5.0 * m * (0.5 * s2**4 + c1**3 + s1**2 + s2)
+            if self.noise_std > 0.0:
+                f += float(self._require_rng().normal(0.0, self.noise_std))
+        else:
+            f = 1.0 + 5.0 * m * float(np.sign(math.sin(_TWO_PI * t / 20.0)))
+            z = 1.0
+        return DisturbanceSample(np.array([f, f, z, 0.0]), np.zeros(3))
+
+
+def sine_combined_square(
+    max_force: float = 3.0, period: float = 10.0, square_period: float = 20.0
+) -> Sequence:
+    """Noise-free analogue of :class:`PaperDisturbance` built from generic profiles.
+
+    ``Sequence`` (global time) of ``Sine(2 M, T)`` on x, y for t < 30 s,
+    ``CombinedSine`` with the paper's harmonics (amplitude 5 M, offset 5 M * 11/16)
+    for 30 <= t < 60 s, and ``SquareWave(5 M, square_period)`` with offset
+    (1, 1, 1, 0) N for t >= 60 s.  With the defaults (M = 3 N, T = 10 s, 20 s)
+    this is a 6 N, 10 s sine, then the authors' combined profile, then +16 / -14 N
+    (z: +1 N).  It equals ``PaperDisturbance(noise_std=0)`` except exactly on the
+    square-wave edges, where this takes the new level instead of ``sign(0) = 0``.
+    """
+    m = _finite("max_force", max_force)
+    big_t = _positive("period", period)
+    sq = _positive("square_period", square_period)
+    combined = CombinedSine(
+        5.0 * m,
+        periods=[f * big_t for f in _PAPER_PERIOD_FACTORS],
+        weights=_PAPER_WEIGHTS,
+        phases=_PAPER_PHASES,
+        offset=5.0 * m * _PAPER_MEAN,
+    )
+    return Sequence(
+        [
+            (0.0, Sine(2.0 * m, big_t)),
+            (30.0, combined),
+            (60.0, SquareWave(5.0 * m, sq, offset=(1.0, 1.0, 1.0, 0.0))),
+        ],
+        time="global",
+    )
+
+
+#: Disturbance factories by name (see :func:`make_disturbance`).
+DISTURBANCES: dict[str, Callable[..., Disturbance]] = {
+    "zero": Zero,
+    "sine": Sine,
+    "combined_sine": CombinedSine,
+    "square": SquareWave,
+    "sequence": Sequence,
+    "sum": Sum,
+    "current": OceanCurrent,
+    "tether": Tether,
+    "paper": PaperDisturbance,
+    "sine_combined_square": sine_combined_square,
+}
+
+
+def make_disturbance(name: str, **kwargs: object) -> Disturbance:
+    """Build the disturbance registered as ``name`` with keyword arguments ``kwargs``.
+
+    Raises:
+        ValueError: unknown ``name`` (the message lists the valid names) or invalid
+            argument values.
+        TypeError: unknown keyword arguments for that disturbance.
+    """
+    try:
+        factory = DISTURBANCES[name]
+    except (KeyError, TypeError):
+        valid = ", ".join(sorted(DISTURBANCES))
+        raise ValueError(f"unknown disturbance {name!r}; valid names: {valid}") from None
+    return factory(**kwargs)
