@@ -402,7 +402,7 @@ def test_tether():
     np.testing.assert_array_equal(spec.anchor, [0.0, -2.5, 1.0])
     assert spec.length == 3.0 and spec.segments == 6
     assert spec.mass_per_length == 0.05 and spec.drag == 0.5 and spec.stiffness == 500.0
-    assert spec.mass == pytest.approx(0.06)
+    assert spec.mass == pytest.approx(3.0 * 0.05)
     s = t.sample(3.0, DT)
     np.testing.assert_array_equal(s.wrench, np.zeros(4))
     np.testing.assert_array_equal(s.current, np.zeros(3))
