@@ -1,0 +1,50 @@
+"""auv_gym: a MuJoCo BlueROV2 Heavy Gymnasium environment with pluggable disturbances.
+
+``import auv_gym`` registers two environments:
+
+* ``auv_gym/BlueROV2-v0`` -- open water, 4-DOF, lemniscate, no disturbance by default;
+* ``auv_gym/BlueROV2Pool-v0`` -- the 3 x 5 x 4 m pool, 6-DOF, 1 m circle at 1 m depth,
+  a physical tether tied to a wall and sensor noise on.
+"""
+
+from gymnasium.envs.registration import register
+
+from auv_gym.disturbances import DISTURBANCES, Disturbance, DisturbanceSample, make_disturbance
+from auv_gym.env import DEFAULT_SENSOR_NOISE, BlueROV2Env
+from auv_gym.params import PARAMETER_SETS, TABLE_I, VON_BENZON_2022, VehicleParams, get_params
+from auv_gym.trajectories import TRAJECTORIES, Trajectory, make_trajectory
+
+__all__ = [
+    "DEFAULT_SENSOR_NOISE",
+    "DISTURBANCES",
+    "PARAMETER_SETS",
+    "POOL_KWARGS",
+    "TABLE_I",
+    "TRAJECTORIES",
+    "VON_BENZON_2022",
+    "BlueROV2Env",
+    "Disturbance",
+    "DisturbanceSample",
+    "Trajectory",
+    "VehicleParams",
+    "get_params",
+    "make_disturbance",
+    "make_trajectory",
+]
+
+__version__ = "0.1.0"
+
+#: Keyword arguments of ``auv_gym/BlueROV2Pool-v0``: tether anchor on the y = -2.5 m wall,
+#: 1 m deep, 2.5 m long, so it is taut over the part of the circle farthest from the wall.
+POOL_KWARGS = {
+    "scene": "pool",
+    "dofs": 6,
+    "trajectory": "circle",
+    "trajectory_kwargs": {"depth": 1.0},
+    "disturbance": "tether",
+    "disturbance_kwargs": {"anchor": (0.0, -2.5, 1.0), "length": 2.5},
+    "sensor_noise": True,
+}
+
+register(id="auv_gym/BlueROV2-v0", entry_point="auv_gym.env:BlueROV2Env")
+register(id="auv_gym/BlueROV2Pool-v0", entry_point="auv_gym.env:BlueROV2Env", kwargs=POOL_KWARGS)

@@ -98,6 +98,12 @@ def _vector(name: str, value: Sequence[float], size: int) -> np.ndarray:
     return arr
 
 
+def _empty3(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity, acceleration buffers (n, 3), zero-initialised."""
+    buf = np.zeros((3, n, 3))
+    return buf[0], buf[1], buf[2]
+
+
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Wrap angles (rad) onto (-pi, pi]."""
     wrapped = np.mod(angle + math.pi, _TWO_PI) - math.pi
@@ -171,9 +177,13 @@ class Trajectory(ABC):
         pos, vel, acc = self.position_derivatives(t_flat)
         xd, yd = vel[:, 0], vel[:, 1]
 
+        out = np.empty((t_flat.size, 8))
+        out[:, 0:3] = pos
+        out[:, 5] = vel[:, 2]
         if self.heading == "constant":
-            psi = np.full(t_flat.shape, self.psi0)
-            r = np.zeros(t_flat.shape)
+            psi: np.ndarray | float = self.psi0
+            r: np.ndarray | float = 0.0
+            c, s = math.cos(self.psi0), math.sin(self.psi0)
         else:
             xdd, ydd = acc[:, 0], acc[:, 1]
             speed2 = xd * xd + yd * yd
@@ -183,13 +193,9 @@ class Trajectory(ABC):
             psi = np.where(moving, tangent, self.psi0)
             safe = np.where(moving, speed2, 1.0)
             r = np.where(moving, (xd * ydd - yd * xdd) / safe, 0.0)
-
-        c, s = np.cos(psi), np.sin(psi)
-        out = np.empty((t_flat.size, 8))
-        out[:, 0:3] = pos
+            c, s = np.cos(psi), np.sin(psi)
         out[:, 3] = c * xd + s * yd
         out[:, 4] = -s * xd + c * yd
-        out[:, 5] = vel[:, 2]
         out[:, 6] = psi
         out[:, 7] = r
         return out[0] if scalar else out
@@ -256,10 +262,14 @@ class Lemniscate(Trajectory):
         th = w * t
         c1, s1 = np.cos(th), np.sin(th)
         c2, s2 = np.cos(2.0 * th), np.sin(2.0 * th)
-        zeros = np.zeros_like(t)
-        pos = np.stack([self.cx + a * c1, b * s2, np.full_like(t, self.depth)], axis=1)
-        vel = np.stack([-a * w * s1, 2.0 * b * w * c2, zeros], axis=1)
-        acc = np.stack([-a * w * w * c1, -4.0 * b * w * w * s2, zeros], axis=1)
+        pos, vel, acc = _empty3(t.size)
+        pos[:, 0] = self.cx + a * c1
+        pos[:, 1] = b * s2
+        pos[:, 2] = self.depth
+        vel[:, 0] = -a * w * s1
+        vel[:, 1] = 2.0 * b * w * c2
+        acc[:, 0] = -a * w * w * c1
+        acc[:, 1] = -4.0 * b * w * w * s2
         return pos, vel, acc
 
     def _heading_centre(self, t: np.ndarray) -> np.ndarray:
@@ -306,10 +316,14 @@ class Circle(Trajectory):
         w, rad = self.omega, self.radius
         th = w * t
         c, s = np.cos(th), np.sin(th)
-        z, zd, zdd = self._vertical(t)
-        pos = np.stack([self.centre[0] + rad * c, self.centre[1] + rad * s, z], axis=1)
-        vel = np.stack([-rad * w * s, rad * w * c, zd], axis=1)
-        acc = np.stack([-rad * w * w * c, -rad * w * w * s, zdd], axis=1)
+        pos, vel, acc = _empty3(t.size)
+        pos[:, 0] = self.centre[0] + rad * c
+        pos[:, 1] = self.centre[1] + rad * s
+        vel[:, 0] = -rad * w * s
+        vel[:, 1] = rad * w * c
+        acc[:, 0] = -rad * w * w * c
+        acc[:, 1] = -rad * w * w * s
+        pos[:, 2], vel[:, 2], acc[:, 2] = self._vertical(t)
         return pos, vel, acc
 
     def _heading_centre(self, t: np.ndarray) -> np.ndarray:

@@ -1,0 +1,418 @@
+"""Gymnasium environment: BlueROV2 Heavy trajectory tracking under disturbances (MuJoCo)."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from auv_gym.disturbances import DISTURBANCES, Disturbance, make_disturbance
+from auv_gym.dynamics import f as model_rhs
+from auv_gym.params import VehicleParams, get_params
+from auv_gym.plant import SCENES, Plant
+from auv_gym.thrusters import wrench_limits
+from auv_gym.trajectories import TRAJECTORIES, Trajectory, make_trajectory
+
+__all__ = ["DEFAULT_SENSOR_NOISE", "BlueROV2Env"]
+
+#: Standard deviations used by ``sensor_noise=True``: position (m, e.g. USBL / motion
+#: capture), DVL velocity (m/s), IMU acceleration (m/s^2), heading (rad), yaw rate (rad/s).
+DEFAULT_SENSOR_NOISE: dict[str, float] = {
+    "position": 0.01,
+    "velocity": 0.01,
+    "acceleration": 0.05,
+    "heading": 0.01,
+    "yaw_rate": 0.005,
+}
+_SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.005}  # default physics steps (s)
+_REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
+
+
+def _wrap(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles (rad) onto [-pi, pi)."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class BlueROV2Env(gym.Env):
+    """BlueROV2 Heavy tracking a reference trajectory in MuJoCo, with disturbances.
+
+    ## Description
+    A MuJoCo model of the Blue Robotics BlueROV2 Heavy (8 thrusters) with the hydrodynamics of
+    the paper's Table I: exact anisotropic added mass, linear + quadratic damping, buoyancy
+    above the centre of gravity, Coriolis of rigid body and added mass (see
+    :mod:`auv_gym.plant`). The task is to follow a reference trajectory (lemniscate, circle,
+    helix, hover) while a disturbance (sine, combined sine, square wave, their sequence, ocean
+    current, physical tether, the paper's profile) acts on the vehicle. World frame NED
+    (z down), body frame FRD. With ``dofs=4`` roll and pitch are locked and the plant agrees
+    with the paper's eqs. (1)-(8); with ``dofs=6`` roll and pitch are free (restoring moment
+    from the 1 cm CB-above-CG offset), which the 4-DOF controllers do not model.
+
+    ## Action Space
+    ``Box(-a_max, a_max, (4,), float32)``: the body wrench ``[X, Y, Z, Mz]`` about the CG, in
+    N, N, N, Nm, held for one control period. ``a_max`` (:func:`auv_gym.thrusters.wrench_limits`)
+    is what the 8 T200 thrusters produce per axis: about 129.7, 129.7, 183.4 N and 34.6 Nm.
+    Out-of-bounds actions are clipped (``info["action_clipped"]``); NaN/inf or a wrong shape
+    raise ``ValueError``. RL agents usually wrap the env in ``gymnasium.wrappers.RescaleAction``.
+
+    ## Observation Space
+    ``Box(-inf, inf, (8 + 4 P,), float64)``, measured (noise, delay) quantities:
+
+    | index | quantity | unit |
+    |---|---|---|
+    | 0-2 | NED position ``x, y, z`` | m |
+    | 3-5 | body velocity ``u, v, w`` (DVL) | m/s |
+    | 6 | heading ``psi``, wrapped to [-pi, pi) | rad |
+    | 7 | yaw rate ``r`` | rad/s |
+    | 8+4k .. 10+4k | reference minus position at ``t + preview_times[k]``, body frame | m |
+    | 11+4k | reference heading minus heading there, wrapped | rad |
+
+    ## Rewards
+    ``reward = -(w_p |e_p|^2 + w_psi e_psi^2 + w_u |a / a_max|^2)`` with the true position error
+    ``e_p`` (m) and heading error ``e_psi`` (rad) after the step, and the applied (clipped)
+    action ``a``; defaults ``w_p = 1, w_psi = 0.1, w_u = 1e-3`` (``reward_weights``). The terms
+    are in ``info["reward_terms"]``.
+
+    ## Starting State
+    The reference state at ``t = 0`` (position, body velocity, heading, yaw rate), plus uniform
+    noise of ``+-reset_noise_scale`` (m, m/s, rad) on each component; ``options={"state": x8}``
+    sets the 4-DOF state ``[x, y, z, u, v, w, psi, r]`` instead.
+
+    ## Episode End
+    Terminated when the state is not finite or the position error exceeds
+    ``max_position_error`` (m). Truncated when ``t`` reaches the trajectory's duration.
+
+    ## Arguments
+    | argument | default | meaning |
+    |---|---|---|
+    | ``trajectory`` | ``"lemniscate"`` | name in ``TRAJECTORIES`` or a ``Trajectory`` |
+    | ``trajectory_kwargs`` | ``{}`` | passed to the trajectory class |
+    | ``disturbance`` | ``"zero"`` | name in ``DISTURBANCES`` or a ``Disturbance`` |
+    | ``disturbance_kwargs`` | ``{}`` | passed to the disturbance factory |
+    | ``params`` | ``"table_i"`` | plant parameters: name in ``PARAMETER_SETS`` or dataclass |
+    | ``dofs`` | 4 | 4 (roll/pitch locked) or 6 |
+    | ``scene`` | ``"open_water"`` | or ``"pool"`` (3 x 5 x 4 m, walls) |
+    | ``sensor_noise`` | False | True (``DEFAULT_SENSOR_NOISE``), False, or a dict of stds |
+    | ``measurement_delay`` | 0 | observation delay in control steps |
+    | ``control_period`` | 0.05 | s |
+    | ``physics_timestep`` | None | s; None: 0.05 open water, 0.005 pool |
+    | ``preview_times`` | (0, 0.5, 1, 1.5) | s ahead for the tracking-error features |
+    | ``reward_weights`` | see Rewards | dict with keys position, heading, effort |
+    | ``max_position_error`` | 2.0 | m |
+    | ``reset_noise_scale`` | 0.0 | see Starting State |
+    | ``render_mode`` | None | ``"rgb_array"`` or ``"human"`` |
+    | ``width``, ``height`` | 640, 480 | image size (px) |
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+
+    def __init__(
+        self,
+        trajectory: str | Trajectory = "lemniscate",
+        trajectory_kwargs: Mapping[str, Any] | None = None,
+        disturbance: str | Disturbance = "zero",
+        disturbance_kwargs: Mapping[str, Any] | None = None,
+        params: str | VehicleParams = "table_i",
+        dofs: int = 4,
+        scene: str = "open_water",
+        sensor_noise: bool | Mapping[str, float] = False,
+        measurement_delay: int = 0,
+        control_period: float = 0.05,
+        physics_timestep: float | None = None,
+        preview_times: tuple[float, ...] = (0.0, 0.5, 1.0, 1.5),
+        reward_weights: Mapping[str, float] | None = None,
+        max_position_error: float = 2.0,
+        reset_noise_scale: float = 0.0,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+    ) -> None:
+        self.trajectory = self._make_trajectory(trajectory, trajectory_kwargs)
+        self.disturbance = self._make_disturbance(disturbance, disturbance_kwargs)
+        self.params = get_params(params)
+        if scene not in SCENES:
+            raise ValueError(f"unknown scene {scene!r}; valid scenes: {', '.join(SCENES)}")
+        if not (math.isfinite(control_period) and control_period > 0):
+            raise ValueError(f"control_period must be positive (s), got {control_period!r}")
+        timestep = _SCENE_TIMESTEP[scene] if physics_timestep is None else physics_timestep
+        if not (math.isfinite(timestep) and 0 < timestep <= control_period):
+            raise ValueError(
+                f"physics_timestep must be in (0, control_period], got {physics_timestep!r}"
+            )
+        n_sub = round(control_period / timestep)
+        if abs(n_sub * timestep - control_period) > 1e-9 * control_period:
+            raise ValueError(
+                f"physics_timestep {timestep} must divide control_period {control_period}"
+            )
+        if not isinstance(measurement_delay, int) or measurement_delay < 0:
+            raise ValueError(f"measurement_delay must be an integer >= 0, got "
+                             f"{measurement_delay!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}; valid: "
+                             f"{', '.join(self.metadata['render_modes'])} or None")
+        self.noise_std = self._noise(sensor_noise)
+        self._noisy = any(self.noise_std.values())
+        self.reward_weights = dict(_REWARD_WEIGHTS)
+        for key, value in (reward_weights or {}).items():
+            if key not in _REWARD_WEIGHTS:
+                raise ValueError(f"unknown reward weight {key!r}; valid: "
+                                 f"{', '.join(_REWARD_WEIGHTS)}")
+            self.reward_weights[key] = float(value)
+        self.preview_times = np.asarray(preview_times, dtype=float)
+        if self.preview_times.ndim != 1 or not np.all(np.isfinite(self.preview_times)):
+            raise ValueError("preview_times must be a 1-D sequence of finite times (s)")
+
+        self.dofs = dofs
+        self.scene = scene
+        self.control_period = float(control_period)
+        self.n_substeps = n_sub
+        self.measurement_delay = measurement_delay
+        self.max_position_error = float(max_position_error)
+        self.reset_noise_scale = float(reset_noise_scale)
+        self.plant = Plant(self.params, dofs=dofs, scene=scene, timestep=timestep,
+                           tether=self.disturbance.tether())
+
+        low, high = wrench_limits()
+        self.action_space = spaces.Box(low.astype(np.float32), high.astype(np.float32),
+                                       dtype=np.float32)
+        self._a_low, self._a_high = low, high
+        self._ref_offsets = np.concatenate([[0.0], self.preview_times])
+        n_obs = 8 + 4 * self.preview_times.size
+        self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float64)
+
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer: Any = None
+        self._path = self.trajectory.reference(
+            np.linspace(0.0, self.trajectory.duration, 300))[:, :3]
+
+        self.time = 0.0
+        self._measurements: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
+        self._noise_rng = np.random.default_rng()
+
+    # ------------------------------------------------------------------ construction helpers
+    @staticmethod
+    def _make_trajectory(trajectory: str | Trajectory, kwargs: Mapping | None) -> Trajectory:
+        if isinstance(trajectory, Trajectory):
+            return trajectory
+        if trajectory not in TRAJECTORIES:
+            raise ValueError(f"unknown trajectory {trajectory!r}; valid: "
+                             f"{', '.join(sorted(TRAJECTORIES))}")
+        return make_trajectory(trajectory, **dict(kwargs or {}))
+
+    @staticmethod
+    def _make_disturbance(disturbance: str | Disturbance, kwargs: Mapping | None) -> Disturbance:
+        if isinstance(disturbance, Disturbance):
+            return disturbance
+        if disturbance not in DISTURBANCES:
+            raise ValueError(f"unknown disturbance {disturbance!r}; valid: "
+                             f"{', '.join(sorted(DISTURBANCES))}")
+        return make_disturbance(disturbance, **dict(kwargs or {}))
+
+    @staticmethod
+    def _noise(sensor_noise: bool | Mapping[str, float]) -> dict[str, float]:
+        if sensor_noise is True:
+            return dict(DEFAULT_SENSOR_NOISE)
+        if sensor_noise is False or sensor_noise is None:
+            return dict.fromkeys(DEFAULT_SENSOR_NOISE, 0.0)
+        unknown = set(sensor_noise) - set(DEFAULT_SENSOR_NOISE)
+        if unknown:
+            raise ValueError(f"unknown sensor_noise keys {sorted(unknown)}; valid: "
+                             f"{', '.join(DEFAULT_SENSOR_NOISE)}")
+        out = dict.fromkeys(DEFAULT_SENSOR_NOISE, 0.0)
+        for key, value in sensor_noise.items():
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"sensor_noise[{key!r}] must be a std >= 0, got {value!r}")
+            out[key] = float(value)
+        return out
+
+    # ------------------------------------------------------------------ gym API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        dist_rng, self._noise_rng = self.np_random.spawn(2)
+        self.disturbance.reset(dist_rng)
+        self.time = 0.0
+        options = options or {}
+        if "state" in options:
+            x0 = np.asarray(options["state"], dtype=float)
+            if x0.shape != (8,) or not np.all(np.isfinite(x0)):
+                raise ValueError("options['state'] must be 8 finite numbers "
+                                 "[x, y, z, u, v, w, psi, r]")
+        else:
+            x0 = self.trajectory.reference(0.0)
+            s = self.reset_noise_scale
+            if s > 0:
+                x0 = x0 + self.np_random.uniform(-s, s, size=8)
+        self.plant.set_state([x0[0], x0[1], x0[2], 0.0, 0.0, x0[6]],
+                             [x0[3], x0[4], x0[5], 0.0, 0.0, x0[7]])
+        self._sample = self.disturbance.sample(0.0, self.control_period)
+        kin = self.plant.kinematics()
+        refs = self.trajectory.reference(self._ref_offsets)
+        self._measurements.clear()
+        meas = self._measure(kin, with_acceleration=False)
+        for _ in range(self.measurement_delay + 1):
+            self._measurements.append(meas)
+        info = self._info(np.zeros(4), False, kin, refs[0])
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(refs[1:]), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=float)
+        if a.shape != (4,):
+            raise ValueError(f"action must have shape (4,) [X, Y, Z, Mz], got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        applied = np.clip(a, self._a_low, self._a_high)
+        clipped = bool(np.any(applied != a))
+
+        sample = self.disturbance.sample(self.time, self.control_period)
+        self._sample = sample
+        self.plant.set_inputs(applied + sample.wrench, sample.current)
+        self.plant.step(self.n_substeps)
+        self.time += self.control_period
+
+        kin = self.plant.kinematics()
+        refs = self.trajectory.reference(self.time + self._ref_offsets)
+        self._measurements.append(self._measure(kin))
+        info = self._info(applied, clipped, kin, refs[0])
+        x, ref = kin[0], refs[0]
+        e_pos = math.dist(ref[:3], x[:3])
+        e_psi = float(_wrap(ref[6] - x[6]))
+        effort = float(np.sum(np.square(applied / self._a_high)))
+        w = self.reward_weights
+        terms = {
+            "position": -w["position"] * e_pos**2,
+            "heading": -w["heading"] * e_psi**2,
+            "effort": -w["effort"] * effort,
+        }
+        reward = terms["position"] + terms["heading"] + terms["effort"]
+        info["reward_terms"] = terms
+        info["position_error"] = e_pos
+        terminated = (not math.isfinite(x.sum())) or e_pos > self.max_position_error
+        truncated = (not terminated) and self.time >= self.trajectory.duration - 1e-9
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(refs[1:]), reward, terminated, truncated, info
+
+    # ------------------------------------------------------------------ observations
+    def _measure(self, kin: tuple, with_acceleration: bool = True) -> np.ndarray:
+        """Measured 4-DOF state and body acceleration ``[x8, udot, vdot, wdot, rdot]``
+        (before the first step there is no acceleration reading: zeros)."""
+        out = np.zeros(12)
+        out[:8] = kin[0]
+        if with_acceleration:
+            out[8:12] = kin[3][[0, 1, 2, 5]]
+        n = self.noise_std
+        if self._noisy:
+            rng = self._noise_rng
+            out[0:3] += n["position"] * rng.standard_normal(3)
+            out[3:6] += n["velocity"] * rng.standard_normal(3)
+            out[6] += n["heading"] * rng.standard_normal()
+            out[7] += n["yaw_rate"] * rng.standard_normal()
+            out[8:12] += n["acceleration"] * rng.standard_normal(4)
+        return out
+
+    def _observation(self, refs: np.ndarray) -> np.ndarray:
+        """Observation from the delayed measurement and the references ``refs`` (P, 8) at
+        ``t + preview_times``."""
+        meas = self._measurements[0]  # oldest = delayed by measurement_delay steps
+        x = meas[:8].copy()
+        c, s = math.cos(x[6]), math.sin(x[6])
+        dx = refs[:, 0] - x[0]
+        dy = refs[:, 1] - x[1]
+        err = np.empty((refs.shape[0], 4))
+        err[:, 0] = c * dx + s * dy
+        err[:, 1] = -s * dx + c * dy
+        err[:, 2] = refs[:, 2] - x[2]
+        err[:, 3] = _wrap(refs[:, 6] - x[6])
+        x[6] = _wrap(x[6])
+        return np.concatenate([x, err.ravel()])
+
+    def _info(self, applied: np.ndarray, clipped: bool, kin: tuple, ref: np.ndarray
+              ) -> dict[str, Any]:
+        p = self.plant
+        x, eta, nu, nu_dot = kin
+        # Ground-truth lumped disturbance: whatever makes the 4-DOF model (with the plant's own
+        # parameters) reproduce the true acceleration -- applied profile, tether, current,
+        # roll/pitch coupling -- in N/Nm and m/s^2.
+        delta = self.params.mass_4dof * (nu_dot[[0, 1, 2, 5]]
+                                         - model_rhs(x, applied, None, self.params)[[3, 4, 5, 7]])
+        tether = p.tether_wrench()
+        return {
+            "time": self.time,
+            "state": x,
+            "eta": eta,
+            "nu": nu,
+            "nu_dot": nu_dot,
+            "measured_state": self._measurements[0][:8].copy(),
+            "measured_acceleration": self._measurements[0][8:12].copy(),
+            "delta": delta,
+            "delta_accel": delta / self.params.mass_4dof,
+            "disturbance_wrench": np.asarray(self._sample.wrench, dtype=float).copy(),
+            "tether_wrench": tether[[0, 1, 2, 5]],
+            "current": np.asarray(self._sample.current, dtype=float).copy(),
+            "reference": ref,
+            "action": applied.copy(),
+            "action_clipped": clipped,
+        }
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> np.ndarray | None:
+        if self.render_mode == "rgb_array":
+            if self._renderer is None:
+                self._renderer = mujoco.Renderer(self.plant.model, self.height, self.width)
+            self._renderer.update_scene(self.plant.data, camera="chase")
+            self._draw_reference(self._renderer.scene)
+            return self._renderer.render().copy()
+        if self.render_mode == "human":
+            from mujoco import viewer
+
+            if self._viewer is None:
+                self._viewer = viewer.launch_passive(self.plant.model, self.plant.data)
+                self._viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+                self._viewer.cam.fixedcamid = self.plant.model.camera("chase").id
+            with self._viewer.lock():
+                self._viewer.user_scn.ngeom = 0
+                self._draw_reference(self._viewer.user_scn)
+            self._viewer.sync()
+        return None
+
+    def _draw_reference(self, scene: mujoco.MjvScene) -> None:
+        """Draw the reference path (line strip) and the current reference point."""
+        rgba = np.array([0.1, 0.9, 0.3, 0.9], dtype=np.float32)
+        pts = self._path
+        for a, b in zip(pts[:-1], pts[1:], strict=True):
+            if scene.ngeom >= scene.maxgeom:
+                return
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3),
+                                np.eye(3).ravel(), rgba)
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, 3.0, a, b)
+            scene.ngeom += 1
+        if scene.ngeom < scene.maxgeom:
+            ref = self.trajectory.reference(self.time)[:3]
+            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
+                                np.array([0.03, 0, 0]), ref, np.eye(3).ravel(),
+                                np.array([1.0, 0.2, 0.2, 0.8], dtype=np.float32))
+            scene.ngeom += 1
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+        self.plant.close()

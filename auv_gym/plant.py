@@ -1,0 +1,471 @@
+"""The MuJoCo plant: BlueROV2 Heavy rigid body plus hydrodynamics applied at every RK4 stage.
+
+World frame NED (MuJoCo's gravity is set along +z), body frame FRD with its origin at the CG.
+MuJoCo's own fluid model is off; this module adds, inside MuJoCo's passive-force callback
+(evaluated at every integrator stage):
+
+* linear + quadratic damping ``D(nu_r) nu_r`` of the velocity relative to the water,
+* buoyancy ``rho V g`` (up) at the centre of buoyancy ``(0, 0, z_b)``; gravity is MuJoCo's,
+* the commanded body wrench (thrust + disturbance), re-rotated at each stage,
+* added mass, exactly: MuJoCo only knows the rigid inertia ``M_RB``. With ``G`` the rigid-body
+  wrench MuJoCo would accelerate with (``M_RB nu_dot = G``) and ``h`` the added-mass Coriolis
+  ``C_A(nu_r) nu_r`` plus ``M_A`` times the current's apparent acceleration, the correction
+  ``tau_c = -h - K (G - h)``, ``K = M_A (M_RB + M_A)^-1`` makes MuJoCo's acceleration equal
+  ``(M_RB + M_A)^-1 (G - h)`` -- the Fossen model -- at every stage, so RK4 stays 4th order.
+  (Feeding back ``-M_A`` times the previous acceleration diverges: sway added mass 18.5 kg
+  exceeds the rigid 11.4 kg.)
+
+Forces from MuJoCo's constraint solver (wall contacts) come after the passive stage and act
+on the rigid inertia only; tether forces are tendon springs, i.e. passive, and do see the
+added mass.
+
+``dofs=4`` uses slide joints along world x, y, z and a hinge about z (roll and pitch locked),
+``dofs=6`` a free joint. The MuJoCo callback is process-global: plants register themselves in
+a table keyed by their ``MjModel`` and the callback dispatches, so any number of plants in
+one process step independently.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from auv_gym.disturbances import TetherSpec
+from auv_gym.params import VehicleParams
+
+__all__ = ["SCENES", "Plant", "asset_path"]
+
+SCENES = ("open_water", "pool")
+_DOFS = (4, 6)
+
+
+def asset_path(name: str) -> Path:
+    """Path of an MJCF file shipped in ``assets/`` (inside the wheel: ``auv_gym/assets``)."""
+    packaged = resources.files("auv_gym") / "assets" / name
+    if packaged.is_file():
+        return Path(str(packaged))
+    source_tree = Path(__file__).resolve().parent.parent / "assets" / name
+    if source_tree.is_file():
+        return source_tree
+    raise FileNotFoundError(f"MJCF asset {name!r} not found in the package or the source tree")
+
+
+# Process-wide dispatch table: id(MjModel) -> plant. Weak values: a dropped plant unregisters.
+_PLANTS: weakref.WeakValueDictionary[int, Plant] = weakref.WeakValueDictionary()
+
+
+def _passive_callback(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    plant = _PLANTS.get(id(model))
+    if plant is not None and plant.model is model:
+        plant._apply_hydrodynamics(data)
+
+
+@dataclass
+class _Tether:
+    """Indices of the tether's last link, for its ground-truth pull on the vehicle."""
+
+    spec: TetherSpec
+    last_vertex_site: int
+    attach_site: int
+    link_length: float
+
+
+class Plant:
+    """BlueROV2 Heavy in MuJoCo with exact added mass (see the module docstring).
+
+    Args:
+        params: vehicle parameters (mass, inertia, added mass, damping, hydrostatics).
+        dofs: 4 (roll/pitch locked) or 6.
+        scene: ``"open_water"`` or ``"pool"`` (3 x 5 x 4 m, walls and floor).
+        timestep: physics step (s) of MuJoCo's RK4 integrator.
+        tether: a tether to build from its anchor to the vehicle's stern, or None.
+    """
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        *,
+        dofs: int = 4,
+        scene: str = "open_water",
+        timestep: float = 0.05,
+        tether: TetherSpec | None = None,
+    ) -> None:
+        if dofs not in _DOFS:
+            raise ValueError(f"dofs must be one of {_DOFS}, got {dofs!r}")
+        if scene not in SCENES:
+            raise ValueError(f"scene must be one of {', '.join(SCENES)}; got {scene!r}")
+        if not (np.isfinite(timestep) and timestep > 0):
+            raise ValueError(f"timestep must be a positive number of seconds, got {timestep!r}")
+        self.params = params
+        self.dofs = dofs
+        self.scene = scene
+        self.spec = self._build_spec(params, dofs, scene, timestep, tether)
+        # The compiler runs mj_setConst, whose passive call cannot be dispatched (the model
+        # has no Python object yet): compile with the callback off.
+        mujoco.set_mjcb_passive(None)
+        try:
+            self.model = self.spec.compile()
+        finally:
+            if _PLANTS:
+                mujoco.set_mjcb_passive(_passive_callback)
+        self.data = mujoco.MjData(self.model)
+        self._rov = self.model.body("rov").id
+        self._imu = self.model.site("imu").id
+        self._qpos_adr = self.model.jnt_qposadr[self.model.body_jntadr[self._rov]]
+        self._dof_adr = self.model.body_dofadr[self._rov]
+        self._ndof = 6 if dofs == 6 else 4
+        self.tether_spec = tether
+        self._tether = self._tether_indices(tether) if tether is not None else None
+
+        # Per-axis constants of the correction, in body FRD: K = M_A (M_RB + M_A)^-1 (diagonal).
+        m_rb = np.diag(params.M_RB)
+        m_a = np.diag(params.M_A)
+        self._m_a = m_a.tolist()
+        self._k = (m_a / (m_rb + m_a)).tolist()
+        self._d_lin = params.linear_damping.tolist()
+        self._d_quad = params.quadratic_damping.tolist()
+        self._mass, self._buoyancy, self._z_b = params.m, params.buoyancy, params.z_b
+        # Inputs held over a control step (see set_inputs), kept as floats for the callback.
+        self._wrench = [0.0] * 6
+        self._current = [0.0] * 3
+        self._views = self._data_views(self.data)
+        _PLANTS[id(self.model)] = self
+        mujoco.set_mjcb_passive(_passive_callback)
+
+    # ------------------------------------------------------------------ model building
+    @staticmethod
+    def _build_spec(
+        p: VehicleParams, dofs: int, scene: str, timestep: float, tether: TetherSpec | None
+    ) -> mujoco.MjSpec:
+        spec = mujoco.MjSpec.from_file(str(asset_path(f"{scene}.xml")))
+        spec.option.timestep = timestep
+        spec.option.gravity = [0.0, 0.0, p.g]
+        rov = spec.body("rov")
+        rov.mass = p.m
+        rov.inertia = [p.Ixx, p.Iyy, p.Izz]
+        rov.ipos = [0.0, 0.0, 0.0]
+        if dofs == 6:
+            rov.add_freejoint(name="rov_free")
+        else:
+            for name, axis in (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1))):
+                rov.add_joint(name=f"rov_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+            rov.add_joint(name="rov_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+        if tether is not None:
+            Plant._add_tether(spec, tether)
+        # A chase camera: follows the vehicle, looks from behind-left-above, image up = NED up.
+        eye = np.array([-1.6, -1.6, -1.1])
+        forward = -eye / np.linalg.norm(eye)
+        right = np.cross(forward, [0.0, 0.0, -1.0])
+        right /= np.linalg.norm(right)
+        up = np.cross(right, forward)
+        spec.worldbody.add_camera(name="chase", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+                                  pos=eye.tolist(), fovy=60.0)
+        cam = spec.camera("chase")
+        cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
+        cam.alt.xyaxes = [*right.tolist(), *up.tolist()]
+        return spec
+
+    @staticmethod
+    def _add_tether(spec: mujoco.MjSpec, t: TetherSpec) -> None:
+        """Tether: ``segments`` slack-capable spring links (tendons with a dead band
+        ``[0, L/segments]``) joining neutrally buoyant point masses (gravity compensated),
+        from a wall anchor to the vehicle's stern; linear drag on each vertex."""
+        world = spec.worldbody
+        world.add_site(name="tether_anchor", pos=t.anchor.tolist(), size=[0.02, 0, 0],
+                       rgba=[0.95, 0.75, 0.1, 1])
+        n_vertices = t.segments - 1
+        vertex_mass = t.mass / max(n_vertices, 1)
+        rov_start = np.asarray(spec.body("rov").pos, dtype=float)
+        link = t.length / t.segments
+        sites = ["tether_anchor"]
+        for i in range(n_vertices):
+            # Initial vertex positions on the straight line anchor -> vehicle (updated on reset).
+            frac = (i + 1) / t.segments
+            pos = (1 - frac) * t.anchor + frac * rov_start
+            body = world.add_body(name=f"tether_v{i}", pos=pos.tolist(), gravcomp=1.0)
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0],
+                          mass=vertex_mass, contype=0, conaffinity=0, material="tether")
+            for name, axis in (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1))):
+                body.add_joint(name=f"tether_v{i}_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE,
+                               axis=axis, damping=t.drag)
+            body.add_site(name=f"tether_s{i}", size=[0.005, 0, 0])
+            sites.append(f"tether_s{i}")
+        sites.append("tether_attach")
+        for i in range(t.segments):
+            tendon = spec.add_tendon(name=f"tether_link{i}", stiffness=t.stiffness,
+                                     springlength=[0.0, link], width=0.006, material="tether")
+            tendon.wrap_site(sites[i])
+            tendon.wrap_site(sites[i + 1])
+
+    def _tether_indices(self, t: TetherSpec) -> _Tether:
+        last = f"tether_s{t.segments - 2}" if t.segments > 1 else "tether_anchor"
+        return _Tether(t, self.model.site(last).id, self.model.site("tether_attach").id,
+                       t.length / t.segments)
+
+    # ------------------------------------------------------------------ state access
+    def set_state(self, eta: np.ndarray, nu: np.ndarray) -> None:
+        """Set pose and velocity and recompute everything (``mj_forward``).
+
+        Args:
+            eta: ``[x, y, z, phi, theta, psi]`` NED position (m) and ZYX Euler angles (rad);
+                roll and pitch must be zero when ``dofs=4``.
+            nu: ``[u, v, w, p, q, r]`` body FRD velocity (m/s, rad/s).
+        """
+        eta = np.asarray(eta, dtype=float)
+        nu = np.asarray(nu, dtype=float)
+        d, a, j = self.data, self._qpos_adr, self._dof_adr
+        mujoco.mj_resetData(self.model, d)
+        rot = _rotation(eta[3], eta[4], eta[5])
+        if self.dofs == 6:
+            d.qpos[a:a + 3] = eta[:3]
+            mujoco.mju_mat2Quat(d.qpos[a + 3:a + 7], rot.ravel())
+            d.qvel[j:j + 3] = rot @ nu[:3]
+            d.qvel[j + 3:j + 6] = nu[3:]
+        else:
+            if abs(eta[3]) > 0 or abs(eta[4]) > 0 or abs(nu[3]) > 0 or abs(nu[4]) > 0:
+                raise ValueError("dofs=4 locks roll and pitch: phi, theta, p, q must be zero")
+            d.qpos[a:a + 3] = eta[:3] - self.model.body_pos[self._rov]
+            d.qpos[a + 3] = eta[5]
+            d.qvel[j:j + 3] = rot @ nu[:3]
+            d.qvel[j + 3] = nu[5]
+        if self._tether is not None:
+            self._lay_tether(eta[:3] + rot @ self.model.site_pos[self._tether.attach_site])
+        mujoco.mj_forward(self.model, d)
+
+    def _lay_tether(self, attach: np.ndarray) -> None:
+        """Place the tether vertices on the straight line from the anchor to ``attach``."""
+        t = self._tether.spec
+        for i in range(t.segments - 1):
+            body = self.model.body(f"tether_v{i}")
+            adr = self.model.jnt_qposadr[body.jntadr[0]]
+            frac = (i + 1) / t.segments
+            target = (1 - frac) * t.anchor + frac * attach
+            self.data.qpos[adr:adr + 3] = target - self.model.body_pos[body.id]
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Body-to-world rotation matrix (3, 3)."""
+        return self.data.xmat[self._rov].reshape(3, 3)
+
+    @property
+    def position(self) -> np.ndarray:
+        """NED position of the CG (m), shape (3,)."""
+        return self.data.xpos[self._rov].copy()
+
+    @property
+    def nu(self) -> np.ndarray:
+        """Body FRD velocity ``[u, v, w, p, q, r]`` (m/s, rad/s)."""
+        return self.kinematics()[2]
+
+    @property
+    def euler(self) -> np.ndarray:
+        """ZYX Euler angles ``[phi, theta, psi]`` (rad), psi continuous in 4-DOF mode."""
+        return self.kinematics()[1][3:]
+
+    def state8(self) -> np.ndarray:
+        """The paper's 4-DOF state (eq. 10) ``[x, y, z, u, v, w, psi, r]``."""
+        return self.kinematics()[0]
+
+    def nu_dot(self) -> np.ndarray:
+        """Body acceleration ``d nu / dt`` (6,) at the current state and inputs."""
+        return self.kinematics()[3]
+
+    def kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Everything about the vehicle's motion at once (needs ``mj_forward`` to have run, as
+        :meth:`step` and :meth:`set_state` do).
+
+        Returns:
+            ``(x8, eta, nu, nu_dot)``: the 4-DOF state of eq. (10); pose ``[x, y, z, phi,
+            theta, psi]`` (m, rad, ZYX Euler, psi continuous in 4-DOF mode); body velocity
+            ``[u, v, w, p, q, r]``; body acceleration ``d nu / dt`` (m/s^2, rad/s^2).
+        """
+        d, j, n = self.data, self._dof_adr, self._ndof
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = d.xmat[self._rov].tolist()
+        x, y, z = d.xpos[self._rov].tolist()
+        qv = d.qvel[j:j + n].tolist()
+        qa = d.qacc[j:j + n].tolist()
+        if n == 6:
+            p, q, r = qv[3:]
+            pd, qd, rd = qa[3:]
+            phi = math.atan2(r21, r22)
+            theta = -math.asin(min(1.0, max(-1.0, r20)))
+            psi = math.atan2(r10, r00)
+        else:
+            p = q = pd = qd = 0.0
+            r, rd = qv[3], qa[3]
+            phi = theta = 0.0
+            psi = d.qpos[self._qpos_adr + 3]
+        u = r00 * qv[0] + r10 * qv[1] + r20 * qv[2]
+        v = r01 * qv[0] + r11 * qv[1] + r21 * qv[2]
+        w = r02 * qv[0] + r12 * qv[1] + r22 * qv[2]
+        # d/dt (R^T v_world) = R^T a_world - omega x (R^T v_world)
+        ud = r00 * qa[0] + r10 * qa[1] + r20 * qa[2] - (q * w - r * v)
+        vd = r01 * qa[0] + r11 * qa[1] + r21 * qa[2] - (r * u - p * w)
+        wd = r02 * qa[0] + r12 * qa[1] + r22 * qa[2] - (p * v - q * u)
+        return (
+            np.array([x, y, z, u, v, w, psi, r]),
+            np.array([x, y, z, phi, theta, psi]),
+            np.array([u, v, w, p, q, r]),
+            np.array([ud, vd, wd, pd, qd, rd]),
+        )
+
+    def tether_wrench(self) -> np.ndarray:
+        """Ground-truth pull of the tether on the vehicle as a body wrench ``[X, Y, Z, K, M, N]``
+        (N, Nm) about the CG; zeros without a tether."""
+        if self._tether is None:
+            return np.zeros(6)
+        d, t = self.data, self._tether
+        start = d.site_xpos[t.attach_site]
+        vec = d.site_xpos[t.last_vertex_site] - start
+        dist = float(np.linalg.norm(vec))
+        stretch = dist - t.link_length
+        if stretch <= 0.0 or dist == 0.0:
+            return np.zeros(6)
+        force_world = t.spec.stiffness * stretch * vec / dist
+        rot = self.rotation
+        force = rot.T @ force_world
+        arm = rot.T @ (start - d.xpos[self._rov])
+        return np.concatenate([force, np.cross(arm, force)])
+
+    # ------------------------------------------------------------------ stepping
+    def set_inputs(self, wrench: np.ndarray, current: np.ndarray | None = None) -> None:
+        """Hold a body wrench and a water current until the next call.
+
+        Args:
+            wrench: ``[X, Y, Z, Mz]`` or ``[X, Y, Z, K, M, N]`` body FRD wrench about the CG
+                (N, Nm): thrust plus any disturbance force. Re-rotated at every stage.
+            current: world NED water velocity (m/s), or None for still water.
+        """
+        wr = np.asarray(wrench, dtype=float).ravel()
+        if wr.shape == (4,):
+            wr = np.array([wr[0], wr[1], wr[2], 0.0, 0.0, wr[3]])
+        if wr.shape != (6,) or not np.all(np.isfinite(wr)):
+            raise ValueError(f"wrench must be 4 or 6 finite numbers, got {wrench!r}")
+        self._wrench = wr.tolist()
+        if current is not None:
+            cur = np.asarray(current, dtype=float).ravel()
+            if cur.shape != (3,) or not np.all(np.isfinite(cur)):
+                raise ValueError(f"current must be 3 finite numbers (m/s), got {current!r}")
+            self._current = cur.tolist()
+
+    def step(self, n_substeps: int = 1) -> None:
+        """Advance ``n_substeps`` physics steps holding the inputs of :meth:`set_inputs`,
+        then ``mj_forward`` so that sensors and :meth:`nu_dot` refer to the new state."""
+        mujoco.mj_step(self.model, self.data, nstep=n_substeps)
+        mujoco.mj_forward(self.model, self.data)
+
+    def close(self) -> None:
+        """Unregister from the callback table (uninstalls the callback if none is left)."""
+        _PLANTS.pop(id(self.model), None)
+        if not _PLANTS:
+            mujoco.set_mjcb_passive(None)
+
+    # ------------------------------------------------------------------ hydrodynamics
+    def _data_views(self, d: mujoco.MjData) -> tuple[np.ndarray, ...]:
+        """Views into ``d`` used by the callback: xmat of the vehicle, and its qvel,
+        qfrc_passive, qfrc_applied, qfrc_bias entries (valid as long as ``d`` lives)."""
+        j, n = self._dof_adr, self._ndof
+        return (d.xmat[self._rov], d.qvel[j:j + n], d.qfrc_passive[j:j + n],
+                d.qfrc_applied[j:j + n], d.qfrc_bias[j:j + n])
+
+    def _apply_hydrodynamics(self, d: mujoco.MjData) -> None:
+        """Add damping, buoyancy, commanded wrench and the added-mass correction to
+        ``qfrc_passive`` (called by MuJoCo at every integrator stage).
+
+        Written with Python floats: at 6-vector size this is several times faster than numpy.
+        """
+        n = self._ndof
+        xmat, qvel, passive, applied, bias = (
+            self._views if d is self.data else self._data_views(d))
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = xmat.tolist()
+        qv = qvel.tolist()
+        gen = (passive + applied - bias).tolist()
+        if n == 6:
+            p, q, r = qv[3], qv[4], qv[5]
+            gk, gm, gn = gen[3], gen[4], gen[5]
+        else:
+            p = q = 0.0
+            r = qv[3]
+            gk = gm = 0.0
+            gn = gen[3]
+        # Body velocity (R^T v_world) and current in the body frame.
+        u = r00 * qv[0] + r10 * qv[1] + r20 * qv[2]
+        v = r01 * qv[0] + r11 * qv[1] + r21 * qv[2]
+        w = r02 * qv[0] + r12 * qv[1] + r22 * qv[2]
+        cx, cy, cz = self._current
+        uc = r00 * cx + r10 * cy + r20 * cz
+        vc = r01 * cx + r11 * cy + r21 * cz
+        wc = r02 * cx + r12 * cy + r22 * cz
+        ur, vr, wr = u - uc, v - vc, w - wc
+        nu_r = (ur, vr, wr, p, q, r)
+
+        # External body wrench: command + damping D(nu_r) nu_r + buoyancy at the CB.
+        dl, dq = self._d_lin, self._d_quad
+        ext = [self._wrench[i] + (dl[i] + dq[i] * abs(nu_r[i])) * nu_r[i] for i in range(6)]
+        buoy, zb = self._buoyancy, self._z_b
+        fbx, fby, fbz = -buoy * r20, -buoy * r21, -buoy * r22  # R^T (0, 0, -B)
+        ext[0] += fbx
+        ext[1] += fby
+        ext[2] += fbz
+        ext[3] -= zb * fby  # (0, 0, z_b) x f_b
+        ext[4] += zb * fbx
+
+        # Rigid-body effective wrench G (M_RB nu_dot = G): R^T gen_lin - m omega x v, gen_ang.
+        m = self._mass
+        g = (
+            ext[0] + r00 * gen[0] + r10 * gen[1] + r20 * gen[2] - m * (q * w - r * v),
+            ext[1] + r01 * gen[0] + r11 * gen[1] + r21 * gen[2] - m * (r * u - p * w),
+            ext[2] + r02 * gen[0] + r12 * gen[1] + r22 * gen[2] - m * (p * v - q * u),
+            ext[3] + gk,
+            ext[4] + gm,
+            ext[5] + gn,
+        )
+
+        # h = C_A(nu_r) nu_r + M_A [omega x v_c; 0]  (Fossen's added-mass Coriolis, a = M_A nu_r)
+        ma = self._m_a
+        a0, a1, a2 = ma[0] * ur, ma[1] * vr, ma[2] * wr
+        a3, a4, a5 = ma[3] * p, ma[4] * q, ma[5] * r
+        h = (
+            q * a2 - r * a1 + ma[0] * (q * wc - r * vc),
+            r * a0 - p * a2 + ma[1] * (r * uc - p * wc),
+            p * a1 - q * a0 + ma[2] * (p * vc - q * uc),
+            vr * a2 - wr * a1 + q * a5 - r * a4,
+            wr * a0 - ur * a2 + r * a3 - p * a5,
+            ur * a1 - vr * a0 + p * a4 - q * a3,
+        )
+        k = self._k
+        tau = [ext[i] - h[i] - k[i] * (g[i] - h[i]) for i in range(6)]  # tau_c + ext
+        t0, t1, t2 = tau[0], tau[1], tau[2]
+        out = [
+            r00 * t0 + r01 * t1 + r02 * t2,
+            r10 * t0 + r11 * t1 + r12 * t2,
+            r20 * t0 + r21 * t1 + r22 * t2,
+        ]
+        out += tau[3:] if n == 6 else [tau[5]]
+        passive += out
+
+
+def _rotation(phi: float, theta: float, psi: float) -> np.ndarray:
+    """ZYX Euler angles (rad) -> body-to-NED rotation matrix."""
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    return np.array([
+        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+        [-st, ct * sf, ct * cf],
+    ])
+
+
+def _euler(rot: np.ndarray) -> np.ndarray:
+    """Body-to-NED rotation matrix -> ZYX Euler angles ``[phi, theta, psi]`` (rad)."""
+    phi = np.arctan2(rot[2, 1], rot[2, 2])
+    theta = -np.arcsin(np.clip(rot[2, 0], -1.0, 1.0))
+    psi = np.arctan2(rot[1, 0], rot[0, 0])
+    return np.array([phi, theta, psi])
