@@ -1,0 +1,164 @@
+"""Gymnasium API conformance, bad input, seeding and independence of environments."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import auv_gym  # noqa: F401
+from auv_gym import TABLE_I, VON_BENZON_2022
+
+IDS = ["auv_gym/BlueROV2-v0", "auv_gym/BlueROV2Pool-v0"]
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env(env_id):
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_spaces_and_observation_layout():
+    env = gym.make("auv_gym/BlueROV2-v0").unwrapped
+    obs, info = env.reset(seed=0)
+    assert env.action_space.shape == (4,)
+    np.testing.assert_allclose(env.action_space.high, [129.68, 129.68, 183.4, 34.63], atol=0.01)
+    assert obs.shape == env.observation_space.shape == (24,)
+    # At the start the vehicle sits on the reference: zero tracking error at preview 0.
+    np.testing.assert_allclose(obs[:8], info["reference"], atol=1e-12)
+    np.testing.assert_allclose(obs[8:12], 0.0, atol=1e-12)
+    # Preview error at +0.5 s: reference displacement expressed in the body frame.
+    ref = env.trajectory.reference(0.5)
+    np.testing.assert_allclose(obs[12:15], ref[:3] - info["state"][:3], atol=1e-12)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [([np.nan, 0, 0, 0], "finite"), ([np.inf, 0, 0, 0], "finite"), ([0, 0, 0], "shape"),
+     (np.zeros((2, 4)), "shape")],
+)
+def test_bad_actions_raise(action, message):
+    env = gym.make("auv_gym/BlueROV2-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(np.asarray(action, dtype=float))
+    env.close()
+
+
+def test_out_of_bounds_action_is_clipped_and_flagged():
+    env = gym.make("auv_gym/BlueROV2-v0").unwrapped
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([1e4, -1e4, 0.0, 0.0]))
+    assert info["action_clipped"]
+    np.testing.assert_allclose(info["action"][:2], [env.action_space.high[0],
+                                                     env.action_space.low[1]], rtol=1e-6)
+    _, _, _, _, info = env.step(np.zeros(4))
+    assert not info["action_clipped"]
+    env.close()
+
+
+@pytest.mark.filterwarnings("ignore:.*render_mode:UserWarning")
+@pytest.mark.parametrize(
+    ("kwargs", "names"),
+    [({"trajectory": "spiral"}, "lemniscate"), ({"disturbance": "storm"}, "paper"),
+     ({"params": "bluerov3"}, "table_i"), ({"scene": "lake"}, "pool"), ({"dofs": 5}, "4"),
+     ({"render_mode": "video"}, "rgb_array"), ({"sensor_noise": {"sonar": 1.0}}, "velocity"),
+     ({"physics_timestep": 0.03}, "divide"), ({"reward_weights": {"speed": 1}}, "effort")],
+)
+def test_unknown_keyword_values_list_valid_ones(kwargs, names):
+    with pytest.raises(ValueError, match=names):
+        gym.make("auv_gym/BlueROV2-v0", **kwargs)
+
+
+def _rollout(env: gym.Env, seed: int, n: int = 60) -> np.ndarray:
+    obs, _ = env.reset(seed=seed)
+    rows = [obs]
+    for k in range(n):
+        obs, reward, *_ = env.step(np.array([5 * np.sin(0.1 * k), 2.0, 3.0, 0.2]))
+        rows.append(np.append(obs, reward))
+    return np.concatenate(rows)
+
+
+def test_same_seed_same_episode_different_seed_different_noise():
+    kwargs = {"disturbance": "paper", "sensor_noise": True, "reset_noise_scale": 0.05}
+    a = _rollout(gym.make("auv_gym/BlueROV2-v0", **kwargs), seed=3, n=700)
+    b = _rollout(gym.make("auv_gym/BlueROV2-v0", **kwargs), seed=3, n=700)
+    c = _rollout(gym.make("auv_gym/BlueROV2-v0", **kwargs), seed=4, n=700)
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_vector_env_matches_single_envs():
+    configs = [
+        {"params": TABLE_I},
+        {"params": VON_BENZON_2022, "disturbance": "paper"},
+        {"params": TABLE_I, "dofs": 6, "disturbance": "sine_combined_square"},
+        {"params": VON_BENZON_2022, "trajectory": "circle", "sensor_noise": True},
+    ]
+    seeds = [0, 1, 2, 3]
+    vec = gym.vector.SyncVectorEnv(
+        [lambda c=c: gym.make("auv_gym/BlueROV2-v0", **c) for c in configs],
+        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP,
+    )
+    obs, _ = vec.reset(seed=seeds)
+    actions = np.array([[3.0, -2.0, 4.0, 0.1]] * 4)
+    vec_obs = [obs]
+    for _ in range(50):
+        obs, *_ = vec.step(actions)
+        vec_obs.append(obs)
+    vec_obs = np.stack(vec_obs)
+    for i, c in enumerate(configs):
+        env = gym.make("auv_gym/BlueROV2-v0", **c)
+        obs, _ = env.reset(seed=seeds[i])
+        single = [obs]
+        for _ in range(50):
+            obs, *_ = env.step(actions[i])
+            single.append(obs)
+        np.testing.assert_array_equal(vec_obs[:, i], np.stack(single))
+        env.close()
+    vec.close()
+
+
+def test_truncated_at_trajectory_end_and_terminated_on_excursion():
+    env = gym.make("auv_gym/BlueROV2-v0", trajectory="hover",
+                   trajectory_kwargs={"duration": 1.0}).unwrapped
+    env.reset(seed=0)
+    hold = np.array([0.0, 0.0, 3.918, 0.0])
+    flags = [env.step(hold)[2:4] for _ in range(20)]
+    assert flags[-1] == (False, True) and all(f == (False, False) for f in flags[:-1])
+
+    env = gym.make("auv_gym/BlueROV2-v0", trajectory="hover", max_position_error=0.1).unwrapped
+    env.reset(seed=0)
+    for _ in range(100):
+        _, _, terminated, truncated, info = env.step(np.array([100.0, 0, 0, 0]))
+        if terminated:
+            break
+    assert terminated and not truncated and info["position_error"] > 0.1
+
+
+def test_measurement_delay_shifts_observations():
+    base = gym.make("auv_gym/BlueROV2-v0").unwrapped
+    late = gym.make("auv_gym/BlueROV2-v0", measurement_delay=3).unwrapped
+    base.reset(seed=0)
+    late.reset(seed=0)
+    states = []
+    for k in range(10):
+        action = np.array([10.0, 5.0 * np.cos(k), 3.9, 1.0])
+        base.step(action)
+        obs, *_ = late.step(action)
+        states.append(base._observation(np.zeros((4, 8)))[:8])  # undelayed state part
+        if k >= 3:
+            np.testing.assert_array_equal(obs[:8], states[k - 3])
+
+
+def test_reward_terms_sum_to_reward():
+    env = gym.make("auv_gym/BlueROV2-v0").unwrapped
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(np.array([10.0, 0, 0, 0]))
+    terms = info["reward_terms"]
+    assert reward == pytest.approx(sum(terms.values()))
+    assert terms["position"] == pytest.approx(-info["position_error"] ** 2)
