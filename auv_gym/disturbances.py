@@ -122,6 +122,11 @@ def _nonnegative(name: str, value: object) -> float:
 
 def _array(name: str, value: object, shape: tuple[int, ...] | None = None) -> np.ndarray:
     """``value`` as a finite float array (of ``shape`` if given), else ValueError."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and (
+            shape is None or value.shape == shape):  # fast path, once per control step
+        if not np.isfinite(value).all():
+            raise ValueError(f"{name} must be finite, got {value!r}")
+        return value.copy()
     if isinstance(value, bool | np.bool_) or isinstance(value, str | bytes):
         raise ValueError(f"{name} must be numeric, got {value!r}")
     try:
@@ -308,9 +313,13 @@ class Disturbance(ABC):
 class Zero(Disturbance):
     """No disturbance: zero wrench, still water."""
 
+    _ZERO: ClassVar[DisturbanceSample | None] = None
+
     def sample(self, t: float, dt: float) -> DisturbanceSample:
         _check_step(t, dt)
-        return DisturbanceSample.zero()
+        if Zero._ZERO is None:  # immutable (read-only arrays): one instance serves all
+            Zero._ZERO = DisturbanceSample.zero()
+        return Zero._ZERO
 
 
 class Sine(Disturbance):

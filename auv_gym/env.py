@@ -13,7 +13,7 @@ import numpy as np
 from gymnasium import spaces
 
 from auv_gym.disturbances import DISTURBANCES, Disturbance, make_disturbance
-from auv_gym.dynamics import f as model_rhs
+from auv_gym.dynamics import rhs as model_rhs
 from auv_gym.params import VehicleParams, get_params
 from auv_gym.plant import SCENES, Plant
 from auv_gym.thrusters import wrench_limits
@@ -31,12 +31,8 @@ DEFAULT_SENSOR_NOISE: dict[str, float] = {
     "yaw_rate": 0.005,
 }
 _SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.005}  # default physics steps (s)
+_ZERO6 = np.zeros(6)
 _REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
-
-
-def _wrap(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap angles (rad) onto [-pi, pi)."""
-    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class BlueROV2Env(gym.Env):
@@ -138,6 +134,7 @@ class BlueROV2Env(gym.Env):
         self.trajectory = self._make_trajectory(trajectory, trajectory_kwargs)
         self.disturbance = self._make_disturbance(disturbance, disturbance_kwargs)
         self.params = get_params(params)
+        self._mass_4dof = self.params.mass_4dof
         if scene not in SCENES:
             raise ValueError(f"unknown scene {scene!r}; valid scenes: {', '.join(SCENES)}")
         if not (math.isfinite(control_period) and control_period > 0):
@@ -183,8 +180,12 @@ class BlueROV2Env(gym.Env):
         low, high = wrench_limits()
         self.action_space = spaces.Box(low.astype(np.float32), high.astype(np.float32),
                                        dtype=np.float32)
-        self._a_low, self._a_high = low, high
+        # Bounds as the float32 values the space holds, so an action at the bound is not clipped.
+        self._a_low = self.action_space.low.astype(np.float64)
+        self._a_high = self.action_space.high.astype(np.float64)
+        self._bounds = (self._a_low.tolist(), self._a_high.tolist())
         self._ref_offsets = np.concatenate([[0.0], self.preview_times])
+        self._ref_table, self._ref_index = self._reference_table()
         n_obs = 8 + 4 * self.preview_times.size
         self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float64)
 
@@ -196,6 +197,7 @@ class BlueROV2Env(gym.Env):
             np.linspace(0.0, self.trajectory.duration, 300))[:, :3]
 
         self.time = 0.0
+        self._step_count = 0
         self._measurements: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
         self._noise_rng = np.random.default_rng()
 
@@ -243,6 +245,7 @@ class BlueROV2Env(gym.Env):
         dist_rng, self._noise_rng = self.np_random.spawn(2)
         self.disturbance.reset(dist_rng)
         self.time = 0.0
+        self._step_count = 0
         options = options or {}
         if "state" in options:
             x0 = np.asarray(options["state"], dtype=float)
@@ -258,7 +261,7 @@ class BlueROV2Env(gym.Env):
                              [x0[3], x0[4], x0[5], 0.0, 0.0, x0[7]])
         self._sample = self.disturbance.sample(0.0, self.control_period)
         kin = self.plant.kinematics()
-        refs = self.trajectory.reference(self._ref_offsets)
+        refs = self._references()
         self._measurements.clear()
         meas = self._measure(kin, with_acceleration=False)
         for _ in range(self.measurement_delay + 1):
@@ -272,25 +275,30 @@ class BlueROV2Env(gym.Env):
         a = np.asarray(action, dtype=float)
         if a.shape != (4,):
             raise ValueError(f"action must have shape (4,) [X, Y, Z, Mz], got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        applied = np.clip(a, self._a_low, self._a_high)
-        clipped = bool(np.any(applied != a))
+        a_list = a.tolist()
+        if not math.isfinite(sum(a_list)):
+            raise ValueError(f"action must be finite, got {a_list}")
+        low, high = self._bounds
+        applied_list = [min(max(v, lo), hi) for v, lo, hi in zip(a_list, low, high, strict=True)]
+        clipped = applied_list != a_list
+        applied = np.array(applied_list)
 
         sample = self.disturbance.sample(self.time, self.control_period)
         self._sample = sample
-        self.plant.set_inputs(applied + sample.wrench, sample.current)
+        self.plant.hold((applied + sample.wrench).tolist(), sample.current.tolist())
         self.plant.step(self.n_substeps)
-        self.time += self.control_period
+        self._step_count += 1
+        self.time = self._step_count * self.control_period
 
         kin = self.plant.kinematics()
-        refs = self.trajectory.reference(self.time + self._ref_offsets)
+        refs = self._references()
         self._measurements.append(self._measure(kin))
         info = self._info(applied, clipped, kin, refs[0])
-        x, ref = kin[0], refs[0]
-        e_pos = math.dist(ref[:3], x[:3])
-        e_psi = float(_wrap(ref[6] - x[6]))
-        effort = float(np.sum(np.square(applied / self._a_high)))
+        x0, x1, x2, *_, psi, _ = kin[0].tolist()
+        r0, r1, r2, *_, rpsi, _ = refs[0].tolist()
+        e_pos = math.sqrt((r0 - x0) ** 2 + (r1 - x1) ** 2 + (r2 - x2) ** 2)
+        e_psi = (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi
+        effort = sum((v / hi) ** 2 for v, hi in zip(applied_list, self._bounds[1], strict=True))
         w = self.reward_weights
         terms = {
             "position": -w["position"] * e_pos**2,
@@ -300,13 +308,31 @@ class BlueROV2Env(gym.Env):
         reward = terms["position"] + terms["heading"] + terms["effort"]
         info["reward_terms"] = terms
         info["position_error"] = e_pos
-        terminated = (not math.isfinite(x.sum())) or e_pos > self.max_position_error
+        terminated = not math.isfinite(e_pos + psi) or e_pos > self.max_position_error
         truncated = (not terminated) and self.time >= self.trajectory.duration - 1e-9
         if self.render_mode == "human":
             self.render()
         return self._observation(refs[1:]), reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ observations
+    def _reference_table(self) -> tuple[np.ndarray | None, np.ndarray]:
+        """Reference states on the control grid ``k T`` for the whole episode, evaluated once,
+        when every preview time is a multiple of the control period (else None)."""
+        ratio = self._ref_offsets / self.control_period
+        index = np.round(ratio).astype(int)
+        n = math.ceil(self.trajectory.duration / self.control_period) + int(index.max()) + 2
+        if np.any(np.abs(ratio - index) > 1e-9) or np.any(index < 0) or n > 100_000:
+            return None, index
+        return self.trajectory.reference(np.arange(n) * self.control_period), index
+
+    def _references(self) -> np.ndarray:
+        """Reference states (1 + P, 8) at ``t`` and ``t + preview_times``."""
+        rows = self._step_count + self._ref_index
+        table = self._ref_table
+        if table is not None and rows[-1] < table.shape[0]:
+            return table[rows]
+        return self.trajectory.reference(self.time + self._ref_offsets)
+
     def _measure(self, kin: tuple, with_acceleration: bool = True) -> np.ndarray:
         """Measured 4-DOF state and body acceleration ``[x8, udot, vdot, wdot, rdot]``
         (before the first step there is no acceleration reading: zeros)."""
@@ -328,17 +354,15 @@ class BlueROV2Env(gym.Env):
         """Observation from the delayed measurement and the references ``refs`` (P, 8) at
         ``t + preview_times``."""
         meas = self._measurements[0]  # oldest = delayed by measurement_delay steps
-        x = meas[:8].copy()
-        c, s = math.cos(x[6]), math.sin(x[6])
-        dx = refs[:, 0] - x[0]
-        dy = refs[:, 1] - x[1]
-        err = np.empty((refs.shape[0], 4))
-        err[:, 0] = c * dx + s * dy
-        err[:, 1] = -s * dx + c * dy
-        err[:, 2] = refs[:, 2] - x[2]
-        err[:, 3] = _wrap(refs[:, 6] - x[6])
-        x[6] = _wrap(x[6])
-        return np.concatenate([x, err.ravel()])
+        x0, x1, x2, *_, psi, _ = meas[:8].tolist()
+        c, s = math.cos(psi), math.sin(psi)
+        out = [*meas[:8].tolist()]
+        out[6] = (psi + math.pi) % (2.0 * math.pi) - math.pi
+        for rx, ry, rz, _, _, _, rpsi, _ in refs.tolist():
+            dx, dy = rx - x0, ry - x1
+            out += (c * dx + s * dy, c * dy - s * dx, rz - x2,
+                    (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi)
+        return np.array(out)
 
     def _info(self, applied: np.ndarray, clipped: bool, kin: tuple, ref: np.ndarray
               ) -> dict[str, Any]:
@@ -347,9 +371,10 @@ class BlueROV2Env(gym.Env):
         # Ground-truth lumped disturbance: whatever makes the 4-DOF model (with the plant's own
         # parameters) reproduce the true acceleration -- applied profile, tether, current,
         # roll/pitch coupling -- in N/Nm and m/s^2.
-        delta = self.params.mass_4dof * (nu_dot[[0, 1, 2, 5]]
-                                         - model_rhs(x, applied, None, self.params)[[3, 4, 5, 7]])
-        tether = p.tether_wrench()
+        nominal = model_rhs(x.tolist(), applied.tolist(), (0.0, 0.0, 0.0, 0.0), self.params,
+                            sin=math.sin, cos=math.cos, abs_=abs)
+        delta = self._mass_4dof * (nu_dot[[0, 1, 2, 5]] - np.array(nominal)[[3, 4, 5, 7]])
+        tether = p.tether_wrench() if p.tether_spec is not None else _ZERO6
         return {
             "time": self.time,
             "state": x,
@@ -359,12 +384,12 @@ class BlueROV2Env(gym.Env):
             "measured_state": self._measurements[0][:8].copy(),
             "measured_acceleration": self._measurements[0][8:12].copy(),
             "delta": delta,
-            "delta_accel": delta / self.params.mass_4dof,
-            "disturbance_wrench": np.asarray(self._sample.wrench, dtype=float).copy(),
+            "delta_accel": delta / self._mass_4dof,
+            "disturbance_wrench": np.array(self._sample.wrench),
             "tether_wrench": tether[[0, 1, 2, 5]],
-            "current": np.asarray(self._sample.current, dtype=float).copy(),
+            "current": np.array(self._sample.current),
             "reference": ref,
-            "action": applied.copy(),
+            "action": applied,
             "action_clipped": clipped,
         }
 

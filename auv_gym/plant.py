@@ -19,8 +19,13 @@ Forces from MuJoCo's constraint solver (wall contacts) come after the passive st
 on the rigid inertia only; tether forces are tendon springs, i.e. passive, and do see the
 added mass.
 
-``dofs=4`` uses slide joints along world x, y, z and a hinge about z (roll and pitch locked),
-``dofs=6`` a free joint. The MuJoCo callback is process-global: plants register themselves in
+Joints: slides along world x, y, z, then hinges about z (yaw), y (pitch), x (roll) -- ZYX
+Euler angles as generalised coordinates, so MuJoCo's RK4 runs on a vector space and keeps its
+4th order (with a free joint it combines stage angular velocities from different attitudes
+and drops to 1st order in attitude). ``dofs=4`` keeps only the yaw hinge (roll and pitch
+locked); ``dofs=6`` needs |pitch| < 90 degrees, which the restoring moment guarantees for an ROV.
+
+The MuJoCo callback is process-global: plants register themselves in
 a table keyed by their ``MjModel`` and the callback dispatches, so any number of plants in
 one process step independently.
 """
@@ -63,7 +68,7 @@ _PLANTS: weakref.WeakValueDictionary[int, Plant] = weakref.WeakValueDictionary()
 def _passive_callback(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     plant = _PLANTS.get(id(model))
     if plant is not None and plant.model is model:
-        plant._apply_hydrodynamics(data)
+        plant._callback(data)
 
 
 @dataclass
@@ -119,7 +124,7 @@ class Plant:
         self._imu = self.model.site("imu").id
         self._qpos_adr = self.model.jnt_qposadr[self.model.body_jntadr[self._rov]]
         self._dof_adr = self.model.body_dofadr[self._rov]
-        self._ndof = 6 if dofs == 6 else 4
+        self._ndof = dofs  # x, y, z, yaw (+ pitch, roll)
         self.tether_spec = tether
         self._tether = self._tether_indices(tether) if tether is not None else None
 
@@ -131,10 +136,13 @@ class Plant:
         self._d_lin = params.linear_damping.tolist()
         self._d_quad = params.quadratic_damping.tolist()
         self._mass, self._buoyancy, self._z_b = params.m, params.buoyancy, params.z_b
+        self._inertia = (params.Ixx, params.Iyy, params.Izz)
         # Inputs held over a control step (see set_inputs), kept as floats for the callback.
         self._wrench = [0.0] * 6
         self._current = [0.0] * 3
         self._views = self._data_views(self.data)
+        self._callback = (self._apply_hydrodynamics_4dof if dofs == 4
+                          else self._apply_hydrodynamics)
         _PLANTS[id(self.model)] = self
         mujoco.set_mjcb_passive(_passive_callback)
 
@@ -150,12 +158,13 @@ class Plant:
         rov.mass = p.m
         rov.inertia = [p.Ixx, p.Iyy, p.Izz]
         rov.ipos = [0.0, 0.0, 0.0]
+        for name, axis in (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1))):
+            rov.add_joint(name=f"rov_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+        # Hinges compose in the order listed: R = Rz(psi) Ry(theta) Rx(phi), ZYX Euler.
+        rov.add_joint(name="rov_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
         if dofs == 6:
-            rov.add_freejoint(name="rov_free")
-        else:
-            for name, axis in (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1))):
-                rov.add_joint(name=f"rov_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
-            rov.add_joint(name="rov_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+            rov.add_joint(name="rov_pitch", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
+            rov.add_joint(name="rov_roll", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0])
         if tether is not None:
             Plant._add_tether(spec, tether)
         # A chase camera: follows the vehicle, looks from behind-left-above, image up = NED up.
@@ -222,17 +231,20 @@ class Plant:
         d, a, j = self.data, self._qpos_adr, self._dof_adr
         mujoco.mj_resetData(self.model, d)
         rot = _rotation(eta[3], eta[4], eta[5])
+        if self.dofs == 4 and (abs(eta[3]) > 0 or abs(eta[4]) > 0 or abs(nu[3]) > 0
+                               or abs(nu[4]) > 0):
+            raise ValueError("dofs=4 locks roll and pitch: phi, theta, p, q must be zero")
+        d.qpos[a:a + 3] = eta[:3] - self.model.body_pos[self._rov]
+        d.qvel[j:j + 3] = rot @ nu[:3]
+        d.qpos[a + 3] = eta[5]
         if self.dofs == 6:
-            d.qpos[a:a + 3] = eta[:3]
-            mujoco.mju_mat2Quat(d.qpos[a + 3:a + 7], rot.ravel())
-            d.qvel[j:j + 3] = rot @ nu[:3]
-            d.qvel[j + 3:j + 6] = nu[3:]
+            if abs(eta[4]) >= 0.5 * math.pi - 1e-3:
+                raise ValueError("pitch theta must be inside (-pi/2, pi/2) (ZYX Euler angles)")
+            d.qpos[a + 4] = eta[4]
+            d.qpos[a + 5] = eta[3]
+            phi_dot, theta_dot, psi_dot = _euler_rates(eta[3], eta[4], nu[3:])
+            d.qvel[j + 3:j + 6] = [psi_dot, theta_dot, phi_dot]
         else:
-            if abs(eta[3]) > 0 or abs(eta[4]) > 0 or abs(nu[3]) > 0 or abs(nu[4]) > 0:
-                raise ValueError("dofs=4 locks roll and pitch: phi, theta, p, q must be zero")
-            d.qpos[a:a + 3] = eta[:3] - self.model.body_pos[self._rov]
-            d.qpos[a + 3] = eta[5]
-            d.qvel[j:j + 3] = rot @ nu[:3]
             d.qvel[j + 3] = nu[5]
         if self._tether is not None:
             self._lay_tether(eta[:3] + rot @ self.model.site_pos[self._tether.attach_site])
@@ -290,17 +302,26 @@ class Plant:
         x, y, z = d.xpos[self._rov].tolist()
         qv = d.qvel[j:j + n].tolist()
         qa = d.qacc[j:j + n].tolist()
+        qp = d.qpos[self._qpos_adr + 3:self._qpos_adr + 3 + n - 3].tolist()
         if n == 6:
-            p, q, r = qv[3:]
-            pd, qd, rd = qa[3:]
-            phi = math.atan2(r21, r22)
-            theta = -math.asin(min(1.0, max(-1.0, r20)))
-            psi = math.atan2(r10, r00)
+            psi, theta, phi = qp
+            psi_d, theta_d, phi_d = qv[3:]
+            psi_dd, theta_dd, phi_dd = qa[3:]
+            sf, cf, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+            # omega = T(phi, theta) [phi_d, theta_d, psi_d];  omega_dot = T E_dd + T_dot E_d
+            p = phi_d - st * psi_d
+            q = cf * theta_d + sf * ct * psi_d
+            r = -sf * theta_d + cf * ct * psi_d
+            pd = phi_dd - st * psi_dd - ct * theta_d * psi_d
+            qd = (cf * theta_dd + sf * ct * psi_dd - sf * phi_d * theta_d
+                  + (cf * ct * phi_d - sf * st * theta_d) * psi_d)
+            rd = (-sf * theta_dd + cf * ct * psi_dd - cf * phi_d * theta_d
+                  - (sf * ct * phi_d + cf * st * theta_d) * psi_d)
         else:
             p = q = pd = qd = 0.0
             r, rd = qv[3], qa[3]
             phi = theta = 0.0
-            psi = d.qpos[self._qpos_adr + 3]
+            psi = qp[0]
         u = r00 * qv[0] + r10 * qv[1] + r20 * qv[2]
         v = r01 * qv[0] + r11 * qv[1] + r21 * qv[2]
         w = r02 * qv[0] + r12 * qv[1] + r22 * qv[2]
@@ -354,6 +375,12 @@ class Plant:
                 raise ValueError(f"current must be 3 finite numbers (m/s), got {current!r}")
             self._current = cur.tolist()
 
+    def hold(self, wrench4: list[float], current: list[float]) -> None:
+        """Unchecked :meth:`set_inputs` for callers that validated already (the env's hot
+        path): ``wrench4 = [X, Y, Z, Mz]`` (N, Nm), ``current`` world NED (m/s)."""
+        self._wrench = [wrench4[0], wrench4[1], wrench4[2], 0.0, 0.0, wrench4[3]]
+        self._current = current
+
     def step(self, n_substeps: int = 1) -> None:
         """Advance ``n_substeps`` physics steps holding the inputs of :meth:`set_inputs`,
         then ``mj_forward`` so that sensors and :meth:`nu_dot` refer to the new state."""
@@ -374,26 +401,75 @@ class Plant:
         return (d.xmat[self._rov], d.qvel[j:j + n], d.qfrc_passive[j:j + n],
                 d.qfrc_applied[j:j + n], d.qfrc_bias[j:j + n])
 
+    def _apply_hydrodynamics_4dof(self, d: mujoco.MjData) -> None:
+        """:meth:`_apply_hydrodynamics` with roll and pitch locked (p = q = 0, R = Rz(psi)):
+        the same terms, fewer of them -- this runs five times per control step."""
+        xmat, qvel, passive, applied, bias = (
+            self._views if d is self.data else self._data_views(d))
+        c, s = xmat[0], xmat[3]  # cos psi, sin psi
+        xd, yd, zd, r = qvel.tolist()
+        g0, g1, g2, g3 = (passive + applied - bias).tolist()
+        u, v, w = c * xd + s * yd, c * yd - s * xd, zd
+        cx, cy, cz = self._current
+        uc, vc, wc = c * cx + s * cy, c * cy - s * cx, cz
+        ur, vr, wr = u - uc, v - vc, w - wc
+        dl, dq, tq = self._d_lin, self._d_quad, self._wrench
+        # External body wrench: command + damping + buoyancy (vertical: no moment here).
+        e0 = tq[0] + (dl[0] + dq[0] * abs(ur)) * ur
+        e1 = tq[1] + (dl[1] + dq[1] * abs(vr)) * vr
+        e2 = tq[2] + (dl[2] + dq[2] * abs(wr)) * wr - self._buoyancy
+        e5 = tq[5] + (dl[5] + dq[5] * abs(r)) * r
+        m = self._mass
+        # Rigid-body effective wrench G (M_RB nu_dot = G).
+        h0 = c * g0 + s * g1 + e0 + m * r * v
+        h1 = c * g1 - s * g0 + e1 - m * r * u
+        h2 = g2 + e2
+        h5 = g3 + e5
+        # Added-mass Coriolis + apparent current acceleration (h of the module docstring).
+        ma, k = self._m_a, self._k
+        a0, a1 = ma[0] * ur, ma[1] * vr
+        c0 = -r * a1 - ma[0] * r * vc
+        c1 = r * a0 + ma[1] * r * uc
+        c5 = ur * a1 - vr * a0
+        t0 = e0 - c0 - k[0] * (h0 - c0)
+        t1 = e1 - c1 - k[1] * (h1 - c1)
+        t2 = e2 - k[2] * h2
+        t5 = e5 - c5 - k[5] * (h5 - c5)
+        passive += [c * t0 - s * t1, s * t0 + c * t1, t2, t5]
+
     def _apply_hydrodynamics(self, d: mujoco.MjData) -> None:
         """Add damping, buoyancy, commanded wrench and the added-mass correction to
         ``qfrc_passive`` (called by MuJoCo at every integrator stage).
 
         Written with Python floats: at 6-vector size this is several times faster than numpy.
         """
-        n = self._ndof
         xmat, qvel, passive, applied, bias = (
             self._views if d is self.data else self._data_views(d))
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = xmat.tolist()
         qv = qvel.tolist()
-        gen = (passive + applied - bias).tolist()
-        if n == 6:
-            p, q, r = qv[3], qv[4], qv[5]
-            gk, gm, gn = gen[3], gen[4], gen[5]
-        else:
-            p = q = 0.0
-            r = qv[3]
-            gk = gm = 0.0
-            gn = gen[3]
+        pa = (passive + applied).tolist()
+        b0, b1, b2 = bias[:3].tolist()
+        gen = (pa[0] - b0, pa[1] - b1, pa[2] - b2)  # world force on the CG, gravity included
+        # Euler angles from R (R = Rz Ry Rx) and body rates omega = T(phi, theta) Euler rates.
+        cf, sf = r22, r21  # times cos(theta), divided out below
+        ct = math.hypot(r21, r22)
+        cf, sf = cf / ct, sf / ct
+        st = -r20
+        psi_d, theta_d, phi_d = qv[3], qv[4], qv[5]
+        p = phi_d - st * psi_d
+        q = cf * theta_d + sf * ct * psi_d
+        r = -sf * theta_d + cf * ct * psi_d
+        # Generalised hinge forces [Q_psi, Q_theta, Q_phi] -> body torque: tau = T^-T Q.
+        # (No bias here: with the CG on the hinge axes, T^-T bias = I T_dot E_d + w x I w.)
+        q_psi, q_theta, q_phi = pa[3], pa[4], pa[5]
+        tt = st / ct
+        gk = q_phi
+        gm = sf * tt * q_phi + cf * q_theta + sf / ct * q_psi
+        gn = cf * tt * q_phi - sf * q_theta + cf / ct * q_psi
+        ix, iy, iz = self._inertia
+        gk -= (iz - iy) * q * r  # - omega x (I omega)
+        gm -= (ix - iz) * r * p
+        gn -= (iy - ix) * p * q
         # Body velocity (R^T v_world) and current in the body frame.
         u = r00 * qv[0] + r10 * qv[1] + r20 * qv[2]
         v = r01 * qv[0] + r11 * qv[1] + r21 * qv[2]
@@ -447,7 +523,12 @@ class Plant:
             r10 * t0 + r11 * t1 + r12 * t2,
             r20 * t0 + r21 * t1 + r22 * t2,
         ]
-        out += tau[3:] if n == 6 else [tau[5]]
+        tk, tm, tn = tau[3], tau[4], tau[5]
+        out += [
+            -st * tk + sf * ct * tm + cf * ct * tn,  # Q = T^T tau, order (psi, theta, phi)
+            cf * tm - sf * tn,
+            tk,
+        ]
         passive += out
 
 
@@ -461,6 +542,13 @@ def _rotation(phi: float, theta: float, psi: float) -> np.ndarray:
         [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
         [-st, ct * sf, ct * cf],
     ])
+
+
+def _euler_rates(phi: float, theta: float, omega: np.ndarray) -> tuple[float, float, float]:
+    """Body rates ``[p, q, r]`` (rad/s) -> ZYX Euler rates ``(phi_dot, theta_dot, psi_dot)``."""
+    p, q, r = (float(v) for v in omega)
+    sf, cf, ct, tt = math.sin(phi), math.cos(phi), math.cos(theta), math.tan(theta)
+    return p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct
 
 
 def _euler(rot: np.ndarray) -> np.ndarray:

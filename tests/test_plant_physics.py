@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 
@@ -139,4 +140,65 @@ def test_roll_oscillates_with_restoring_period():
     assert period == pytest.approx(analytic, rel=5e-3)
     # Undamped: the amplitude is kept.
     assert np.max(np.abs(rolls[-80:])) == pytest.approx(phi0, rel=1e-2)
+    env.close()
+
+
+def test_passivity_six_dof_and_fourth_order_convergence():
+    """6-DOF: energy drift is RK4 truncation only, shrinking ~16x per halving of the step."""
+    p = _frictionless(TABLE_I)
+    mass = np.diag(p.M_RB) + np.diag(p.M_A)
+    drifts = []
+    for dt in (0.01, 0.005):
+        env = make_env(params=p, dofs=6, physics_timestep=dt)
+        env.reset(seed=0)
+        env.plant.set_state([0, 0, 0, 0.1, -0.05, 0.3], [0.3, 0.2, 0.1, 0.2, -0.1, 0.4])
+        nu = env.plant.nu
+        e0 = 0.5 * nu @ (mass * nu)
+        for _ in range(200):
+            env.step(np.zeros(4))
+        nu = env.plant.nu
+        drifts.append(abs(0.5 * nu @ (mass * nu) / e0 - 1.0))
+        env.close()
+    assert drifts[1] < 2e-6
+    assert drifts[0] / drifts[1] > 12.0  # 2^4 = 16 for a 4th-order method
+
+
+def _rotation_zyx(phi, theta, psi):
+    cf, sf, ct, st, cp, sp = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta),
+                              np.cos(psi), np.sin(psi))
+    return np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                     [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+                     [-st, ct * sf, ct * cf]])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_six_dof_acceleration_matches_fossen(seed):
+    """M nu_dot + C_RB(nu) nu + C_A(nu) nu + D(nu) nu + g(eta) = tau, written out here."""
+    rng = np.random.default_rng(seed)
+    p = TABLE_I
+    env = make_env(dofs=6)
+    env.reset(seed=0)
+    eta = np.r_[rng.uniform(-1, 1, 3), rng.uniform(-0.4, 0.4, 2), rng.uniform(-3, 3)]
+    nu = rng.uniform(-0.5, 0.5, 6)
+    tau4 = rng.uniform(-20, 20, 4)
+    env.plant.set_state(eta, nu)
+    env.plant.set_inputs(tau4)
+    mujoco.mj_forward(env.plant.model, env.plant.data)
+    v, w = nu[:3], nu[3:]
+    inertia = np.array([p.Ixx, p.Iyy, p.Izz])
+    added = -np.array([p.X_udot, p.Y_vdot, p.Z_wdot, p.K_pdot, p.M_qdot, p.N_rdot])
+    a = added * nu
+    c_rb = np.r_[p.m * np.cross(w, v), np.cross(w, inertia * w)]
+    c_a = np.r_[np.cross(w, a[:3]), np.cross(v, a[:3]) + np.cross(w, a[3:])]
+    lin = np.array([p.X_u, p.Y_v, p.Z_w, p.K_p, p.M_q, p.N_r])
+    quad = np.array([p.X_uc, p.Y_vc, p.Z_wc, p.K_pc, p.M_qc, p.N_rc])
+    damping = (lin + quad * np.abs(nu)) * nu
+    rot = _rotation_zyx(*eta[3:])
+    f_g = rot.T @ [0, 0, p.m * p.g]
+    f_b = rot.T @ [0, 0, -p.rho * p.V_sub * p.g]
+    restoring = np.r_[f_g + f_b, np.cross([0, 0, p.z_b], f_b)]
+    tau = np.array([tau4[0], tau4[1], tau4[2], 0, 0, tau4[3]])
+    expected = (tau - c_rb - c_a + damping + restoring) / (np.r_[p.m, p.m, p.m, inertia] + added)
+    np.testing.assert_allclose(env.plant.nu, nu, atol=1e-12)
+    np.testing.assert_allclose(env.plant.nu_dot(), expected, atol=1e-10)
     env.close()
