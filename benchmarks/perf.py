@@ -30,26 +30,37 @@ ENV_CASES: dict[str, tuple[str, dict]] = {
 BASELINE = ("HalfCheetah-v5 (baseline)", ("HalfCheetah-v5", {}))
 
 
-def steps_per_second(env_id: str, kwargs: dict, steps: int, repeats: int, seed: int = 0
-                     ) -> float:
-    """Median over ``repeats`` of env steps per second with random actions (resets excluded
-    from nothing: episodes that end are reset inside the timed loop, as in training)."""
-    env = gym.make(env_id, **kwargs)
+def _timed_rollout(env: gym.Env, actions: np.ndarray, seed: int) -> float:
+    """Steps per second of one rollout; episodes that end are reset inside the timed loop,
+    as in training."""
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    return len(actions) / (time.perf_counter() - start)
+
+
+def measure(cases: dict[str, tuple[str, dict]], steps: int, repeats: int, seed: int = 0
+            ) -> dict[str, float]:
+    """Median steps/s per case, with random actions at 20% of the bounds. The cases are
+    interleaved within each repeat so that drifts in machine load hit all of them alike."""
+    envs, actions = {}, {}
     rng = np.random.default_rng(seed)
-    low, high = env.action_space.low, env.action_space.high
-    actions = rng.uniform(low, high, size=(steps, *env.action_space.shape)).astype(
-        env.action_space.dtype) * 0.2
-    rates = []
+    for name, (env_id, kwargs) in cases.items():
+        env = gym.make(env_id, **kwargs)
+        space = env.action_space
+        actions[name] = (0.2 * rng.uniform(space.low, space.high, size=(steps, *space.shape))
+                         ).astype(space.dtype)
+        envs[name] = env
+    rates: dict[str, list[float]] = {name: [] for name in cases}
     for r in range(repeats):
-        env.reset(seed=seed + r)
-        start = time.perf_counter()
-        for a in actions:
-            _, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
-                env.reset()
-        rates.append(steps / (time.perf_counter() - start))
-    env.close()
-    return statistics.median(rates)
+        for name, env in envs.items():
+            rates[name].append(_timed_rollout(env, actions[name], seed + r))
+    for env in envs.values():
+        env.close()
+    return {name: statistics.median(values) for name, values in rates.items()}
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -61,17 +72,15 @@ def _write_atomic(path: Path, text: str) -> None:
 
 def run_env(steps: int, repeats: int, out: Path | None, echo: Callable[[str], None] = print
             ) -> dict[str, float]:
-    name, (bid, bkw) = BASELINE
-    rates = {name: steps_per_second(bid, bkw, steps, repeats)}
-    for case, (env_id, kwargs) in ENV_CASES.items():
-        rates[case] = steps_per_second(env_id, kwargs, steps, repeats)
+    name, baseline = BASELINE
+    rates = measure({name: baseline, **ENV_CASES}, steps, repeats)
     base = rates[name]
     command = "python -m benchmarks.perf env " + " ".join(sys.argv[2:])
     lines = [
         "# Environment speed",
         "",
-        f"Command: `{command.strip()}` ({steps} steps x {repeats} repeats, median; "
-        f"random actions at 20% of the bounds; one process).",
+        f"Command: `{command.strip()}` ({steps} steps x {repeats} repeats, interleaved, "
+        f"median; random actions at 20% of the bounds; one process).",
         f"Machine: {platform.processor() or platform.machine()}, Python "
         f"{platform.python_version()}, {os.cpu_count()} logical cores.",
         "",

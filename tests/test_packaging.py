@@ -1,0 +1,33 @@
+"""The wheel ships the MJCF assets: a non-editable install finds them outside the source tree."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_wheel_contains_assets_and_loads_them(tmp_path):
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q",
+                    "-w", str(tmp_path / "dist")], check=True, capture_output=True)
+    wheel = next((tmp_path / "dist").glob("auv_gym-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    for asset in ("bluerov2_heavy.xml", "open_water.xml", "pool.xml"):
+        assert f"auv_gym/assets/{asset}" in names
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
+                    str(target), str(wheel)], check=True, capture_output=True)
+    probe = (
+        "import auv_gym, gymnasium as gym\n"
+        "from auv_gym.plant import asset_path\n"
+        "env = gym.make('auv_gym/BlueROV2Pool-v0'); env.reset(seed=0)\n"
+        "print(auv_gym.__file__); print(asset_path('pool.xml'))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, check=True,
+                         capture_output=True, text=True, env={"PYTHONPATH": str(target)})
+    module_file, pool = out.stdout.split()
+    assert module_file.startswith(str(target))
+    assert pool.startswith(str(target))
