@@ -1,0 +1,50 @@
+"""The closed-loop episode runner: one (env, controller) episode -> a per-step log."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from auv_gym.dynamics import CONTROL_NAMES, STATE_NAMES
+from controllers.base import ControlContext, Controller
+
+__all__ = ["run_episode"]
+
+_AXES = ("x", "y", "z", "mz")
+
+
+def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | None = None,
+                context: ControlContext | None = None) -> pd.DataFrame:
+    """Run one episode and return one row per control step.
+
+    Columns: ``time`` (s, end of the step); true state ``x, y, z, u, v, w, psi, r``;
+    reference ``ref_*``; applied wrench ``X, Y, Z, Mz``; ``position_error`` (m); true lumped
+    disturbance ``delta_*`` (N) and the controller's ``delta_pred_*``/``delta_var_*``;
+    ``mpc_ms``, ``estimator_ms``, ``qp_iterations``, ``status``, ``failed``, ``clipped``,
+    ``reward``, ``terminated``.
+    """
+    controller.reset(context or ControlContext.from_env(env))
+    obs, info = env.reset(seed=seed)
+    rows = []
+    done = False
+    while not done and (max_steps is None or len(rows) < max_steps):
+        action = controller.act(obs, info)
+        stats = controller.stats
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        row = {"time": info["time"]}
+        row.update(zip(STATE_NAMES, info["state"].tolist(), strict=True))
+        row.update(zip((f"ref_{n}" for n in STATE_NAMES), info["reference"].tolist(),
+                       strict=True))
+        row.update(zip(CONTROL_NAMES, info["action"].tolist(), strict=True))
+        row["position_error"] = info["position_error"]
+        row.update(zip((f"delta_{a}" for a in _AXES), info["delta"].tolist(), strict=True))
+        row.update(zip((f"delta_pred_{a}" for a in _AXES), np.asarray(stats.delta_pred).tolist(),
+                       strict=True))
+        row.update(zip((f"delta_var_{a}" for a in _AXES), np.asarray(stats.delta_var).tolist(),
+                       strict=True))
+        row.update(mpc_ms=stats.mpc_ms, estimator_ms=stats.estimator_ms,
+                   qp_iterations=stats.qp_iterations, status=stats.status, failed=stats.failed,
+                   clipped=info["action_clipped"], reward=reward, terminated=terminated)
+        rows.append(row)
+    return pd.DataFrame(rows)

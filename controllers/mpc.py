@@ -1,0 +1,355 @@
+"""Nonlinear MPC of eq. (12) with Gauss-Newton real-time iteration (RTI).
+
+The optimal control problem (eq. 12)::
+
+    min  sum_k ||x_k - x_k^ref||_Q^2 + ||u_k - u^ref||_R^2 + ||x_N - x_N^ref||_{Q_T}^2   (12a)
+    s.t. x_{k+1} = f_d(x_k, u_k, Delta_k),  k = 0..N-1                                 (12b)
+         u_low <= u_k <= u_high                                                          (12c)
+         x_0 = measured state
+
+is discretised by multiple shooting; ``f_d`` is RK4 (one or more steps per interval) of the
+project's CasADi model :func:`auv_gym.dynamics.casadi_dynamics`. Each control step performs
+one Gauss-Newton SQP iteration (the cost is a linear least-squares, so its Hessian is the
+constant ``blkdiag(Q, R, ..., Q_T)``): the dynamics are linearised at the shifted previous
+solution and the resulting QP, in the OCP structure, is solved by HPIPM through CasADi.
+``u^ref`` is the hover wrench ``(0, 0, B - W, 0)`` (the authors used ``Z = 3.95 N``).
+
+:meth:`NMPC.reference_solve` solves the same OCP to convergence with IPOPT.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from auv_gym.dynamics import casadi_dynamics, rk4
+from auv_gym.params import VehicleParams
+
+__all__ = ["MPCConfig", "NMPC", "SolveResult"]
+
+NX, NU = 8, 4
+_PSI = 6  # index of the heading in the state
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """Settings of the NMPC; defaults are the authors' (``authors-implementation.md``).
+
+    Attributes:
+        N: horizon length (stages).  rk4_steps: RK4 steps per stage.
+        Q, R: diagonal stage weights on ``x - x_ref`` and ``u - u_ref``.
+        terminal_factor: ``Q_T = terminal_factor * Q``.
+        u_bounds: symmetric wrench bounds ``(X, Y, Z, Mz)`` (N, Nm), intersected with the
+            env's thruster bounds.
+        u_ref: control reference; None for the hover wrench ``(0, 0, B - W, 0)``.
+        hpipm_mode: HPIPM preset (``speed_abs``, ``speed``, ``balance``, ``robust``).
+        codegen: compile the linearisation to C when a compiler exists (else CasADi's VM).
+        abs_eps: smoothing of ``|.|`` in the model, ``sqrt(.^2 + abs_eps)``.
+    """
+
+    N: int = 100
+    rk4_steps: int = 1
+    Q: tuple[float, ...] = (100.0, 100.0, 50.0, 5.0, 5.0, 1.0, 40.0, 1.0)
+    R: tuple[float, ...] = (0.01, 0.01, 0.05, 1.0)
+    terminal_factor: float = 20.0
+    u_bounds: tuple[float, ...] = (80.0, 80.0, 160.0, 160.0)
+    u_ref: tuple[float, ...] | None = None
+    hpipm_mode: str = "speed_abs"
+    codegen: bool = True
+    abs_eps: float = 1e-5
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.N, int) and self.N >= 1):
+            raise ValueError(f"MPCConfig.N must be an integer >= 1, got {self.N!r}")
+        if not (isinstance(self.rk4_steps, int) and self.rk4_steps >= 1):
+            raise ValueError(f"MPCConfig.rk4_steps must be an integer >= 1, got {self.rk4_steps!r}")
+        for name, size in (("Q", NX), ("R", NU), ("u_bounds", NU)):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (size,) or not np.all(np.isfinite(value)) or np.any(value < 0):
+                raise ValueError(f"MPCConfig.{name} must be {size} finite numbers >= 0")
+        if np.any(np.asarray(self.R) <= 0):
+            raise ValueError("MPCConfig.R must be positive definite (all entries > 0)")
+        modes = ("speed_abs", "speed", "balance", "robust")
+        if self.hpipm_mode not in modes:
+            raise ValueError(f"MPCConfig.hpipm_mode must be one of {', '.join(modes)}")
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one RTI step."""
+
+    u: np.ndarray
+    ok: bool
+    status: str
+    qp_iterations: int
+    solve_ms: float
+
+
+def _compile(fun: ca.Function, tag: str) -> ca.Function:
+    """C-compile ``fun`` (cached by content hash) and load it; fall back to ``fun`` itself."""
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        return fun
+    generator = ca.CodeGenerator(f"{tag}.c", {"with_header": False})
+    generator.add(fun)
+    code = generator.dump()
+    digest = hashlib.sha1(code.encode()).hexdigest()[:16]
+    cache = Path(tempfile.gettempdir()) / "auv_gym_casadi"
+    cache.mkdir(exist_ok=True)
+    lib = cache / f"{tag}_{digest}.so"
+    if not lib.exists():
+        src = cache / f"{tag}_{digest}.c"
+        src.write_text(code)
+        tmp = cache / f"{tag}_{digest}.{os.getpid()}.tmp"  # per process: no collisions
+        try:
+            subprocess.run([compiler, "-O3", "-fPIC", "-shared", str(src), "-o", str(tmp)],
+                           check=True, capture_output=True, timeout=300)
+        except (subprocess.SubprocessError, OSError):
+            return fun
+        tmp.replace(lib)  # atomic: concurrent processes never load a partial file
+    return ca.external(fun.name(), str(lib))
+
+
+class NMPC:
+    """RTI solver of the OCP (12) for the 4-DOF model.
+
+    Args:
+        params: model parameters.
+        dt: sampling time ``Ts`` (s).
+        action_low, action_high: the env's wrench bounds (intersected with the config's).
+        config: see :class:`MPCConfig`.
+    """
+
+    def __init__(self, params: VehicleParams, dt: float, action_low: np.ndarray,
+                 action_high: np.ndarray, config: MPCConfig | None = None) -> None:
+        self.config = cfg = config or MPCConfig()
+        self.params = params
+        self.dt = float(dt)
+        self.N = N = cfg.N
+        bound = np.asarray(cfg.u_bounds, dtype=float)
+        self.u_low = np.maximum(np.asarray(action_low, dtype=float), -bound)
+        self.u_high = np.minimum(np.asarray(action_high, dtype=float), bound)
+        self.u_ref = (np.array([0.0, 0.0, params.buoyancy - params.weight, 0.0])
+                      if cfg.u_ref is None else np.asarray(cfg.u_ref, dtype=float))
+        self.Q = np.asarray(cfg.Q, dtype=float)
+        self.R = np.asarray(cfg.R, dtype=float)
+        self.Q_T = cfg.terminal_factor * self.Q
+
+        # Discrete dynamics f_d and its Jacobians, mapped over the horizon.
+        f = casadi_dynamics(params, abs_eps=cfg.abs_eps)
+        x, u, d = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("d", NU)
+        h = self.dt / cfg.rk4_steps
+        xn = x
+        for _ in range(cfg.rk4_steps):
+            xn = rk4(lambda a, b, c: f(a, b, c), xn, u, d, h)
+        self.f_d = ca.Function("f_d", [x, u, d], [xn])
+        # Per stage: f_d and the constraint-matrix entries of its linearisation, row by row
+        # [A_k[i, :], B_k[i, :], -1] (the -1 multiplies dx_{k+1, i}).
+        rows_k = ca.horzcat(ca.jacobian(xn, x), ca.jacobian(xn, u), -ca.DM.ones(NX, 1))
+        stage = ca.Function("stage", [x, u, d], [xn, ca.vec(rows_k.T)])
+
+        # QP structure: w = [x0, u0, x1, u1, ..., x_{N-1}, u_{N-1}, x_N].
+        self.nv = nv = (N + 1) * NX + N * NU
+        step = NX + NU
+        self._ix = np.array([k * step + np.arange(NX) for k in range(N + 1)])  # (N+1, 8)
+        self._iu = np.array([k * step + NX + np.arange(NU) for k in range(N)])  # (N, 4)
+        rows, cols = [], []
+        for k in range(N):
+            for i in range(NX):
+                rows += [k * NX + i] * (NX + NU + 1)
+                cols += [*self._ix[k], *self._iu[k], self._ix[k + 1][i]]
+        order = ca.DM.triplet(rows, cols, ca.DM(np.arange(len(rows), dtype=float)), N * NX, nv)
+        a_sparsity = order.sparsity()
+        a_perm = np.array(order.nonzeros(), dtype=int).tolist()  # CCS position -> triplet
+
+        # One function assembles the whole QP at the current iterate: linearisation (mapped
+        # over the horizon), gradient of the least-squares cost, gaps and bounds.
+        Xs, Us = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
+        Ds, x0s, refs = ca.MX.sym("D", NU, N), ca.MX.sym("x0", NX), ca.MX.sym("ref", NX, N + 1)
+        F, trip = stage.map(N)(Xs[:, :N], Us, Ds)
+        a = ca.MX(a_sparsity, ca.vec(trip)[a_perm])
+        two_pi = 2.0 * math.pi
+        psi_ref = refs[_PSI, :] + two_pi * ca.floor((Xs[_PSI, :] - refs[_PSI, :]) / two_pi + 0.5)
+        refs_unwrapped = ca.vertcat(refs[:_PSI, :], psi_ref, refs[_PSI + 1:, :])
+        ex = Xs - refs_unwrapped
+        gx = ca.diag(ca.DM(self.Q)) @ ex[:, :N]
+        gu = ca.diag(ca.DM(self.R)) @ (Us - ca.repmat(ca.DM(self.u_ref), 1, N))
+        g = ca.vertcat(ca.vec(ca.vertcat(gx, gu)), self.Q_T * ex[:, N])
+        gap = -ca.vec(F - Xs[:, 1:])  # A_k dx_k + B_k du_k - dx_{k+1} = -(f_d - x_{k+1})
+        inf = ca.DM.inf(NX, N)
+        lo = ca.vertcat(-inf, ca.repmat(ca.DM(self.u_low), 1, N) - Us)
+        hi = ca.vertcat(inf, ca.repmat(ca.DM(self.u_high), 1, N) - Us)
+        dx0 = x0s - Xs[:, 0]
+        lbx = ca.vertcat(dx0, ca.vec(lo)[NX:], -ca.DM.inf(NX, 1))
+        ubx = ca.vertcat(dx0, ca.vec(hi)[NX:], ca.DM.inf(NX, 1))
+        prep = ca.Function("rti_prep", [Xs, Us, Ds, x0s, refs], [g, a, gap, lbx, ubx])
+        self.codegen_used = False
+        if cfg.codegen:
+            compiled = _compile(prep, f"auv_gym_rti_N{N}")
+            self.codegen_used = compiled is not prep
+            prep = compiled
+        self._prep = prep
+        hdiag = np.concatenate([*(np.r_[self.Q, self.R] for _ in range(N)), self.Q_T])
+        self._H = ca.DM(ca.Sparsity.diag(nv), hdiag)
+        opts = {"N": N, "nx": [NX] * (N + 1), "nu": [NU] * N + [0], "ng": [0] * (N + 1),
+                "error_on_fail": False, "hpipm": {"mode": cfg.hpipm_mode}}
+        self._qp = ca.conic("rti_qp", "hpipm", {"h": self._H.sparsity(), "a": a_sparsity},
+                            opts)
+        self._nlp = None
+        self.reset()
+
+    # ------------------------------------------------------------------ iterate handling
+    def reset(self) -> None:
+        """Forget the iterate (the next solve initialises from the reference)."""
+        self.X: np.ndarray | None = None
+        self.U: np.ndarray | None = None
+
+    def _init(self, x0: np.ndarray, refs: np.ndarray) -> None:
+        self.X = refs.copy()
+        self.X[0] = x0
+        self.U = np.tile(self.u_ref, (self.N, 1))
+
+    def shift(self, delta: np.ndarray) -> None:
+        """Shift the iterate one stage (warm start of the next RTI step)."""
+        self.X[:-1] = self.X[1:]
+        self.U[:-1] = self.U[1:]
+        self.X[-1] = np.asarray(self.f_d(self.X[-2], self.U[-1], delta[-1])).ravel()
+
+    @staticmethod
+    def _unwrap_to(psi_ref: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """Shift reference headings by multiples of 2 pi to lie within pi of ``psi``."""
+        return psi_ref + 2.0 * math.pi * np.round((psi - psi_ref) / (2.0 * math.pi))
+
+    def _deltas(self, delta: np.ndarray | None) -> np.ndarray:
+        if delta is None:
+            return np.zeros((self.N, NU))
+        delta = np.asarray(delta, dtype=float)
+        if delta.shape == (NU,):
+            return np.tile(delta, (self.N, 1))
+        if delta.shape != (self.N, NU):
+            raise ValueError(f"delta must have shape (4,) or ({self.N}, 4), got {delta.shape}")
+        return delta
+
+    # ------------------------------------------------------------------ RTI step
+    def solve(self, x0: np.ndarray, refs: np.ndarray, delta: np.ndarray | None = None,
+              ) -> SolveResult:
+        """One Gauss-Newton RTI step from state ``x0`` (8,) with references ``refs`` (N+1, 8)
+        and disturbance ``delta`` ((4,) held over the horizon, or (N, 4) per stage).
+
+        On success the iterate is updated and shifted; on failure (non-finite data, QP status
+        not success) the shifted previous plan is applied and the result says so.
+        """
+        start = time.perf_counter()
+        x0 = np.asarray(x0, dtype=float)
+        refs = np.array(refs, dtype=float)
+        deltas = self._deltas(delta)
+        if self.X is None:
+            if not np.all(np.isfinite(x0)):
+                self._init(refs[0], refs)
+            else:
+                self._init(x0, refs)
+        if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(refs))
+                and np.all(np.isfinite(deltas))):
+            return self._fallback("non-finite measurement or data", 0, start, deltas)
+        dw, status, iters = self._qp_step(x0, refs, deltas)
+        if dw is None:
+            return self._fallback(status, iters, start, deltas)
+        self.X += dw[self._ix]
+        self.U += dw[self._iu]
+        u0 = np.clip(self.U[0], self.u_low, self.u_high)
+        self.shift(deltas)
+        return SolveResult(u0, True, "ok", iters, (time.perf_counter() - start) * 1e3)
+
+    def _qp_step(self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
+                 ) -> tuple[np.ndarray | None, str, int]:
+        g, a, gap, lbx, ubx = self._prep(self.X.T, self.U.T, deltas.T, x0, refs.T)
+        sol = self._qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)
+        stats = self._qp.stats()
+        iters = int(stats.get("iter_count", 0))
+        dw = np.asarray(sol["x"]).ravel()
+        if not stats.get("success", False) or not np.all(np.isfinite(dw)):
+            return None, f"qp: {stats.get('return_status', 'failed')}", iters
+        return dw, "ok", iters
+
+    def _fallback(self, status: str, iters: int, start: float, deltas: np.ndarray
+                  ) -> SolveResult:
+        u0 = np.clip(self.U[0], self.u_low, self.u_high)
+        self.shift(deltas)
+        return SolveResult(u0, False, status, iters, (time.perf_counter() - start) * 1e3)
+
+    # ------------------------------------------------------------------ convergence / IPOPT
+    def converge(self, x0: np.ndarray, refs: np.ndarray, delta: np.ndarray | None = None,
+                 max_iter: int = 50, tol: float = 1e-10) -> np.ndarray:
+        """Iterate Gauss-Newton SQP at a fixed state until the step is below ``tol``; returns
+        the control sequence (N, 4). The iterate is left unshifted."""
+        x0 = np.asarray(x0, dtype=float)
+        refs = np.array(refs, dtype=float)
+        deltas = self._deltas(delta)
+        if self.X is None:
+            self._init(x0, refs)
+        for _ in range(max_iter):
+            dw, status, _ = self._qp_step(x0, refs.copy(), deltas)
+            if dw is None:
+                raise RuntimeError(f"QP failed while converging: {status}")
+            self.X += dw[self._ix]
+            self.U += dw[self._iu]
+            if np.max(np.abs(dw)) < tol:
+                break
+        return self.U.copy()
+
+    def reference_solve(self, x0: np.ndarray, refs: np.ndarray,
+                        delta: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+        """Solve the same OCP to convergence with IPOPT (exact Hessian). Returns the control
+        sequence (N, 4) and IPOPT's stats."""
+        N = self.N
+        if self._nlp is None:
+            w = ca.MX.sym("w", self.nv)
+            p_x0 = ca.MX.sym("x0", NX)
+            p_ref = ca.MX.sym("ref", NX, N + 1)
+            p_d = ca.MX.sym("d", NU, N)
+            Xs = [w[self._ix[k].tolist()] for k in range(N + 1)]
+            Us = [w[self._iu[k].tolist()] for k in range(N)]
+            J = 0
+            g = [Xs[0] - p_x0]
+            for k in range(N):
+                ex = Xs[k] - p_ref[:, k]
+                eu = Us[k] - self.u_ref
+                J += ca.dot(self.Q * ex, ex) + ca.dot(self.R * eu, eu)
+                g.append(self.f_d(Xs[k], Us[k], p_d[:, k]) - Xs[k + 1])
+            eN = Xs[N] - p_ref[:, N]
+            J += ca.dot(self.Q_T * eN, eN)
+            nlp = {"x": w, "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_d)), "f": 0.5 * J,
+                   "g": ca.vertcat(*g)}
+            self._nlp = ca.nlpsol("ref", "ipopt", nlp, {
+                "ipopt": {"print_level": 0, "tol": 1e-12, "acceptable_tol": 1e-12},
+                "print_time": False})
+        x0 = np.asarray(x0, dtype=float)
+        refs = np.array(refs, dtype=float)
+        refs[:, _PSI] = self._unwrap_to(refs[:, _PSI], np.full(N + 1, x0[_PSI]))
+        deltas = self._deltas(delta)
+        lbx = np.full(self.nv, -np.inf)
+        ubx = np.full(self.nv, np.inf)
+        lbx[self._iu] = np.tile(self.u_low, (N, 1))
+        ubx[self._iu] = np.tile(self.u_high, (N, 1))
+        w0 = np.zeros(self.nv)
+        w0[self._ix] = refs
+        w0[self._iu] = self.u_ref
+        p = np.concatenate([x0, refs.ravel(), deltas.ravel()])  # = [x0; vec(ref); vec(d)]
+        sol = self._nlp(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+        w_opt = np.asarray(sol["x"]).ravel()
+        return w_opt[self._iu], dict(self._nlp.stats())
+
+    def describe(self) -> dict:
+        """Configuration and solver facts (for logs and benchmark tables)."""
+        return {**asdict(self.config), "codegen_used": self.codegen_used,
+                "u_low": self.u_low.tolist(), "u_high": self.u_high.tolist()}
