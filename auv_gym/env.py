@@ -12,7 +12,12 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from auv_gym.disturbances import DISTURBANCES, Disturbance, make_disturbance
+from auv_gym.disturbances import (
+    DISTURBANCES,
+    Disturbance,
+    DisturbanceSample,
+    make_disturbance,
+)
 from auv_gym.dynamics import rhs as model_rhs
 from auv_gym.params import VehicleParams, get_params
 from auv_gym.plant import SCENES, Plant
@@ -259,14 +264,18 @@ class BlueROV2Env(gym.Env):
                 x0 = x0 + self.np_random.uniform(-s, s, size=8)
         self.plant.set_state([x0[0], x0[1], x0[2], 0.0, 0.0, x0[6]],
                              [x0[3], x0[4], x0[5], 0.0, 0.0, x0[7]])
+        # The disturbance acting over the first step is already there at t = 0: the reset
+        # measurement (and info["delta"]) see it, with zero thrust.
         self._sample = self.disturbance.sample(0.0, self.control_period)
+        self.plant.hold(self._sample.wrench.tolist(), self._sample.current.tolist())
+        self.plant.forward()
         kin = self.plant.kinematics()
         refs = self._references()
         self._measurements.clear()
         meas = self._measure(kin, with_acceleration=False)
         for _ in range(self.measurement_delay + 1):
             self._measurements.append(meas)
-        info = self._info(np.zeros(4), False, kin, refs[0])
+        info = self._info(np.zeros(4), False, kin, refs[0], self._sample)
         if self.render_mode == "human":
             self.render()
         return self._observation(refs[1:]), info
@@ -283,8 +292,7 @@ class BlueROV2Env(gym.Env):
         clipped = applied_list != a_list
         applied = np.array(applied_list)
 
-        sample = self.disturbance.sample(self.time, self.control_period)
-        self._sample = sample
+        sample = self._sample  # drawn for [t, t + T) at the end of the previous step / reset
         self.plant.hold((applied + sample.wrench).tolist(), sample.current.tolist())
         self.plant.step(self.n_substeps)
         self._step_count += 1
@@ -293,7 +301,8 @@ class BlueROV2Env(gym.Env):
         kin = self.plant.kinematics()
         refs = self._references()
         self._measurements.append(self._measure(kin))
-        info = self._info(applied, clipped, kin, refs[0])
+        info = self._info(applied, clipped, kin, refs[0], sample)
+        self._sample = self.disturbance.sample(self.time, self.control_period)
         x0, x1, x2, *_, psi, _ = kin[0].tolist()
         r0, r1, r2, *_, rpsi, _ = refs[0].tolist()
         e_pos = math.sqrt((r0 - x0) ** 2 + (r1 - x1) ** 2 + (r2 - x2) ** 2)
@@ -364,8 +373,8 @@ class BlueROV2Env(gym.Env):
                     (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi)
         return np.array(out)
 
-    def _info(self, applied: np.ndarray, clipped: bool, kin: tuple, ref: np.ndarray
-              ) -> dict[str, Any]:
+    def _info(self, applied: np.ndarray, clipped: bool, kin: tuple, ref: np.ndarray,
+              sample: DisturbanceSample) -> dict[str, Any]:
         p = self.plant
         x, eta, nu, nu_dot = kin
         # Ground-truth lumped disturbance: whatever makes the 4-DOF model (with the plant's own
@@ -385,9 +394,9 @@ class BlueROV2Env(gym.Env):
             "measured_acceleration": self._measurements[0][8:12].copy(),
             "delta": delta,
             "delta_accel": delta / self._mass_4dof,
-            "disturbance_wrench": np.array(self._sample.wrench),
+            "disturbance_wrench": np.array(sample.wrench),
             "tether_wrench": tether[[0, 1, 2, 5]],
-            "current": np.array(self._sample.current),
+            "current": np.array(sample.current),
             "reference": ref,
             "action": applied,
             "action_clipped": clipped,

@@ -387,6 +387,10 @@ class Plant:
         mujoco.mj_step(self.model, self.data, nstep=n_substeps)
         mujoco.mj_forward(self.model, self.data)
 
+    def forward(self) -> None:
+        """Recompute everything at the current state and inputs (``mj_forward``)."""
+        mujoco.mj_forward(self.model, self.data)
+
     def close(self) -> None:
         """Unregister from the callback table (uninstalls the callback if none is left)."""
         _PLANTS.pop(id(self.model), None)

@@ -1,9 +1,15 @@
 """Speed benchmarks, reported as ratios against a baseline measured in the same run.
 
     python -m benchmarks.perf env [--steps N] [--repeats R] [--out results/perf_env.md]
+    python -m benchmarks.perf mpc [--steps 400] [--ipopt-stride 4] [--out results/perf_mpc.md]
 
 ``env``: environment steps per second (single process, one core) of auv_gym in open water
 (4-DOF and 6-DOF) and in the pool with the tether, against Gymnasium's ``HalfCheetah-v5``.
+
+``mpc``: milliseconds per control step of the RTI NMPC (N = 100, Ts = 0.05 s) in closed loop
+on the lemniscate with the paper's disturbance, with the linearisation C-compiled and on
+CasADi's virtual machine, and of the IPOPT reference solving the same OCP to convergence at
+the same states; ratios against IPOPT.
 """
 
 from __future__ import annotations
@@ -96,6 +102,65 @@ def run_env(steps: int, repeats: int, out: Path | None, echo: Callable[[str], No
     return rates
 
 
+def run_mpc(steps: int, ipopt_stride: int, out: Path | None,
+            echo: Callable[[str], None] = print) -> dict[str, np.ndarray]:
+    from controllers.base import ControlContext
+    from controllers.methods import MPCController
+    from controllers.mpc import MPCConfig
+
+    times: dict[str, np.ndarray] = {}
+    states = []
+    for label, codegen in (("RTI, C-compiled linearisation", True),
+                           ("RTI, CasADi virtual machine", False)):
+        env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper")
+        controller = MPCController(MPCConfig(codegen=codegen))
+        controller.reset(ControlContext.from_env(env))
+        if codegen and not controller.mpc.codegen_used:
+            label = "RTI (no C compiler found: virtual machine)"
+        obs, info = env.reset(seed=0)
+        ms = []
+        for _ in range(steps):
+            if codegen:
+                states.append((info["measured_state"].copy(), info["time"], info["delta"].copy()))
+            action = controller.act(obs, info)
+            ms.append(controller.stats.mpc_ms)
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        times[label] = np.array(ms)
+        env.close()
+    mpc = controller.mpc
+    traj = env.unwrapped.trajectory
+    ipopt_ms = []
+    for x, t, _ in states[::ipopt_stride]:
+        start = time.perf_counter()
+        mpc.reference_solve(x, traj.preview(t, mpc.N, mpc.dt), None)
+        ipopt_ms.append((time.perf_counter() - start) * 1e3)
+    times["IPOPT reference (same OCP, to convergence)"] = np.array(ipopt_ms)
+    ref = float(np.median(ipopt_ms))
+    command = "python -m benchmarks.perf mpc " + " ".join(sys.argv[2:])
+    lines = [
+        "# NMPC speed",
+        "",
+        f"Command: `{command.strip()}`: {steps} closed-loop steps, lemniscate, paper "
+        f"disturbance, N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; "
+        f"IPOPT at every {ipopt_stride}th state of the same run.",
+        f"Machine: {platform.processor() or platform.machine()}, Python "
+        f"{platform.python_version()}, {os.cpu_count()} logical cores.",
+        "",
+        "| solver | median ms/step | p99 ms/step | IPOPT median / median |",
+        "|---|---:|---:|---:|",
+    ]
+    for label, ms in times.items():
+        lines.append(f"| {label} | {np.median(ms):.2f} | {np.percentile(ms, 99):.2f} | "
+                     f"{ref / np.median(ms):.1f} |")
+    text = "\n".join(lines) + "\n"
+    echo(text)
+    if out is not None:
+        _write_atomic(out, text)
+    return times
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.perf", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -104,11 +169,20 @@ def main(argv: list[str] | None = None) -> int:
     p_env.add_argument("--steps", type=int, default=5000)
     p_env.add_argument("--repeats", type=int, default=3)
     p_env.add_argument("--out", type=Path, default=None, help="also write the table here")
+    p_mpc = sub.add_parser("mpc", help="RTI NMPC ms per step vs the IPOPT reference")
+    p_mpc.add_argument("--steps", type=int, default=400)
+    p_mpc.add_argument("--ipopt-stride", type=int, default=4,
+                       help="solve IPOPT at every k-th closed-loop state (default 4)")
+    p_mpc.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.what == "env":
         if args.steps < 1 or args.repeats < 1:
             parser.error("--steps and --repeats must be >= 1")
         run_env(args.steps, args.repeats, args.out)
+    elif args.what == "mpc":
+        if args.steps < 1 or args.ipopt_stride < 1:
+            parser.error("--steps and --ipopt-stride must be >= 1")
+        run_mpc(args.steps, args.ipopt_stride, args.out)
     return 0
 
 

@@ -12,7 +12,13 @@ project's CasADi model :func:`auv_gym.dynamics.casadi_dynamics`. Each control st
 one Gauss-Newton SQP iteration (the cost is a linear least-squares, so its Hessian is the
 constant ``blkdiag(Q, R, ..., Q_T)``): the dynamics are linearised at the shifted previous
 solution and the resulting QP, in the OCP structure, is solved by HPIPM through CasADi.
-``u^ref`` is the hover wrench ``(0, 0, B - W, 0)`` (the authors used ``Z = 3.95 N``).
+Control reference ``u^ref``. The authors penalise the wrench's deviation from the hover wrench
+``(0, 0, B - W, 0)`` (their ``Z = 3.95 N``): the equilibrium input for the one disturbance they
+know, the net buoyancy. We extend that to the disturbance the MPC is given: by default
+(``u_ref_mode="equilibrium"``) stage k penalises ``u_k - (u_hover - Delta_k)``, so a known
+disturbance is compensated without an effort penalty; otherwise a perfectly predicted
+``Delta`` would still leave the steady offset the ``R`` weight buys (with Table I weights a
+15 N force costs 4 mm of tracking). ``u_ref_mode="hover"`` gives the authors' cost exactly.
 
 :meth:`NMPC.reference_solve` solves the same OCP to convergence with IPOPT.
 """
@@ -51,7 +57,9 @@ class MPCConfig:
         terminal_factor: ``Q_T = terminal_factor * Q``.
         u_bounds: symmetric wrench bounds ``(X, Y, Z, Mz)`` (N, Nm), intersected with the
             env's thruster bounds.
-        u_ref: control reference; None for the hover wrench ``(0, 0, B - W, 0)``.
+        u_ref: hover control reference; None for ``(0, 0, B - W, 0)`` of the model.
+        u_ref_mode: ``"equilibrium"`` (``u_ref - Delta_k`` per stage) or ``"hover"``
+            (``u_ref``, the authors' cost); see the module docstring.
         hpipm_mode: HPIPM preset (``speed_abs``, ``speed``, ``balance``, ``robust``).
         codegen: compile the linearisation to C when a compiler exists (else CasADi's VM).
         abs_eps: smoothing of ``|.|`` in the model, ``sqrt(.^2 + abs_eps)``.
@@ -64,6 +72,7 @@ class MPCConfig:
     terminal_factor: float = 20.0
     u_bounds: tuple[float, ...] = (80.0, 80.0, 160.0, 160.0)
     u_ref: tuple[float, ...] | None = None
+    u_ref_mode: str = "equilibrium"
     hpipm_mode: str = "speed_abs"
     codegen: bool = True
     abs_eps: float = 1e-5
@@ -79,6 +88,8 @@ class MPCConfig:
                 raise ValueError(f"MPCConfig.{name} must be {size} finite numbers >= 0")
         if np.any(np.asarray(self.R) <= 0):
             raise ValueError("MPCConfig.R must be positive definite (all entries > 0)")
+        if self.u_ref_mode not in ("equilibrium", "hover"):
+            raise ValueError("MPCConfig.u_ref_mode must be 'equilibrium' or 'hover'")
         modes = ("speed_abs", "speed", "balance", "robust")
         if self.hpipm_mode not in modes:
             raise ValueError(f"MPCConfig.hpipm_mode must be one of {', '.join(modes)}")
@@ -176,6 +187,7 @@ class NMPC:
         # over the horizon), gradient of the least-squares cost, gaps and bounds.
         Xs, Us = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
         Ds, x0s, refs = ca.MX.sym("D", NU, N), ca.MX.sym("x0", NX), ca.MX.sym("ref", NX, N + 1)
+        urefs = ca.MX.sym("uref", NU, N)
         F, trip = stage.map(N)(Xs[:, :N], Us, Ds)
         a = ca.MX(a_sparsity, ca.vec(trip)[a_perm])
         two_pi = 2.0 * math.pi
@@ -183,7 +195,7 @@ class NMPC:
         refs_unwrapped = ca.vertcat(refs[:_PSI, :], psi_ref, refs[_PSI + 1:, :])
         ex = Xs - refs_unwrapped
         gx = ca.diag(ca.DM(self.Q)) @ ex[:, :N]
-        gu = ca.diag(ca.DM(self.R)) @ (Us - ca.repmat(ca.DM(self.u_ref), 1, N))
+        gu = ca.diag(ca.DM(self.R)) @ (Us - urefs)
         g = ca.vertcat(ca.vec(ca.vertcat(gx, gu)), self.Q_T * ex[:, N])
         gap = -ca.vec(F - Xs[:, 1:])  # A_k dx_k + B_k du_k - dx_{k+1} = -(f_d - x_{k+1})
         inf = ca.DM.inf(NX, N)
@@ -192,7 +204,7 @@ class NMPC:
         dx0 = x0s - Xs[:, 0]
         lbx = ca.vertcat(dx0, ca.vec(lo)[NX:], -ca.DM.inf(NX, 1))
         ubx = ca.vertcat(dx0, ca.vec(hi)[NX:], ca.DM.inf(NX, 1))
-        prep = ca.Function("rti_prep", [Xs, Us, Ds, x0s, refs], [g, a, gap, lbx, ubx])
+        prep = ca.Function("rti_prep", [Xs, Us, Ds, x0s, refs, urefs], [g, a, gap, lbx, ubx])
         self.codegen_used = False
         if cfg.codegen:
             compiled = _compile(prep, f"auv_gym_rti_N{N}")
@@ -201,10 +213,13 @@ class NMPC:
         self._prep = prep
         hdiag = np.concatenate([*(np.r_[self.Q, self.R] for _ in range(N)), self.Q_T])
         self._H = ca.DM(ca.Sparsity.diag(nv), hdiag)
-        opts = {"N": N, "nx": [NX] * (N + 1), "nu": [NU] * N + [0], "ng": [0] * (N + 1),
-                "error_on_fail": False, "hpipm": {"mode": cfg.hpipm_mode}}
-        self._qp = ca.conic("rti_qp", "hpipm", {"h": self._H.sparsity(), "a": a_sparsity},
-                            opts)
+        def hpipm(mode: str, **extra: float) -> ca.Function:
+            opts = {"N": N, "nx": [NX] * (N + 1), "nu": [NU] * N + [0], "ng": [0] * (N + 1),
+                    "error_on_fail": False, "hpipm": {"mode": mode, **extra}}
+            return ca.conic(f"rti_qp_{mode}", "hpipm",
+                            {"h": self._H.sparsity(), "a": a_sparsity}, opts)
+
+        self._qp = hpipm(cfg.hpipm_mode, iter_max=30)
         self._nlp = None
         self.reset()
 
@@ -219,16 +234,22 @@ class NMPC:
         self.X[0] = x0
         self.U = np.tile(self.u_ref, (self.N, 1))
 
-    def shift(self, delta: np.ndarray) -> None:
-        """Shift the iterate one stage (warm start of the next RTI step)."""
+    def shift(self) -> None:
+        """Shift the iterate one stage (warm start of the next RTI step); the last state and
+        control are repeated (the next linearisation closes the gap)."""
         self.X[:-1] = self.X[1:]
         self.U[:-1] = self.U[1:]
-        self.X[-1] = np.asarray(self.f_d(self.X[-2], self.U[-1], delta[-1])).ravel()
 
     @staticmethod
     def _unwrap_to(psi_ref: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """Shift reference headings by multiples of 2 pi to lie within pi of ``psi``."""
         return psi_ref + 2.0 * math.pi * np.round((psi - psi_ref) / (2.0 * math.pi))
+
+    def _u_refs(self, deltas: np.ndarray) -> np.ndarray:
+        """Per-stage control reference (N, 4), see ``u_ref_mode``."""
+        if self.config.u_ref_mode == "hover":
+            return np.broadcast_to(self.u_ref, deltas.shape)
+        return self.u_ref - deltas
 
     def _deltas(self, delta: np.ndarray | None) -> np.ndarray:
         if delta is None:
@@ -267,14 +288,16 @@ class NMPC:
         self.X += dw[self._ix]
         self.U += dw[self._iu]
         u0 = np.clip(self.U[0], self.u_low, self.u_high)
-        self.shift(deltas)
+        self.shift()
         return SolveResult(u0, True, "ok", iters, (time.perf_counter() - start) * 1e3)
 
     def _qp_step(self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
                  ) -> tuple[np.ndarray | None, str, int]:
-        g, a, gap, lbx, ubx = self._prep(self.X.T, self.U.T, deltas.T, x0, refs.T)
-        sol = self._qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)
-        stats = self._qp.stats()
+        g, a, gap, lbx, ubx = self._prep(self.X.T, self.U.T, deltas.T, x0, refs.T,
+                                         self._u_refs(deltas).T)
+        qp = self._qp
+        sol = qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)
+        stats = qp.stats()
         iters = int(stats.get("iter_count", 0))
         dw = np.asarray(sol["x"]).ravel()
         if not stats.get("success", False) or not np.all(np.isfinite(dw)):
@@ -284,21 +307,22 @@ class NMPC:
     def _fallback(self, status: str, iters: int, start: float, deltas: np.ndarray
                   ) -> SolveResult:
         u0 = np.clip(self.U[0], self.u_low, self.u_high)
-        self.shift(deltas)
+        self.shift()
         return SolveResult(u0, False, status, iters, (time.perf_counter() - start) * 1e3)
 
     # ------------------------------------------------------------------ convergence / IPOPT
     def converge(self, x0: np.ndarray, refs: np.ndarray, delta: np.ndarray | None = None,
-                 max_iter: int = 50, tol: float = 1e-10) -> np.ndarray:
+                 max_iter: int = 500, tol: float = 1e-10) -> np.ndarray:
         """Iterate Gauss-Newton SQP at a fixed state until the step is below ``tol``; returns
-        the control sequence (N, 4). The iterate is left unshifted."""
+        the control sequence (N, 4). The iterate is left unshifted. (Gauss-Newton converges
+        linearly, slowly far from the reference where the residuals are large.)"""
         x0 = np.asarray(x0, dtype=float)
         refs = np.array(refs, dtype=float)
         deltas = self._deltas(delta)
         if self.X is None:
             self._init(x0, refs)
         for _ in range(max_iter):
-            dw, status, _ = self._qp_step(x0, refs.copy(), deltas)
+            dw, status, _ = self._qp_step(x0, refs, deltas)
             if dw is None:
                 raise RuntimeError(f"QP failed while converging: {status}")
             self.X += dw[self._ix]
@@ -317,18 +341,20 @@ class NMPC:
             p_x0 = ca.MX.sym("x0", NX)
             p_ref = ca.MX.sym("ref", NX, N + 1)
             p_d = ca.MX.sym("d", NU, N)
+            p_uref = ca.MX.sym("uref", NU, N)
             Xs = [w[self._ix[k].tolist()] for k in range(N + 1)]
             Us = [w[self._iu[k].tolist()] for k in range(N)]
             J = 0
             g = [Xs[0] - p_x0]
             for k in range(N):
                 ex = Xs[k] - p_ref[:, k]
-                eu = Us[k] - self.u_ref
+                eu = Us[k] - p_uref[:, k]
                 J += ca.dot(self.Q * ex, ex) + ca.dot(self.R * eu, eu)
                 g.append(self.f_d(Xs[k], Us[k], p_d[:, k]) - Xs[k + 1])
             eN = Xs[N] - p_ref[:, N]
             J += ca.dot(self.Q_T * eN, eN)
-            nlp = {"x": w, "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_d)), "f": 0.5 * J,
+            nlp = {"x": w, "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_d), ca.vec(p_uref)),
+                   "f": 0.5 * J,
                    "g": ca.vertcat(*g)}
             self._nlp = ca.nlpsol("ref", "ipopt", nlp, {
                 "ipopt": {"print_level": 0, "tol": 1e-12, "acceptable_tol": 1e-12},
@@ -344,7 +370,7 @@ class NMPC:
         w0 = np.zeros(self.nv)
         w0[self._ix] = refs
         w0[self._iu] = self.u_ref
-        p = np.concatenate([x0, refs.ravel(), deltas.ravel()])  # = [x0; vec(ref); vec(d)]
+        p = np.concatenate([x0, refs.ravel(), deltas.ravel(), self._u_refs(deltas).ravel()])
         sol = self._nlp(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=0, ubg=0)
         w_opt = np.asarray(sol["x"]).ravel()
         return w_opt[self._iu], dict(self._nlp.stats())

@@ -1,0 +1,113 @@
+"""NMPC with real-time iteration: optimality against IPOPT and closed-loop behaviour."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import auv_gym  # noqa: F401
+from auv_gym.disturbances import Sine
+from auv_gym.params import TABLE_I
+from auv_gym.thrusters import wrench_limits
+from auv_gym.trajectories import Circle, Lemniscate
+from benchmarks.runner import run_episode
+from controllers.methods import METHODS, MPCController, make_method
+from controllers.mpc import NMPC, MPCConfig
+
+
+@pytest.fixture(scope="module")
+def nmpc() -> NMPC:
+    low, high = wrench_limits()
+    return NMPC(TABLE_I, 0.05, low, high)
+
+
+def test_bounds_are_authors_intersected_with_thrusters(nmpc):
+    # Authors: +-80 N (X, Y), +-160 N (Z), +-160 Nm (Mz); thrusters: 129.7, 129.7, 183.4 N,
+    # 34.6 Nm -> the yaw moment is limited by the thrusters.
+    np.testing.assert_allclose(nmpc.u_high, [80.0, 80.0, 160.0, 34.6254634], rtol=1e-6)
+    np.testing.assert_allclose(nmpc.u_low, -nmpc.u_high)
+
+
+def test_rti_iterated_to_convergence_equals_ipopt(nmpc):
+    refs = Lemniscate().preview(3.0, nmpc.N, 0.05)
+    x0 = refs[0] + np.array([1.5, -1.0, 0.5, 0.3, 0.0, 0.0, 1.0, 0.0])  # far: bounds active
+    delta = np.array([6.0, -4.0, 1.0, 0.2])
+    nmpc.reset()
+    u_rti = nmpc.converge(x0, refs, delta)
+    u_ipopt, stats = nmpc.reference_solve(x0, refs, delta)
+    assert stats["success"]
+    # The problem is not trivial: some bounds are active at the optimum.
+    assert np.any(np.isclose(np.abs(u_ipopt), nmpc.u_high, rtol=1e-6))
+    scale = np.max(np.abs(u_ipopt), axis=0)
+    assert np.max(np.abs(u_rti - u_ipopt) / scale) < 1e-4
+    nmpc.reset()
+
+
+def _wrapped(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+@pytest.mark.parametrize("trajectory", [Lemniscate(), Circle(heading="tangent", cycles=1)],
+                         ids=["lemniscate", "circle-tangent-heading"])
+def test_closed_loop_tracking_without_disturbance(trajectory):
+    env = gym.make("auv_gym/BlueROV2-v0", trajectory=trajectory)
+    log = run_episode(env, make_method("ideal"), seed=0)
+    assert len(log) == round(trajectory.duration / 0.05)
+    late = log[log.time > 2.0]
+    assert late.position_error.mean() < 0.03
+    high = env.unwrapped.action_space.high
+    assert np.all(np.abs(log[["X", "Y", "Z", "Mz"]].to_numpy()) <= high + 1e-9)
+    heading_error = _wrapped(log.ref_psi.to_numpy() - log.psi.to_numpy())
+    assert np.max(np.abs(np.diff(heading_error))) < 0.05
+    assert np.max(np.abs(heading_error[log.time > 2.0])) < 0.05
+    assert not log.failed.any()
+    env.close()
+
+
+def test_oracle_matches_ideal_and_no_gp_is_worse():
+    constant = Sine(amplitude=(0, 0, 0, 0), period=1.0, offset=(15.0, -10.0, 0.0, 0.0))
+    errors = {}
+    for name, dist in (("ideal", "zero"), ("oracle", constant), ("no-gp", constant)):
+        env = gym.make("auv_gym/BlueROV2-v0", disturbance=dist,
+                       trajectory_kwargs={"cycles": 0.5})
+        log = run_episode(env, make_method(name), seed=0)
+        errors[name] = log.position_error[log.time > 2.0].mean()
+        env.close()
+    assert errors["oracle"] <= 1.1 * errors["ideal"]
+    assert errors["no-gp"] > 3.0 * errors["oracle"]
+
+
+def test_nan_measurement_falls_back_to_shifted_plan():
+    env = gym.make("auv_gym/BlueROV2-v0")
+    controller = MPCController()
+    from controllers.base import ControlContext
+
+    controller.reset(ControlContext.from_env(env))
+    obs, info = env.reset(seed=0)
+    for _ in range(5):
+        obs, *_, info = env.step(controller.act(obs, info))
+    planned = controller.mpc.U[0].copy()  # the shifted plan for the next step
+    bad = dict(info, measured_state=np.full(8, np.nan))
+    action = controller.act(obs, bad)
+    assert np.all(np.isfinite(action))
+    np.testing.assert_allclose(action, np.clip(planned, controller.mpc.u_low,
+                                               controller.mpc.u_high))
+    assert controller.stats.failed and controller.failures == 1
+    assert "non-finite" in controller.stats.status
+    # It recovers at the next valid measurement.
+    obs, *_, info = env.step(action)
+    controller.act(obs, info)
+    assert not controller.stats.failed and controller.failures == 1
+    env.close()
+
+
+def test_registry_and_config_validation():
+    assert list(METHODS) == ["ideal", "no-gp", "oracle"]
+    assert METHODS["ideal"].disturbance_free and not METHODS["oracle"].disturbance_free
+    with pytest.raises(ValueError, match="no-gp"):
+        make_method("lqr")
+    with pytest.raises(ValueError, match="hpipm_mode"):
+        MPCConfig(hpipm_mode="fast")
+    with pytest.raises(ValueError, match="R must be positive"):
+        MPCConfig(R=(0.0, 1.0, 1.0, 1.0))
