@@ -1,5 +1,5 @@
-"""A short demonstration episode: the PD baseline flies the paper's lemniscate under the
-paper's disturbance and the mean tracking error is printed.
+"""A short demonstration: the paper's lemniscate under the paper's disturbance, flown by the
+PD baseline and by the first MPC methods; prints the mean tracking error of each.
 
     python -m benchmarks.demo [--dofs 4] [--seed 0]
 """
@@ -12,26 +12,39 @@ import gymnasium as gym
 import numpy as np
 
 import auv_gym  # noqa: F401
+from benchmarks.runner import run_episode
+from controllers.base import ControlContext, Controller
+from controllers.methods import METHODS, make_method
 from controllers.pd import PDController
 
 
-def run(dofs: int = 4, seed: int = 0) -> dict[str, float]:
-    env = gym.make("auv_gym/BlueROV2-v0", dofs=dofs, disturbance="paper")
-    base = env.unwrapped
-    controller = PDController(base.params)
-    obs, info = env.reset(seed=seed)
-    errors, clipped = [], 0
-    done = False
-    while not done:
-        action = controller(obs, info["reference"])
-        obs, _, terminated, truncated, info = env.step(action)
-        errors.append(info["position_error"])
-        clipped += info["action_clipped"]
-        done = terminated or truncated
-    env.close()
-    return {"steps": len(errors), "time_s": info["time"], "mean_error_m": float(np.mean(errors)),
-            "max_error_m": float(np.max(errors)), "clipped_steps": clipped,
-            "terminated": bool(terminated)}
+class _PD(Controller):
+    """Adapter of the PD baseline to the controller interface."""
+
+    name = "pd"
+
+    def reset(self, context: ControlContext) -> None:
+        super().reset(context)
+        self._pd = PDController(context.params)
+
+    def act(self, obs, info):
+        return self._pd(obs, info["reference"])
+
+
+def run(dofs: int = 4, seed: int = 0) -> dict[str, dict[str, float]]:
+    results = {}
+    for name in ("pd", *METHODS):
+        disturbance = "zero" if name in METHODS and METHODS[name].disturbance_free else "paper"
+        env = gym.make("auv_gym/BlueROV2-v0", dofs=dofs, disturbance=disturbance)
+        controller = _PD() if name == "pd" else make_method(name)
+        log = run_episode(env, controller, seed=seed)
+        env.close()
+        late = log[log.time > 2.0]
+        results[name] = {"mean_error_m": float(late.position_error.mean()),
+                         "max_error_m": float(late.position_error.max()),
+                         "mpc_ms_median": float(np.median(log.mpc_ms)),
+                         "failures": int(log.failed.sum()), "steps": len(log)}
+    return results
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,11 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dofs", type=int, default=4, choices=(4, 6))
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
-    r = run(args.dofs, args.seed)
-    print(f"PD baseline, lemniscate, paper disturbance, dofs={args.dofs}, seed={args.seed}: "
-          f"{r['steps']} steps ({r['time_s']:.1f} s), mean position error "
-          f"{r['mean_error_m']:.4f} m, max {r['max_error_m']:.4f} m, "
-          f"clipped steps {r['clipped_steps']}, terminated {r['terminated']}")
+    print(f"lemniscate (83.8 s), paper disturbance, dofs={args.dofs}, seed={args.seed}; "
+          "position error after the first 2 s")
+    print(f"{'method':8s} {'mean [m]':>9s} {'max [m]':>9s} {'MPC ms':>7s} {'fails':>5s}")
+    for name, r in run(args.dofs, args.seed).items():
+        print(f"{name:8s} {r['mean_error_m']:9.4f} {r['max_error_m']:9.4f} "
+              f"{r['mpc_ms_median']:7.2f} {r['failures']:5d}")
     return 0
 
 
