@@ -21,7 +21,7 @@ def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | 
     reference ``ref_*``; applied wrench ``X, Y, Z, Mz``; ``position_error`` (m); true lumped
     disturbance ``delta_*`` (N) and the controller's ``delta_pred_*``/``delta_var_*``;
     ``mpc_ms``, ``estimator_ms``, ``qp_iterations``, ``status``, ``failed``, ``clipped``,
-    ``reward``, ``terminated``.
+    ``reward``, ``terminated``, and the controller's ``stats.extra`` (e.g. DF-GP ``eta_*``).
     """
     controller.reset(context or ControlContext.from_env(env))
     obs, info = env.reset(seed=seed)
@@ -46,5 +46,6 @@ def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | 
         row.update(mpc_ms=stats.mpc_ms, estimator_ms=stats.estimator_ms,
                    qp_iterations=stats.qp_iterations, status=stats.status, failed=stats.failed,
                    clipped=info["action_clipped"], reward=reward, terminated=terminated)
+        row.update(stats.extra)
         rows.append(row)
     return pd.DataFrame(rows)

@@ -56,6 +56,7 @@ class StepStats:
         failed: whether this step fell back to the shifted previous plan.
         delta_pred: the disturbance ``Delta`` (N, N, N, Nm) the model used at the first stage.
         delta_var: its predictive variance (N^2, ...), NaN when not available.
+        extra: method-specific values to log (e.g. DF-GP weights ``eta_x_0``...).
     """
 
     mpc_ms: float = 0.0
@@ -65,6 +66,7 @@ class StepStats:
     failed: bool = False
     delta_pred: np.ndarray = field(default_factory=lambda: np.zeros(4))
     delta_var: np.ndarray = field(default_factory=lambda: np.full(4, math.nan))
+    extra: dict[str, float] = field(default_factory=dict)
 
 
 class Controller(ABC):

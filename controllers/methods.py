@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from controllers.base import ControlContext, Controller, StepStats
+from controllers.estimators import DisturbanceEstimator, measured_disturbance
 from controllers.mpc import NMPC, MPCConfig
 
 __all__ = ["METHODS", "MPCController", "MethodSpec", "make_method"]
@@ -30,17 +31,22 @@ class MPCController(Controller):
 
     Args:
         config: NMPC settings.
-        delta_source: ``"zero"`` or ``"oracle"`` (reads ``info["delta"]``); subclasses
-            override :meth:`predict_delta` for learned estimates.
+        delta_source: ``"zero"``, ``"oracle"`` (reads ``info["delta"]``) or ``"estimator"``.
+        estimator: the disturbance estimator (with ``delta_source="estimator"``); it is fed
+            the measured disturbance of every step (eq. 9, see :mod:`controllers.estimators`).
     """
 
     def __init__(self, config: MPCConfig | None = None, delta_source: str = "zero",
-                 name: str = "mpc") -> None:
+                 name: str = "mpc", estimator: DisturbanceEstimator | None = None) -> None:
         super().__init__()
-        if delta_source not in ("zero", "oracle"):
-            raise ValueError(f"delta_source must be 'zero' or 'oracle', got {delta_source!r}")
+        if delta_source not in ("zero", "oracle", "estimator"):
+            raise ValueError("delta_source must be 'zero', 'oracle' or 'estimator', got "
+                             f"{delta_source!r}")
+        if (delta_source == "estimator") != (estimator is not None):
+            raise ValueError("pass an estimator exactly when delta_source='estimator'")
         self.config = config or MPCConfig()
         self.delta_source = delta_source
+        self.estimator = estimator
         self.name = name
         self.mpc: NMPC | None = None
         self._mpc_key: tuple | None = None
@@ -54,13 +60,24 @@ class MPCController(Controller):
                             context.action_high, self.config)
             self._mpc_key = key
         self.mpc.reset()
+        if self.estimator is not None:
+            self.estimator.reset(context.params, context.dt)
 
     def predict_delta(self, obs: np.ndarray, info: Mapping[str, Any]) -> tuple[np.ndarray,
                                                                                 np.ndarray]:
         """``(Delta, variance)`` (N, Nm; N^2) the MPC uses this step."""
         if self.delta_source == "oracle":
             return np.asarray(info["delta"], dtype=float), np.zeros(4)
-        return np.zeros(4), np.full(4, np.nan)
+        if self.estimator is None:
+            return np.zeros(4), np.full(4, np.nan)
+        if info["time"] > 0.0:  # no acceleration reading before the first step
+            x = np.asarray(info["measured_state"], dtype=float)
+            nu_dot = np.asarray(info["measured_acceleration"], dtype=float)
+            u_prev = np.asarray(info["action"], dtype=float)
+            delta_meas = measured_disturbance(x, nu_dot, u_prev, self.context.params)
+            self.estimator.update(float(info["time"]), x, nu_dot, u_prev, delta_meas)
+        delta, var = self.estimator.predict()
+        return np.where(np.isfinite(delta), delta, 0.0), var
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
         if self.mpc is None or self.context is None:
@@ -73,9 +90,11 @@ class MPCController(Controller):
         refs = self.context.trajectory.preview(t, self.mpc.N, self.context.dt)
         result = self.mpc.solve(x, refs, delta)
         self.failures += not result.ok
+        extra = self.estimator.diagnostics() if self.estimator is not None else {}
         self.stats = StepStats(mpc_ms=result.solve_ms, estimator_ms=estimator_ms,
                                qp_iterations=result.qp_iterations, status=result.status,
-                               failed=not result.ok, delta_pred=delta, delta_var=var)
+                               failed=not result.ok, delta_pred=delta, delta_var=var,
+                               extra=extra)
         return result.u
 
 

@@ -1,0 +1,286 @@
+"""Disturbance estimators: from measurements to the ``Delta`` the MPC uses next step.
+
+Timing (paper Sec. V-C). At control step k the controller has the measured state ``x_k``, the
+IMU's body acceleration ``nu_dot_k`` at the end of the last interval and the wrench
+``u_{k-1}`` applied over it. The *measured disturbance* is the model residual (eq. 9)::
+
+    Delta_k = M (nu_dot_k - f(x_k, u_{k-1}, 0))          (auv_gym.dynamics.measured_delta)
+
+Each GP axis j in (x, y, z) uses the features (eq. 24, authors' choice, H = 1)::
+
+    f_k = [Delta_k_j, nu_k_j, u_{k-1}_j]       a_k = [f_k, ..., f_{k-H+1}, f_k - f_{k-1}, ...]
+
+trained on pairs ``(a_{k-1}, Delta_k_j)`` (eq. 25, one step between input and target) and
+queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors, ``authors-implementation.md``):
+``D^1`` = the pairs of the first ``d1_duration = 10 s``, every ``d1_stride = 2``-th control step
+(10 Hz; the authors logged 88 samples at 9 Hz), used once to standardise inputs and targets
+and to fit the hyperparameters by 50 CG iterations of eq. (17); ``D^2`` = a FIFO of the latest
+``window = 10`` pairs. Until ``D^1`` is complete the estimate is zero (the nominal MPC).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections import deque
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+import numpy as np
+
+from auv_gym.dynamics import measured_delta
+from auv_gym.params import VehicleParams
+from controllers.gp.kernels import SEHyper, fit_hyperparameters
+from controllers.gp.weights import horizon_weights, lp_weights, qp_weights
+
+__all__ = [
+    "DFGPEstimator",
+    "DisturbanceEstimator",
+    "GPEstimator",
+    "TrueDelta",
+    "measured_disturbance",
+]
+
+AXIS_NAMES = ("x", "y", "z", "mz")
+
+
+def measured_disturbance(x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray,
+                         params: VehicleParams) -> np.ndarray:
+    """``Delta`` (N, N, N, Nm) implied by the measured acceleration (eq. 9); see module doc."""
+    return measured_delta(x, nu_dot, u_prev, params)
+
+
+class DisturbanceEstimator(ABC):
+    """Predicts the body-frame ``Delta`` for the next control interval."""
+
+    name = "estimator"
+
+    def reset(self, params: VehicleParams, dt: float) -> None:
+        """Forget everything; ``params`` is the MPC's model, ``dt`` the control period (s)."""
+        self.params = params
+        self.dt = dt
+
+    @abstractmethod
+    def update(self, t: float, x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray,
+               delta_meas: np.ndarray) -> None:
+        """Ingest step k's measurement: time (s), measured state (8,), measured
+        ``[u_dot, v_dot, w_dot, r_dot]``, the wrench applied over the last interval and the
+        measured disturbance (4,) computed from them."""
+
+    @abstractmethod
+    def predict(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(Delta, variance)`` (4,) each, for the next interval (variance NaN if unknown)."""
+
+    def diagnostics(self) -> dict[str, float]:
+        """Extra per-step values to log (e.g. DF-GP weights)."""
+        return {}
+
+
+class TrueDelta(DisturbanceEstimator):
+    """Not an estimator: returns the last measured disturbance (zero-order hold)."""
+
+    name = "last-measured"
+
+    def reset(self, params: VehicleParams, dt: float) -> None:
+        super().reset(params, dt)
+        self._last = np.zeros(4)
+
+    def update(self, t, x, nu_dot, u_prev, delta_meas) -> None:
+        self._last = np.asarray(delta_meas, dtype=float).copy()
+
+    def predict(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._last.copy(), np.zeros(4)
+
+
+class Regressor(Protocol):
+    """One output: ``fit(A, y)`` on D^1, ``add(a, y)`` into D^2, ``predict(a) -> (mean,
+    var)`` with one entry per model (K forgetting factors, or 1)."""
+
+    def fit(self, a: np.ndarray, y: np.ndarray) -> None: ...
+
+    def add(self, a: np.ndarray, y: float) -> None: ...
+
+    def predict(self, a_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+class _Axis:
+    """Feature history, data sets and regressor of one disturbance axis."""
+
+    def __init__(self, history: int, differences: bool) -> None:
+        self.history = history
+        self.differences = differences
+        self.raw: deque[np.ndarray] = deque(maxlen=history + 1)
+        self.prev_features: np.ndarray | None = None
+        self.d1_a: list[np.ndarray] = []
+        self.d1_y: list[float] = []
+        self.mean_a = self.std_a = None
+        self.mean_y, self.std_y = 0.0, 1.0
+        self.model: Regressor | None = None
+
+    def features(self) -> np.ndarray | None:
+        """``a_k`` from the raw history, or None until enough samples."""
+        need = self.history + (1 if self.differences else 0)
+        if len(self.raw) < need:
+            return None
+        recent = list(self.raw)[::-1]  # newest first
+        parts = [recent[h] for h in range(self.history)]
+        if self.differences:
+            parts += [recent[h] - recent[h + 1] for h in range(self.history)]
+        return np.concatenate(parts)
+
+
+class GPEstimator(DisturbanceEstimator):
+    """GP disturbance learning on each axis (see the module docstring for data and timing).
+
+    Args:
+        make_regressor: builds one axis' regressor from its fitted hyperparameters.
+        name: method name.
+        axes: which ``Delta`` components to learn (indices into ``[x, y, z, Mz]``).
+        history: ``H`` samples of ``f`` in the input; ``differences``: append first
+            differences (authors: yes).
+        d1_duration, d1_stride: the static set D^1 (s, control steps).
+        fit_noise: also fit the noise std (dense GP) or keep it at ``sigma`` (ASGP, the
+            authors' fixed 0.1 in eqs. 20-23).
+    """
+
+    def __init__(self, make_regressor: Callable[[SEHyper], Regressor], name: str,
+                 axes: Sequence[int] = (0, 1, 2), history: int = 1, differences: bool = True,
+                 d1_duration: float = 10.0, d1_stride: int = 2, fit_iterations: int = 50
+                 ) -> None:
+        if not set(axes) <= {0, 1, 2, 3}:
+            raise ValueError(f"axes must be indices into [x, y, z, Mz], got {axes!r}")
+        if history < 1 or d1_stride < 1 or d1_duration <= 0:
+            raise ValueError("history and d1_stride must be >= 1, d1_duration > 0")
+        self.make_regressor = make_regressor
+        self.name = name
+        self.axes = tuple(axes)
+        self.history = history
+        self.differences = differences
+        self.d1_duration = d1_duration
+        self.d1_stride = d1_stride
+        self.fit_iterations = fit_iterations
+
+    def reset(self, params: VehicleParams, dt: float) -> None:
+        super().reset(params, dt)
+        self._axes = {j: _Axis(self.history, self.differences) for j in self.axes}
+        self._steps = 0
+        self._ready = False
+        self._prediction = np.zeros(4)
+        self._variance = np.full(4, math.nan)
+
+    # velocity component of each axis in the 8-state: u, v, w, r
+    _VEL = (3, 4, 5, 7)
+
+    def update(self, t, x, nu_dot, u_prev, delta_meas) -> None:
+        self._steps += 1
+        collecting = t <= self.d1_duration + 1e-9
+        for j, ax in self._axes.items():
+            ax.raw.append(np.array([delta_meas[j], x[self._VEL[j]], u_prev[j]]))
+            a_now = ax.features()
+            a_prev, ax.prev_features = ax.prev_features, a_now
+            if a_prev is None:
+                continue
+            target = float(delta_meas[j])
+            if not self._ready:
+                if collecting and self._steps % self.d1_stride == 0:
+                    ax.d1_a.append(a_prev)
+                    ax.d1_y.append(target)
+            else:
+                self._add(ax, a_prev, target)
+        if not self._ready and not collecting:
+            self._fit_all()
+        self._predict_all()
+
+    def _fit_all(self) -> None:
+        for ax in self._axes.values():
+            a = np.array(ax.d1_a)
+            y = np.array(ax.d1_y)
+            if len(y) < 5:
+                raise RuntimeError("D^1 holds fewer than 5 samples: lengthen d1_duration")
+            ax.mean_a = a.mean(axis=0)
+            ax.std_a = np.where(a.std(axis=0) > 1e-9, a.std(axis=0), 1.0)
+            ax.mean_y = float(y.mean())
+            ax.std_y = float(y.std()) if y.std() > 1e-9 else 1.0
+            a_s = (a - ax.mean_a) / ax.std_a
+            y_s = (y - ax.mean_y) / ax.std_y
+            hyper = fit_hyperparameters(a_s, y_s, maxiter=self.fit_iterations)
+            ax.model = self.make_regressor(hyper)
+            ax.model.fit(a_s, y_s)
+        self._ready = True
+
+    def _add(self, ax: _Axis, a: np.ndarray, y: float) -> None:
+        ax.model.add((a - ax.mean_a) / ax.std_a, (y - ax.mean_y) / ax.std_y)
+
+    def _axis_predictions(self, ax: _Axis) -> tuple[np.ndarray, np.ndarray] | None:
+        """All models' (mean, var) of one axis in physical units, or None."""
+        a = ax.features()
+        if not self._ready or a is None:
+            return None
+        mean, var = ax.model.predict((a - ax.mean_a) / ax.std_a)
+        mean = np.atleast_1d(mean) * ax.std_y + ax.mean_y
+        return mean, np.atleast_1d(var) * ax.std_y**2
+
+    def _predict_all(self) -> None:
+        for j, ax in self._axes.items():
+            out = self._axis_predictions(ax)
+            if out is not None:
+                self._prediction[j], self._variance[j] = float(out[0][0]), float(out[1][0])
+
+    def predict(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._prediction.copy(), self._variance.copy()
+
+
+class DFGPEstimator(GPEstimator):
+    """DF-GP (Algorithm 1): K forgetting GPs per axis combined by weights ``eta``.
+
+    Args:
+        make_regressor: builds a multi-lambda regressor whose ``predict`` returns K means.
+        weights: ``"lp"`` (eq. 26, the paper: picks one GP) or ``"qp"`` (convex combination).
+        horizon: ``N`` past one-step predictions in the weight problem (default 20).
+        alpha_rate: ``alpha_i = exp(alpha_rate (N - i))`` (paper: 0.05).
+    """
+
+    def __init__(self, make_regressor: Callable[[SEHyper], Regressor], name: str,
+                 num_models: int, weights: str = "lp", horizon: int = 20,
+                 alpha_rate: float = 0.05, **kwargs) -> None:
+        if weights not in ("lp", "qp"):
+            raise ValueError(f"weights must be 'lp' or 'qp', got {weights!r}")
+        super().__init__(make_regressor, name, **kwargs)
+        self.num_models = num_models
+        self.weights = weights
+        self.horizon = horizon
+        self.alpha_rate = alpha_rate
+
+    def reset(self, params: VehicleParams, dt: float) -> None:
+        super().reset(params, dt)
+        k = self.num_models
+        self._pending = {j: None for j in self.axes}  # predictions made last step (K,)
+        self._mu_hist = {j: deque(maxlen=self.horizon) for j in self.axes}
+        self._target_hist = {j: deque(maxlen=self.horizon) for j in self.axes}
+        self._eta = {j: np.full(k, 1.0 / k) for j in self.axes}
+
+    def update(self, t, x, nu_dot, u_prev, delta_meas) -> None:
+        for j in self.axes:
+            if self._pending[j] is not None:  # score last step's predictions on Delta_k
+                self._mu_hist[j].appendleft(self._pending[j])
+                self._target_hist[j].appendleft(float(delta_meas[j]))
+        super().update(t, x, nu_dot, u_prev, delta_meas)
+
+    def _predict_all(self) -> None:
+        solve = lp_weights if self.weights == "lp" else qp_weights
+        for j, ax in self._axes.items():
+            out = self._axis_predictions(ax)
+            if out is None:
+                continue
+            means, variances = out
+            self._pending[j] = means
+            mu = np.array(self._mu_hist[j]).reshape(-1, self.num_models)
+            target = np.array(self._target_hist[j])
+            eta = solve(mu, target, horizon_weights(len(target), self.alpha_rate))  # eq. (26)
+            self._eta[j] = eta
+            self._prediction[j] = float(eta @ means)  # eq. (28)
+            self._variance[j] = float(eta @ variances)  # eq. (29)
+
+    def diagnostics(self) -> dict[str, float]:
+        return {f"eta_{AXIS_NAMES[j]}_{i}": float(w)
+                for j in self.axes for i, w in enumerate(self._eta[j])}

@@ -1,0 +1,1 @@
+"""Gaussian-process regressors for disturbance learning (paper Section V)."""
