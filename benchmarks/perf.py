@@ -2,6 +2,7 @@
 
     python -m benchmarks.perf env [--steps N] [--repeats R] [--out results/perf_env.md]
     python -m benchmarks.perf mpc [--steps 400] [--ipopt-stride 4] [--out results/perf_mpc.md]
+    python -m benchmarks.perf estimators [--steps 400] [--out results/perf_estimators.md]
 
 ``env``: environment steps per second (single process, one core) of auv_gym in open water
 (4-DOF and 6-DOF) and in the pool with the tether, against Gymnasium's ``HalfCheetah-v5``.
@@ -10,6 +11,10 @@
 on the lemniscate with the paper's disturbance, with the linearisation C-compiled and on
 CasADi's virtual machine, and of the IPOPT reference solving the same OCP to convergence at
 the same states; ratios against IPOPT.
+
+``estimators``: milliseconds per control step (measured-disturbance update + prediction +
+weights) of every disturbance estimator, on the same recorded closed-loop measurements
+(lemniscate, paper disturbance, sensor noise on), after their 10 s D^1 phase; x, y, z axes.
 """
 
 from __future__ import annotations
@@ -161,6 +166,65 @@ def run_mpc(steps: int, ipopt_stride: int, out: Path | None,
     return times
 
 
+def run_estimators(steps: int, out: Path | None, echo: Callable[[str], None] = print
+                   ) -> dict[str, np.ndarray]:
+    from controllers.base import ControlContext
+    from controllers.estimators import measured_disturbance
+    from controllers.methods import METHODS, MPCController
+
+    # Record measurements from a nominal-MPC run (the estimators only read them).
+    env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper", sensor_noise=True)
+    nominal = MPCController()
+    context = ControlContext.from_env(env)
+    nominal.reset(context)
+    obs, info = env.reset(seed=0)
+    records = []
+    warmup = round(10.0 / context.dt) + 5
+    while len(records) < warmup + steps:
+        obs, _, terminated, truncated, info = env.step(nominal.act(obs, info))
+        x, nu_dot, u = info["measured_state"], info["measured_acceleration"], info["action"]
+        records.append((info["time"], x, nu_dot, u,
+                        measured_disturbance(x, nu_dot, u, context.params)))
+        if terminated or truncated:
+            break
+    env.close()
+    times: dict[str, np.ndarray] = {}
+    for name, spec in METHODS.items():
+        controller = spec.factory()
+        estimator = getattr(controller, "estimator", None)
+        if estimator is None:
+            continue
+        estimator.reset(context.params, context.dt)
+        ms = []
+        for k, (t, x, nu_dot, u, delta) in enumerate(records):
+            start = time.perf_counter()
+            estimator.update(t, x, nu_dot, u, delta)
+            estimator.predict()
+            if k >= warmup:
+                ms.append((time.perf_counter() - start) * 1e3)
+        times[name] = np.array(ms)
+    command = "python -m benchmarks.perf estimators " + " ".join(sys.argv[2:])
+    lines = [
+        "# Disturbance estimator speed",
+        "",
+        f"Command: `{command.strip()}`: {len(next(iter(times.values())))} steps after the "
+        "10 s D^1 phase of a recorded closed-loop run (lemniscate, paper disturbance, sensor "
+        "noise), axes x, y, z; update + predict (+ weights) per control step.",
+        f"Machine: {platform.processor() or platform.machine()}, Python "
+        f"{platform.python_version()}, {os.cpu_count()} logical cores.",
+        "",
+        "| estimator | median ms/step | p99 ms/step |",
+        "|---|---:|---:|",
+    ]
+    for name, ms in times.items():
+        lines.append(f"| {name} | {np.median(ms):.3f} | {np.percentile(ms, 99):.3f} |")
+    text = "\n".join(lines) + "\n"
+    echo(text)
+    if out is not None:
+        _write_atomic(out, text)
+    return times
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.perf", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -174,6 +238,9 @@ def main(argv: list[str] | None = None) -> int:
     p_mpc.add_argument("--ipopt-stride", type=int, default=4,
                        help="solve IPOPT at every k-th closed-loop state (default 4)")
     p_mpc.add_argument("--out", type=Path, default=None, help="also write the table here")
+    p_est = sub.add_parser("estimators", help="disturbance estimators' ms per step")
+    p_est.add_argument("--steps", type=int, default=400)
+    p_est.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     if args.what == "env":
         if args.steps < 1 or args.repeats < 1:
@@ -183,6 +250,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.steps < 1 or args.ipopt_stride < 1:
             parser.error("--steps and --ipopt-stride must be >= 1")
         run_mpc(args.steps, args.ipopt_stride, args.out)
+    elif args.what == "estimators":
+        if args.steps < 1:
+            parser.error("--steps must be >= 1")
+        run_estimators(args.steps, args.out)
     return 0
 
 

@@ -6,9 +6,16 @@ IMU's body acceleration ``nu_dot_k`` at the end of the last interval and the wre
 
     Delta_k = M (nu_dot_k - f(x_k, u_{k-1}, 0))          (auv_gym.dynamics.measured_delta)
 
-Each GP axis j in (x, y, z) uses the features (eq. 24, authors' choice, H = 1)::
+Each GP axis j in (x, y, z) uses the features (eq. 24, H = 1)::
 
-    f_k = [Delta_k_j, nu_k_j, u_{k-1}_j]       a_k = [f_k, ..., f_{k-H+1}, f_k - f_{k-1}, ...]
+    f_k = [Delta_k_j, nu_k_j, u_{k-1}_j]       a_k = [f_k, ..., f_{k-H+1}]
+
+The authors also appended the first differences ``f_k - f_{k-1}`` (6-D inputs);
+``differences=True`` does that. It is off by default because it makes every GP far worse
+here: the differences of the MPC's wrench are large and fast, so later inputs fall outside
+the D^1 training range and the posterior reverts to the prior mean (paper scenario,
+noise-free, seed 0: DF-GP 0.134 m / 0.68 m/s^2 with differences against 0.031 m /
+0.078 m/s^2 without; no-gp 0.170 m).
 
 trained on pairs ``(a_{k-1}, Delta_k_j)`` (eq. 25, one step between input and target) and
 queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors, ``authors-implementation.md``):
@@ -111,6 +118,7 @@ class _Axis:
         self.differences = differences
         self.raw: deque[np.ndarray] = deque(maxlen=history + 1)
         self.prev_features: np.ndarray | None = None
+        self.current: np.ndarray | None = None  # a_k, set by update
         self.d1_a: list[np.ndarray] = []
         self.d1_y: list[float] = []
         self.mean_a = self.std_a = None
@@ -137,16 +145,19 @@ class GPEstimator(DisturbanceEstimator):
         name: method name.
         axes: which ``Delta`` components to learn (indices into ``[x, y, z, Mz]``).
         history: ``H`` samples of ``f`` in the input; ``differences``: append first
-            differences (authors: yes).
+            differences (the authors did; off by default, see the module docstring).
         d1_duration, d1_stride: the static set D^1 (s, control steps).
-        fit_noise: also fit the noise std (dense GP) or keep it at ``sigma`` (ASGP, the
-            authors' fixed 0.1 in eqs. 20-23).
+        fit_iterations: CG iterations on eq. (17) (authors: 50).
+        min_noise_std: floor of the fitted noise std (standardised units), see
+            :func:`controllers.gp.kernels.fit_hyperparameters`.
+        delta_bound: predictions are clipped to +- this (N, Nm), a safety net against a
+            GP extrapolating wildly (the MHE uses the same bound).
     """
 
     def __init__(self, make_regressor: Callable[[SEHyper], Regressor], name: str,
-                 axes: Sequence[int] = (0, 1, 2), history: int = 1, differences: bool = True,
-                 d1_duration: float = 10.0, d1_stride: int = 2, fit_iterations: int = 50
-                 ) -> None:
+                 axes: Sequence[int] = (0, 1, 2), history: int = 1, differences: bool = False,
+                 d1_duration: float = 10.0, d1_stride: int = 2, fit_iterations: int = 50,
+                 min_noise_std: float = 0.05, delta_bound: float = 60.0) -> None:
         if not set(axes) <= {0, 1, 2, 3}:
             raise ValueError(f"axes must be indices into [x, y, z, Mz], got {axes!r}")
         if history < 1 or d1_stride < 1 or d1_duration <= 0:
@@ -159,6 +170,8 @@ class GPEstimator(DisturbanceEstimator):
         self.d1_duration = d1_duration
         self.d1_stride = d1_stride
         self.fit_iterations = fit_iterations
+        self.min_noise_std = min_noise_std
+        self.delta_bound = delta_bound
 
     def reset(self, params: VehicleParams, dt: float) -> None:
         super().reset(params, dt)
@@ -177,6 +190,7 @@ class GPEstimator(DisturbanceEstimator):
         for j, ax in self._axes.items():
             ax.raw.append(np.array([delta_meas[j], x[self._VEL[j]], u_prev[j]]))
             a_now = ax.features()
+            ax.current = a_now
             a_prev, ax.prev_features = ax.prev_features, a_now
             if a_prev is None:
                 continue
@@ -203,7 +217,8 @@ class GPEstimator(DisturbanceEstimator):
             ax.std_y = float(y.std()) if y.std() > 1e-9 else 1.0
             a_s = (a - ax.mean_a) / ax.std_a
             y_s = (y - ax.mean_y) / ax.std_y
-            hyper = fit_hyperparameters(a_s, y_s, maxiter=self.fit_iterations)
+            hyper = fit_hyperparameters(a_s, y_s, maxiter=self.fit_iterations,
+                                        min_noise_std=self.min_noise_std)
             ax.model = self.make_regressor(hyper)
             ax.model.fit(a_s, y_s)
         self._ready = True
@@ -213,11 +228,12 @@ class GPEstimator(DisturbanceEstimator):
 
     def _axis_predictions(self, ax: _Axis) -> tuple[np.ndarray, np.ndarray] | None:
         """All models' (mean, var) of one axis in physical units, or None."""
-        a = ax.features()
+        a = ax.current
         if not self._ready or a is None:
             return None
         mean, var = ax.model.predict((a - ax.mean_a) / ax.std_a)
-        mean = np.atleast_1d(mean) * ax.std_y + ax.mean_y
+        mean = np.clip(np.atleast_1d(mean) * ax.std_y + ax.mean_y, -self.delta_bound,
+                       self.delta_bound)
         return mean, np.atleast_1d(var) * ax.std_y**2
 
     def _predict_all(self) -> None:
@@ -258,6 +274,7 @@ class DFGPEstimator(GPEstimator):
         self._mu_hist = {j: deque(maxlen=self.horizon) for j in self.axes}
         self._target_hist = {j: deque(maxlen=self.horizon) for j in self.axes}
         self._eta = {j: np.full(k, 1.0 / k) for j in self.axes}
+        self._alpha: dict[int, np.ndarray] = {}
 
     def update(self, t, x, nu_dot, u_prev, delta_meas) -> None:
         for j in self.axes:
@@ -276,7 +293,10 @@ class DFGPEstimator(GPEstimator):
             self._pending[j] = means
             mu = np.array(self._mu_hist[j]).reshape(-1, self.num_models)
             target = np.array(self._target_hist[j])
-            eta = solve(mu, target, horizon_weights(len(target), self.alpha_rate))  # eq. (26)
+            n = target.size
+            if n not in self._alpha:
+                self._alpha[n] = horizon_weights(n, self.alpha_rate)
+            eta = solve(mu, target, self._alpha[n])  # eq. (26)
             self._eta[j] = eta
             self._prediction[j] = float(eta @ means)  # eq. (28)
             self._variance[j] = float(eta @ variances)  # eq. (29)

@@ -1,11 +1,26 @@
 """MPC-based methods and the method registry (one source of truth for method names).
 
-A method composes a disturbance *source* with the NMPC of :mod:`controllers.mpc`:
+A method composes a disturbance *source* with the NMPC of :mod:`controllers.mpc`. Every
+learning method learns ``Delta`` on the x, y, z axes (as the paper) from the measured
+disturbance, with the data sets and features of :mod:`controllers.estimators` (D^1 = first
+10 s at 10 Hz for standardisation and hyperparameters, D^2 = FIFO of 10):
 
 * ``ideal``: nominal MPC; the scenario runs *without* its disturbance (best case).
 * ``no-gp``: nominal MPC (``Delta = 0``) with the disturbance present.
 * ``oracle``: the MPC is given the true current ``Delta`` (``info["delta"]``), held over the
   horizon -- a lower bound no estimator can beat (the paper has no such row).
+* ``last-delta``: the last measured ``Delta`` held (zero-order hold; a naive baseline the
+  learners must beat; not in the paper).
+* ``mhe-mpc``: moving-horizon estimate of the disturbance force (ref. [30]), see
+  :mod:`controllers.mhe`.
+* ``gp-mpc``: dense GP (ref. [14]) on D^1 + D^2, hyperparameters incl. noise fitted on D^1.
+* ``fast-agp``: forgetting sparse GP (ref. [19]) with lambda = 0.97 and dynamic inducing
+  points (authors' Fast-AGP settings: inputs ``[Delta, velocity, force]``).
+* ``lambda-1.0``, ``lambda-0.8``, ``lambda-0.6``: ASGP (eqs. 20-23) with a fixed forgetting
+  factor, sigma = 0.1 (authors), inducing points as configured in :data:`ASGP_SETTINGS`.
+* ``df-gp``: the three ASGPs sharing data and hyperparameters, combined by the LP (26)
+  over N = 20 steps with alpha_i = exp(0.05 (N - i)); ``df-gp-qp``: the same GPs combined
+  by the simplex-constrained least squares (a convex combination; not in the paper).
 
 Later issues register the learning methods (GP-MPC, Fast-AGP, fixed-lambda GPs, MHE, DF-GP).
 """
@@ -20,7 +35,17 @@ from typing import Any
 import numpy as np
 
 from controllers.base import ControlContext, Controller, StepStats
-from controllers.estimators import DisturbanceEstimator, measured_disturbance
+from controllers.estimators import (
+    DFGPEstimator,
+    DisturbanceEstimator,
+    GPEstimator,
+    TrueDelta,
+    measured_disturbance,
+)
+from controllers.gp.asgp import ForgettingSparseGP
+from controllers.gp.dense import DenseGP
+from controllers.gp.kernels import SEHyper
+from controllers.mhe import MHEEstimator
 from controllers.mpc import NMPC, MPCConfig
 
 __all__ = ["METHODS", "MPCController", "MethodSpec", "make_method"]
@@ -115,6 +140,32 @@ class MethodSpec:
     disturbance_free: bool = False
 
 
+#: ASGP settings shared by the lambda-* and DF-GP methods. The authors' code used the current
+#: training inputs as inducing points (``inducing="inputs"``: exact but O(n^3) per step).
+#: The default selects up to 30 inducing points dynamically (novelty rule of
+#: :mod:`controllers.gp.asgp`): recursive updates between changes of the set, and new
+#: disturbance regimes get inducing points (a set fixed on D^1 cannot extrapolate to them:
+#: paper scenario, DF-GP 0.094 m with ``"fixed"`` against 0.031 m with ``"dynamic"``).
+ASGP_SETTINGS = {"sigma": 0.1, "window": 10, "inducing": "dynamic", "num_inducing": 30}
+DFGP_LAMBDAS = (1.0, 0.8, 0.6)
+
+
+def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], Any]:
+    def build(hyper: SEHyper) -> ForgettingSparseGP:
+        return ForgettingSparseGP(hyper, lambdas=lambdas, **{**ASGP_SETTINGS, **overrides})
+    return build
+
+
+def _mpc(name: str, estimator: Callable[[], DisturbanceEstimator]) -> Callable[[], Controller]:
+    return lambda: MPCController(delta_source="estimator", estimator=estimator(), name=name)
+
+
+def _fixed_lambda(lam: float) -> MethodSpec:
+    name = f"lambda-{lam:.1f}"
+    return MethodSpec(name, f"ASGP, fixed forgetting factor {lam}",
+                      _mpc(name, lambda: GPEstimator(_asgp((lam,)), name)))
+
+
 METHODS: dict[str, MethodSpec] = {
     spec.name: spec
     for spec in (
@@ -124,6 +175,22 @@ METHODS: dict[str, MethodSpec] = {
                    lambda: MPCController(name="no-gp")),
         MethodSpec("oracle", "MPC given the true current Delta (lower bound)",
                    lambda: MPCController(delta_source="oracle", name="oracle")),
+        MethodSpec("last-delta", "last measured Delta held (naive baseline)",
+                   _mpc("last-delta", TrueDelta)),
+        MethodSpec("mhe-mpc", "moving-horizon estimate of Delta [30]",
+                   _mpc("mhe-mpc", MHEEstimator)),
+        MethodSpec("gp-mpc", "dense GP on D1 + D2 [14]",
+                   _mpc("gp-mpc", lambda: GPEstimator(lambda h: DenseGP(h, window=10),
+                                                      "gp-mpc"))),
+        MethodSpec("fast-agp", "forgetting sparse GP, lambda 0.97, dynamic inducing [19]",
+                   _mpc("fast-agp", lambda: GPEstimator(_asgp((0.97,)), "fast-agp"))),
+        *(_fixed_lambda(lam) for lam in DFGP_LAMBDAS),
+        MethodSpec("df-gp", "DF-GP: LP weights (26) over lambdas 1, 0.8, 0.6",
+                   _mpc("df-gp", lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp",
+                                                       num_models=3, weights="lp"))),
+        MethodSpec("df-gp-qp", "DF-GP with convex (QP) weights (not in the paper)",
+                   _mpc("df-gp-qp", lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp-qp",
+                                                          num_models=3, weights="qp"))),
     )
 }
 

@@ -103,7 +103,7 @@ def test_nan_measurement_falls_back_to_shifted_plan():
 
 
 def test_registry_and_config_validation():
-    assert list(METHODS) == ["ideal", "no-gp", "oracle"]
+    assert list(METHODS)[:3] == ["ideal", "no-gp", "oracle"]
     assert METHODS["ideal"].disturbance_free and not METHODS["oracle"].disturbance_free
     with pytest.raises(ValueError, match="no-gp"):
         make_method("lqr")

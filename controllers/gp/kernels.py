@@ -79,10 +79,13 @@ def neg_log_marginal_likelihood(theta: np.ndarray, a: np.ndarray, y: np.ndarray
 
 
 def fit_hyperparameters(a: np.ndarray, y: np.ndarray, initial: SEHyper | None = None,
-                        maxiter: int = 50) -> SEHyper:
+                        maxiter: int = 50, min_noise_std: float = 0.0) -> SEHyper:
     """Minimise eq. (17) with conjugate gradients (``scipy.optimize.minimize(method="CG")``,
     ``maxiter`` iterations, as the authors' 50), from ``initial`` (default
-    :meth:`SEHyper.default`). Log parameters are clipped to [-7, 7] for numerical safety."""
+    :meth:`SEHyper.default`). Log parameters are clipped to [-7, 7] for numerical safety, and
+    the noise std is kept >= ``min_noise_std``: on noise-free data the likelihood drives it
+    to zero and ``K + sn^2 I`` becomes so ill-conditioned that the posterior mean explodes
+    outside the data (hundreds of N from a +-35 N training range)."""
     a = np.asarray(a, dtype=float)
     y = np.asarray(y, dtype=float)
     start = (initial or SEHyper.default(a.shape[1])).theta
@@ -93,6 +96,19 @@ def fit_hyperparameters(a: np.ndarray, y: np.ndarray, initial: SEHyper | None = 
         except np.linalg.LinAlgError:
             return 1e10, np.zeros_like(theta)
 
-    result = minimize(objective, start, jac=True, method="CG", options={"maxiter": maxiter})
-    best = result.x if result.fun <= objective(start)[0] else start
+    floor = math.log(min_noise_std) if min_noise_std > 0 else -7.0
+    start[-1] = max(start[-1], floor)
+
+    def bounded(theta: np.ndarray) -> tuple[float, np.ndarray]:
+        theta = theta.copy()
+        below = theta[-1] < floor
+        theta[-1] = max(theta[-1], floor)
+        value, grad = objective(theta)
+        if below and grad[-1] > 0:
+            grad[-1] = 0.0  # pinned at the floor
+        return value, grad
+
+    result = minimize(bounded, start, jac=True, method="CG", options={"maxiter": maxiter})
+    best = result.x.copy() if result.fun <= bounded(start)[0] else start
+    best[-1] = max(best[-1], floor)
     return SEHyper.from_theta(np.clip(best, -7.0, 7.0))

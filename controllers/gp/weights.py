@@ -38,7 +38,7 @@ def _check(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> tuple[np.nda
     if mu.ndim != 2 or delta.shape != (mu.shape[0],) or alpha.shape != (mu.shape[0],):
         raise ValueError(f"mu must be (N, K) with delta and alpha (N,); got {mu.shape}, "
                          f"{delta.shape}, {alpha.shape}")
-    if not (np.all(np.isfinite(mu)) and np.all(np.isfinite(delta)) and np.all(alpha >= 0)):
+    if not (math.isfinite(mu.sum() + delta.sum()) and alpha.min(initial=0.0) >= 0):
         raise ValueError("mu, delta must be finite and alpha >= 0")
     return mu, delta, alpha
 
@@ -85,7 +85,11 @@ def qp_weights(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarr
             kkt[:size, :size] = 2.0 * gram[np.ix_(idx, idx)]
             kkt[:size, size] = 1.0
             kkt[size, :size] = 1.0
-            sol = np.linalg.lstsq(kkt, np.r_[2.0 * rhs[idx], 1.0], rcond=None)[0]
+            b_kkt = np.r_[2.0 * rhs[idx], 1.0]
+            try:
+                sol = np.linalg.solve(kkt, b_kkt)
+            except np.linalg.LinAlgError:  # collinear predictors: minimum-norm solution
+                sol = np.linalg.lstsq(kkt, b_kkt, rcond=None)[0]
             e = sol[:size]
             if np.any(e < -1e-12):
                 continue

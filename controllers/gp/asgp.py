@@ -1,0 +1,685 @@
+"""Adaptive sparse GP with forgetting (ASGP, paper Section V-B, eqs. 20-23), K factors at once.
+
+DF-GP (Algorithm 1) runs K ASGPs that share the data set ``D = D^1 ∪ D^2`` and the
+hyperparameters and differ only in the forgetting factor ``lambda_j``. :class:`ForgettingSparseGP`
+holds the data window once, evaluates every kernel vector once, and keeps the per-``lambda``
+quantities side by side (leading axis of length K).
+
+Data window (Section V-C). ``D^1`` is the static set given to :meth:`~ForgettingSparseGP.fit`
+(the first 10 s in the authors' runs); ``D^2`` is a FIFO of at most ``window`` samples fed by
+:meth:`~ForgettingSparseGP.add` (10 in the authors' runs). The ``n = n1 + n2`` points are
+ordered oldest first, ``D^1`` (in the given order) then ``D^2`` by arrival.
+
+Forgetting (eq. 22). ``Lambda = diag(lambda^(n-1), ..., lambda^0)``: point ``i`` (0-based,
+oldest first) has weight ``lambda^(n-1-i)``, the newest weight 1. Because ``D^1`` is always the
+oldest block, ``D^1`` point ``i`` has weight ``lambda^(n2) * lambda^(n1-1-i)``: these weights
+shrink only while ``D^2`` fills up; once ``D^2`` holds ``window`` samples they are fixed at
+``lambda^window * lambda^(n1-1-i)``. ``D^2`` sample of age ``r`` (0 = newest) has weight
+``lambda^r``.
+
+Posterior (eqs. 20, 21, 23) with inducing inputs ``s`` (M of them) and training inputs ``a``::
+
+    B_lambda        = (K_ss + sigma^-2 K_sa Lambda K_as)^-1                  # eq. (23)
+    mu_*(lambda)    = sigma^-2 k_*s B_lambda K_sa Lambda y                   # eq. (20)
+    Sigma_*(lambda) = k_** + k_*s (B_lambda - K_ss^-1) k_s*                  # eq. (21)
+
+``sigma`` is the fixed noise level of eqs. (20)-(23) (0.1 in the authors' code, independent
+of the optimised ``hyper.noise_std``). The variance is that of the latent ``f`` (no noise).
+
+Accumulators and their recursion (inducing modes ``"fixed"`` and ``"dynamic"``). Per
+``lambda`` the module keeps ``S = K_sa Lambda K_as`` (M, M) and ``w = K_sa Lambda y`` (M,),
+split as ``S = lambda^(n2) S1 + S2`` and ``w = lambda^(n2) w1 + w2`` with
+
+* ``S1 = sum_i lambda^(n1-1-i) k_i k_i^T`` over ``D^1`` (built once in ``fit``), and
+* ``S2 = sum_r lambda^r k_r k_r^T`` over ``D^2`` (age ``r``), ``k_i = k_s(a_i)``.
+
+An :meth:`~ForgettingSparseGP.add` of ``(a, y)`` with ``k = k_s(a)`` is O(K M^2), independent
+of ``n``:
+
+* ``D^2`` not yet full (``n2 < window``): ``S2 <- lambda S2 + k k^T``,
+  ``w2 <- lambda w2 + k y`` and ``n2 <- n2 + 1`` (so the ``D^1`` factor ``lambda^(n2)`` also
+  gains one power: every old point ages by one);
+* ``D^2`` full: the oldest ``D^2`` sample ``(a_o, y_o)`` (age ``window - 1``, weight
+  ``lambda^(window-1)``) leaves: ``S2 <- lambda S2 - lambda^window k_o k_o^T + k k^T``,
+  ``w2 <- lambda w2 - lambda^window k_o y_o + k y``; ``n2`` stays ``window``, so the ``D^1``
+  factor stays ``lambda^window``.
+
+``k_s`` of every ``D^2`` sample and its outer product ``[k; y] k^T`` are kept in a ring
+buffer, so the leaving term is not recomputed (``S2`` and ``w2`` are updated together as one
+(M+1, M) block per ``lambda``). The recursion's rounding error decays like ``lambda^t`` for
+``lambda < 1`` and random-walks (~ sqrt(t) eps) for ``lambda = 1``; ``S2, w2`` are
+nevertheless rebuilt from the ring every :data:`REBUILD_EVERY` adds (O(window M^2)).
+
+Solving (lazily, at the first :meth:`~ForgettingSparseGP.predict` after a change): per
+``lambda`` the lower Cholesky factor ``L`` of ``A = K_ss + jitter I + sigma^-2 S``
+(``jitter = 1e-8 sf^2``, LAPACK ``dpotrf``) and ``u = L^-1 sigma^-2 w`` (``dtrtrs``). Once
+``D^2`` is full, ``K_ss + jitter I + sigma^-2 lambda^window S1`` is a constant and is cached.
+``L_ss^-1`` (``L_ss L_ss^T = K_ss + jitter I``) is computed once per inducing set. A
+prediction with ``k = k_s(a_*)`` and ``v = L^-1 k`` is then (eqs. 20, 21, using
+``k^T B k = |L^-1 k|^2``)::
+
+    mu    = sigma^-2 k^T A^-1 w = v . u
+    Sigma = sf^2 - |L_ss^-1 k|^2 + |v|^2        (clipped at 0)
+
+Kernel vectors use ``k(s, a) = exp(log sf^2 - |s/l|^2/2 - |a/l|^2/2 + (s/l).(a/l))`` with the
+per-point constants cached (as :func:`controllers.gp.kernels.se_ard`, which builds the
+matrices).
+
+Inducing points (``inducing=``):
+
+* ``"fixed"`` (default): ``num_inducing`` points chosen once in ``fit`` from ``D^1`` by greedy
+  farthest-point selection in kernel distance (start: the ``D^1`` input nearest the centroid
+  of the length-scaled inputs; then repeatedly the ``D^1`` input whose largest kernel
+  correlation ``k(a, s)/sf^2`` with the chosen set is smallest; stop early when every
+  remaining input is a near duplicate, correlation >= ``1 - 1e-6``). Deterministic. The
+  recursion above applies. ``D^2`` samples far from ``D^1`` are represented only through the
+  fixed inducing set (the usual sparse-GP approximation).
+* ``"inputs"``: the inducing set is the current training set, ``s = a`` (the authors' choice
+  "for consistency"; M = n changes every step), so no recursion is possible and everything is
+  recomputed from the window at each ``add`` - the slow, exact reproduction. With ``s = a``,
+  eqs. (20)-(23) reduce exactly (``K`` invertible) to a dense GP with per-point noise
+  ``sigma^2 / Lambda_ii``::
+
+      mu_*    = k_*a (K + sigma^2 Lambda^-1)^-1 y
+      Sigma_* = k_** - k_*a (K + sigma^2 Lambda^-1)^-1 k_a*
+
+  (``K + sigma^-2 K Lambda K = K (K^-1 + sigma^-2 Lambda) K``). That form is what is computed,
+  as ``(Lambda^1/2 K Lambda^1/2 + sigma^2 I)`` with one Cholesky per ``lambda`` and no
+  jitter: it avoids ``K_ss^-1`` of the ill-conditioned n x n kernel matrix, whose explicit use
+  in eq. (21) cancels catastrophically. With ``lambda = 1`` it is the dense GP posterior
+  (eqs. 18, 19) with noise ``sigma``. The kernel matrix of the window is cached (``D^1``
+  block once; one row/column per ``add``).
+* ``"dynamic"``: a Fast-AGP style online selection (the paper's ref. [19]; the paper does
+  not spell the rule out, so this is the documented variant used here), by *approximate
+  linear dependence* (Engel, Mannor, Meir 2004; Csato & Opper 2002): an input is novel when
+  the inducing set cannot represent it, i.e. when the Nystrom residual
+  ``delta(a) = k(a, a) - k_s(a)^T K_ss^-1 k_s(a)`` exceeds ``novelty * sf^2``. ``fit`` picks
+  the ``D^1`` inputs greedily by largest residual (pivoted Cholesky) until every residual is
+  below the threshold (or ``num_inducing`` points). At each ``add`` a novel input is appended
+  if fewer than ``num_inducing`` points are held; otherwise it replaces the inducing point with
+  the lowest accumulated weight ``max_j S_j[m, m] = max_j sum_i Lambda_j,ii k(s_m, a_i)^2``
+  (the forgetting-weighted data mass the point carries, evaluated on the window that already
+  contains ``a``; the max over the K factors keeps any point that one of the GPs still relies
+  on; ties -> lowest index), taking its slot. (A correlation threshold ``max_m k(a, s_m)`` is
+  not enough: with length scales longer than the data range every input correlates with one
+  point and the set collapses to M = 1, which cannot represent even a linear map.) After an
+  append everything is rebuilt from the window (batch, O(n M (M + d))); after a replacement
+  only row/column ``m`` of ``K_ss``, ``S1``, ``w1`` and of the ring terms is recomputed
+  (O(n M)), ``S2, w2`` are re-summed from the ring (O(window M^2)) and ``K_ss`` is
+  re-factorised (O(M^3)). Without a change the recursion applies.
+
+With ``K = 3``, ``M = 30``, ``d = 6`` one ``add`` + ``predict`` takes a few tens of
+microseconds (``"fixed"``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from numbers import Integral, Real
+
+import numpy as np
+from scipy.linalg import lapack
+
+from controllers.gp.kernels import SEHyper, se_ard
+
+__all__ = ["INDUCING_MODES", "REBUILD_EVERY", "ForgettingSparseGP"]
+
+INDUCING_MODES = ("fixed", "inputs", "dynamic")
+"""Accepted values of ``inducing``."""
+
+REBUILD_EVERY = 10_000
+"""``S2, w2`` are recomputed from the ``D^2`` ring after this many recursive updates."""
+
+_JITTER = 1e-8
+"""Relative jitter: ``K_ss + 1e-8 sf^2 I`` (modes ``"fixed"``, ``"dynamic"``)."""
+
+_DUPLICATE_CORR = 1.0 - 1e-6
+"""Farthest-point selection stops when every remaining input is this correlated with the set."""
+
+
+def _is_real(value: object) -> bool:
+    """True for a real scalar (int, float, numpy number), False for bool and the rest."""
+    return isinstance(value, Real) and not isinstance(value, bool)
+
+
+def _positive_definite_factor(matrix: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factor (upper triangle zeroed) via LAPACK ``dpotrf``."""
+    factor, info = lapack.dpotrf(matrix, lower=1, clean=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"matrix is not positive definite (dpotrf info={info})")
+    return factor
+
+
+def _lower_inverse(factor: np.ndarray) -> np.ndarray:
+    """Inverse of a lower-triangular matrix via LAPACK ``dtrtri``."""
+    inverse, info = lapack.dtrtri(factor, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular triangular factor (dtrtri info={info})")
+    return inverse
+
+
+class ForgettingSparseGP:
+    """ASGP (eqs. 20-23) with one shared data window and K forgetting factors.
+
+    Args:
+        hyper: SE-ARD hyperparameters (eq. 16); ``hyper.lengthscales`` fixes the input size d.
+            ``hyper.noise_std`` is not used (eqs. 20-23 use ``sigma``).
+        lambdas: forgetting factors ``lambda_j`` in (0, 1] (eq. 22), K >= 1 of them.
+        sigma: noise standard deviation ``sigma_eps`` of eqs. (20), (21), (23), > 0.
+        window: capacity of the FIFO ``D^2`` (>= 1).
+        inducing: ``"fixed"``, ``"inputs"`` or ``"dynamic"`` (see the module docstring).
+        num_inducing: maximum number M of inducing points (``"fixed"``, ``"dynamic"``).
+        novelty: residual-variance threshold in (0, 1) of the ``"dynamic"`` rule, as a
+            fraction of ``sf^2``.
+
+    Before :meth:`fit` :meth:`predict` returns the prior (mean 0, variance ``sf^2``) and
+    :meth:`add` raises ``RuntimeError``. Inputs must be finite with ``|a / l| < 1e150``.
+    """
+
+    def __init__(self, hyper: SEHyper, lambdas: Sequence[float] = (1.0,), sigma: float = 0.1,
+                 window: int = 10, inducing: str = "fixed", num_inducing: int = 30,
+                 novelty: float = 1e-3) -> None:
+        lengthscales = np.asarray(hyper.lengthscales, dtype=float)
+        if lengthscales.ndim != 1 or lengthscales.size == 0 or not (
+                np.all(np.isfinite(lengthscales)) and np.all(lengthscales > 0.0)):
+            raise ValueError("hyper.lengthscales must be a non-empty 1-D array of finite "
+                             f"positive numbers, got {hyper.lengthscales!r}")
+        if not (math.isfinite(hyper.signal_std) and hyper.signal_std > 0.0):
+            raise ValueError(f"hyper.signal_std must be finite and > 0, got {hyper.signal_std}")
+        try:
+            lam = np.asarray(lambdas, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"lambdas must be a sequence of numbers: {exc}") from exc
+        if lam.ndim != 1 or lam.size == 0:
+            raise ValueError(f"lambdas must be a non-empty 1-D sequence, got {lambdas!r}")
+        if not (np.all(np.isfinite(lam)) and np.all(lam > 0.0) and np.all(lam <= 1.0)):
+            raise ValueError(f"lambdas must lie in (0, 1], got {lambdas!r}")
+        if not (_is_real(sigma) and math.isfinite(sigma) and sigma > 0.0):
+            raise ValueError(f"sigma must be a finite number > 0, got {sigma!r}")
+        if isinstance(window, bool) or not isinstance(window, Integral) or window < 1:
+            raise ValueError(f"window must be an integer >= 1, got {window!r}")
+        if inducing not in INDUCING_MODES:
+            raise ValueError(f"inducing must be one of {INDUCING_MODES}, got {inducing!r}")
+        if (isinstance(num_inducing, bool) or not isinstance(num_inducing, Integral)
+                or num_inducing < 1):
+            raise ValueError(f"num_inducing must be an integer >= 1, got {num_inducing!r}")
+        if not (_is_real(novelty) and 0.0 < novelty < 1.0):
+            raise ValueError(f"novelty must be a number in (0, 1), got {novelty!r}")
+
+        self._hyper = hyper
+        self._dim = lengthscales.size
+        self._inv_ell = 1.0 / lengthscales
+        self._sf2 = float(hyper.signal_std) ** 2
+        self._log_sf2 = math.log(self._sf2)
+        self._lam = lam.copy()
+        self._lam_col = lam[:, None].copy()  # (K, 1)
+        self._lam_w = lam ** int(window)  # lambda^window
+        self._lam_w_col = self._lam_w[:, None].copy()
+        self._sigma2 = float(sigma) ** 2
+        self._inv_sigma2 = 1.0 / self._sigma2
+        self._window = int(window)
+        self._mode = inducing
+        self._m_max = int(num_inducing)
+        self._novelty = float(novelty)
+        self._fitted = False
+        self._n1 = 0
+        self._count = 0  # add() calls since fit
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def hyper(self) -> SEHyper:
+        """Kernel hyperparameters (eq. 16)."""
+        return self._hyper
+
+    @property
+    def lambdas(self) -> np.ndarray:
+        """Forgetting factors (K,) (copy)."""
+        return self._lam.copy()
+
+    @property
+    def sigma(self) -> float:
+        """Noise standard deviation of eqs. (20)-(23)."""
+        return math.sqrt(self._sigma2)
+
+    @property
+    def window(self) -> int:
+        """Capacity of the FIFO ``D^2``."""
+        return self._window
+
+    @property
+    def inducing(self) -> str:
+        """Inducing-point mode."""
+        return self._mode
+
+    @property
+    def n1(self) -> int:
+        """Size of ``D^1``."""
+        return self._n1
+
+    @property
+    def n2(self) -> int:
+        """Current size of ``D^2``."""
+        return min(self._count, self._window)
+
+    @property
+    def n(self) -> int:
+        """Current number of training points ``n1 + n2``."""
+        return self._n1 + self.n2
+
+    @property
+    def inducing_points(self) -> np.ndarray:
+        """Inducing inputs (M, d) (copy); for ``"inputs"`` the training inputs, oldest first."""
+        if not self._fitted:
+            return np.zeros((0, self._dim))
+        if self._mode == "inputs":
+            return self.training_inputs
+        return self._s.copy()
+
+    @property
+    def training_inputs(self) -> np.ndarray:
+        """Training inputs (n, d): ``D^1`` then ``D^2`` oldest .. newest (copy)."""
+        if not self._fitted:
+            return np.zeros((0, self._dim))
+        return np.concatenate([self._x1, self._x2[self._ring_order()]])
+
+    @property
+    def training_targets(self) -> np.ndarray:
+        """Training targets (n,), same order as :attr:`training_inputs` (copy)."""
+        if not self._fitted:
+            return np.zeros(0)
+        return np.concatenate([self._y1, self._y2[self._ring_order()]])
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Diagonal of ``Lambda`` (eq. 22) per factor, (K, n), oldest first: ``lambda^(n-1-i)``."""
+        return self._lam[:, None] ** np.arange(self.n - 1, -1, -1, dtype=float)[None, :]
+
+    @property
+    def S(self) -> np.ndarray:
+        """``S_j = K_sa Lambda_j K_as`` (K, M, M), in the order of :attr:`inducing_points`."""
+        self._require_fit()
+        if self._mode == "inputs":
+            kmat = self._window_kernel()
+            return np.einsum("im,ki,in->kmn", kmat, self.weights, kmat)
+        m = self._s.shape[0]
+        return self._lam_n2()[:, None, None] * self._aug1[:, :m] + self._aug2[:, :m]
+
+    @property
+    def w(self) -> np.ndarray:
+        """``w_j = K_sa Lambda_j y`` (K, M), in the order of :attr:`inducing_points`."""
+        self._require_fit()
+        if self._mode == "inputs":
+            return (self.weights * self.training_targets) @ self._window_kernel()
+        m = self._s.shape[0]
+        return self._lam_n2()[:, None] * self._aug1[:, m] + self._aug2[:, m]
+
+    # ------------------------------------------------------------------ helpers
+    def _require_fit(self) -> None:
+        if not self._fitted:
+            raise RuntimeError("ForgettingSparseGP: call fit(a, y) first")
+
+    def _scaled_point(self, name: str, value: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Validate a (d,) input -> (input, input / l, |input / l|^2 / 2)."""
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} must be a real array: {exc}") from exc
+        if arr.shape != (self._dim,):
+            raise ValueError(f"{name} must have shape ({self._dim},), got {np.shape(value)}")
+        scaled = arr * self._inv_ell
+        half_sq = 0.5 * float(scaled.dot(scaled))
+        if not math.isfinite(half_sq):  # NaN/inf anywhere in the input
+            raise ValueError(f"{name} must be finite (no NaN/inf), got {arr}")
+        return arr, scaled, half_sq
+
+    def _consts(self, scaled: np.ndarray) -> np.ndarray:
+        """Per-point kernel constants ``log sf^2 - |p / l|^2 / 2`` for scaled points (m, d)."""
+        return self._log_sf2 - 0.5 * np.einsum("ij,ij->i", scaled, scaled)
+
+    @staticmethod
+    def _kvec(points_scaled: np.ndarray, consts: np.ndarray, a_scaled: np.ndarray,
+              half_sq: float, out: np.ndarray | None = None) -> np.ndarray:
+        """``k(p_i, a)`` (eq. 16) for scaled points (m, d) with constants (m,) -> (m,)."""
+        e = np.dot(points_scaled, a_scaled, out=out)
+        e += consts
+        e -= half_sq
+        return np.exp(e, out=e)
+
+    def _select(self, x_scaled: np.ndarray, max_points: int, stop_corr: float) -> np.ndarray:
+        """Greedy farthest-point (max-min kernel distance) subset of rows -> indices."""
+        n = x_scaled.shape[0]
+        first = int(np.argmin(np.sum((x_scaled - x_scaled.mean(axis=0)) ** 2, axis=1)))
+        chosen = [first]
+        max_corr = np.zeros(n)
+        idx = first
+        while True:
+            diff = x_scaled - x_scaled[idx]
+            np.maximum(max_corr, np.exp(-0.5 * np.einsum("ij,ij->i", diff, diff)), out=max_corr)
+            if len(chosen) >= max_points:
+                break
+            idx = int(np.argmin(max_corr))
+            if max_corr[idx] >= stop_corr:
+                break
+            chosen.append(idx)
+        return np.asarray(chosen, dtype=int)
+
+    def _select_residual(self, x: np.ndarray, max_points: int, tol: float) -> np.ndarray:
+        """Greedy pivoted Cholesky of the kernel matrix of ``x``: pick the input with the
+        largest Nystrom residual until all residuals are <= ``tol * sf^2`` -> indices."""
+        kmat = se_ard(x, x, self._hyper)
+        n = x.shape[0]
+        resid = np.diag(kmat).copy()
+        cols = np.zeros((n, max_points))
+        chosen: list[int] = []
+        for j in range(min(max_points, n)):
+            i = int(np.argmax(resid))
+            if resid[i] <= tol * self._sf2:
+                break
+            chosen.append(i)
+            col = (kmat[:, i] - cols[:, :j] @ cols[i, :j]) / math.sqrt(resid[i])
+            cols[:, j] = col
+            resid -= col * col
+            resid[chosen] = 0.0
+        return np.asarray(chosen, dtype=int)
+
+    def residual(self, a: np.ndarray) -> float:
+        """Nystrom residual ``k(a, a) - k_s^T K_ss^-1 k_s`` of input ``a`` (d,)."""
+        k = se_ard(np.atleast_2d(np.asarray(a, dtype=float)), self._s, self._hyper)[0]
+        v = self._lss_inv @ k
+        return float(self._sf2 - v @ v)
+
+    def _ring_order(self) -> np.ndarray:
+        """Ring slots of ``D^2``, oldest .. newest."""
+        oldest = self._count % self._window if self._count >= self._window else 0
+        return (oldest + np.arange(self.n2)) % self._window
+
+    def _ring_weights(self) -> np.ndarray:
+        """Weights ``lambda^age`` of ring slots ``0 .. n2-1`` (K, n2), age 0 = newest."""
+        newest = (self._count - 1) % self._window
+        ages = (newest - np.arange(self.n2)) % self._window
+        return self._lam[:, None] ** ages[None, :].astype(float)
+
+    def _lam_n2(self) -> np.ndarray:
+        """``lambda^(n2)``: common factor of the ``D^1`` weights (K,)."""
+        return self._lam ** self.n2
+
+    def _d1_weights(self) -> np.ndarray:
+        """``lambda^(n1-1-i)``, the ``D^1`` weights without the ``lambda^(n2)`` factor (K, n1)."""
+        return self._lam[:, None] ** np.arange(self._n1 - 1, -1, -1, dtype=float)[None, :]
+
+    def _window_kernel(self) -> np.ndarray:
+        """``"inputs"`` mode: kernel matrix of the window, oldest first (n, n)."""
+        order = np.concatenate([np.arange(self._n1), self._n1 + self._ring_order()])
+        return self._kfull[np.ix_(order, order)]
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, a: np.ndarray, y: np.ndarray) -> None:
+        """Set the static set ``D^1`` = (a (n1, d), y (n1,)), choose the inducing points and
+        empty ``D^2``."""
+        try:
+            a_arr = np.asarray(a, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"a must be a real array: {exc}") from exc
+        if a_arr.ndim != 2 or a_arr.shape[1] != self._dim or a_arr.shape[0] < 1:
+            raise ValueError(f"a must have shape (n1, {self._dim}) with n1 >= 1, "
+                             f"got {np.shape(a)}")
+        if not np.all(np.isfinite(a_arr)):
+            raise ValueError("a must be finite (no NaN/inf)")
+        try:
+            y_arr = np.asarray(y, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"y must be a real array: {exc}") from exc
+        if y_arr.shape != (a_arr.shape[0],):
+            raise ValueError(f"y must have shape ({a_arr.shape[0]},), got {np.shape(y)}")
+        if not np.all(np.isfinite(y_arr)):
+            raise ValueError("y must be finite (no NaN/inf)")
+
+        n1, win, dim = a_arr.shape[0], self._window, self._dim
+        self._n1 = n1
+        self._count = 0
+        self._since_rebuild = 0
+        self._x1 = a_arr.copy()
+        self._y1 = y_arr.copy()
+        self._x2 = np.zeros((win, dim))
+        self._y2 = np.zeros(win)
+        self._dirty = True
+        self._fitted = True
+        x1s = a_arr * self._inv_ell
+        if self._mode == "inputs":
+            cap = n1 + win
+            self._xs_all = np.zeros((cap, dim))
+            self._xs_all[:n1] = x1s
+            self._c_all = np.zeros(cap)
+            self._c_all[:n1] = self._consts(x1s)
+            self._y_all = np.zeros(cap)
+            self._y_all[:n1] = y_arr
+            self._kfull = np.zeros((cap, cap))
+            self._kfull[:n1, :n1] = se_ard(a_arr, a_arr, self._hyper)
+            return
+        self._x1s = x1s
+        self._c1 = self._consts(x1s)
+        self._e1 = self._d1_weights()  # lambda^(n1-1-i), (K, n1)
+        if self._mode == "fixed":
+            chosen = self._select(x1s, self._m_max, _DUPLICATE_CORR)
+        else:
+            chosen = self._select_residual(a_arr, self._m_max, self._novelty)
+        self._set_inducing(a_arr[chosen])
+
+    def _set_inducing(self, s: np.ndarray) -> None:
+        """Install the inducing set ``s`` (M, d): ``K_ss`` factor, batch accumulators."""
+        m, k_lam = s.shape[0], self._lam.size
+        self._s = np.array(s, dtype=float)
+        self._ss = self._s * self._inv_ell
+        self._css = self._consts(self._ss)
+        kss = se_ard(self._s, self._s, self._hyper)
+        kss[np.diag_indices(m)] += _JITTER * self._sf2
+        self._kss_jit = kss
+        self._lss_inv = _lower_inverse(_positive_definite_factor(kss))
+        # Augmented accumulators (K, M+1, M): rows :M hold S, row M holds w.
+        # D^1 block with weights lambda^(n1-1-i) (the factor lambda^(n2) is applied later).
+        self._aug_k1 = np.concatenate([se_ard(self._x1, self._s, self._hyper),
+                                       self._y1[:, None]], axis=1)  # (n1, M+1): [k_i, y_i]
+        self._aug1 = (self._aug_k1.T[None, :, :] * self._e1[:, None, :]) @ self._aug_k1[:, :m]
+        # D^2 ring: k_r and the outer products [k_r; y_r] k_r^T per slot.
+        self._kbuf = np.zeros(m + 1)
+        self._ring_k = np.zeros((self._window, m))
+        self._ring_kk = np.zeros((self._window, m + 1, m))
+        self._ring_kkf = self._ring_kk.reshape(self._window, (m + 1) * m)
+        n2 = self.n2
+        if n2:
+            k2s = se_ard(self._x2[:n2], self._s, self._hyper)
+            self._ring_k[:n2] = k2s
+            aug_k2 = np.concatenate([k2s, self._y2[:n2, None]], axis=1)
+            self._ring_kk[:n2] = aug_k2[:, :, None] * k2s[:, None, :]
+        self._aug2 = np.zeros((k_lam, m + 1, m))
+        self._aug2f = self._aug2.reshape(k_lam, (m + 1) * m)
+        self._rebuild_ring()
+        self._const: np.ndarray | None = None
+        self._dirty = True
+
+    def _replace_inducing(self, idx: int, a_arr: np.ndarray, a_s: np.ndarray,
+                          half_sq: float) -> None:
+        """``"dynamic"``: inducing point ``idx`` becomes ``a``; rebuild the affected row and
+        column of ``K_ss``, ``S1, w1`` and the ring (O(n M)), then ``S2, w2`` in batch."""
+        m = self._css.size
+        self._s[idx] = a_arr
+        self._ss[idx] = a_s
+        self._css[idx] = self._log_sf2 - half_sq
+        k_new = self._kvec(self._ss, self._css, a_s, half_sq)
+        k_new[idx] = self._sf2
+        kss = self._kss_jit
+        kss[idx, :] = k_new
+        kss[:, idx] = k_new
+        kss[idx, idx] += _JITTER * self._sf2
+        self._lss_inv = _lower_inverse(_positive_definite_factor(kss))
+        # D^1: column idx of [K_1s, y] and of S1 / entry idx of w1 (rows of S1 by symmetry).
+        col1 = self._kvec(self._x1s, self._c1, a_s, half_sq)
+        self._aug_k1[:, idx] = col1
+        c = (self._e1 * col1) @ self._aug_k1  # (K, M+1)
+        self._aug1[:, :, idx] = c
+        self._aug1[:, idx, :] = c[:, :m]
+        # D^2 ring: column idx of every k_r, then row/column idx of every outer product.
+        n2 = self.n2
+        if n2:
+            x2s = self._x2[:n2] * self._inv_ell
+            col2 = self._kvec(x2s, self._consts(x2s), a_s, half_sq)
+            ring_k = self._ring_k[:n2]
+            ring_k[:, idx] = col2
+            self._ring_kk[:n2, :m, idx] = ring_k * col2[:, None]
+            self._ring_kk[:n2, m, idx] = self._y2[:n2] * col2
+            self._ring_kk[:n2, idx, :] = col2[:, None] * ring_k
+        self._rebuild_ring()
+        self._const = None
+        self._dirty = True
+
+    def _rebuild_ring(self) -> None:
+        """Batch ``S2 = sum_r lambda^r k_r k_r^T`` and ``w2 = sum_r lambda^r k_r y_r``."""
+        n2 = self.n2
+        if n2:
+            np.dot(self._ring_weights(), self._ring_kkf[:n2], out=self._aug2f)
+        else:
+            self._aug2f[...] = 0.0
+        self._since_rebuild = 0
+
+    # ------------------------------------------------------------------ add
+    def add(self, a: np.ndarray, y: float) -> None:
+        """Append the newest sample ``(a (d,), y)`` to ``D^2`` (its oldest sample leaves when
+        ``D^2`` is full) and update the accumulators (see the module docstring)."""
+        self._require_fit()
+        a_arr, a_s, half_sq = self._scaled_point("a", a)
+        if type(y) is float:
+            y_val = y
+        else:
+            y_np = np.asarray(y, dtype=float)
+            if y_np.ndim != 0:
+                raise ValueError(f"y must be a finite scalar, got shape {y_np.shape}")
+            y_val = float(y_np)
+        if not math.isfinite(y_val):
+            raise ValueError(f"y must be a finite scalar, got {y!r}")
+        slot = self._count % self._window
+        full = self._count >= self._window
+        self._dirty = True
+        self._x2[slot] = a_arr
+        self._y2[slot] = y_val
+        if self._mode == "inputs":
+            self._add_inputs(a_s, half_sq, y_val, slot, full)
+            return
+
+        m = self._css.size
+        kaug = self._kbuf  # [k_s(a); y]
+        k = self._kvec(self._ss, self._css, a_s, half_sq, out=kaug[:m])
+        kaug[m] = y_val
+        aug2f = self._aug2f
+        aug2f *= self._lam_col  # every D^2 sample ages by one
+        if full:  # the oldest sample (age window-1, now weight lambda^window) leaves
+            aug2f -= self._lam_w_col * self._ring_kkf[slot]
+        np.multiply(kaug[:, None], k[None, :], out=self._ring_kk[slot])
+        self._ring_k[slot] = k
+        aug2f += self._ring_kkf[slot]  # the newest enters with weight 1
+        self._count += 1
+        self._since_rebuild += 1
+
+        v = self._lss_inv @ k if self._mode == "dynamic" else None
+        if v is not None and self._sf2 - float(v @ v) > self._novelty * self._sf2:
+            if m < self._m_max:
+                self._set_inducing(np.vstack([self._s, a_arr]))
+            else:  # replace the point with the lowest accumulated weight max_j S_j[m, m]
+                support = np.max(np.diagonal(self.S, axis1=1, axis2=2), axis=0)
+                self._replace_inducing(int(np.argmin(support)), a_arr, a_s, half_sq)
+        elif self._since_rebuild >= REBUILD_EVERY:
+            self._rebuild_ring()
+
+    def _add_inputs(self, a_s: np.ndarray, half_sq: float, y_val: float, slot: int,
+                    full: bool) -> None:
+        """``"inputs"`` mode: store the sample in its slot and its kernel row/column."""
+        idx = self._n1 + slot
+        self._xs_all[idx] = a_s
+        self._c_all[idx] = self._log_sf2 - half_sq
+        self._y_all[idx] = y_val
+        size = self._n1 + (self._window if full else slot + 1)
+        row = self._kvec(self._xs_all[:size], self._c_all[:size], a_s, half_sq)
+        row[idx] = self._sf2
+        self._kfull[idx, :size] = row
+        self._kfull[:size, idx] = row
+        self._count += 1
+
+    # ------------------------------------------------------------------ predict
+    def _factorise(self) -> None:
+        """Per-lambda Cholesky factors (see the module docstring)."""
+        k_lam = self._lam.size
+        if self._mode == "inputs":
+            self._factorise_inputs()
+            return
+        m = self._css.size
+        if self._count >= self._window:  # steady state: D^1 weights fixed at lambda^window
+            if self._const is None:
+                const = self._aug1 * (self._lam_w * self._inv_sigma2)[:, None, None]
+                const[:, :m] += self._kss_jit
+                self._const = const
+            tot = self._aug2 * self._inv_sigma2
+            tot += self._const
+        else:
+            tot = self._lam_n2()[:, None, None] * self._aug1
+            tot += self._aug2
+            tot *= self._inv_sigma2
+            tot[:, :m] += self._kss_jit
+        chol = []
+        u = np.empty((k_lam, m))
+        for j in range(k_lam):
+            factor = _positive_definite_factor(tot[j, :m])  # A = K_ss + sigma^-2 S
+            chol.append(factor)
+            u[j] = lapack.dtrtrs(factor, tot[j, m], lower=1)[0]  # L^-1 sigma^-2 w
+        self._chol = chol
+        self._u = u
+        self._dirty = False
+
+    def _factorise_inputs(self) -> None:
+        """``"inputs"`` mode: ``(Lambda^1/2 K Lambda^1/2 + sigma^2 I)`` per lambda."""
+        k_lam = self._lam.size
+        n = self.n
+        kmat = self._kfull[:n, :n]
+        weights = np.concatenate([self._lam_n2()[:, None] * self._d1_weights(),
+                                  self._ring_weights()], axis=1)  # (K, n), storage order
+        root = np.sqrt(weights)
+        yv = self._y_all[:n]
+        rows = np.empty((k_lam, n, n))
+        beta = np.empty((k_lam, n))
+        diag = np.diag_indices(n)
+        for j in range(k_lam):
+            g = root[j][:, None] * kmat * root[j][None, :]
+            g[diag] += self._sigma2
+            linv = _lower_inverse(_positive_definite_factor(g))
+            rows[j] = linv * root[j][None, :]  # applied to k_*a gives L^-1 Lambda^1/2 k_*a
+            beta[j] = root[j] * (linv.T @ (linv @ (root[j] * yv)))
+        self._rows = rows.reshape(k_lam * n, n)
+        self._beta = beta
+        self._dirty = False
+
+    def predict(self, a_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Posterior mean (eq. 20) and latent variance (eq. 21) at ``a_star`` (d,), one per
+        forgetting factor: two arrays of shape (K,)."""
+        _, a_s, half_sq = self._scaled_point("a_star", a_star)
+        k_lam = self._lam.size
+        if not self._fitted:
+            return np.zeros(k_lam), np.full(k_lam, self._sf2)
+        if self._dirty:
+            self._factorise()
+        if self._mode == "inputs":
+            n = self.n
+            k = self._kvec(self._xs_all[:n], self._c_all[:n], a_s, half_sq)
+            mean = self._beta @ k
+            proj = (self._rows @ k).reshape(k_lam, n)
+            var = self._sf2 - np.einsum("ij,ij->i", proj, proj)
+            return mean, np.maximum(var, 0.0)
+        k = self._kvec(self._ss, self._css, a_s, half_sq)
+        v_ss = self._lss_inv.dot(k)
+        prior = self._sf2 - float(v_ss.dot(v_ss))  # k_** - k K_ss^-1 k
+        mean = np.empty(k_lam)
+        var = np.empty(k_lam)
+        u = self._u
+        for j, factor in enumerate(self._chol):
+            v = lapack.dtrtrs(factor, k, lower=1)[0]  # L^-1 k
+            mean[j] = v.dot(u[j])  # eq. (20)
+            var[j] = prior + v.dot(v)  # eq. (21): + k B k
+        return mean, np.maximum(var, 0.0, out=var)

@@ -1,0 +1,500 @@
+"""Moving-horizon estimation (MHE) of the body-frame disturbance: the "MHE-MPC" baseline [30].
+
+The paper's MHE-MPC row combines the NMPC with a disturbance observer by moving-horizon
+estimation (ref. [30]; the authors' ``MHE_ACADO_ROS2``, see ``shared/paper/
+authors-implementation.md``, section "MHE baseline"). Their estimator: states
+``[u, v, w, Fx, Fy, Fz]``, disturbance model ``dF/dt = 0`` (a random walk through process
+noise), velocity measurements, horizon 40 steps of 0.01 s, ``|F| <= 6``, weights
+``W = diag(1e3, 1e2, 1e4, 1e5, 1e4, 1e4)``, arrival cost on, ACADO Gauss-Newton RTI. This module
+follows that structure at our 20 Hz control rate. Every choice and its source:
+
+Estimator state and model (authors' structure)
+    ``s = [u, v, w, F_a]`` -- body FRD velocities (m/s) and the disturbance forces on the
+    estimated axes ``a`` (default x, y, z; N). With ``3`` in ``axes`` the yaw rate ``r``
+    (rad/s) and the yaw moment ``Mz`` (Nm) are estimated too (our extension; the authors'
+    MHE has no yaw). Non-estimated disturbance axes are 0 in the model. The velocity
+    dynamics are the project's model, :func:`auv_gym.dynamics.casadi_dynamics` (eqs. 4-6,
+    8), not re-typed: the applied wrench ``u_prev`` is a known input, and without yaw
+    estimation the measured yaw rate is a known input too, interpolated linearly over the
+    interval between its two measurements (it enters the surge/sway Coriolis terms). The
+    heading and the position do not enter the body-velocity dynamics and are not used.
+    ``dF/dt = 0``. Discretisation: one RK4 step of the control period ``dt``
+    (:func:`auv_gym.dynamics.rk4`), ``|.|`` smoothed as ``sqrt(.^2 + 1e-5)`` as the authors
+    (and our MPC) do. ``F`` is held over each interval (zero-order hold).
+
+Least-squares problem over the window of the last ``N_e = horizon`` intervals (nodes
+``j..k``, ``k`` = now)::
+
+    min  ||s_j - s_j^-||^2_{(P_j^-)^-1}                         arrival cost
+         + sum_{i=j..k} ||y_i - C s_i||^2_R                     velocity measurements
+         + sum_{i=j..k-1} ||w_i||^2_Q                           process noise
+    s.t. s_{i+1} = f_d(s_i, u_i, r_i, r_{i+1}) + w_i,   |F_i| <= delta_bound
+
+    ``y = [u, v, w(, r)]`` measured (m/s, rad/s); ``C`` selects them from ``s``.
+
+Weights (:class:`MHEWeights`) -- mapping the authors' ``W`` (given per 0.01 s sample)
+    All weights are read as inverse variances of *continuous-time* noises sampled at the
+    authors' 0.01 s (``reference_dt``) and rescaled to ``dt``, so that our 20 Hz estimator
+    is the same continuous-time filter as theirs at 100 Hz (the Kalman filter of the
+    linearised model settles a force step to 5% in about 3.4 / 5.0 / 1.4 s on x / y / z at
+    both rates; keeping the measurement weights per sample instead would slow it to
+    5.2 / 7.6 / 2.2 s).
+
+    * ``R`` (measurements): the authors' ``1e3, 1e2, 1e4`` (m/s)^-2 for ``u, v, w`` per
+      0.01 s sample; a sample at ``dt`` stands for the mean of ``dt / 0.01`` of them, so
+      the weight is ``W * dt / 0.01`` (``5e3, 5e2, 5e4`` at 0.05 s). ``r`` (yaw only): no
+      author value; ``1e4``, like ``w``.
+    * Random walk of ``F``: the authors' ``1e5, 1e4, 1e4`` N^-2 for ``Fx, Fy, Fz`` are the
+      inverse variances of the force increment per 0.01 s step. A random walk's increment
+      variance grows with the step, so at ``dt`` the weight is ``W * 0.01 / dt`` (``2e4,
+      2e3, 2e3`` at 0.05 s): the same diffusion in N^2/s. ``Mz``: no author value; ``1e5``
+      (Nm)^-2 per 0.01 s.
+    * Velocity process noise ("small"): the authors' measurement list is
+      ``[u, v, w, X, Y, Z]``, i.e. ACADO also weighs the applied force as a measured,
+      estimated input -- a white force error on the velocity equations. We use the same
+      numbers ``1e5, 1e4, 1e4`` N^-2 (``1e5`` (Nm)^-2 for yaw) as the weight of that
+      force-equivalent noise per 0.01 s; a white force's per-step mean has variance
+      ``S / dt``, so at ``dt`` the weight is ``W * dt / 0.01``, and a force error ``e`` held
+      over ``dt`` changes the velocity by ``e dt / m_i`` (``m_i = m - X_udot`` etc.), so the
+      weight of the velocity noise is ``W * dt / 0.01 * (m_i / dt)^2``. These are large:
+      the model is trusted, and model errors are attributed to ``F`` (the lumped ``Delta``
+      is by definition what makes the model fit).
+    * Consequence: the authors' tuning is a slow, low-noise observer. Noise-free, in the
+      env (tests/test_mhe.py), a step of the constant disturbance is tracked to 5% of the
+      step in about 110 / 160 / 36 control steps (x / y / z; at most 200 = 10 s), and with
+      the env's ``sensor_noise=True`` the estimate's standard deviation is about 0.02 /
+      0.05 / 0.1 N. Larger ``force_walk`` variances make it faster and noisier, e.g.
+      ``force_walk=(1e2, 1e1, 1e1, 1e2)``: 12 / 32 / 4 steps, 0.2 / 0.3 / 1.3 N.
+
+Arrival cost (authors: "arrival cost on"; ACADO's MHE arrival-cost update is EKF-like)
+    The prior of the first node is the *filtering* prior: the one-step prediction
+    ``s_j^- = f_d(s_{j-1|j-1}, ...)`` made when node ``j`` was the newest one, and its
+    covariance ``P_j^-`` from an extended-Kalman covariance recursion run along the MHE's
+    estimates with the covariances ``R^-1`` and ``Q^-1`` (Rao, Rawlings & Lee 2003; for a
+    linear model this MHE equals the Kalman filter). The weight is therefore time-varying
+    and a full matrix; it converges to the steady-state Kalman information. The very first
+    prior is ``[y_0, F_0]`` with the velocity weight ``R`` and the force weight
+    ``initial_force`` (1e-2 N^-2, i.e. 10 N standard deviation), ``F_0 = 0`` after
+    :meth:`MHEEstimator.reset` and the current estimate after a gap in the data.
+
+Horizon
+    The authors' 40 steps of 0.01 s span 0.4 s (41 samples). At 0.05 s that would be 8
+    intervals, 9 samples; the default ``horizon = 20`` (1 s, 21 samples) keeps a
+    comparable number of samples for the nonlinear fit and the bounds. With the
+    Kalman arrival cost the window length matters only through the nonlinearity and active
+    bounds; the cost per update grows linearly in it.
+
+Bounds
+    ``|F_i| <= delta_bound`` on every node and estimated axis (N, or Nm for yaw). The
+    authors used 6 N; our paper disturbance reaches about 35 N, hence 60 N by default.
+
+Solver
+    Gauss-Newton real-time iteration, as ACADO's: per update one (``gn_iterations``) QP of
+    the problem linearised at the shifted previous solution (the new node initialised
+    with the one-step prediction), in the optimal-control structure (states ``s_i``,
+    "controls" ``w_i``), solved by HPIPM through CasADi. The iterate is kept feasible by
+    redefining ``w_i = s_{i+1} - f_d(s_i)``. The cost is quadratic, so the Gauss-Newton
+    Hessian is its exact Hessian; only the curvature of the dynamics is neglected.
+
+Start-up and gaps
+    Until the window holds ``horizon`` intervals it uses all samples since the start (the
+    first update has no interval: the estimate is the prior, 0). A non-finite measurement
+    or a time step different from ``dt`` restarts the window, keeping the force estimate.
+
+Prediction
+    The latest node's ``F`` (the random walk's mean), held for the next interval; ``Mz``
+    is 0 unless yaw is estimated. The variance is the EKF-recursion covariance of ``F``
+    plus one random-walk increment (N^2); NaN for axes that are not estimated and before
+    the first update.
+
+Speed (development machine, 2 shared CPU cores, CasADi VM without code generation), over
+    400 updates with a full window: median 0.7-1.1 ms, p99 0.9-1.5 ms per update at
+    ``horizon = 20`` (median 0.5-0.8 ms at 8, 1.0-1.4 ms at 40), varying with the load.
+    :meth:`MHEEstimator.reset` builds the QPs of all window lengths once per ``(params, dt)``
+    (about 0.1 s). :meth:`MHEEstimator.diagnostics` reports ``mhe_ms``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from auv_gym.dynamics import casadi_dynamics, rk4
+from auv_gym.params import VehicleParams
+from controllers.estimators import DisturbanceEstimator
+
+__all__ = ["MHEEstimator", "MHEWeights"]
+
+_ABS_EPS = 1e-5  # smoothing of |.| (the authors' value, as in the MPC)
+
+
+def _weights4(name: str, value: tuple[float, ...]) -> tuple[float, ...]:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (4,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ValueError(f"MHEWeights.{name} must be 4 finite numbers > 0, got {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+@dataclass(frozen=True)
+class MHEWeights:
+    """Least-squares weights of the MHE, per axis ``(x, y, z, yaw)`` (see the module doc).
+
+    Attributes:
+        measurement: weights of the measured ``u, v, w, r`` per ``reference_dt`` sample
+            ((m/s)^-2, (rad/s)^-2); the authors' ``1e3, 1e2, 1e4`` plus ``1e4`` for ``r``.
+            Rescaled by ``dt / reference_dt``.
+        force_walk: weights of the disturbance's random-walk increment per
+            ``reference_dt`` (N^-2, (Nm)^-2); the authors' ``1e5, 1e4, 1e4`` plus ``1e5``.
+            Rescaled by ``reference_dt / dt``.
+        velocity_process: weights of the force-equivalent white process noise on the
+            velocity equations per ``reference_dt`` (N^-2, (Nm)^-2); rescaled by
+            ``dt / reference_dt`` and by ``(m_i / dt)^2`` into velocity units.
+        initial_force: weight of the first prior ``F = 0`` (N^-2, (Nm)^-2), after
+            :meth:`MHEEstimator.reset` or a gap.
+        reference_dt: the sampling period the weights are given at (s); the authors' 0.01.
+    """
+
+    measurement: tuple[float, ...] = (1e3, 1e2, 1e4, 1e4)
+    force_walk: tuple[float, ...] = (1e5, 1e4, 1e4, 1e5)
+    velocity_process: tuple[float, ...] = (1e5, 1e4, 1e4, 1e5)
+    initial_force: float = 1e-2
+    reference_dt: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("measurement", "force_walk", "velocity_process"):
+            object.__setattr__(self, name, _weights4(name, getattr(self, name)))
+        for name in ("initial_force", "reference_dt"):
+            value = getattr(self, name)
+            if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
+                    and math.isfinite(value) and value > 0):
+                raise ValueError(f"MHEWeights.{name} must be a finite number > 0, got {value!r}")
+
+
+@dataclass
+class _Window:
+    """The QP assembly function and HPIPM solver of a window of ``n`` intervals."""
+
+    prep: ca.Function
+    qp: ca.Function
+    i_s: np.ndarray  # (n + 1, ns) indices of the node states in the QP variable
+
+
+class MHEEstimator(DisturbanceEstimator):
+    """Moving-horizon estimator of the body-frame disturbance ``Delta`` (N, N, N, Nm).
+
+    Args:
+        horizon: window length ``N_e`` in control intervals (integer >= 1).
+        weights: least-squares weights, see :class:`MHEWeights` and the module doc.
+        delta_bound: bound on the estimated ``|F|`` (N; Nm for yaw), > 0.
+        axes: estimated disturbance axes, a non-empty subset of ``0, 1, 2, 3``
+            (x, y, z, yaw); the others are 0. With 3 the yaw rate becomes an estimated state.
+
+    Call :meth:`reset` before the first :meth:`update`; :meth:`update` after every control
+    step, :meth:`predict` for the next interval's ``Delta``.
+    """
+
+    name = "mhe"
+    gn_iterations: int = 1  # Gauss-Newton iterations per update (1 = real-time iteration)
+
+    def __init__(self, horizon: int = 20, weights: MHEWeights | None = None,
+                 delta_bound: float = 60.0, axes: tuple[int, ...] = (0, 1, 2)) -> None:
+        if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
+            raise ValueError(f"horizon must be an integer >= 1, got {horizon!r}")
+        if weights is None:
+            weights = MHEWeights()
+        if not isinstance(weights, MHEWeights):
+            raise ValueError(f"weights must be an MHEWeights, got {type(weights).__name__}")
+        if not (isinstance(delta_bound, numbers.Real) and not isinstance(delta_bound, bool)
+                and math.isfinite(delta_bound) and delta_bound > 0):
+            raise ValueError(f"delta_bound must be a finite number > 0 (N), got {delta_bound!r}")
+        try:
+            axes_t = tuple(sorted(axes))
+        except TypeError:
+            raise ValueError(f"axes must be a subset of (0, 1, 2, 3), got {axes!r}") from None
+        if (not axes_t or len(set(axes_t)) != len(axes_t)
+                or any(isinstance(a, bool) or not isinstance(a, int | np.integer)
+                       or not 0 <= a <= 3 for a in axes_t)):
+            raise ValueError(f"axes must be a non-empty subset of (0, 1, 2, 3), got {axes!r}")
+        self.horizon = int(horizon)
+        self.weights = weights
+        self.delta_bound = float(delta_bound)
+        self.axes = tuple(int(a) for a in axes_t)
+        self.yaw = 3 in self.axes
+        self.n_nu = 4 if self.yaw else 3  # estimated velocities [u, v, w(, r)]
+        self.n_f = len(self.axes)
+        self.ns = self.n_nu + self.n_f
+        self._model_key: tuple | None = None
+        self.params: VehicleParams | None = None
+
+    # ------------------------------------------------------------------ construction
+    def reset(self, params: VehicleParams, dt: float) -> None:
+        """Forget the data and the estimate; build the model for ``params`` and the control
+        period ``dt`` (s) (cached while both are unchanged)."""
+        if not isinstance(params, VehicleParams):
+            raise ValueError(f"params must be a VehicleParams, got {type(params).__name__}")
+        if not (isinstance(dt, numbers.Real) and not isinstance(dt, bool) and math.isfinite(dt)
+                and dt > 0):
+            raise ValueError(f"dt must be a finite number > 0 (s), got {dt!r}")
+        super().reset(params, float(dt))
+        key = (params, float(dt))
+        if key != self._model_key:
+            self._build_model(params, float(dt))
+            self._model_key = key
+        self._clear(np.zeros(self.n_f))
+        self._updates = 0
+        self._last_ms = math.nan
+        self._last_iterations = 0
+        self._qp_failures = 0
+        self._restarts = 0
+
+    def _build_model(self, p: VehicleParams, dt: float) -> None:
+        w = self.weights
+        n_nu, ns = self.n_nu, self.ns
+        f = casadi_dynamics(p, abs_eps=_ABS_EPS)
+        s = ca.SX.sym("s", ns)
+        uu = ca.SX.sym("u", 4)
+        r01 = ca.SX.sym("r01", 2)  # measured yaw rate at the interval's start and end
+        delta = [ca.SX(0.0)] * 4
+        for i, a in enumerate(self.axes):
+            delta[a] = s[n_nu + i]
+        delta = ca.vertcat(*delta)
+        slope = (r01[1] - r01[0]) / dt
+
+        def nu_rhs(z: ca.SX, u: ca.SX, d: ca.SX) -> ca.SX:
+            # z = [u, v, w, r]; without yaw estimation r follows the measured ramp.
+            x8 = ca.vertcat(0.0, 0.0, 0.0, z[0], z[1], z[2], 0.0, z[3])
+            xdot = f(x8, u, d)
+            return ca.vertcat(xdot[3], xdot[4], xdot[5], xdot[7] if self.yaw else slope)
+
+        z0 = s[:4] if self.yaw else ca.vertcat(s[:3], r01[0])
+        z1 = rk4(nu_rhs, z0, uu, delta, dt)
+        s_next = ca.vertcat(z1[:n_nu], s[n_nu:])
+        jac = ca.jacobian(s_next, s)
+        self._fd = ca.Function("mhe_fd", [s, uu, r01], [s_next, jac])
+        # Constraint-matrix entries per interval, row by row: [A[i, :], 1 (w_i), -1 (s_next_i)]
+        rows = ca.horzcat(jac, ca.DM.ones(ns, 1), -ca.DM.ones(ns, 1))
+        self._stage = ca.Function("mhe_stage", [s, uu, r01], [s_next, ca.vec(rows.T)])
+
+        nu_idx = list(range(n_nu))
+        masses = p.mass_4dof[[0, 1, 2, 3][:n_nu]]
+        scale = dt / w.reference_dt
+        self._R = np.asarray(w.measurement)[nu_idx] * scale
+        q_nu = np.asarray(w.velocity_process)[nu_idx] * scale * (masses / dt) ** 2
+        q_f = np.asarray(w.force_walk)[list(self.axes)] / scale
+        self._Q = np.concatenate([q_nu, q_f])
+        self._Qcov = np.diag(1.0 / self._Q)
+        self._Rcov = np.diag(1.0 / self._R)
+        self._C = np.eye(n_nu, ns)
+        self._windows: dict[int, _Window] = {}
+        for n in range(1, self.horizon + 1):  # build every window length now (~5 ms each)
+            self._window(n)
+
+    def _window(self, n: int) -> _Window:
+        """QP data of a window with ``n`` intervals (built on first use, then cached)."""
+        if n in self._windows:
+            return self._windows[n]
+        ns, n_nu = self.ns, self.n_nu
+        step = 2 * ns
+        i_s = np.array([k * step + np.arange(ns) for k in range(n + 1)])
+        i_w = np.array([k * step + ns + np.arange(ns) for k in range(n)])
+        nv = (n + 1) * ns + n * ns
+        t_rows, t_cols = [], []
+        for k in range(n):
+            for i in range(ns):
+                t_rows += [k * ns + i] * (ns + 2)
+                t_cols += [*i_s[k], i_w[k][i], i_s[k + 1][i]]
+        order = ca.DM.triplet(t_rows, t_cols, ca.DM(np.arange(len(t_rows), dtype=float)),
+                              n * ns, nv)
+        a_sparsity = order.sparsity()
+        a_perm = np.array(order.nonzeros(), dtype=int).tolist()
+
+        S = ca.MX.sym("S", ns, n + 1)
+        U = ca.MX.sym("U", 4, n)
+        Rr = ca.MX.sym("Rr", 2, n)
+        Y = ca.MX.sym("Y", n_nu, n + 1)
+        prior = ca.MX.sym("prior", ns)
+        P_arr = ca.MX.sym("P_arr", ns, ns)
+        F, trip = self._stage.map(n)(S[:, :n], U, Rr)
+        a = ca.MX(a_sparsity, ca.vec(trip)[a_perm])
+        W = S[:, 1:] - F  # process noise making the iterate feasible
+        R = ca.DM(self._R)
+        Q = ca.DM(self._Q)
+        g_meas = ca.vertcat(ca.repmat(R, 1, n + 1) * (S[:n_nu, :] - Y), ca.MX(self.n_f, n + 1))
+        g_arr = ca.mtimes(P_arr, S[:, 0] - prior)
+        g_s = ca.horzcat(g_meas[:, 0] + g_arr, g_meas[:, 1:])
+        g_w = ca.repmat(Q, 1, n) * W
+        g = ca.vertcat(ca.vec(ca.vertcat(g_s[:, :n], g_w)), g_s[:, n])
+        h_node = ca.DM(np.concatenate([self._R, np.zeros(self.n_f)]))
+        blocks = [P_arr + ca.diag(h_node)]
+        for _ in range(n):
+            blocks += [ca.diag(ca.DM(self._Q)), ca.diag(h_node)]
+        H = ca.diagcat(*[ca.MX(b) for b in blocks])
+        b = self.delta_bound
+        lo_s = ca.vertcat(-ca.DM.inf(n_nu, n + 1), -b - S[n_nu:, :])
+        hi_s = ca.vertcat(ca.DM.inf(n_nu, n + 1), b - S[n_nu:, :])
+        inf_w = ca.DM.inf(ns, n)
+        lbx = ca.vertcat(ca.vec(ca.vertcat(lo_s[:, :n], -inf_w)), lo_s[:, n])
+        ubx = ca.vertcat(ca.vec(ca.vertcat(hi_s[:, :n], inf_w)), hi_s[:, n])
+        prep = ca.Function(f"mhe_prep_{n}", [S, U, Rr, Y, prior, P_arr], [H, g, a, lbx, ubx])
+        opts = {"N": n, "nx": [ns] * (n + 1), "nu": [ns] * n + [0], "ng": [0] * (n + 1),
+                "error_on_fail": False, "print_problem": False, "print_time": False,
+                "hpipm": {"mode": "robust", "iter_max": 50}}
+        qp = ca.conic(f"mhe_qp_{n}", "hpipm",
+                      {"h": prep.sparsity_out(0), "a": a_sparsity}, opts)
+        window = _Window(prep, qp, i_s)
+        self._windows[n] = window
+        return window
+
+    # ------------------------------------------------------------------ data handling
+    def _clear(self, force: np.ndarray) -> None:
+        """Empty the window; the next sample starts a new one with the force prior ``force``."""
+        self._y: deque[np.ndarray] = deque()
+        self._r: deque[float] = deque()
+        self._u: deque[np.ndarray] = deque()
+        self._priors: deque[tuple[np.ndarray, np.ndarray]] = deque()  # (s^-, P^-) per node
+        self._S: np.ndarray | None = None  # iterate (n + 1, ns)
+        self._P_post: np.ndarray | None = None  # EKF covariance of the newest node
+        self._t_last: float | None = None
+        self._force_prior = np.clip(force, -self.delta_bound, self.delta_bound)
+
+    def _start(self, t: float, y: np.ndarray, r: float) -> None:
+        """First node of a new window: the prior ``[y, F_prior]``, no interval yet."""
+        s0 = np.concatenate([y, self._force_prior])
+        P0 = np.diag(np.concatenate([1.0 / self._R,
+                                     np.full(self.n_f, 1.0 / self.weights.initial_force)]))
+        self._y.append(y)
+        self._r.append(r)
+        self._priors.append((s0, P0))
+        self._S = s0[None, :].copy()
+        self._P_post = self._measurement_update(P0)
+        self._t_last = t
+
+    def _measurement_update(self, P_prior: np.ndarray) -> np.ndarray:
+        """EKF covariance after measuring the velocities (Joseph form)."""
+        C = self._C
+        K = np.linalg.solve(C @ P_prior @ C.T + self._Rcov, C @ P_prior).T
+        I_KC = np.eye(self.ns) - K @ C
+        P = I_KC @ P_prior @ I_KC.T + K @ self._Rcov @ K.T
+        return 0.5 * (P + P.T)
+
+    # ------------------------------------------------------------------ public API
+    def update(self, t: float, x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray,
+               delta_meas: np.ndarray) -> None:
+        """Ingest the measurement at the end of a control interval.
+
+        Args:
+            t: time of the measurement (s).
+            x: measured state (8,) ``[x, y, z, u, v, w, psi, r]`` (eq. 10; body FRD
+                velocities in m/s, yaw rate in rad/s); only ``u, v, w, r`` are used.
+            nu_dot: measured body acceleration (4,) -- not used (velocity-based observer).
+            u_prev: wrench ``[X, Y, Z, Mz]`` (N, Nm) applied over the interval just ended.
+            delta_meas: the model-implied disturbance (4,) -- not used (classical MHE).
+
+        Non-finite values make the sample a gap (the window restarts at the next one).
+        """
+        if self.params is None:
+            raise RuntimeError("call reset(params, dt) before update()")
+        x = np.asarray(x, dtype=float)
+        u_prev = np.asarray(u_prev, dtype=float)
+        if x.shape != (8,):
+            raise ValueError(f"x must have shape (8,) [x, y, z, u, v, w, psi, r], got {x.shape}")
+        if u_prev.shape != (4,):
+            raise ValueError(f"u_prev must have shape (4,) [X, Y, Z, Mz], got {u_prev.shape}")
+        start = time.perf_counter()
+        self._updates += 1
+        t = float(t)
+        y = x[[3, 4, 5, 7]] if self.yaw else x[3:6].copy()  # measured [u, v, w(, r)]
+        r = float(x[7])
+        if not (math.isfinite(t) and np.all(np.isfinite(y)) and math.isfinite(r)
+                and np.all(np.isfinite(u_prev))):
+            self._gap()
+            self._last_ms = (time.perf_counter() - start) * 1e3
+            return
+        dt = self.dt
+        if self._t_last is None or abs(t - self._t_last - dt) > 1e-6 + 1e-3 * dt:
+            if self._t_last is not None:
+                self._gap()
+            self._start(t, y, r)
+            self._last_iterations = 0
+            self._last_ms = (time.perf_counter() - start) * 1e3
+            return
+
+        # Prediction of the new node and its covariance (EKF time update at the estimate).
+        r01 = [self._r[-1], r]
+        s_pred, A = self._fd(self._S[-1], u_prev, r01)
+        s_pred = np.asarray(s_pred).ravel()
+        A = np.asarray(A)
+        P_pred = A @ self._P_post @ A.T + self._Qcov
+        self._y.append(y)
+        self._r.append(r)
+        self._u.append(u_prev.copy())
+        self._priors.append((s_pred, P_pred))
+        self._S = np.vstack([self._S, s_pred])
+        if len(self._u) > self.horizon:  # slide: drop the oldest node
+            self._y.popleft()
+            self._r.popleft()
+            self._u.popleft()
+            self._priors.popleft()
+            self._S = self._S[1:]
+        self._solve()
+        self._P_post = self._measurement_update(P_pred)
+        self._t_last = t
+        self._last_ms = (time.perf_counter() - start) * 1e3
+
+    def _gap(self) -> None:
+        force = self._S[-1, self.n_nu:] if self._S is not None else self._force_prior
+        self._clear(np.asarray(force, dtype=float).copy())
+        self._restarts += 1
+
+    def _solve(self) -> None:
+        n = len(self._u)
+        win = self._window(n)
+        prior, P_prior = self._priors[0]
+        P_arr = np.linalg.inv(P_prior)
+        P_arr = 0.5 * (P_arr + P_arr.T)
+        U = np.array(self._u).T
+        r = np.array(self._r)
+        Rr = np.vstack([r[:-1], r[1:]])
+        Y = np.array(self._y).T
+        iterations = 0
+        for _ in range(max(1, int(self.gn_iterations))):
+            H, g, a, lbx, ubx = win.prep(self._S.T, U, Rr, Y, prior, P_arr)
+            sol = win.qp(h=H, g=g, a=a, lba=0, uba=0, lbx=lbx, ubx=ubx)
+            stats = win.qp.stats()
+            iterations += int(stats.get("iter_count", 0))
+            dw = np.asarray(sol["x"]).ravel()
+            if not stats.get("success", False) or not np.all(np.isfinite(dw)):
+                self._qp_failures += 1
+                break
+            self._S = self._S + dw[win.i_s]
+        self._S[:, self.n_nu:] = np.clip(self._S[:, self.n_nu:], -self.delta_bound,
+                                         self.delta_bound)
+        self._last_iterations = iterations
+
+    def predict(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(Delta, variance)``, each (4,): the latest force estimate (N, N, N, Nm), held
+        for the next interval, and its variance (N^2, (Nm)^2; NaN where not estimated or
+        before the first update)."""
+        delta = np.zeros(4)
+        var = np.full(4, math.nan)
+        if self.params is None or self._S is None:
+            return delta, var
+        delta[list(self.axes)] = self._S[-1, self.n_nu:]
+        P_f = np.diag(self._P_post)[self.n_nu:] + 1.0 / self._Q[self.n_nu:]
+        var[list(self.axes)] = P_f
+        return delta, var
+
+    def diagnostics(self) -> dict[str, float]:
+        """Per-update values to log: wall time of the last update (ms), QP iterations,
+        window length (intervals), counts of QP failures and window restarts."""
+        if self.params is None:
+            return {}
+        return {"mhe_ms": float(self._last_ms), "mhe_qp_iterations": float(self._last_iterations),
+                "mhe_window": float(len(self._u)), "mhe_qp_failures": float(self._qp_failures),
+                "mhe_restarts": float(self._restarts)}
