@@ -26,7 +26,7 @@ test: $(VENV)/.test-installed
 	$(PY) -m pytest -q
 
 bench: $(VENV)/.rl-installed
-	$(PY) -m benchmarks.demo
+	$(VENV)/bin/auv-bench reproduce
 
 perf: $(VENV)/.test-installed
 	$(PY) -m benchmarks.perf env

@@ -1,0 +1,144 @@
+"""``auv-bench``: run scenarios x methods x seeds, build Table II, draw the figures.
+
+    auv-bench list
+    auv-bench run SCENARIO [--methods M ...] [--seeds N] [--jobs J] [--out DIR]
+    auv-bench table DIR
+    auv-bench plot DIR
+    auv-bench reproduce [--seeds N] [--jobs J] [--out DIR]
+    auv-bench perf [--out DIR]
+
+SCENARIO is a shipped name (``auv-bench list``) or a path to a TOML file. Bad input exits
+with code 2 and a one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["main"]
+
+DEFAULT_OUT = Path("results")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _jobs(value: str) -> int:
+    jobs = int(value)
+    if jobs < 1:
+        raise argparse.ArgumentTypeError("must be >= 1")
+    return jobs
+
+
+def _positive(value: str) -> int:
+    n = int(value)
+    if n < 1:
+        raise argparse.ArgumentTypeError("must be >= 1")
+    return n
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="auv-bench", description=__doc__,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("list", help="shipped scenarios and registered methods")
+    run = sub.add_parser("run", help="run a scenario's (method, seed) grid into DIR")
+    run.add_argument("scenario", help="shipped name or path to a .toml file")
+    run.add_argument("--methods", nargs="+", help="subset of the scenario's methods")
+    run.add_argument("--seeds", type=_positive, help="number of seeds (0..N-1)")
+    run.add_argument("--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)),
+                     help="parallel processes (default: all cores)")
+    run.add_argument("--out", type=Path, help="sweep directory (default results/SCENARIO)")
+    table = sub.add_parser("table", help="build table.csv and table.md from a sweep")
+    table.add_argument("dir", type=Path)
+    plot = sub.add_parser("plot", help="draw the figures of a sweep into DIR/figures")
+    plot.add_argument("dir", type=Path)
+    rep = sub.add_parser("reproduce", help="run + table + plot for paper-sim")
+    rep.add_argument("--seeds", type=_positive, default=5)
+    rep.add_argument("--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)))
+    rep.add_argument("--out", type=Path, default=DEFAULT_OUT / "paper-sim")
+    perf = sub.add_parser("perf", help="all speed benchmarks (env, mpc, estimators)")
+    perf.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    return parser
+
+
+def _run(scenario_name, methods, seeds, jobs, out) -> Path:
+    from benchmarks.scenarios import load_scenario
+    from benchmarks.sweep import run_sweep
+
+    scenario = load_scenario(scenario_name)
+    unknown = [m for m in methods or [] if m not in scenario.methods]
+    if unknown:
+        raise ValueError(f"methods {unknown} are not in scenario {scenario.name!r} "
+                         f"(its methods: {', '.join(scenario.methods)})")
+    out = out or DEFAULT_OUT / scenario.name
+    start = time.perf_counter()
+    ran = run_sweep(scenario, out, methods=methods,
+                    seeds=None if seeds is None else range(seeds), jobs=jobs)
+    print(f"{scenario.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {out}")
+    return out
+
+
+def _table(folder: Path) -> None:
+    from benchmarks.tables import build_table
+
+    build_table(folder)
+    print((folder / "table.md").read_text())
+
+
+def _plot(folder: Path) -> None:
+    from benchmarks.figures import make_figures
+    from benchmarks.scenarios import load_scenario
+
+    scenario = load_scenario(folder / "scenario.toml")
+    paths = make_figures(folder, title=scenario.name)
+    print(f"{len(paths)} figures -> {folder / 'figures'}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            from benchmarks.scenarios import list_scenarios, load_scenario
+            from controllers.methods import METHODS
+
+            print("scenarios:")
+            for name in list_scenarios():
+                print(f"  {name:12s} {load_scenario(name).description}")
+            print("methods:")
+            for spec in METHODS.values():
+                print(f"  {spec.name:12s} {spec.description}")
+        elif args.command == "run":
+            _run(args.scenario, args.methods, args.seeds, args.jobs, args.out)
+        elif args.command == "table":
+            _table(args.dir)
+        elif args.command == "plot":
+            _plot(args.dir)
+        elif args.command == "reproduce":
+            start = time.perf_counter()
+            out = _run("paper-sim", None, args.seeds, args.jobs, args.out)
+            _table(out)
+            _plot(out)
+            print(f"reproduce: {time.perf_counter() - start:.1f} s")
+        elif args.command == "perf":
+            from benchmarks import perf
+
+            args.out.mkdir(parents=True, exist_ok=True)
+            perf.run_env(5000, 3, args.out / "perf_env.md")
+            perf.run_mpc(400, 4, args.out / "perf_mpc.md")
+            perf.run_estimators(400, args.out / "perf_estimators.md")
+    except (ValueError, FileNotFoundError) as exc:
+        sys.stderr.write(f"auv-bench: error: {str(exc).splitlines()[0]}\n")
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,84 @@
+"""The benchmark's metrics, defined once (used by the sweep summaries and the tables).
+
+* **Prediction error** [m/s^2] (the paper's, ``authors-implementation.md``): the mean over
+  the control steps after the D^1 window (``t > d1_duration``) of
+  ``|predicted Delta_{k+1} - true Delta_{k+1}| / M_axis`` on the disturbed axes (averaged over
+  them), with ``M_axis`` the axis' total inertia ``m - X_udot`` etc. of the *plant* (the
+  authors divided by ``m = 11.4 kg`` only; dividing by the total inertia makes it the
+  acceleration error). ``predicted`` is the ``Delta`` the MPC used for the step; ``true``
+  is the env's lumped ground truth over that step. Per-axis values are reported too.
+* **Trajectory error** [m] (the paper's): the mean over the run of the x-y distance from the
+  vehicle to the closest point of the reference *path* (not a time-synchronised error).
+* **Tracking error** [m]: the time-synchronised 3-D position error (mean, RMS, max) -- the
+  stricter figure.
+* **Computation** [ms]: estimator ms per step (mean, p99; the paper's column) and MPC ms
+  (mean), and the number of solver failures.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from auv_gym.trajectories import Trajectory
+
+__all__ = ["AXES", "path_error", "prediction_error", "summarise"]
+
+AXES = ("x", "y", "z", "mz")
+
+
+def prediction_error(log: pd.DataFrame, mass_4dof: np.ndarray, axes: tuple[str, ...],
+                     after: float) -> dict[str, float]:
+    """Mean absolute one-step prediction error per axis and averaged (m/s^2); NaN for methods
+    without a prediction (all zero, e.g. the nominal MPC)."""
+    out = {}
+    for a in axes:
+        i = AXES.index(a)
+        pred = log[f"delta_pred_{a}"].to_numpy()[:-1]
+        truth = log[f"delta_{a}"].to_numpy()[1:]
+        keep = log["time"].to_numpy()[:-1] > after
+        if not np.any(pred[keep] != 0.0):
+            out[a] = math.nan
+            continue
+        out[a] = float(np.mean(np.abs(pred[keep] - truth[keep])) / mass_4dof[i])
+    values = [v for v in out.values() if not math.isnan(v)]
+    out["mean"] = float(np.mean(values)) if values else math.nan
+    return out
+
+
+def path_error(log: pd.DataFrame, trajectory: Trajectory, samples: int = 20_000) -> float:
+    """Mean x-y distance (m) to the closest point of the reference path, sampled densely over
+    the trajectory's duration (spacing ~1 mm for the paper's lemniscate)."""
+    path = trajectory.reference(np.linspace(0.0, trajectory.duration, samples))[:, :2]
+    dist, _ = cKDTree(path).query(log[["x", "y"]].to_numpy())
+    return float(np.mean(dist))
+
+
+def summarise(log: pd.DataFrame, trajectory: Trajectory, mass_4dof: np.ndarray,
+              axes: tuple[str, ...], d1_duration: float = 10.0) -> tuple[dict, dict]:
+    """``(metrics, timing)`` of one run: the deterministic metrics (byte-identical for the same
+    seed) and the wall-clock ones."""
+    pred = prediction_error(log, mass_4dof, axes, d1_duration)
+    err = log["position_error"].to_numpy()
+    metrics = {
+        "steps": len(log),
+        "terminated": bool(log["terminated"].any()),
+        "prediction_error": pred["mean"],
+        **{f"prediction_error_{a}": pred[a] for a in axes},
+        "trajectory_error": path_error(log, trajectory),
+        "tracking_error_mean": float(np.mean(err)),
+        "tracking_error_rms": float(np.sqrt(np.mean(err**2))),
+        "tracking_error_max": float(np.max(err)),
+        "failures": int(log["failed"].sum()),
+        "clipped_steps": int(log["clipped"].sum()),
+    }
+    timing = {
+        "estimator_ms_mean": float(log["estimator_ms"].mean()),
+        "estimator_ms_p99": float(np.percentile(log["estimator_ms"], 99)),
+        "mpc_ms_mean": float(log["mpc_ms"].mean()),
+        "mpc_ms_p99": float(np.percentile(log["mpc_ms"], 99)),
+    }
+    return metrics, timing

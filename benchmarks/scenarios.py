@@ -1,0 +1,189 @@
+"""Scenarios as data: one TOML file per scenario, validated on load.
+
+A scenario file has the tables::
+
+    name = "paper-sim"                 # required, str
+    description = "..."                # optional, str
+    [env]                              # keyword arguments of auv_gym/BlueROV2-v0 (see below)
+    [controller]                       # optional: params = name of the controllers' model
+    [run]                              # methods (list of registry names), seeds (int >= 1),
+                                       # disturbed_axes (subset of x, y, z, mz)
+    [paper]                            # optional: the paper's values per method
+                                       # { prediction, trajectory, comp_ms }
+
+``[env]`` disturbances may be nested specs ``{ type = "current", velocity = [...] }``; a
+``sequence`` takes ``segments = [[start_s, spec], ...]`` and a ``sum`` takes ``parts = [spec,
+...]``. Errors name the file, the offending key and the allowed values.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from auv_gym.disturbances import DISTURBANCES, Disturbance, Sequence, Sum, make_disturbance
+from auv_gym.params import PARAMETER_SETS
+from controllers.methods import METHODS
+
+__all__ = ["SCENARIO_DIR", "Scenario", "ScenarioError", "list_scenarios", "load_scenario"]
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+
+_TOP = {"name": str, "description": str, "env": dict, "controller": dict, "run": dict,
+        "paper": dict}
+_ENV = {"trajectory": str, "trajectory_kwargs": dict, "disturbance": str,
+        "disturbance_kwargs": dict, "params": str, "dofs": int, "scene": str,
+        "sensor_noise": (bool, dict), "measurement_delay": int, "control_period": float,
+        "physics_timestep": float, "reset_noise_scale": float, "max_position_error": float,
+        "preview_times": list}
+_CONTROLLER = {"params": str}
+_RUN = {"methods": list, "seeds": int, "disturbed_axes": list}
+_PAPER = {"prediction": float, "trajectory": float, "comp_ms": float}
+AXES = ("x", "y", "z", "mz")
+
+
+class ScenarioError(ValueError):
+    """A scenario file is invalid; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario (see the module docstring)."""
+
+    name: str
+    description: str
+    env: dict[str, Any]
+    controller_params: str | None
+    methods: tuple[str, ...]
+    seeds: int
+    disturbed_axes: tuple[str, ...]
+    paper: dict[str, dict[str, float]] = field(default_factory=dict)
+    source: str = ""
+
+    def env_kwargs(self, disturbance_free: bool = False) -> dict[str, Any]:
+        """Keyword arguments for ``gym.make`` (fresh objects each call)."""
+        kwargs = dict(self.env)
+        spec_kwargs = kwargs.pop("disturbance_kwargs", {})
+        name = kwargs.pop("disturbance", "zero")
+        kwargs["disturbance"] = ("zero" if disturbance_free
+                                 else build_disturbance({"type": name, **spec_kwargs}))
+        return kwargs
+
+    def with_overrides(self, **changes: Any) -> Scenario:
+        """A copy with some fields replaced (e.g. a shorter trajectory for tests)."""
+        return Scenario(**{**self.__dict__, **changes})
+
+
+def build_disturbance(spec: dict[str, Any]) -> Disturbance:
+    """A disturbance from a nested spec ``{type = name, **kwargs}``."""
+    spec = dict(spec)
+    kind = spec.pop("type", None)
+    if kind not in DISTURBANCES:
+        raise ScenarioError(f"disturbance type {kind!r} unknown; allowed: "
+                            f"{', '.join(sorted(DISTURBANCES))}")
+    if kind == "sequence":
+        segments = spec.pop("segments", None)
+        if not isinstance(segments, list) or not segments:
+            raise ScenarioError("sequence needs segments = [[start_s, spec], ...]")
+        parts = [(float(start), build_disturbance(child)) for start, child in segments]
+        return Sequence(parts, **spec)
+    if kind == "sum":
+        return Sum(*(build_disturbance(child) for child in spec.pop("parts", [])))
+    try:
+        return make_disturbance(kind, **spec)
+    except TypeError as exc:
+        raise ScenarioError(f"disturbance {kind!r}: {exc}") from None
+
+
+def _check_table(table: dict, schema: dict, where: str) -> None:
+    for key, value in table.items():
+        if key not in schema:
+            raise ScenarioError(f"{where}: unknown key {key!r}; allowed: "
+                                f"{', '.join(sorted(schema))}")
+        expected = schema[key]
+        ok = isinstance(value, expected) and not (expected is int and isinstance(value, bool))
+        if expected is float:
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if not ok:
+            names = (expected.__name__ if isinstance(expected, type)
+                     else " or ".join(t.__name__ for t in expected))
+            raise ScenarioError(f"{where}: key {key!r} must be {names}, got "
+                                f"{type(value).__name__}")
+
+
+def _parse(data: dict, source: str) -> Scenario:
+    _check_table(data, _TOP, source)
+    if "name" not in data:
+        raise ScenarioError(f"{source}: missing key 'name'")
+    env = dict(data.get("env", {}))
+    _check_table(env, _ENV, f"{source} [env]")
+    if "params" in env and env["params"] not in PARAMETER_SETS:
+        raise ScenarioError(f"{source} [env]: params {env['params']!r} unknown; allowed: "
+                            f"{', '.join(PARAMETER_SETS)}")
+    controller = data.get("controller", {})
+    _check_table(controller, _CONTROLLER, f"{source} [controller]")
+    ctrl_params = controller.get("params")
+    if ctrl_params is not None and ctrl_params not in PARAMETER_SETS:
+        raise ScenarioError(f"{source} [controller]: params {ctrl_params!r} unknown; "
+                            f"allowed: {', '.join(PARAMETER_SETS)}")
+    run = data.get("run", {})
+    _check_table(run, _RUN, f"{source} [run]")
+    methods = tuple(run.get("methods", list(METHODS)))
+    for m in methods:
+        if m not in METHODS:
+            raise ScenarioError(f"{source} [run]: unknown method {m!r}; allowed: "
+                                f"{', '.join(METHODS)}")
+    seeds = run.get("seeds", 1)
+    if seeds < 1:
+        raise ScenarioError(f"{source} [run]: seeds must be >= 1, got {seeds}")
+    axes = tuple(run.get("disturbed_axes", ["x", "y"]))
+    for a in axes:
+        if a not in AXES:
+            raise ScenarioError(f"{source} [run]: disturbed axis {a!r} unknown; allowed: "
+                                f"{', '.join(AXES)}")
+    paper = {}
+    for method, values in data.get("paper", {}).items():
+        if method not in METHODS:
+            raise ScenarioError(f"{source} [paper]: unknown method {method!r}")
+        if not isinstance(values, dict):
+            raise ScenarioError(f"{source} [paper]: {method!r} must be a table")
+        _check_table(values, _PAPER, f"{source} [paper.{method}]")
+        paper[method] = {k: float(v) for k, v in values.items()}
+    scenario = Scenario(name=data["name"], description=data.get("description", ""), env=env,
+                        controller_params=ctrl_params, methods=methods, seeds=int(seeds),
+                        disturbed_axes=axes, paper=paper, source=source)
+    try:  # build once so that bad disturbance specs fail at load time
+        scenario.env_kwargs()
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(f"{source} [env]: {exc}") from None
+    return scenario
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a shipped scenario by name (``paper-sim``) or any TOML file by path."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = SCENARIO_DIR / f"{name_or_path}.toml"
+        if not path.is_file():
+            raise ScenarioError(f"unknown scenario {str(name_or_path)!r}; shipped: "
+                                f"{', '.join(list_scenarios())} (or pass a .toml path)")
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file {str(path)!r} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    return _parse(data, str(path))
+
+
+def list_scenarios() -> list[str]:
+    """Names of the shipped scenarios."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def paper_value(scenario: Scenario, method: str, key: str) -> float:
+    """The paper's value for a method and key, NaN if it has none."""
+    return scenario.paper.get(method, {}).get(key, math.nan)

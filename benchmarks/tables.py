@@ -1,0 +1,141 @@
+"""Table II from a sweep directory: mean +- 95% confidence interval over seeds.
+
+Columns (per method): prediction error [m/s^2] and its improvement % against ``gp-mpc``,
+trajectory error [m] (closest point of the path, the paper's) and its improvement % against
+``no-gp``, tracking error [m] (time-synchronised 3-D), estimator ms (the paper's computation
+column) and MPC ms, solver failures, and the paper's values beside ours. Improvements are
+computed from the seed means: ``100 (baseline - method) / baseline``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pandas as pd
+from scipy import stats
+
+from benchmarks.scenarios import Scenario, load_scenario, paper_value
+from benchmarks.sweep import write_atomic
+
+__all__ = ["build_table", "load_results"]
+
+
+def load_results(sweep: Path) -> pd.DataFrame:
+    """One row per finished run: summary and timing merged."""
+    rows = []
+    for summary in sorted((sweep / "runs").glob("*/seed*/summary.json")):
+        row = json.loads(summary.read_text())
+        timing = summary.with_name("timing.json")
+        if timing.is_file():
+            row.update(json.loads(timing.read_text()))
+        rows.append(row)
+    if not rows:
+        raise FileNotFoundError(f"no finished runs under {sweep / 'runs'}")
+    return pd.DataFrame(rows)
+
+
+def _ci(values: pd.Series) -> tuple[float, float]:
+    v = values.dropna().to_numpy(dtype=float)
+    if v.size == 0:
+        return math.nan, math.nan
+    if v.size == 1:
+        return float(v[0]), math.nan
+    half = stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size)
+    return float(v.mean()), float(half)
+
+
+def _improvement(value: float, baseline: float) -> float:
+    return 100.0 * (baseline - value) / baseline if baseline and not math.isnan(baseline) \
+        else math.nan
+
+
+def build_table(sweep: Path, scenario: Scenario | None = None) -> pd.DataFrame:
+    """Aggregate the sweep and write ``table.csv`` and ``table.md`` into it."""
+    scenario = scenario or load_scenario(sweep / "scenario.toml")
+    results = load_results(sweep)
+    order = [m for m in scenario.methods if m in set(results.method)]
+    order += sorted(set(results.method) - set(order))
+    rows = []
+    for method in order:
+        r = results[results.method == method]
+        pred, pred_ci = _ci(r.prediction_error)
+        traj, traj_ci = _ci(r.trajectory_error)
+        track, track_ci = _ci(r.tracking_error_mean)
+        est, est_ci = _ci(r.estimator_ms_mean) if "estimator_ms_mean" in r else (math.nan,) * 2
+        mpc, _ = _ci(r.mpc_ms_mean) if "mpc_ms_mean" in r else (math.nan, math.nan)
+        rows.append({
+            "method": method, "seeds": len(r),
+            "prediction_error": pred, "prediction_error_ci95": pred_ci,
+            "trajectory_error": traj, "trajectory_error_ci95": traj_ci,
+            "tracking_error": track, "tracking_error_ci95": track_ci,
+            "estimator_ms": est, "estimator_ms_ci95": est_ci, "mpc_ms": mpc,
+            "failures": int(r.failures.sum()), "terminated": int(r.terminated.sum()),
+            "paper_prediction_error": paper_value(scenario, method, "prediction"),
+            "paper_trajectory_error": paper_value(scenario, method, "trajectory"),
+            "paper_comp_ms": paper_value(scenario, method, "comp_ms"),
+        })
+    table = pd.DataFrame(rows)
+    by = table.set_index("method")
+    gp = by.prediction_error.get("gp-mpc", math.nan)
+    nominal = by.trajectory_error.get("no-gp", math.nan)
+    table.insert(4, "prediction_improvement_pct",
+                 [_improvement(v, gp) for v in table.prediction_error])
+    table.insert(7, "trajectory_improvement_pct",
+                 [_improvement(v, nominal) for v in table.trajectory_error])
+    paper_gp = paper_value(scenario, "gp-mpc", "prediction")
+    paper_nominal = paper_value(scenario, "no-gp", "trajectory")
+    table["paper_prediction_improvement_pct"] = [
+        _improvement(v, paper_gp) for v in table.paper_prediction_error]
+    table["paper_trajectory_improvement_pct"] = [
+        _improvement(v, paper_nominal) for v in table.paper_trajectory_error]
+    write_atomic(sweep / "table.csv", table.to_csv(index=False, float_format="%.6g"))
+    write_atomic(sweep / "table.md", to_markdown(table, scenario))
+    return table
+
+
+def _fmt(value: float, ci: float = math.nan, digits: int = 4) -> str:
+    if math.isnan(value):
+        return "-"
+    text = f"{value:.{digits}g}" if abs(value) < 1 else f"{value:.{digits - 1}g}"
+    if not math.isnan(ci):
+        text += f" ± {ci:.2g}"
+    return text
+
+
+def _pct(value: float) -> str:
+    return "-" if math.isnan(value) else f"{value:.1f}"
+
+
+def to_markdown(table: pd.DataFrame, scenario: Scenario) -> str:
+    seeds = int(table.seeds.max()) if len(table) else 0
+    lines = [
+        f"# {scenario.name}: Table II",
+        "",
+        f"{scenario.description}. Mean ± 95% confidence interval over {seeds} seeds; the "
+        "paper's values in *italics* beside ours (`-`: not applicable or not reported).",
+        "",
+        "| method | prediction error [m/s²] | impr. vs gp-mpc % | trajectory error [m] | "
+        "impr. vs no-gp % | tracking error [m] | estimator [ms] | MPC [ms] | failures |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in table.itertuples():
+        paper_pred = "" if math.isnan(r.paper_prediction_error) else \
+            f" *({r.paper_prediction_error:.3g})*"
+        paper_pimp = "" if math.isnan(r.paper_prediction_improvement_pct) else \
+            f" *({r.paper_prediction_improvement_pct:.1f})*"
+        paper_traj = "" if math.isnan(r.paper_trajectory_error) else \
+            f" *({r.paper_trajectory_error:.3g})*"
+        paper_timp = "" if math.isnan(r.paper_trajectory_improvement_pct) else \
+            f" *({r.paper_trajectory_improvement_pct:.1f})*"
+        paper_comp = "" if math.isnan(r.paper_comp_ms) else f" *({r.paper_comp_ms:.3g})*"
+        lines.append(
+            f"| {r.method} | {_fmt(r.prediction_error, r.prediction_error_ci95)}{paper_pred} "
+            f"| {_pct(r.prediction_improvement_pct)}{paper_pimp} "
+            f"| {_fmt(r.trajectory_error, r.trajectory_error_ci95)}{paper_traj} "
+            f"| {_pct(r.trajectory_improvement_pct)}{paper_timp} "
+            f"| {_fmt(r.tracking_error, r.tracking_error_ci95)} "
+            f"| {_fmt(r.estimator_ms, digits=3)}{paper_comp} | {_fmt(r.mpc_ms, digits=3)} "
+            f"| {r.failures} |")
+    return "\n".join(lines) + "\n"

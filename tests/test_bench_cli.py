@@ -1,0 +1,127 @@
+"""The auv-bench harness end to end on a 5-second scenario."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from benchmarks import cli
+from benchmarks.scenarios import ScenarioError, list_scenarios, load_scenario
+from benchmarks.sweep import pending_runs, run_one
+from controllers.methods import METHODS
+
+SHORT = """
+name = "short"
+description = "5 s lemniscate with the paper disturbance"
+[env]
+trajectory = "lemniscate"
+trajectory_kwargs = {{ cycles = 0.12 }}
+disturbance = "paper"
+reset_noise_scale = 0.02
+[run]
+methods = ["no-gp", "oracle"]
+seeds = 2
+{extra}
+"""
+
+
+def _scenario(tmp_path: Path, extra: str = "") -> Path:
+    path = tmp_path / "short.toml"
+    path.write_text(SHORT.format(extra=extra))
+    return path
+
+
+def test_cli_end_to_end(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert cli.main(["run", str(_scenario(tmp_path)), "--out", str(out), "--jobs", "1"]) == 0
+    assert cli.main(["table", str(out)]) == 0
+    for method in ("no-gp", "oracle"):
+        for seed in (0, 1):
+            folder = out / "runs" / method / f"seed{seed}"
+            for name in ("steps.csv.gz", "summary.json", "timing.json"):
+                assert (folder / name).is_file()
+    table = pd.read_csv(out / "table.csv")
+    for column in ("method", "prediction_error", "prediction_improvement_pct",
+                   "trajectory_error", "trajectory_improvement_pct", "tracking_error",
+                   "estimator_ms", "mpc_ms", "paper_trajectory_error",
+                   "trajectory_error_ci95"):
+        assert column in table.columns
+    assert list(table.method) == ["no-gp", "oracle"]
+    assert table.trajectory_error.notna().all() and (table.trajectory_error > 0).all()
+    assert table.set_index("method").trajectory_improvement_pct["no-gp"] == 0.0
+    md = (out / "table.md").read_text()
+    assert "| no-gp |" in md and "trajectory error [m]" in md
+    steps = pd.read_csv(out / "runs" / "oracle" / "seed0" / "steps.csv.gz")
+    assert len(steps) == 101 and steps.position_error.notna().all()
+
+
+def test_resume_runs_only_missing_and_table_matches(tmp_path):
+    scenario = _scenario(tmp_path)
+    full, partial = tmp_path / "full", tmp_path / "partial"
+    cli.main(["run", str(scenario), "--out", str(full), "--jobs", "1"])
+    # An interrupted sweep: only the first run finished; a half-written second run left a
+    # step log but no summary.
+    run_one(str(scenario), "no-gp", 0, str(partial))
+    (partial / "scenario.toml").write_text(scenario.read_text())
+    stale = partial / "runs" / "no-gp" / "seed1"
+    stale.mkdir(parents=True)
+    (stale / "steps.csv.gz").write_bytes(b"partial")
+    assert pending_runs(partial, ["no-gp", "oracle"], [0, 1]) == [
+        ("no-gp", 1), ("oracle", 0), ("oracle", 1)]
+    before = (partial / "runs" / "no-gp" / "seed0" / "summary.json").stat().st_mtime_ns
+    cli.main(["run", str(scenario), "--out", str(partial), "--jobs", "1"])
+    after = (partial / "runs" / "no-gp" / "seed0" / "summary.json").stat().st_mtime_ns
+    assert before == after  # the finished run was not executed again
+    cli.main(["table", str(full)])
+    cli.main(["table", str(partial)])
+    cols = ["method", "prediction_error", "trajectory_error", "tracking_error", "failures"]
+    pd.testing.assert_frame_equal(pd.read_csv(full / "table.csv")[cols],
+                                  pd.read_csv(partial / "table.csv")[cols])
+
+
+def test_same_seed_gives_byte_identical_summaries(tmp_path):
+    scenario = _scenario(tmp_path)
+    a, b = tmp_path / "a", tmp_path / "b"
+    run_one(str(scenario), "oracle", 1, str(a))
+    run_one(str(scenario), "oracle", 1, str(b))
+    path = Path("runs") / "oracle" / "seed1" / "summary.json"
+    assert (a / path).read_bytes() == (b / path).read_bytes()
+    c = tmp_path / "c"
+    run_one(str(scenario), "oracle", 0, str(c))
+    assert (c / "runs/oracle/seed0/summary.json").read_bytes() != (a / path).read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [("colour = 3", "unknown key 'colour'"),
+     ("[controller]\nparams = 4", "'params' must be str"),
+     ("[paper]\nmagic = { trajectory = 1.0 }", "unknown method 'magic'")],
+)
+def test_bad_scenario_files_give_one_line_error_exit_2(tmp_path, extra, message):
+    path = _scenario(tmp_path, extra)
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.cli", "run", str(path), "--out",
+                           str(tmp_path / "x")], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_unknown_method_in_scenario_and_cli(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SHORT.format(extra="").replace('"oracle"', '"lqr"'))
+    with pytest.raises(ScenarioError, match="unknown method 'lqr'"):
+        load_scenario(bad)
+    assert cli.main(["run", "no-such-scenario"]) == 2
+
+
+def test_shipped_scenarios_load_and_cover_table_ii():
+    assert {"paper-sim", "pool-tether", "current", "mismatch"} <= set(list_scenarios())
+    paper = load_scenario("paper-sim")
+    table_ii = ["ideal", "no-gp", "mhe-mpc", "gp-mpc", "fast-agp", "lambda-1.0", "lambda-0.8",
+                "lambda-0.6", "df-gp"]
+    assert set(table_ii + ["df-gp-qp", "oracle"]) <= set(paper.methods)
+    assert set(paper.methods) <= set(METHODS)
+    assert paper.paper["df-gp"]["trajectory"] == 0.0285
