@@ -2,11 +2,12 @@
 
 * **Prediction error** [m/s^2] (the paper's, ``authors-implementation.md``): the mean over
   the control steps after the D^1 window (``t > d1_duration``) of
-  ``|predicted Delta_{k+1} - true Delta_{k+1}| / M_axis`` on the disturbed axes (averaged over
+  ``|predicted Delta_k - true Delta_k| / M_axis`` on the disturbed axes (averaged over
   them), with ``M_axis`` the axis' total inertia ``m - X_udot`` etc. of the *plant* (the
   authors divided by ``m = 11.4 kg`` only; dividing by the total inertia makes it the
-  acceleration error). ``predicted`` is the ``Delta`` the MPC used for the step; ``true``
-  is the env's lumped ground truth over that step. Per-axis values are reported too.
+  acceleration error). ``predicted`` is the ``Delta`` the MPC used for step k (predicted at
+  its start from the measurements up to then); ``true`` is the env's lumped ground truth
+  over that step -- both sit in the same row of the step log. Per-axis values too.
 * **Trajectory error** [m] (the paper's): the mean over the run of the x-y distance from the
   vehicle to the closest point of the reference *path* (not a time-synchronised error).
 * **Tracking error** [m]: the time-synchronised 3-D position error (mean, RMS, max) -- the
@@ -37,9 +38,10 @@ def prediction_error(log: pd.DataFrame, mass_4dof: np.ndarray, axes: tuple[str, 
     out = {}
     for a in axes:
         i = AXES.index(a)
-        pred = log[f"delta_pred_{a}"].to_numpy()[:-1]
-        truth = log[f"delta_{a}"].to_numpy()[1:]
-        keep = log["time"].to_numpy()[:-1] > after
+        # Row k holds the Delta the MPC used for step k and the truth measured over it.
+        pred = log[f"delta_pred_{a}"].to_numpy()
+        truth = log[f"delta_{a}"].to_numpy()
+        keep = log["time"].to_numpy() > after
         if not np.any(pred[keep] != 0.0):
             out[a] = math.nan
             continue

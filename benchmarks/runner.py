@@ -19,7 +19,8 @@ def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | 
 
     Columns: ``time`` (s, end of the step); true state ``x, y, z, u, v, w, psi, r``;
     reference ``ref_*``; applied wrench ``X, Y, Z, Mz``; ``position_error`` (m); true lumped
-    disturbance ``delta_*`` (N) and the controller's ``delta_pred_*``/``delta_var_*``;
+    disturbance over the step ``delta_*`` (N) and the controller's prediction for the same
+    step ``delta_pred_*``/``delta_var_*`` (made at its start);
     ``mpc_ms``, ``estimator_ms``, ``qp_iterations``, ``status``, ``failed``, ``clipped``,
     ``reward``, ``terminated``, and the controller's ``stats.extra`` (e.g. DF-GP ``eta_*``).
     """
