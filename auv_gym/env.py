@@ -391,6 +391,8 @@ class BlueROV2Env(gym.Env):
             "nu": nu,
             "nu_dot": nu_dot,
             "measured_state": self._measurements[0][:8].copy(),
+            "measurement_time": max(0.0, self.time - (len(self._measurements) - 1)
+                                    * self.control_period),
             "measured_acceleration": self._measurements[0][8:12].copy(),
             "delta": delta,
             "delta_accel": delta / self._mass_4dof,

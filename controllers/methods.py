@@ -28,6 +28,7 @@ Later issues register the learning methods (GP-MPC, Fast-AGP, fixed-lambda GPs, 
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -87,6 +88,18 @@ class MPCController(Controller):
         self.mpc.reset()
         if self.estimator is not None:
             self.estimator.reset(context.params, context.dt)
+        self._actions: deque[np.ndarray] = deque(maxlen=64)  # applied wrenches, newest last
+
+    def _delay_steps(self, info: Mapping[str, Any]) -> int:
+        """Measurement latency in control steps (``info["time"] - info["measurement_time"]``)."""
+        lag = float(info["time"]) - float(info.get("measurement_time", info["time"]))
+        return min(max(0, round(lag / self.context.dt)), len(self._actions))
+
+    def _applied(self, steps_back: int) -> np.ndarray:
+        """The wrench applied ``steps_back`` steps before the latest one (0 = latest)."""
+        if steps_back >= len(self._actions):
+            return np.zeros(4)
+        return self._actions[-1 - steps_back]
 
     def predict_delta(self, obs: np.ndarray, info: Mapping[str, Any]) -> tuple[np.ndarray,
                                                                                 np.ndarray]:
@@ -95,10 +108,11 @@ class MPCController(Controller):
             return np.asarray(info["delta"], dtype=float), np.zeros(4)
         if self.estimator is None:
             return np.zeros(4), np.full(4, np.nan)
-        if info["time"] > 0.0:  # no acceleration reading before the first step
+        if float(info.get("measurement_time", info["time"])) > 0.0:  # no reading at t = 0
             x = np.asarray(info["measured_state"], dtype=float)
             nu_dot = np.asarray(info["measured_acceleration"], dtype=float)
-            u_prev = np.asarray(info["action"], dtype=float)
+            # the wrench applied over the interval that ended at the measurement time
+            u_prev = self._applied(self._delay_steps(info))
             delta_meas = measured_disturbance(x, nu_dot, u_prev, self.context.params)
             self.estimator.update(float(info["time"]), x, nu_dot, u_prev, delta_meas)
         delta, var = self.estimator.predict()
@@ -107,10 +121,16 @@ class MPCController(Controller):
     def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
         if self.mpc is None or self.context is None:
             raise RuntimeError("call reset(context) before act()")
+        if info["time"] > 0.0:
+            self._actions.append(np.asarray(info["action"], dtype=float).copy())
         start = time.perf_counter()
         delta, var = self.predict_delta(obs, info)
         estimator_ms = (time.perf_counter() - start) * 1e3
         x = np.asarray(info["measured_state"], dtype=float)
+        # Delay compensation: predict the delayed measurement forward through the wrenches
+        # applied since (the model with the current Delta estimate).
+        for k in range(self._delay_steps(info) - 1, -1, -1):
+            x = np.asarray(self.mpc.f_d(x, self._applied(k), delta)).ravel()
         t = float(info["time"])
         refs = self.context.trajectory.preview(t, self.mpc.N, self.context.dt)
         result = self.mpc.solve(x, refs, delta)
