@@ -111,3 +111,16 @@ def test_registry_and_config_validation():
         MPCConfig(hpipm_mode="fast")
     with pytest.raises(ValueError, match="R must be positive"):
         MPCConfig(R=(0.0, 1.0, 1.0, 1.0))
+
+
+def test_measurement_delay_is_compensated():
+    """With a 3-step (0.15 s) measurement delay the MPC predicts the state forward through
+    the wrenches applied since; tracking stays as good as without delay (within 20%)."""
+    errors = {}
+    for delay in (0, 3):
+        env = gym.make("auv_gym/BlueROV2-v0", measurement_delay=delay,
+                       trajectory_kwargs={"cycles": 0.5})
+        log = run_episode(env, make_method("ideal"), seed=0)
+        errors[delay] = log.position_error[log.time > 2.0].mean()
+        env.close()
+    assert errors[3] <= 1.2 * errors[0]
