@@ -242,6 +242,23 @@ class BlueROV2Env(gym.Env):
             out[key] = float(value)
         return out
 
+    def set_task(self, trajectory: Trajectory | None = None,
+                 disturbance: Disturbance | None = None) -> None:
+        """Swap the reference and/or the disturbance between episodes (e.g. for domain
+        randomisation); effective from the next :meth:`reset`. A disturbance with a physical
+        tether changes the MuJoCo model, so it must match the current one."""
+        if disturbance is not None:
+            if disturbance.tether() != self.disturbance.tether():
+                raise ValueError("set_task cannot change the tether (it is part of the model); "
+                                 "make a new environment instead")
+            self.disturbance = disturbance
+        if trajectory is not None:
+            if not isinstance(trajectory, Trajectory):
+                raise ValueError(f"trajectory must be a Trajectory, got {type(trajectory)!r}")
+            self.trajectory = trajectory
+            self._ref_table, self._ref_index = self._reference_table()
+            self._path = trajectory.reference(np.linspace(0.0, trajectory.duration, 300))[:, :3]
+
     # ------------------------------------------------------------------ gym API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -6,6 +6,7 @@
     auv-bench plot DIR
     auv-bench reproduce [--seeds N] [--jobs J] [--out DIR]
     auv-bench perf [--out DIR]
+    auv-bench train-rl --algo {sac,ppo} [--timesteps N] [--seed S] [--envs J] [--out DIR]
 
 SCENARIO is a shipped name (``auv-bench list``) or a path to a TOML file. Bad input exits
 with code 2 and a one-line message.
@@ -66,6 +67,12 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", type=Path, default=DEFAULT_OUT / "paper-sim")
     perf = sub.add_parser("perf", help="all speed benchmarks (env, mpc, estimators)")
     perf.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    rl = sub.add_parser("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
+    rl.add_argument("--algo", choices=("sac", "ppo"), default="sac")
+    rl.add_argument("--timesteps", type=_positive, default=100_000)
+    rl.add_argument("--seed", type=int, default=0)
+    rl.add_argument("--envs", type=_positive, default=1)
+    rl.add_argument("--out", type=Path, help="default results/rl/ALGO")
     return parser
 
 
@@ -134,6 +141,15 @@ def main(argv: list[str] | None = None) -> int:
             perf.run_env(5000, 3, args.out / "perf_env.md")
             perf.run_mpc(400, 4, args.out / "perf_mpc.md")
             perf.run_estimators(400, args.out / "perf_estimators.md")
+        elif args.command == "train-rl":
+            try:
+                from benchmarks.train_rl import train
+            except ImportError as exc:
+                raise ValueError(f"train-rl needs the rl extra (pip install '.[rl]'): {exc}"
+                                 ) from None
+            facts = train(args.algo, args.timesteps, args.seed, args.envs,
+                          args.out or DEFAULT_OUT / "rl" / args.algo)
+            print(facts)
     except (ValueError, FileNotFoundError) as exc:
         sys.stderr.write(f"auv-bench: error: {str(exc).splitlines()[0]}\n")
         return 2

@@ -1,0 +1,175 @@
+"""Train a stable-baselines3 agent (SAC or PPO) on auv_gym/BlueROV2-v0 with domain
+randomisation, so that the policy is not trained on the test episode.
+
+    auv-bench train-rl --algo sac --timesteps 200000 --seed 0 --envs 1 --out results/rl/sac
+
+Every episode draws a new task (:class:`RandomTask`): a lemniscate or circle of random size,
+speed and start offset, and a disturbance sequence of random sines, combined sines and square
+waves (random amplitudes up to 20 N on x and y, periods, switch times). Episodes last 30 s.
+Actions are rescaled to [-1, 1] (``RescaleAction``), observations normalised by
+``VecNormalize`` (statistics saved as ``vecnormalize.pkl``). The folder receives
+``policy.zip``, ``vecnormalize.pkl``, ``training.csv`` (evaluation returns over time),
+``training.png`` and ``train.json`` (command, budget, wall time).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import auv_gym  # noqa: F401
+from auv_gym.disturbances import CombinedSine, Sequence, Sine, SquareWave
+from auv_gym.trajectories import Circle, Lemniscate
+
+__all__ = ["RandomTask", "make_training_env", "train"]
+
+EPISODE_S = 30.0
+
+
+class RandomTask(gym.Wrapper):
+    """Draws a new trajectory and disturbance at every reset (from the env's ``np_random``)."""
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        base = self.env.unwrapped
+        if seed is not None:
+            base.reset(seed=seed)  # seed the env's generator before drawing the task
+        rng = base.np_random
+        cycles = 3.0
+        if rng.random() < 0.5:
+            traj = Lemniscate(a=rng.uniform(1.0, 2.0), b=rng.uniform(0.4, 1.0),
+                              omega=rng.uniform(0.1, 0.22), cx=0.0, cycles=cycles)
+        else:
+            traj = Circle(diameter=rng.uniform(0.6, 3.0), omega=rng.uniform(0.15, 0.4),
+                          cycles=cycles)
+        segments, start = [], 0.0
+        while start < EPISODE_S:
+            amp = np.zeros(4)
+            amp[:2] = rng.uniform(-20.0, 20.0, 2)
+            kind = rng.integers(3)
+            period = rng.uniform(5.0, 25.0)
+            if kind == 0:
+                d = Sine(amp, period, phase=rng.uniform(0, 2 * np.pi))
+            elif kind == 1:
+                d = CombinedSine(amp / 2, periods=(period, period / 3), weights=(1.0, 0.5))
+            else:
+                d = SquareWave(amp / 1.5, period)
+            segments.append((start, d))
+            start += rng.uniform(8.0, 20.0)
+        base.set_task(trajectory=traj, disturbance=Sequence(segments))
+        obs, info = self.env.reset(options=options)
+        return obs, info
+
+
+def make_training_env(seed: int = 0) -> gym.Env:
+    env = gym.make("auv_gym/BlueROV2-v0", reset_noise_scale=0.05,
+                   max_episode_steps=round(EPISODE_S / 0.05))
+    env = RandomTask(env)
+    env = gym.wrappers.RescaleAction(env, -1.0, 1.0)
+    env.reset(seed=seed)
+    return env
+
+
+def train(algo: str, timesteps: int, seed: int, envs: int, out: Path,
+          eval_every: int = 10_000) -> dict:
+    """Train and save the policy into ``out``; returns the run facts."""
+    import stable_baselines3 as sb3
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    torch.set_num_threads(1)  # small networks: threads only contend with the simulator
+    out.mkdir(parents=True, exist_ok=True)
+    factories = [lambda i=i: make_training_env(seed + i) for i in range(envs)]
+    vec = SubprocVecEnv(factories) if envs > 1 else DummyVecEnv(factories)
+    vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=10.0)
+    if algo == "sac":
+        model = sb3.SAC("MlpPolicy", vec, seed=seed, verbose=0, device="cpu",
+                        learning_starts=min(2_000, timesteps // 2), batch_size=256,
+                        train_freq=1, gradient_steps=1)
+    elif algo == "ppo":
+        model = sb3.PPO("MlpPolicy", vec, seed=seed, verbose=0, device="cpu", n_steps=1024,
+                        batch_size=256)
+    else:
+        raise ValueError(f"algo must be sac or ppo, got {algo!r}")
+    history: list[tuple[int, float, float]] = []
+    start = time.perf_counter()
+
+    class _Monitor(BaseCallback):
+        """Evaluation (deterministic, 3 fixed tasks), checkpoints and a progress bar."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=timesteps, desc=f"train {algo}", unit="step",
+                            mininterval=5.0)
+            self.next_eval = eval_every
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.training_env.num_envs)
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += eval_every
+                history.append((self.num_timesteps, evaluate(model, vec), time.perf_counter()
+                                - start))
+                model.save(str(out / "checkpoint.zip"))
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    model.learn(total_timesteps=timesteps, callback=_Monitor())
+    wall = time.perf_counter() - start
+    model.save(str(out / "policy.zip"))
+    vec.save(str(out / "vecnormalize.pkl"))
+    (out / "checkpoint.zip").unlink(missing_ok=True)
+    with (out / "training.csv").open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["timesteps", "eval_mean_return", "wall_s"])
+        writer.writerows(history)
+    _plot_curve(history, out / "training.png", algo)
+    facts = {"command": "auv-bench train-rl " + " ".join(sys.argv[2:]), "algo": algo,
+             "timesteps": timesteps, "seed": seed, "envs": envs, "wall_s": wall,
+             "final_eval_return": history[-1][1] if history else None}
+    (out / "train.json").write_text(json.dumps(facts, indent=1) + "\n")
+    vec.close()
+    return facts
+
+
+def evaluate(model, vec, episodes: int = 3) -> float:
+    """Mean return of the deterministic policy on ``episodes`` fixed random tasks."""
+    returns = []
+    for k in range(episodes):
+        env = make_training_env(seed=10_000 + k)
+        obs, _ = env.reset(seed=10_000 + k)
+        total, done = 0.0, False
+        while not done:
+            action, _ = model.predict(vec.normalize_obs(obs), deterministic=True)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            total += reward
+            done = terminated or truncated
+        returns.append(total)
+        env.close()
+    return float(np.mean(returns))
+
+
+def _plot_curve(history, path: Path, algo: str) -> None:
+    if not history:
+        return
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6, 3.5))
+    ax = fig.add_subplot()
+    steps, returns, _ = zip(*history, strict=True)
+    ax.plot(steps, returns, marker="o")
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("evaluation return (3 tasks)")
+    ax.set_title(f"{algo.upper()} on auv_gym/BlueROV2-v0 (domain randomised)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)

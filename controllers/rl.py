@@ -1,0 +1,77 @@
+"""Adapter: a stable-baselines3 policy acting through the common controller interface.
+
+The policy was trained (``auv-bench train-rl``) on ``auv_gym/BlueROV2-v0`` wrapped in
+Gymnasium's ``RescaleAction`` to [-1, 1], with observations normalised by SB3's
+``VecNormalize`` whose statistics are saved beside the model (``vecnormalize.pkl``). The
+adapter applies the same normalisation, predicts deterministically and rescales the action
+back to the wrench bounds (N, Nm). Torch and stable-baselines3 are imported lazily (the
+``rl`` extra).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers.base import ControlContext, Controller, StepStats
+
+__all__ = ["ALGORITHMS", "RLController", "policy_dir"]
+
+ALGORITHMS = ("sac", "ppo")
+_ROOT = Path(__file__).resolve().parent.parent
+
+
+def policy_dir(algo: str) -> Path:
+    """Where ``rl-<algo>``'s policy lives: ``$AUV_GYM_RL_DIR/<algo>`` or ``results/rl/<algo>``
+    of the source tree."""
+    base = Path(os.environ.get("AUV_GYM_RL_DIR", _ROOT / "results" / "rl"))
+    return base / algo
+
+
+class RLController(Controller):
+    """Deterministic SB3 policy; ``stats.estimator_ms`` holds the inference time."""
+
+    def __init__(self, algo: str = "sac", folder: Path | None = None) -> None:
+        super().__init__()
+        if algo not in ALGORITHMS:
+            raise ValueError(f"algo must be one of {', '.join(ALGORITHMS)}, got {algo!r}")
+        self.algo = algo
+        self.name = f"rl-{algo}"
+        self.folder = Path(folder) if folder is not None else policy_dir(algo)
+        model_path = self.folder / "policy.zip"
+        if not model_path.is_file():
+            raise FileNotFoundError(
+                f"no {self.name} policy at {model_path}; train one with: auv-bench train-rl "
+                f"--algo {algo} --out {self.folder}")
+        import stable_baselines3 as sb3
+
+        cls = {"sac": sb3.SAC, "ppo": sb3.PPO}[algo]
+        self.model = cls.load(str(model_path), device="cpu")
+        norm = self.folder / "vecnormalize.pkl"
+        self._obs_rms = None
+        if norm.is_file():
+            with norm.open("rb") as fh:
+                vec = pickle.load(fh)
+            self._obs_rms, self._clip, self._eps = vec.obs_rms, vec.clip_obs, vec.epsilon
+
+    def reset(self, context: ControlContext) -> None:
+        super().reset(context)
+
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        start = time.perf_counter()
+        o = np.asarray(obs, dtype=np.float64)
+        if self._obs_rms is not None:
+            o = np.clip((o - self._obs_rms.mean) / np.sqrt(self._obs_rms.var + self._eps),
+                        -self._clip, self._clip)
+        scaled, _ = self.model.predict(o.astype(np.float32), deterministic=True)
+        low, high = self.context.action_low, self.context.action_high
+        action = low + (np.clip(scaled, -1.0, 1.0) + 1.0) * 0.5 * (high - low)
+        ms = (time.perf_counter() - start) * 1e3
+        self.stats = StepStats(estimator_ms=ms, delta_pred=np.zeros(4))
+        return action.astype(np.float64)

@@ -1,0 +1,41 @@
+"""RL baseline smoke test (skipped without the rl extra)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3", reason="the rl extra (torch, stable-baselines3) "
+                    "is not installed")
+
+import auv_gym  # noqa: E402, F401
+from benchmarks.runner import run_episode  # noqa: E402
+from benchmarks.train_rl import make_training_env, train  # noqa: E402
+from controllers.rl import RLController  # noqa: E402
+
+
+def test_sb3_env_checker_passes():
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(make_training_env(0), warn=False)
+
+
+def test_sac_smoke_training_and_adapter(tmp_path):
+    facts = train("sac", 500, seed=0, envs=1, out=tmp_path, eval_every=10_000)
+    assert facts["timesteps"] == 500
+    assert (tmp_path / "policy.zip").is_file() and (tmp_path / "vecnormalize.pkl").is_file()
+    logs = []
+    for _ in range(2):
+        env = gym.make("auv_gym/BlueROV2-v0", trajectory_kwargs={"cycles": 0.1})
+        logs.append(run_episode(env, RLController("sac", folder=tmp_path), seed=3))
+        high = env.unwrapped.action_space.high
+        env.close()
+    actions = logs[0][["X", "Y", "Z", "Mz"]].to_numpy()
+    assert np.all(np.isfinite(actions)) and np.all(np.abs(actions) <= high + 1e-6)
+    np.testing.assert_array_equal(actions, logs[1][["X", "Y", "Z", "Mz"]].to_numpy())
+
+
+def test_missing_policy_says_how_to_train(tmp_path):
+    with pytest.raises(FileNotFoundError, match="auv-bench train-rl --algo sac"):
+        RLController("sac", folder=tmp_path)
