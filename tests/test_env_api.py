@@ -162,3 +162,21 @@ def test_reward_terms_sum_to_reward():
     terms = info["reward_terms"]
     assert reward == pytest.approx(sum(terms.values()))
     assert terms["position"] == pytest.approx(-info["position_error"] ** 2)
+
+
+def test_set_task_swaps_reference_and_disturbance_between_episodes():
+    from auv_gym.disturbances import Sine, Tether
+    from auv_gym.trajectories import Circle
+
+    env = gym.make("auv_gym/BlueROV2-v0").unwrapped
+    circle = Circle(diameter=2.0, centre=(5.0, 0.0))
+    env.set_task(trajectory=circle, disturbance=Sine(amplitude=3.0, period=4.0))
+    _, info = env.reset(seed=0)
+    np.testing.assert_allclose(info["state"][:3], [6.0, 0.0, 0.0])  # circle start
+    _, _, _, _, info = env.step(np.zeros(4))
+    np.testing.assert_allclose(info["reference"], circle.reference(0.05))
+    assert info["disturbance_wrench"][0] == 0.0  # sin(0)
+    _, _, _, _, info = env.step(np.zeros(4))
+    assert info["disturbance_wrench"][0] == pytest.approx(3.0 * np.sin(2 * np.pi * 0.05 / 4))
+    with pytest.raises(ValueError, match="tether"):
+        env.set_task(disturbance=Tether())
