@@ -7,8 +7,9 @@ disturbance, with the data sets and features of :mod:`controllers.estimators` (D
 
 * ``ideal``: nominal MPC; the scenario runs *without* its disturbance (best case).
 * ``no-gp``: nominal MPC (``Delta = 0``) with the disturbance present.
-* ``oracle``: the MPC is given the true current ``Delta`` (``info["delta"]``), held over the
-  horizon -- a lower bound no estimator can beat (the paper has no such row).
+* ``oracle``: the MPC is given the true current ``Delta`` with respect to its own model (from
+  the true state and acceleration; ``info["delta"]`` when plant and model agree), held over
+  the horizon -- a lower bound no estimator can beat (the paper has no such row).
 * ``last-delta``: the last measured ``Delta`` held (zero-order hold; a naive baseline the
   learners must beat; not in the paper).
 * ``mhe-mpc``: moving-horizon estimate of the disturbance force (ref. [30]), see
@@ -105,7 +106,13 @@ class MPCController(Controller):
                                                                                 np.ndarray]:
         """``(Delta, variance)`` (N, Nm; N^2) the MPC uses this step."""
         if self.delta_source == "oracle":
-            return np.asarray(info["delta"], dtype=float), np.zeros(4)
+            # The true Delta with respect to the MPC's own model: from the true state and
+            # acceleration (equals info["delta"] when the plant has the same parameters; with
+            # a model mismatch it includes the model error, as a perfect estimator would).
+            nu_dot = np.asarray(info["nu_dot"], dtype=float)[[0, 1, 2, 5]]
+            return measured_disturbance(np.asarray(info["state"], dtype=float), nu_dot,
+                                        np.asarray(info["action"], dtype=float),
+                                        self.context.params), np.zeros(4)
         if self.estimator is None:
             return np.zeros(4), np.full(4, np.nan)
         if float(info.get("measurement_time", info["time"])) > 0.0:  # no reading at t = 0
