@@ -6,8 +6,10 @@
   them), with ``M_axis`` the axis' total inertia ``m - X_udot`` etc. of the *plant* (the
   authors divided by ``m = 11.4 kg`` only; dividing by the total inertia makes it the
   acceleration error). ``predicted`` is the ``Delta`` the MPC used for step k (predicted at
-  its start from the measurements up to then); ``true`` is the env's lumped ground truth
-  over that step -- both sit in the same row of the step log. Per-axis values too.
+  its start from the measurements up to then); ``true`` is the lumped ground truth over that
+  step with respect to the controller's model (``delta_model_*``: the env's ``delta`` when
+  plant and model agree; under model mismatch it includes the model error the learners are
+  meant to absorb) -- both sit in the same row of the step log. Per-axis values too.
 * **Trajectory error** [m] (the paper's): the mean over the run of the x-y distance from the
   vehicle to the closest point of the reference *path* (not a time-synchronised error).
 * **Tracking error** [m]: the time-synchronised 3-D position error (mean, RMS, max) -- the
@@ -40,7 +42,7 @@ def prediction_error(log: pd.DataFrame, mass_4dof: np.ndarray, axes: tuple[str, 
         i = AXES.index(a)
         # Row k holds the Delta the MPC used for step k and the truth measured over it.
         pred = log[f"delta_pred_{a}"].to_numpy()
-        truth = log[f"delta_{a}"].to_numpy()
+        truth = log[f"delta_model_{a}" if f"delta_model_{a}" in log else f"delta_{a}"].to_numpy()
         keep = log["time"].to_numpy() > after
         if not np.any(pred[keep] != 0.0):
             out[a] = math.nan

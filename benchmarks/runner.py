@@ -7,6 +7,7 @@ import pandas as pd
 
 from auv_gym.dynamics import CONTROL_NAMES, STATE_NAMES
 from controllers.base import ControlContext, Controller
+from controllers.estimators import measured_disturbance
 
 __all__ = ["run_episode"]
 
@@ -19,12 +20,15 @@ def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | 
 
     Columns: ``time`` (s, end of the step); true state ``x, y, z, u, v, w, psi, r``;
     reference ``ref_*``; applied wrench ``X, Y, Z, Mz``; ``position_error`` (m); true lumped
-    disturbance over the step ``delta_*`` (N) and the controller's prediction for the same
+    disturbance over the step ``delta_*`` (N), the same with respect to the controller's model
+    ``delta_model_*`` (they differ only under model mismatch), the controller's prediction for
+    the same
     step ``delta_pred_*``/``delta_var_*`` (made at its start);
     ``mpc_ms``, ``estimator_ms``, ``qp_iterations``, ``status``, ``failed``, ``clipped``,
     ``reward``, ``terminated``, and the controller's ``stats.extra`` (e.g. DF-GP ``eta_*``).
     """
-    controller.reset(context or ControlContext.from_env(env))
+    context = context or ControlContext.from_env(env)
+    controller.reset(context)
     obs, info = env.reset(seed=seed)
     rows = []
     done = False
@@ -40,6 +44,10 @@ def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | 
         row.update(zip(CONTROL_NAMES, info["action"].tolist(), strict=True))
         row["position_error"] = info["position_error"]
         row.update(zip((f"delta_{a}" for a in _AXES), info["delta"].tolist(), strict=True))
+        # the same truth with respect to the controller's model (differs under model mismatch)
+        truth = measured_disturbance(info["state"], info["nu_dot"][[0, 1, 2, 5]],
+                                     info["action"], context.params)
+        row.update(zip((f"delta_model_{a}" for a in _AXES), truth.tolist(), strict=True))
         row.update(zip((f"delta_pred_{a}" for a in _AXES), np.asarray(stats.delta_pred).tolist(),
                        strict=True))
         row.update(zip((f"delta_var_{a}" for a in _AXES), np.asarray(stats.delta_var).tolist(),
