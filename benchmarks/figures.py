@@ -108,7 +108,7 @@ def load_runs(sweep_dir: Path, seed: int | None = None, axis: str = "x") -> dict
     runs_dir = Path(sweep_dir) / "runs"
     if not runs_dir.is_dir():
         return {}
-    wanted = _BASE_COLS | {f"delta_{axis}", f"delta_pred_{axis}"}
+    wanted = _BASE_COLS | {f"delta_{axis}", f"delta_model_{axis}", f"delta_pred_{axis}"}
 
     def usecol(c: str) -> bool:
         m = _ETA_COL.match(c)
@@ -145,7 +145,9 @@ def _prediction(df: pd.DataFrame, axis: str, scale: float,
                 shift: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """``(time, prediction, truth)`` aligned and scaled to acceleration, or None when the
     method has no prediction (column absent, all NaN or all zero)."""
-    pred, truth = _col(df, f"delta_pred_{axis}"), _col(df, f"delta_{axis}")
+    # truth with respect to the controller's model (= delta_* unless the model is mismatched)
+    truth_col = f"delta_model_{axis}" if f"delta_model_{axis}" in df else f"delta_{axis}"
+    pred, truth = _col(df, f"delta_pred_{axis}"), _col(df, truth_col)
     if pred is None or truth is None or not np.any(np.abs(pred[np.isfinite(pred)]) > 0.0):
         return None
     t = df["time"].to_numpy(dtype=float)
