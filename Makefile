@@ -12,11 +12,13 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
 
+# The test suite includes the RL smoke tests, so it installs the rl extra too (torch first,
+# pinned: otherwise pip resolves stable-baselines3's torch to a multi-GB CUDA build).
 $(VENV)/.test-installed: $(PY) pyproject.toml
-	$(PIP) install --quiet -e ".[test,dev]"
+	$(PIP) install --quiet "torch==$(TORCH_VERSION)"
+	$(PIP) install --quiet -e ".[rl,test,dev]"
 	touch $@
 
-# torch first, pinned: otherwise pip resolves stable-baselines3's torch to a CUDA build.
 $(VENV)/.rl-installed: $(PY) pyproject.toml
 	$(PIP) install --quiet "torch==$(TORCH_VERSION)"
 	$(PIP) install --quiet -e ".[rl]"

@@ -190,6 +190,8 @@ def run_estimators(steps: int, out: Path | None, echo: Callable[[str], None] = p
     env.close()
     times: dict[str, np.ndarray] = {}
     for name, spec in METHODS.items():
+        if spec.unavailable():
+            continue
         controller = spec.factory()
         estimator = getattr(controller, "estimator", None)
         if estimator is None:

@@ -93,6 +93,11 @@ def run_sweep(scenario: Scenario, out: Path, methods: Iterable[str] | None = Non
               ) -> list[tuple[str, int]]:
     """Run every missing (method, seed) of ``scenario`` into ``out``; returns what ran."""
     methods = list(methods or scenario.methods)
+    for m in list(methods):
+        reason = METHODS[m].unavailable()
+        if reason:
+            print(f"skipping {reason}")
+            methods.remove(m)
     seeds = list(range(scenario.seeds) if seeds is None else seeds)
     out.mkdir(parents=True, exist_ok=True)
     copy = out / "scenario.toml"

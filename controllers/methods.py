@@ -19,6 +19,8 @@ disturbance, with the data sets and features of :mod:`controllers.estimators` (D
   points (authors' Fast-AGP settings: inputs ``[Delta, velocity, force]``).
 * ``lambda-1.0``, ``lambda-0.8``, ``lambda-0.6``: ASGP (eqs. 20-23) with a fixed forgetting
   factor, sigma = 0.1 (authors), inducing points as configured in :data:`ASGP_SETTINGS`.
+* ``rl-sac``, ``rl-ppo``: a stable-baselines3 policy (``auv-bench train-rl``), see
+  :mod:`controllers.rl`; available when the ``rl`` extra and a trained policy exist.
 * ``df-gp``: the three ASGPs sharing data and hyperparameters, combined by the LP (26)
   over N = 20 steps with alpha_i = exp(0.05 (N - i)); ``df-gp-qp``: the same GPs combined
   by the simplex-constrained least squares (a convex combination; not in the paper).
@@ -159,12 +161,38 @@ class MethodSpec:
         description: one line for tables and ``--help``.
         factory: builds a fresh controller.
         disturbance_free: run the scenario without its disturbance (the ``ideal`` row).
+        unavailable: returns why the method cannot run here (e.g. no trained policy), or
+            None when it can.
     """
 
     name: str
     description: str
     factory: Callable[[], Controller]
     disturbance_free: bool = False
+    unavailable: Callable[[], str | None] = lambda: None
+
+
+def _rl_unavailable(algo: str) -> str | None:
+    from importlib.util import find_spec
+
+    from controllers.rl import policy_dir
+
+    if find_spec("stable_baselines3") is None:
+        return f"rl-{algo} needs the rl extra (pip install '.[rl]')"
+    if not (policy_dir(algo) / "policy.zip").is_file():
+        return (f"rl-{algo}: no policy at {policy_dir(algo) / 'policy.zip'}; train one with: "
+                f"auv-bench train-rl --algo {algo}")
+    return None
+
+
+def _rl(algo: str) -> MethodSpec:
+    def build() -> Controller:
+        from controllers.rl import RLController
+
+        return RLController(algo)
+
+    return MethodSpec(f"rl-{algo}", f"stable-baselines3 {algo.upper()} policy (model-free)",
+                      build, unavailable=lambda: _rl_unavailable(algo))
 
 
 #: ASGP settings shared by the lambda-* and DF-GP methods. The authors' code used the current
@@ -218,6 +246,8 @@ METHODS: dict[str, MethodSpec] = {
         MethodSpec("df-gp-qp", "DF-GP with convex (QP) weights (not in the paper)",
                    _mpc("df-gp-qp", lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp-qp",
                                                           num_models=3, weights="qp"))),
+        _rl("sac"),
+        _rl("ppo"),
     )
 }
 
@@ -228,4 +258,7 @@ def make_method(name: str) -> Controller:
         spec = METHODS[name]
     except KeyError:
         raise ValueError(f"unknown method {name!r}; valid: {', '.join(METHODS)}") from None
+    reason = spec.unavailable()
+    if reason:
+        raise FileNotFoundError(reason)
     return spec.factory()
