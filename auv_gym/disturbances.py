@@ -57,6 +57,10 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from auv_gym._validation import finite as _finite
+from auv_gym._validation import nonnegative as _nonnegative
+from auv_gym._validation import positive as _positive
+
 __all__ = [
     "DEFAULT_AXES",
     "DISTURBANCES",
@@ -94,32 +98,6 @@ _PAPER_T = 10.0
 
 
 # ---------------------------------------------------------------------------- helpers
-def _finite(name: str, value: object) -> float:
-    """``value`` as a float, else ValueError naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a finite real number, got {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return out
-
-
-def _positive(name: str, value: object) -> float:
-    """``value`` as a float, else ValueError unless finite and > 0."""
-    out = _finite(name, value)
-    if out <= 0.0:
-        raise ValueError(f"{name} must be positive, got {value!r}")
-    return out
-
-
-def _nonnegative(name: str, value: object) -> float:
-    """``value`` as a float, else ValueError unless finite and >= 0."""
-    out = _finite(name, value)
-    if out < 0.0:
-        raise ValueError(f"{name} must be non-negative, got {value!r}")
-    return out
-
-
 def _array(name: str, value: object, shape: tuple[int, ...] | None = None) -> np.ndarray:
     """``value`` as a finite float array (of ``shape`` if given), else ValueError."""
     if type(value) is np.ndarray and value.dtype == np.float64 and (

@@ -47,6 +47,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from auv_gym._validation import finite as _finite
+from auv_gym._validation import positive as _positive
+
 __all__ = [
     "HEADING_MODES",
     "TRAJECTORIES",
@@ -65,24 +68,6 @@ HEADING_MODES: tuple[str, ...] = ("constant", "tangent")
 _MIN_SPEED = 1e-9
 
 _TWO_PI = 2.0 * math.pi
-
-
-def _finite(name: str, value: float) -> float:
-    """Return ``value`` as float, raising ValueError naming ``name`` if not finite real."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a finite real number, got {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return out
-
-
-def _positive(name: str, value: float) -> float:
-    """Return ``value`` as float, raising ValueError naming ``name`` unless finite and > 0."""
-    out = _finite(name, value)
-    if out <= 0.0:
-        raise ValueError(f"{name} must be positive, got {value!r}")
-    return out
 
 
 def _vector(name: str, value: Sequence[float], size: int) -> np.ndarray:
