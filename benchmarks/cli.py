@@ -64,7 +64,9 @@ def _parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="run + table + plot for paper-sim")
     rep.add_argument("--seeds", type=_positive, default=5)
     rep.add_argument("--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)))
-    rep.add_argument("--out", type=Path, default=DEFAULT_OUT / "paper-sim")
+    rep.add_argument("--out", type=Path, default=Path("runs") / "paper-sim",
+                     help="sweep directory (default runs/paper-sim, not committed; the "
+                          "committed results/paper-sim was made with --out results/paper-sim)")
     perf = sub.add_parser("perf", help="all speed benchmarks (env, mpc, estimators)")
     perf.add_argument("--out", type=Path, default=DEFAULT_OUT)
     rl = sub.add_parser("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
