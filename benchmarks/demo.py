@@ -33,7 +33,7 @@ class _PD(Controller):
 
 def run(dofs: int = 4, seed: int = 0) -> dict[str, dict[str, float]]:
     results = {}
-    for name in ("pd", *METHODS):
+    for name in ("pd", *(m for m, spec in METHODS.items() if not spec.unavailable())):
         disturbance = "zero" if name in METHODS and METHODS[name].disturbance_free else "paper"
         env = gym.make("auv_gym/BlueROV2-v0", dofs=dofs, disturbance=disturbance)
         controller = _PD() if name == "pd" else make_method(name)

@@ -86,7 +86,7 @@ class DisturbanceEstimator(ABC):
 class TrueDelta(DisturbanceEstimator):
     """Not an estimator: returns the last measured disturbance (zero-order hold)."""
 
-    name = "last-measured"
+    name = "last-delta"
 
     def reset(self, params: VehicleParams, dt: float) -> None:
         super().reset(params, dt)
