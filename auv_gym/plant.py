@@ -553,11 +553,3 @@ def _euler_rates(phi: float, theta: float, omega: np.ndarray) -> tuple[float, fl
     p, q, r = (float(v) for v in omega)
     sf, cf, ct, tt = math.sin(phi), math.cos(phi), math.cos(theta), math.tan(theta)
     return p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct
-
-
-def _euler(rot: np.ndarray) -> np.ndarray:
-    """Body-to-NED rotation matrix -> ZYX Euler angles ``[phi, theta, psi]`` (rad)."""
-    phi = np.arctan2(rot[2, 1], rot[2, 2])
-    theta = -np.arcsin(np.clip(rot[2, 0], -1.0, 1.0))
-    psi = np.arctan2(rot[1, 0], rot[0, 0])
-    return np.array([phi, theta, psi])

@@ -32,7 +32,7 @@ import shutil
 import subprocess
 import tempfile
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
@@ -374,8 +374,3 @@ class NMPC:
         sol = self._nlp(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=0, ubg=0)
         w_opt = np.asarray(sol["x"]).ravel()
         return w_opt[self._iu], dict(self._nlp.stats())
-
-    def describe(self) -> dict:
-        """Configuration and solver facts (for logs and benchmark tables)."""
-        return {**asdict(self.config), "codegen_used": self.codegen_used,
-                "u_low": self.u_low.tolist(), "u_high": self.u_high.tolist()}
