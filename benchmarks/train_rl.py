@@ -9,7 +9,8 @@ waves (random amplitudes up to 20 N on x and y, periods, switch times). Episodes
 Actions are rescaled to [-1, 1] (``RescaleAction``), observations normalised by
 ``VecNormalize`` (statistics saved as ``vecnormalize.pkl``). The folder receives
 ``policy.zip``, ``vecnormalize.pkl``, ``training.csv`` (evaluation returns over time),
-``training.png`` and ``train.json`` (command, budget, wall time).
+``training.png`` and ``train.json`` (command, budget, wall time), and TensorBoard logs in
+``tensorboard/`` when tensorboard is installed.
 """
 
 from __future__ import annotations
@@ -78,6 +79,8 @@ def make_training_env(seed: int = 0) -> gym.Env:
 def train(algo: str, timesteps: int, seed: int, envs: int, out: Path,
           eval_every: int = 10_000) -> dict:
     """Train and save the policy into ``out``; returns the run facts."""
+    from importlib.util import find_spec
+
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
@@ -88,13 +91,14 @@ def train(algo: str, timesteps: int, seed: int, envs: int, out: Path,
     factories = [lambda i=i: make_training_env(seed + i) for i in range(envs)]
     vec = SubprocVecEnv(factories) if envs > 1 else DummyVecEnv(factories)
     vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=10.0)
+    tensorboard = str(out / "tensorboard") if find_spec("tensorboard") else None
     if algo == "sac":
         model = sb3.SAC("MlpPolicy", vec, seed=seed, verbose=0, device="cpu",
                         learning_starts=min(2_000, timesteps // 2), batch_size=256,
-                        train_freq=1, gradient_steps=1)
+                        train_freq=1, gradient_steps=1, tensorboard_log=tensorboard)
     elif algo == "ppo":
         model = sb3.PPO("MlpPolicy", vec, seed=seed, verbose=0, device="cpu", n_steps=1024,
-                        batch_size=256)
+                        batch_size=256, tensorboard_log=tensorboard)
     else:
         raise ValueError(f"algo must be sac or ppo, got {algo!r}")
     history: list[tuple[int, float, float]] = []

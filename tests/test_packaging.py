@@ -31,3 +31,15 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     module_file, pool = out.stdout.split()
     assert module_file.startswith(str(target))
     assert pool.startswith(str(target))
+
+
+def test_core_imports_do_not_need_torch():
+    """The rl extra is optional: nothing outside controllers.rl / benchmarks.train_rl imports
+    torch or stable-baselines3."""
+    probe = ("import sys\n"
+             "import auv_gym, controllers.methods, benchmarks.cli, benchmarks.sweep, "
+             "benchmarks.tables, benchmarks.figures, benchmarks.perf\n"
+             "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, check=True,
+                         capture_output=True, text=True)
+    assert out.stdout.strip() == "[]"
