@@ -114,11 +114,15 @@ def to_markdown(table: pd.DataFrame, scenario: Scenario) -> str:
         f"# {scenario.name}: Table II",
         "",
         f"{scenario.description}. Mean ± 95% confidence interval over {seeds} seeds; the "
-        "paper's values in *italics* beside ours (`-`: not applicable or not reported).",
+        "paper's values in *italics* beside ours (`-`: not applicable or not reported). "
+        "*Failures*: MPC steps that fell back to the previous plan; *runs ended early*: "
+        "episodes terminated by a position error above 2 m (their errors cover the steps "
+        "flown).",
         "",
         "| method | prediction error [m/s²] | impr. vs gp-mpc % | trajectory error [m] | "
-        "impr. vs no-gp % | tracking error [m] | estimator [ms] | MPC [ms] | failures |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "impr. vs no-gp % | tracking error [m] | estimator [ms] | MPC [ms] | failures | "
+        "runs ended early |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in table.itertuples():
         paper_pred = "" if math.isnan(r.paper_prediction_error) else \
@@ -137,5 +141,5 @@ def to_markdown(table: pd.DataFrame, scenario: Scenario) -> str:
             f"| {_pct(r.trajectory_improvement_pct)}{paper_timp} "
             f"| {_fmt(r.tracking_error, r.tracking_error_ci95)} "
             f"| {_fmt(r.estimator_ms, digits=3)}{paper_comp} | {_fmt(r.mpc_ms, digits=3)} "
-            f"| {r.failures} |")
+            f"| {r.failures} | {r.terminated} of {r.seeds} |")
     return "\n".join(lines) + "\n"
