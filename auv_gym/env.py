@@ -13,7 +13,6 @@ import numpy as np
 from gymnasium import spaces
 
 from auv_gym.disturbances import (
-    DISTURBANCES,
     Disturbance,
     DisturbanceSample,
     make_disturbance,
@@ -22,7 +21,7 @@ from auv_gym.dynamics import rhs as model_rhs
 from auv_gym.params import VehicleParams, get_params
 from auv_gym.plant import SCENES, Plant
 from auv_gym.thrusters import wrench_limits
-from auv_gym.trajectories import TRAJECTORIES, Trajectory, make_trajectory
+from auv_gym.trajectories import Trajectory, make_trajectory
 
 __all__ = ["DEFAULT_SENSOR_NOISE", "BlueROV2Env"]
 
@@ -211,19 +210,13 @@ class BlueROV2Env(gym.Env):
     def _make_trajectory(trajectory: str | Trajectory, kwargs: Mapping | None) -> Trajectory:
         if isinstance(trajectory, Trajectory):
             return trajectory
-        if trajectory not in TRAJECTORIES:
-            raise ValueError(f"unknown trajectory {trajectory!r}; valid: "
-                             f"{', '.join(sorted(TRAJECTORIES))}")
-        return make_trajectory(trajectory, **dict(kwargs or {}))
+        return make_trajectory(trajectory, **dict(kwargs or {}))  # ValueError lists names
 
     @staticmethod
     def _make_disturbance(disturbance: str | Disturbance, kwargs: Mapping | None) -> Disturbance:
         if isinstance(disturbance, Disturbance):
             return disturbance
-        if disturbance not in DISTURBANCES:
-            raise ValueError(f"unknown disturbance {disturbance!r}; valid: "
-                             f"{', '.join(sorted(DISTURBANCES))}")
-        return make_disturbance(disturbance, **dict(kwargs or {}))
+        return make_disturbance(disturbance, **dict(kwargs or {}))  # ValueError lists names
 
     @staticmethod
     def _noise(sensor_noise: bool | Mapping[str, float]) -> dict[str, float]:

@@ -32,6 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 import auv_gym  # noqa: F401  (registers the environments)
+from benchmarks.sweep import write_atomic
 
 ENV_CASES: dict[str, tuple[str, dict]] = {
     "BlueROV2-v0, dofs=4, open water": ("auv_gym/BlueROV2-v0", {}),
@@ -74,11 +75,20 @@ def measure(cases: dict[str, tuple[str, dict]], steps: int, repeats: int, seed: 
     return {name: statistics.median(values) for name, values in rates.items()}
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+def _finish(title: str, command_note: str, header: list[str], rows: list[str],
+            out: Path | None, echo: Callable[[str], None]) -> None:
+    """Print a Markdown report (command, machine, table) and write it atomically to ``out``."""
+    command = f"python -m benchmarks.perf {sys.argv[1] if len(sys.argv) > 1 else ''} " + \
+        " ".join(sys.argv[2:])
+    lines = [f"# {title}", "", f"Command: `{command.strip()}`{command_note}",
+             f"Machine: {platform.processor() or platform.machine()}, Python "
+             f"{platform.python_version()}, {os.cpu_count()} logical cores.", "",
+             "| " + " | ".join(header) + " |",
+             "|---|" + "---:|" * (len(header) - 1), *rows]
+    text = "\n".join(lines) + "\n"
+    echo(text)
+    if out is not None:
+        write_atomic(out, text)
 
 
 def run_env(steps: int, repeats: int, out: Path | None, echo: Callable[[str], None] = print
@@ -86,24 +96,10 @@ def run_env(steps: int, repeats: int, out: Path | None, echo: Callable[[str], No
     name, baseline = BASELINE
     rates = measure({name: baseline, **ENV_CASES}, steps, repeats)
     base = rates[name]
-    command = "python -m benchmarks.perf env " + " ".join(sys.argv[2:])
-    lines = [
-        "# Environment speed",
-        "",
-        f"Command: `{command.strip()}` ({steps} steps x {repeats} repeats, interleaved, "
-        f"median; random actions at 20% of the bounds; one process).",
-        f"Machine: {platform.processor() or platform.machine()}, Python "
-        f"{platform.python_version()}, {os.cpu_count()} logical cores.",
-        "",
-        "| environment | steps/s | ratio to HalfCheetah-v5 |",
-        "|---|---:|---:|",
-    ]
-    for case, rate in rates.items():
-        lines.append(f"| {case} | {rate:,.0f} | {rate / base:.2f} |")
-    text = "\n".join(lines) + "\n"
-    echo(text)
-    if out is not None:
-        _write_atomic(out, text)
+    rows = [f"| {case} | {rate:,.0f} | {rate / base:.2f} |" for case, rate in rates.items()]
+    _finish("Environment speed", f" ({steps} steps x {repeats} repeats, interleaved, median; "
+            "random actions at 20% of the bounds; one process).",
+            ["environment", "steps/s", "ratio to HalfCheetah-v5"], rows, out, echo)
     return rates
 
 
@@ -143,26 +139,13 @@ def run_mpc(steps: int, ipopt_stride: int, out: Path | None,
         ipopt_ms.append((time.perf_counter() - start) * 1e3)
     times["IPOPT reference (same OCP, to convergence)"] = np.array(ipopt_ms)
     ref = float(np.median(ipopt_ms))
-    command = "python -m benchmarks.perf mpc " + " ".join(sys.argv[2:])
-    lines = [
-        "# NMPC speed",
-        "",
-        f"Command: `{command.strip()}`: {steps} closed-loop steps, lemniscate, paper "
-        f"disturbance, N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; "
-        f"IPOPT at every {ipopt_stride}th state of the same run.",
-        f"Machine: {platform.processor() or platform.machine()}, Python "
-        f"{platform.python_version()}, {os.cpu_count()} logical cores.",
-        "",
-        "| solver | median ms/step | p99 ms/step | IPOPT median / median |",
-        "|---|---:|---:|---:|",
-    ]
-    for label, ms in times.items():
-        lines.append(f"| {label} | {np.median(ms):.2f} | {np.percentile(ms, 99):.2f} | "
-                     f"{ref / np.median(ms):.1f} |")
-    text = "\n".join(lines) + "\n"
-    echo(text)
-    if out is not None:
-        _write_atomic(out, text)
+    rows = [f"| {label} | {np.median(ms):.2f} | {np.percentile(ms, 99):.2f} | "
+            f"{ref / np.median(ms):.1f} |" for label, ms in times.items()]
+    _finish("NMPC speed", f": {steps} closed-loop steps, lemniscate, paper disturbance, "
+            f"N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; IPOPT at every "
+            f"{ipopt_stride}th state of the same run.",
+            ["solver", "median ms/step", "p99 ms/step", "IPOPT median / median"], rows, out,
+            echo)
     return times
 
 
@@ -205,25 +188,12 @@ def run_estimators(steps: int, out: Path | None, echo: Callable[[str], None] = p
             if k >= warmup:
                 ms.append((time.perf_counter() - start) * 1e3)
         times[name] = np.array(ms)
-    command = "python -m benchmarks.perf estimators " + " ".join(sys.argv[2:])
-    lines = [
-        "# Disturbance estimator speed",
-        "",
-        f"Command: `{command.strip()}`: {len(next(iter(times.values())))} steps after the "
-        "10 s D^1 phase of a recorded closed-loop run (lemniscate, paper disturbance, sensor "
-        "noise), axes x, y, z; update + predict (+ weights) per control step.",
-        f"Machine: {platform.processor() or platform.machine()}, Python "
-        f"{platform.python_version()}, {os.cpu_count()} logical cores.",
-        "",
-        "| estimator | median ms/step | p99 ms/step |",
-        "|---|---:|---:|",
-    ]
-    for name, ms in times.items():
-        lines.append(f"| {name} | {np.median(ms):.3f} | {np.percentile(ms, 99):.3f} |")
-    text = "\n".join(lines) + "\n"
-    echo(text)
-    if out is not None:
-        _write_atomic(out, text)
+    rows = [f"| {name} | {np.median(ms):.3f} | {np.percentile(ms, 99):.3f} |"
+            for name, ms in times.items()]
+    _finish("Disturbance estimator speed", f": {len(next(iter(times.values())))} steps after "
+            "the 10 s D^1 phase of a recorded closed-loop run (lemniscate, paper disturbance, "
+            "sensor noise), axes x, y, z; update + predict (+ weights) per control step.",
+            ["estimator", "median ms/step", "p99 ms/step"], rows, out, echo)
     return times
 
 
