@@ -72,10 +72,6 @@ class Scenario:
                                  else build_disturbance({"type": name, **spec_kwargs}))
         return kwargs
 
-    def with_overrides(self, **changes: Any) -> Scenario:
-        """A copy with some fields replaced (e.g. a shorter trajectory for tests)."""
-        return Scenario(**{**self.__dict__, **changes})
-
 
 def build_disturbance(spec: dict[str, Any]) -> Disturbance:
     """A disturbance from a nested spec ``{type = name, **kwargs}``."""
