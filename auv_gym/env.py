@@ -18,7 +18,7 @@ from auv_gym.autopilot import AttitudeHold
 from auv_gym.disturbances import (
     Disturbance,
     DisturbanceSample,
-    make_disturbance,
+    from_spec,
 )
 from auv_gym.dynamics import rhs as model_rhs
 from auv_gym.params import VehicleParams, get_params
@@ -100,8 +100,8 @@ class BlueROV2Env(gym.Env):
     |---|---|---|
     | ``trajectory`` | ``"lemniscate"`` | name in ``TRAJECTORIES`` or a ``Trajectory`` |
     | ``trajectory_kwargs`` | ``{}`` | passed to the trajectory class |
-    | ``disturbance`` | ``"zero"`` | name in ``DISTURBANCES`` or a ``Disturbance`` |
-    | ``disturbance_kwargs`` | ``{}`` | passed to the disturbance factory |
+    | ``disturbance`` | ``"zero"`` | name in ``DISTURBANCES``, a spec dict or a ``Disturbance`` |
+    | ``disturbance_kwargs`` | ``{}`` | passed to the factory; numbers may be ranges (below) |
     | ``params`` | ``"table_i"`` | plant parameters: name in ``PARAMETER_SETS`` or dataclass |
     | ``dofs`` | 4 | 4 (roll/pitch locked) or 6 |
     | ``attitude_hold`` | True | 6-DOF: True (ArduSub gains), False (passive), an ``AttitudeHold`` |
@@ -130,7 +130,7 @@ class BlueROV2Env(gym.Env):
         self,
         trajectory: str | Trajectory = "lemniscate",
         trajectory_kwargs: Mapping[str, Any] | None = None,
-        disturbance: str | Disturbance = "zero",
+        disturbance: str | Mapping[str, Any] | Disturbance = "zero",
         disturbance_kwargs: Mapping[str, Any] | None = None,
         params: str | VehicleParams = "table_i",
         dofs: int = 4,
@@ -252,10 +252,23 @@ class BlueROV2Env(gym.Env):
         return make_trajectory(trajectory, **dict(kwargs or {}))  # ValueError lists names
 
     @staticmethod
-    def _make_disturbance(disturbance: str | Disturbance, kwargs: Mapping | None) -> Disturbance:
+    def _make_disturbance(disturbance: str | Mapping | Disturbance,
+                          kwargs: Mapping | None) -> Disturbance:
         if isinstance(disturbance, Disturbance):
+            if kwargs:
+                raise ValueError("disturbance_kwargs apply to a disturbance given by name, "
+                                 "not to a Disturbance object")
             return copy.deepcopy(disturbance)  # own copy: vector envs must not share state
-        return make_disturbance(disturbance, **dict(kwargs or {}))  # ValueError lists names
+        if isinstance(disturbance, Mapping):
+            if kwargs:
+                raise ValueError("disturbance_kwargs apply to a disturbance given by name; "
+                                 "put them into the spec")
+            return from_spec(disturbance)
+        if not isinstance(disturbance, str):
+            raise ValueError("disturbance must be a name, a spec {type = name, ...} or a "
+                             f"Disturbance, got {type(disturbance).__name__}")
+        # by name; kwargs may declare ranges ({"uniform": [lo, hi]}); ValueError lists names
+        return from_spec({"type": disturbance, **dict(kwargs or {})})
 
     @staticmethod
     def _noise(sensor_noise: bool | Mapping[str, float]) -> dict[str, float]:
@@ -337,6 +350,7 @@ class BlueROV2Env(gym.Env):
         for _ in range(self.measurement_delay + 1):
             self._measurements.append(meas)
         info = self._info(np.zeros(4), False, kin, refs[0], self._sample)
+        info["disturbance_realisation"] = self.disturbance.realisation()
         if self.render_mode == "human":
             self.render()
         return self._observation(refs[1:]), info

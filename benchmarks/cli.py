@@ -117,7 +117,8 @@ def _parser() -> argparse.ArgumentParser:
     plot = command("plot", help="draw the figures of a sweep into DIR/figures")
     plot.add_argument("dir", type=Path)
     rep = command("reproduce", help="run + table + plot for paper-sim")
-    rep.add_argument("--seeds", type=_seeds, default=_seeds("5"))
+    rep.add_argument("--seeds", type=_seeds,
+                     help="N (seeds 0..N-1), a list A,B or a range A-B; default: the scenario's")
     rep.add_argument("--force", action="store_true",
                      help="remove runs of another scenario version from DIR instead of refusing")
     rep.add_argument("--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)))
@@ -230,8 +231,9 @@ def main(argv: list[str] | None = None) -> int:
             threadpool_limits(1)  # timings measure code, not BLAS/OpenMP thread contention
             args.out.mkdir(parents=True, exist_ok=True)
             perf.run_env(5000, 3, args.out / "perf_env.md")
-            perf.run_mpc(400, 4, args.out / "perf_mpc.md")
-            perf.run_estimators(400, args.out / "perf_estimators.md")
+            compare = DEFAULT_OUT / "paper-sim"
+            perf.run_mpc(None, 8, args.out / "perf_mpc.md", compare=compare)
+            perf.run_estimators(None, args.out / "perf_estimators.md", compare=compare)
         elif args.command == "train-rl":
             try:
                 from benchmarks.train_rl import train

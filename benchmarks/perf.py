@@ -1,8 +1,10 @@
 """Speed benchmarks, reported as ratios against a baseline measured in the same run.
 
     python -m benchmarks.perf env [--steps N] [--repeats R] [--out results/perf_env.md]
-    python -m benchmarks.perf mpc [--steps 400] [--ipopt-stride 4] [--out results/perf_mpc.md]
-    python -m benchmarks.perf estimators [--steps 400] [--out results/perf_estimators.md]
+    python -m benchmarks.perf mpc [--scenario paper-sim] [--steps N] [--ipopt-stride 8]
+                                  [--compare results/paper-sim] [--out results/perf_mpc.md]
+    python -m benchmarks.perf estimators [--scenario paper-sim] [--steps N]
+                                  [--compare results/paper-sim] [--out results/perf_estimators.md]
 
 ``env``: environment steps per second (single process, one core) of auv_gym in open water
 (4-DOF; 6-DOF flown through the thrusters with and without the attitude hold) and in the pool
@@ -12,13 +14,16 @@ only while a plant steps, so it no longer slows other models, as it did by ~13 %
 stayed installed).
 
 ``mpc``: milliseconds per control step of the RTI NMPC (N = 100, Ts = 0.05 s) in closed loop
-on the lemniscate with the paper's disturbance, with the linearisation C-compiled and on
-CasADi's virtual machine, and of the IPOPT reference solving the same OCP to convergence at
-the same states; ratios against IPOPT.
+on a scenario (default paper-sim, seed 0, the whole episode), with the linearisation
+C-compiled and on CasADi's virtual machine, and of the IPOPT reference solving the same OCP to
+convergence at the same states; ratios against IPOPT.
 
-``estimators``: milliseconds per control step (measured-disturbance update + prediction +
-weights) of every disturbance estimator, on the same recorded closed-loop measurements
-(lemniscate, paper disturbance, sensor noise on), after their 10 s D^1 phase; x, y, z axes.
+``estimators``: milliseconds per control step (measured disturbance + update + prediction +
+weights) of every disturbance estimator, on the same recorded closed-loop measurements of the
+scenario (the whole episode, as a sweep times it).
+
+Both compare their mean with the ms columns of the scenario's sweep (``--compare``, default
+``results/<scenario>``): the sweep's timings are trustworthy when the two agree.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -53,6 +59,7 @@ ENV_CASES: dict[str, tuple[str, dict]] = {
          "sensor_noise": False, "sensors": "bluerov2"}),
 }
 BASELINE = ("HalfCheetah-v5 (baseline)", ("HalfCheetah-v5", {}))
+RESULTS = Path(__file__).resolve().parent.parent / "results"
 
 
 def _timed_rollout(env: gym.Env, actions: np.ndarray, seed: int) -> float:
@@ -120,8 +127,52 @@ def run_env(steps: int, repeats: int, out: Path | None, echo: Callable[[str], No
     return rates
 
 
-def run_mpc(steps: int, ipopt_stride: int, out: Path | None,
-            echo: Callable[[str], None] = print) -> dict[str, np.ndarray]:
+def _scenario_env(scenario: str) -> tuple[gym.Env, Any]:
+    from benchmarks.scenarios import load_scenario
+
+    sc = load_scenario(scenario)
+    return gym.make("auv_gym/BlueROV2-v0", **sc.env_kwargs()), sc
+
+
+def sweep_means(sweep: Path | None, key: str) -> dict[str, float]:
+    """Per method, the mean over seeds of a sweep's ``key`` (e.g. ``estimator_ms_mean``);
+    ``{}`` without a readable sweep."""
+    if sweep is None or not (sweep / "runs").is_dir():
+        return {}
+    from benchmarks.tables import load_results
+
+    try:
+        results = load_results(sweep)
+    except (FileNotFoundError, ValueError):
+        return {}
+    if key not in results:
+        return {}
+    return results.groupby("method")[key].mean().to_dict()
+
+
+def _against_sweep(mean_ms: float, sweep_ms: float | None) -> str:
+    """The table cells: the sweep's mean and this mean / the sweep's."""
+    if sweep_ms is None or not np.isfinite(sweep_ms) or sweep_ms <= 0:
+        return "- | -"
+    return f"{sweep_ms:.3f} | {mean_ms / sweep_ms:.2f}"
+
+
+def _compare_note(sweep: Path | None, found: bool) -> str:
+    if sweep is None:
+        return ""
+    if not found:
+        return f" No finished sweep in `{sweep}` to compare with."
+    return (f" *Sweep*: the mean over the seeds of each run's mean ms per step in `{sweep}` "
+            "(one thread per worker); a ratio within 0.7-1.3 means the sweep's ms column "
+            "measures the method, not the machine.")
+
+
+def run_mpc(steps: int | None, ipopt_stride: int, out: Path | None,
+            echo: Callable[[str], None] = print, scenario: str = "paper-sim",
+            compare: Path | None = None) -> dict[str, np.ndarray]:
+    """RTI ms per step in closed loop on ``scenario`` (seed 0, the nominal MPC, the whole
+    episode unless ``steps``), C-compiled and on the VM, and IPOPT on every
+    ``ipopt_stride``-th state; against the no-gp runs of the sweep ``compare``."""
     from controllers.base import ControlContext
     from controllers.methods import MPCController
     from controllers.mpc import MPCConfig
@@ -130,87 +181,110 @@ def run_mpc(steps: int, ipopt_stride: int, out: Path | None,
     states = []
     for label, codegen in (("RTI, C-compiled linearisation", True),
                            ("RTI, CasADi virtual machine", False)):
-        env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper")
+        env, _ = _scenario_env(scenario)
         controller = MPCController(MPCConfig(codegen=codegen))
         controller.reset(ControlContext.from_env(env))
         if codegen and not controller.mpc.codegen_used:
             label = "RTI (no C compiler found: virtual machine)"
         obs, info = env.reset(seed=0)
         ms = []
-        for _ in range(steps):
+        while steps is None or len(ms) < steps:
             if codegen:
-                states.append((info["measured_state"].copy(), info["time"], info["delta"].copy()))
+                states.append((info["measured_state"].copy(), info["time"]))
             action = controller.act(obs, info)
             ms.append(controller.stats.mpc_ms)
             obs, _, terminated, truncated, info = env.step(action)
             if terminated or truncated:
                 break
         times[label] = np.array(ms)
+        traj = env.unwrapped.trajectory
         env.close()
     mpc = controller.mpc
-    traj = env.unwrapped.trajectory
     ipopt_ms = []
-    for x, t, _ in states[::ipopt_stride]:
+    for x, t in states[::ipopt_stride]:
         start = time.perf_counter()
         mpc.reference_solve(x, traj.preview(t, mpc.N, mpc.dt), None)
         ipopt_ms.append((time.perf_counter() - start) * 1e3)
     times["IPOPT reference (same OCP, to convergence)"] = np.array(ipopt_ms)
     ref = float(np.median(ipopt_ms))
-    rows = [f"| {label} | {np.median(ms):.2f} | {np.percentile(ms, 99):.2f} | "
-            f"{ref / np.median(ms):.1f} |" for label, ms in times.items()]
-    _finish("NMPC speed", f": {steps} closed-loop steps, lemniscate, paper disturbance, "
-            f"N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; IPOPT at every "
-            f"{ipopt_stride}th state of the same run.",
-            ["solver", "median ms/step", "p99 ms/step", "IPOPT median / median"], rows, out,
+    swept = sweep_means(compare, "mpc_ms_mean").get("no-gp")
+    rows = [f"| {label} | {np.median(ms):.2f} | {np.mean(ms):.2f} | {np.percentile(ms, 99):.2f} "
+            f"| {ref / np.median(ms):.1f} | "
+            + (_against_sweep(float(np.mean(ms)), swept) if label.startswith("RTI, C")
+               else "- | -") + " |"
+            for label, ms in times.items()]
+    n = len(next(iter(times.values())))
+    _finish("NMPC speed", f": {n} closed-loop steps of scenario `{scenario}` (seed 0, the "
+            f"nominal MPC), N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; "
+            f"IPOPT at every {ipopt_stride}th state of the same run."
+            + _compare_note(compare, swept is not None),
+            ["solver", "median ms/step", "mean ms/step", "p99 ms/step",
+             "IPOPT median / median", "sweep no-gp mean ms", "mean / sweep"], rows, out,
             echo)
     return times
 
 
-def run_estimators(steps: int, out: Path | None, echo: Callable[[str], None] = print
-                   ) -> dict[str, np.ndarray]:
+def run_estimators(steps: int | None, out: Path | None, echo: Callable[[str], None] = print,
+                   scenario: str = "paper-sim", compare: Path | None = None
+                   ) -> dict[str, dict[str, np.ndarray]]:
+    """Estimator ms per step (measured-disturbance update + prediction + weights), replayed
+    on the measurements of a nominal-MPC closed loop of ``scenario`` (seed 0, the whole
+    episode unless ``steps``: the steps a sweep times, D^1 phase included); against the
+    sweep ``compare``."""
     from controllers.base import ControlContext
-    from controllers.estimators import measured_disturbance
     from controllers.methods import METHODS, MPCController
 
-    # Record measurements from a nominal-MPC run (the estimators only read them).
-    env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper", sensor_noise=True)
+    # Record the (obs, info) a nominal-MPC closed loop hands its controller (the estimators
+    # only read them), then replay them through each method's estimator half of a step.
+    env, _ = _scenario_env(scenario)
     nominal = MPCController()
     context = ControlContext.from_env(env)
     nominal.reset(context)
     obs, info = env.reset(seed=0)
-    records = []
-    warmup = round(10.0 / context.dt) + 5
-    while len(records) < warmup + steps:
+    records = [(obs, info)]
+    while steps is None or len(records) < steps:
         obs, _, terminated, truncated, info = env.step(nominal.act(obs, info))
-        x, nu_dot, u = info["measured_state"], info["measured_acceleration"], info["action"]
-        records.append((info["time"], x, nu_dot, u,
-                        measured_disturbance(x, nu_dot, u, context.params)))
         if terminated or truncated:
             break
+        records.append((obs, info))
     env.close()
-    times: dict[str, np.ndarray] = {}
+    mpc, trajectory = nominal.mpc, context.trajectory
+    times: dict[str, dict[str, np.ndarray]] = {}
     for name, spec in METHODS.items():
         if spec.unavailable():
             continue
-        controller = spec.factory()
-        estimator = getattr(controller, "estimator", None)
-        if estimator is None:
+        probe = spec.factory()
+        if getattr(probe, "estimator", None) is None and name != "oracle":
             continue
-        estimator.reset(context.params, context.dt)
-        ms = []
-        for k, (t, x, nu_dot, u, delta) in enumerate(records):
-            start = time.perf_counter()
-            estimator.update(t, x, nu_dot, u, delta)
-            estimator.predict()
-            if k >= warmup:
-                ms.append((time.perf_counter() - start) * 1e3)
-        times[name] = np.array(ms)
-    rows = [f"| {name} | {np.median(ms):.3f} | {np.percentile(ms, 99):.3f} |"
-            for name, ms in times.items()]
-    _finish("Disturbance estimator speed", f": {len(next(iter(times.values())))} steps after "
-            "the 10 s D^1 phase of a recorded closed-loop run (lemniscate, paper disturbance, "
-            "sensor noise), axes x, y, z; update + predict (+ weights) per control step.",
-            ["estimator", "median ms/step", "p99 ms/step"], rows, out, echo)
+        times[name] = {}
+        for mode in ("isolated", "in loop"):
+            controller = spec.factory()
+            controller.reset(context)
+            ms = np.empty(len(records))
+            for k, (obs, info) in enumerate(records):
+                start = time.perf_counter()  # exactly what a sweep's estimator column times
+                delta, _ = controller.estimate(obs, info)
+                ms[k] = (time.perf_counter() - start) * 1e3
+                if mode == "in loop":  # an MPC solve in between evicts the estimator's data
+                    mpc.solve(np.asarray(info["measured_state"], dtype=float),
+                              trajectory.preview(float(info["time"]), mpc.N, mpc.dt), delta)
+            times[name][mode] = ms
+    swept = sweep_means(compare, "estimator_ms_mean")
+    rows = [f"| {name} | {np.median(t['isolated']):.3f} | {np.mean(t['isolated']):.3f} "
+            f"| {np.mean(t['in loop']):.3f} | {np.percentile(t['in loop'], 99):.3f} "
+            f"| {_against_sweep(float(np.mean(t['in loop'])), swept.get(name))} |"
+            for name, t in times.items()]
+    _finish("Disturbance estimator speed", f": {len(records)} steps (the whole episode, D^1 "
+            f"phase included, as a sweep times them) of measurements recorded in a nominal-MPC "
+            f"closed loop of scenario `{scenario}` (seed 0), replayed through each method's "
+            "`estimate` (measured disturbance + update + predict (+ weights), the call a "
+            "sweep's estimator column times); `oracle` computes the true disturbance. "
+            "*Isolated*: the calls back to back (hot caches); *in loop*: an MPC solve between "
+            "calls, as in closed loop, which evicts the estimator's data from the caches."
+            + _compare_note(compare, bool(swept)),
+            ["estimator", "median ms/step (isolated)", "mean ms/step (isolated)",
+             "mean ms/step (in loop)", "p99 ms/step (in loop)", "sweep mean ms",
+             "in loop / sweep"], rows, out, echo)
     return times
 
 
@@ -222,14 +296,21 @@ def main(argv: list[str] | None = None) -> int:
     p_env.add_argument("--steps", type=int, default=5000)
     p_env.add_argument("--repeats", type=int, default=3)
     p_env.add_argument("--out", type=Path, default=None, help="also write the table here")
-    p_mpc = sub.add_parser("mpc", help="RTI NMPC ms per step vs the IPOPT reference")
-    p_mpc.add_argument("--steps", type=int, default=400)
-    p_mpc.add_argument("--ipopt-stride", type=int, default=4,
-                       help="solve IPOPT at every k-th closed-loop state (default 4)")
-    p_mpc.add_argument("--out", type=Path, default=None, help="also write the table here")
-    p_est = sub.add_parser("estimators", help="disturbance estimators' ms per step")
-    p_est.add_argument("--steps", type=int, default=400)
-    p_est.add_argument("--out", type=Path, default=None, help="also write the table here")
+    def _workload(p: argparse.ArgumentParser, stride: bool) -> None:
+        p.add_argument("--scenario", default="paper-sim",
+                       help="scenario whose closed loop is timed (default paper-sim)")
+        p.add_argument("--steps", type=int, default=None,
+                       help="control steps (default: the whole episode, as a sweep)")
+        if stride:
+            p.add_argument("--ipopt-stride", type=int, default=8,
+                           help="solve IPOPT at every k-th closed-loop state (default 8)")
+        p.add_argument("--compare", type=Path, default=None,
+                       help="sweep folder whose ms columns to compare with (default "
+                            "results/SCENARIO when it exists)")
+        p.add_argument("--out", type=Path, default=None, help="also write the table here")
+
+    _workload(sub.add_parser("mpc", help="RTI NMPC ms per step vs the IPOPT reference"), True)
+    _workload(sub.add_parser("estimators", help="disturbance estimators' ms per step"), False)
     args = parser.parse_args(argv)
     from threadpoolctl import threadpool_limits
 
@@ -238,14 +319,19 @@ def main(argv: list[str] | None = None) -> int:
         if args.steps < 1 or args.repeats < 1:
             parser.error("--steps and --repeats must be >= 1")
         run_env(args.steps, args.repeats, args.out)
-    elif args.what == "mpc":
-        if args.steps < 1 or args.ipopt_stride < 1:
-            parser.error("--steps and --ipopt-stride must be >= 1")
-        run_mpc(args.steps, args.ipopt_stride, args.out)
-    elif args.what == "estimators":
-        if args.steps < 1:
+    else:
+        if args.steps is not None and args.steps < 1:
             parser.error("--steps must be >= 1")
-        run_estimators(args.steps, args.out)
+        compare = args.compare
+        if compare is None and (RESULTS / args.scenario).is_dir():
+            compare = RESULTS / args.scenario
+        if args.what == "mpc":
+            if args.ipopt_stride < 1:
+                parser.error("--ipopt-stride must be >= 1")
+            run_mpc(args.steps, args.ipopt_stride, args.out, scenario=args.scenario,
+                    compare=compare)
+        else:
+            run_estimators(args.steps, args.out, scenario=args.scenario, compare=compare)
     return 0
 
 

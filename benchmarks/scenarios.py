@@ -13,7 +13,11 @@ A scenario file has the tables::
 
 ``[env]`` disturbances may be nested specs ``{ type = "current", velocity = [...] }``; a
 ``sequence`` takes ``segments = [[start_s, spec], ...]`` and a ``sum`` takes ``parts = [spec,
-...]``. Errors name the file, the offending key and the allowed values.
+...]`` (``auv_gym.disturbances.from_spec``). Any number in ``disturbance_kwargs`` may be a
+declared range ``{ uniform = [low, high] }``: each seed then draws a new realisation of it
+(with the initial offset and the noise), so the confidence intervals over seeds cover the
+scenario's spread, not only its noise. Errors name the file, the offending key and the
+allowed values.
 """
 
 from __future__ import annotations
@@ -28,11 +32,12 @@ from typing import Any
 import gymnasium as gym
 
 import auv_gym  # noqa: F401  (registers the environments)
-from auv_gym.disturbances import DISTURBANCES, Disturbance, Sequence, Sum, make_disturbance
+from auv_gym.disturbances import Randomized, from_spec
 from auv_gym.params import PARAMETER_SETS
 from controllers.methods import METHODS
 
-__all__ = ["SCENARIO_DIR", "Scenario", "ScenarioError", "list_scenarios", "load_scenario"]
+__all__ = ["SCENARIO_DIR", "Scenario", "ScenarioError", "describe_randomness", "list_scenarios",
+           "load_scenario"]
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
@@ -74,29 +79,21 @@ class Scenario:
         spec_kwargs = kwargs.pop("disturbance_kwargs", {})
         name = kwargs.pop("disturbance", "zero")
         kwargs["disturbance"] = ("zero" if disturbance_free
-                                 else build_disturbance({"type": name, **spec_kwargs}))
+                                 else from_spec({"type": name, **spec_kwargs}))
         return kwargs
 
 
-def build_disturbance(spec: dict[str, Any]) -> Disturbance:
-    """A disturbance from a nested spec ``{type = name, **kwargs}``."""
-    spec = dict(spec)
-    kind = spec.pop("type", None)
-    if kind not in DISTURBANCES:
-        raise ScenarioError(f"disturbance type {kind!r} unknown; allowed: "
-                            f"{', '.join(sorted(DISTURBANCES))}")
-    if kind == "sequence":
-        segments = spec.pop("segments", None)
-        if not isinstance(segments, list) or not segments:
-            raise ScenarioError("sequence needs segments = [[start_s, spec], ...]")
-        parts = [(float(start), build_disturbance(child)) for start, child in segments]
-        return Sequence(parts, **spec)
-    if kind == "sum":
-        return Sum(*(build_disturbance(child) for child in spec.pop("parts", [])))
-    try:
-        return make_disturbance(kind, **spec)
-    except TypeError as exc:
-        raise ScenarioError(f"disturbance {kind!r}: {exc}") from None
+def describe_randomness(scenario: Scenario) -> str:
+    """One sentence: what a seed of this scenario draws anew."""
+    disturbance = scenario.env_kwargs()["disturbance"]
+    ranges = disturbance.declared_ranges if isinstance(disturbance, Randomized) else {}
+    drawn = [f"{name} in [{lo:g}, {hi:g}]" for name, (lo, hi) in ranges.items()]
+    offset = scenario.env.get("reset_noise_scale", 0.0)
+    if offset:
+        drawn.append(f"the initial offset (±{offset:g} per state)")
+    drawn.append("the noise")
+    return "Each seed draws " + ", ".join(drawn[:-1]) + (" and " if len(drawn) > 1 else "") \
+        + drawn[-1] + " anew."
 
 
 def _check_table(table: dict, schema: dict, where: str) -> None:

@@ -182,12 +182,13 @@ def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
     base = env.unwrapped
     metrics, timing = summarise(log, base.trajectory, base.params.mass_4dof,
                                 scenario.disturbed_axes, six_dof=base.dofs == 6)
+    realisation = base.disturbance.realisation()  # the declared ranges' draws of this seed
     env.close()
     timing["wall_s"] = time.perf_counter() - start
     text = Path(scenario.source).read_bytes()
     summary = {"scenario": scenario.name, "method": method, "seed": seed,
                "scenario_hash": scenario_hash(text), **metrics,
-               "provenance": provenance()}
+               "disturbance_realisation": realisation, "provenance": provenance()}
     buf = log.to_csv(index=False, float_format="%.9g").encode()
     write_atomic(folder / "steps.csv.gz", gzip.compress(buf, mtime=0))
     write_atomic(folder / "timing.json", _json(timing))

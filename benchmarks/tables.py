@@ -20,7 +20,7 @@ from scipy import stats
 
 from benchmarks.metrics import TILT_LIMIT_DEG
 from benchmarks.provenance import table_provenance
-from benchmarks.scenarios import Scenario, load_scenario, paper_value
+from benchmarks.scenarios import Scenario, describe_randomness, load_scenario, paper_value
 from benchmarks.sweep import write_atomic
 
 __all__ = ["build_table", "load_results"]
@@ -170,7 +170,8 @@ def to_markdown(table: pd.DataFrame, scenario: Scenario, built: dict[str, str] |
         "episodes terminated before the end, by a position error above 2 m unless a run's "
         "`termination_reason` says otherwise (their errors cover the steps flown). *Δ traj.*: "
         "the method's trajectory error minus no-gp's (df-gp's) on the same seeds, mean ± 95% "
-        "paired-t interval: an interval that excludes 0 is a difference the seeds resolve.",
+        "paired-t interval: an interval that excludes 0 is a difference the seeds resolve. "
+        + describe_randomness(scenario),
         "",
         "| method | prediction error [m/s²] | impr. vs gp-mpc % | trajectory error [m] | "
         "impr. vs no-gp % | Δ traj. vs no-gp [m] | Δ traj. vs df-gp [m] | tracking error [m] | "

@@ -127,13 +127,21 @@ class MPCController(Controller):
         delta, var = self.estimator.predict()
         return np.where(np.isfinite(delta), delta, 0.0), var
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+    def estimate(self, obs: np.ndarray, info: Mapping[str, Any]) -> tuple[np.ndarray,
+                                                                           np.ndarray]:
+        """The disturbance half of a control step: record the wrench applied over the last
+        step, update the estimator with the newest measurement and return the ``(Delta,
+        variance)`` (N, Nm; N^2) for this step. :meth:`act` = this + the MPC solve; its
+        ``stats.estimator_ms`` times this."""
         if self.mpc is None or self.context is None:
             raise RuntimeError("call reset(context) before act()")
         if info["time"] > 0.0:
             self._actions.append(np.asarray(info["action"], dtype=float).copy())
+        return self.predict_delta(obs, info)
+
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
         start = time.perf_counter()
-        delta, var = self.predict_delta(obs, info)
+        delta, var = self.estimate(obs, info)
         estimator_ms = (time.perf_counter() - start) * 1e3
         x = np.asarray(info["measured_state"], dtype=float)
         # Delay compensation: predict the delayed measurement forward through the wrenches

@@ -332,3 +332,27 @@ def test_table_paired_differences_against_a_hand_computed_t_interval(tmp_path):
     assert np.isnan(pd.read_csv(out / "table.csv").set_index("method")
                     .loc["no-gp"].traj_diff_vs_no_gp)
     assert "Δ traj. vs no-gp [m]" in (out / "table.md").read_text()
+
+
+def test_seeds_draw_the_declared_ranges_and_methods_share_them(tmp_path):
+    ranged = _scenario(tmp_path).read_text().replace(
+        'disturbance = "paper"\n',
+        'disturbance = "paper"\ndisturbance_kwargs = { max_force = { uniform = [2.0, 4.0] } }\n')
+    path = tmp_path / "ranged.toml"
+    path.write_text(ranged)
+    out = tmp_path / "sweep"
+    assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1", "--seeds", "3"]) == 0
+    drawn = {(m, s): json.loads((out / f"runs/{m}/seed{s}/summary.json").read_text())
+             ["disturbance_realisation"]["max_force"]
+             for m in ("no-gp", "oracle") for s in range(3)}
+    assert all(2.0 <= v <= 4.0 for v in drawn.values())
+    assert len({drawn["no-gp", s] for s in range(3)}) == 3  # a new realisation per seed
+    assert all(drawn["no-gp", s] == drawn["oracle", s] for s in range(3))  # paired
+    # the step log's true disturbance is the paper's sine with the amplitude drawn
+    for s in range(3):
+        log = pd.read_csv(out / f"runs/no-gp/seed{s}/steps.csv.gz")
+        t = log.time - 0.05  # the value held over a step is taken at its start
+        expected = 2 * drawn["no-gp", s] * np.sin(2 * np.pi * t / 10.0)
+        np.testing.assert_allclose(log.delta_x, expected, atol=1e-6)
+    assert cli.main(["table", str(out)]) == 0
+    assert "Each seed draws max_force in [2, 4]" in (out / "table.md").read_text()

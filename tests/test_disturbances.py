@@ -512,3 +512,75 @@ def test_registry_names():
 def test_module_exports():
     for name in D.__all__:
         assert hasattr(D, name)
+
+
+# ------------------------------------------------------------ declared ranges (issue 11)
+def test_paper_phase_is_a_time_shift_of_the_periodic_terms():
+    big_t, phase = 10.0, 1.3
+    shift = phase * big_t / (2 * math.pi)
+    shifted, plain = PaperDisturbance(phase=phase, noise_std=0.0), PaperDisturbance(noise_std=0.0)
+    for t in (3.0, 12.5, 41.0, 47.3):  # inside the sine and combined segments
+        assert wrench(shifted, t)[0] == pytest.approx(wrench(plain, t + shift)[0], abs=1e-9)
+    assert wrench(shifted, 41.0)[0] == pytest.approx(paper_band(41.0 + shift), abs=1e-9)
+    # square wave: sign(sin(2 pi (t + shift) / 20)), the 1 N offset on x, y and z
+    t = 65.0
+    expected = 1.0 + 15.0 * np.sign(math.sin(2 * math.pi * (t + shift) / 20.0))
+    assert wrench(shifted, t)[:3] == pytest.approx([expected, expected, 1.0])
+
+
+def test_from_spec_draws_each_range_uniformly_and_reproducibly():
+    spec = {"type": "paper", "noise_std": 0.0, "max_force": {"uniform": [2.0, 4.0]},
+            "phase": {"uniform": [0.0, 1.0]}}
+    dist = D.from_spec(spec)
+    assert isinstance(dist, D.Randomized)
+    assert dist.declared_ranges == {"max_force": (2.0, 4.0), "phase": (0.0, 1.0)}
+    draws = []
+    for seed in range(400):
+        dist.reset(rng(seed))
+        draws.append(dist.realisation())
+        # the sample is exactly the paper profile with the drawn values
+        ref = PaperDisturbance(noise_std=0.0, **draws[-1])
+        assert np.array_equal(wrench(dist, 12.3), wrench(ref, 12.3))
+    force = np.array([d["max_force"] for d in draws])
+    phase = np.array([d["phase"] for d in draws])
+    assert force.min() >= 2.0 and force.max() <= 4.0 and phase.min() >= 0 and phase.max() <= 1
+    # uniform on [a, b]: mean (a+b)/2, std (b-a)/sqrt(12); 400 draws -> mean within ~4 s.e.
+    assert force.mean() == pytest.approx(3.0, abs=4 * (2 / math.sqrt(12)) / 20)
+    assert force.std() == pytest.approx(2 / math.sqrt(12), rel=0.15)
+    assert abs(np.corrcoef(force, phase)[0, 1]) < 0.15  # drawn independently
+    dist.reset(rng(7))
+    first = dist.realisation()
+    dist.reset(rng(7))
+    assert dist.realisation() == first
+
+
+def test_ranges_inside_sequences_and_lists():
+    spec = {"type": "sequence", "segments": [
+        [0.0, {"type": "current", "velocity": [{"uniform": [0.1, 0.3]}, 0.0, 0.0]}],
+        [{"uniform": [10.0, 20.0]}, {"type": "current", "velocity": [0.0, 0.5, 0.0]}]]}
+    dist = D.from_spec(spec)
+    dist.reset(rng(3))
+    drawn = dist.realisation()
+    assert set(drawn) == {"segments[0][1].velocity[0]", "segments[1][0]"}
+    turn = drawn["segments[1][0]"]
+    assert dist.sample(turn - 0.01, DT).current == pytest.approx(
+        [drawn["segments[0][1].velocity[0]"], 0.0, 0.0])
+    assert dist.sample(turn + 0.01, DT).current == pytest.approx([0.0, 0.5, 0.0])
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ({"type": "paper", "max_force": {"uniform": [4.0, 2.0]}}, "max_force: uniform needs"),
+    ({"type": "paper", "max_force": {"uniform": [1.0]}}, "max_force: uniform must be"),
+    ({"type": "paper", "max_force": {"uniform": [1, 2], "x": 1}}, "max_force: a range is"),
+    ({"type": "paper", "period": {"uniform": [-2.0, -1.0]}}, "period"),
+    ({"type": "tether", "length": {"uniform": [2.0, 3.0]}}, "tether's parameters cannot"),
+    ({"type": "sequence", "segments": [[0.0, {"type": "gale"}]]}, "segments\\[0\\]: type"),
+])
+def test_bad_specs_name_the_entry(spec, message):
+    with pytest.raises(ValueError, match=message):
+        D.from_spec(spec)
+
+
+def test_spec_without_ranges_is_the_plain_disturbance():
+    dist = D.from_spec({"type": "sine", "amplitude": 2.0, "period": 4.0})
+    assert type(dist) is Sine and dist.realisation() == {}

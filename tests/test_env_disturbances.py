@@ -120,3 +120,33 @@ def test_pool_walls_stop_the_vehicle():
     assert max(xs) < wall - half_length + 0.02
     assert xs[-1] > wall - half_length - 0.02  # pressed against the north wall
     env.close()
+
+
+def test_declared_ranges_give_one_realisation_per_seed():
+    kwargs = {"disturbance": "paper",
+              "disturbance_kwargs": {"noise_std": 0.0, "max_force": {"uniform": [2.0, 4.0]}}}
+    a = gym.make("auv_gym/BlueROV2-v0", **kwargs)
+    b = gym.make("auv_gym/BlueROV2-v0", **kwargs)
+    seen = {}
+    for seed in (0, 1, 2):
+        _, info_a = a.reset(seed=seed)
+        _, info_b = b.reset(seed=seed)
+        # the same seed is the same realisation in another env (paired comparisons) ...
+        assert info_a["disturbance_realisation"] == info_b["disturbance_realisation"]
+        seen[seed] = info_a["disturbance_realisation"]["max_force"]
+        # ... and the force on the vehicle is the paper's with that amplitude: 2 M sin(2 pi t/10)
+        # on x and y, held over the step from its start t
+        for _ in range(50):
+            _, _, _, _, info = a.step(np.zeros(4))
+        t = info["time"] - 0.05
+        expected = 2 * seen[seed] * math.sin(2 * math.pi * t / 10.0)
+        assert info["disturbance_wrench"][:2] == pytest.approx([expected] * 2, rel=1e-9)
+    assert len(set(seen.values())) == 3  # another seed, another realisation
+    vec = gym.make_vec("auv_gym/BlueROV2-v0", num_envs=2, vectorization_mode="sync", **kwargs)
+    _, infos = vec.reset(seed=5)
+    forces = infos["disturbance_realisation"]["max_force"]  # Gymnasium stacks dict infos
+    assert forces[0] != forces[1]
+    for env in (a, b, vec):
+        env.close()
+    plain = gym.make("auv_gym/BlueROV2-v0", disturbance="paper")
+    assert plain.reset(seed=0)[1]["disturbance_realisation"] == {}
