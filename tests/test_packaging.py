@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import zipfile
@@ -20,6 +21,16 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     # The real pool recording travels with its attribution.
     for data in ("real_nogp1.txt", "README.md"):
         assert f"benchmarks/data/pool-recording/{data}" in names
+    for package in ("auv_gym", "controllers", "benchmarks"):  # typed packages (PEP 561)
+        assert f"{package}/py.typed" in names
+    # one version, written once in auv_gym/__init__.py; the MIT licence travels along
+    source = (ROOT / "auv_gym" / "__init__.py").read_text()
+    version = re.search(r'^__version__ = "([^"]+)"$', source, re.M).group(1)
+    metadata = next(n for n in names if n.endswith(".dist-info/METADATA"))
+    text = zipfile.ZipFile(wheel).read(metadata).decode()
+    assert f"\nVersion: {version}\n" in text
+    assert wheel.name.startswith(f"auv_gym-{version}-")
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
                     str(target), str(wheel)], check=True, capture_output=True)
