@@ -76,6 +76,19 @@ class BlueROV2Env(gym.Env):
     | 8+4k .. 10+4k | reference minus position at ``t + preview_times[k]``, body frame | m |
     | 11+4k | reference heading minus heading there, wrapped | rad |
 
+    ## Info
+    What the vehicle's sensors report (all a real controller could use): ``measured_state``
+    (8, the observation's first 8 entries), ``measured_acceleration`` (4, body ``u_dot, v_dot,
+    w_dot, r_dot``), ``measurement_time`` (s, when taken), ``measurement_age`` (control steps
+    since then), ``measured_action`` (4, the wrench applied over the interval that ended when
+    it was taken; zeros for the reset reading) and ``sensors`` (the raw readings). The
+    simulator's ground truth: ``time``, ``state`` (8), ``eta``, ``nu``, ``nu_dot`` (6 each),
+    ``delta`` (4, N/Nm, the lumped disturbance w.r.t. the plant's 4-DOF model) and
+    ``delta_accel``, ``disturbance_wrench``, ``tether_wrench``, ``current``, ``reference``,
+    ``action`` (applied, clipped), ``action_clipped``, ``roll``, ``pitch``, ``position_error``,
+    ``reward_terms``; in 6-DOF the thruster keys, in the pool the tether's.
+    ``controllers.measurement`` turns these into a controller's ``Measurement`` and ``Truth``.
+
     ## Rewards
     ``reward = -(w_p |e_p|^2 + w_psi e_psi^2 + w_u |a / a_max|^2)`` with the true position error
     ``e_p`` (m) and heading error ``e_psi`` (rad) after the step, and the applied (clipped)
@@ -242,6 +255,8 @@ class BlueROV2Env(gym.Env):
         self._step_count = 0
         self._closed = False
         self._measurements: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
+        # the wrench applied over the interval that ended with each reading in _measurements
+        self._measured_actions: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
         self._sensors = SensorSuite(self.sensor_spec, self.params.g)
 
     # ------------------------------------------------------------------ construction helpers
@@ -346,9 +361,11 @@ class BlueROV2Env(gym.Env):
         kin = self.plant.kinematics()
         refs = self._references()
         self._measurements.clear()
+        self._measured_actions.clear()
         meas = self._sensors.reset(noise_rng, kin[1], kin[2], self.plant.velocity_world)
         for _ in range(self.measurement_delay + 1):
             self._measurements.append(meas)
+            self._measured_actions.append(np.zeros(4))
         info = self._info(np.zeros(4), False, kin, refs[0], self._sample)
         info["disturbance_realisation"] = self.disturbance.realisation()
         if self.render_mode == "human":
@@ -379,6 +396,7 @@ class BlueROV2Env(gym.Env):
         refs = self._references()
         self._measurements.append(self._sensors.measure(
             kin[1], kin[2], kin[3], self.plant.velocity_world, self.control_period, self.time))
+        self._measured_actions.append(applied)
         info = self._info(applied, clipped, kin, refs[0], sample)
         self._sample = self.disturbance.sample(self.time, self.control_period)
         x0, x1, x2, *_, psi, _ = kin[0].tolist()
@@ -469,6 +487,8 @@ class BlueROV2Env(gym.Env):
             "measurement_time": max(0.0, self.time - (len(self._measurements) - 1)
                                     * self.control_period),
             "measured_acceleration": self._measurements[0][8:12].copy(),
+            "measured_action": self._measured_actions[0].copy(),
+            "measurement_age": min(self._step_count, self.measurement_delay),
             "sensors": {k: np.copy(v) for k, v in self._sensors.readings.items()},
             "delta": delta,
             "delta_accel": delta / self._mass_4dof,

@@ -47,6 +47,7 @@ Command line: ``python -m benchmarks.figures DIR [--out OUT] [--seed K] [--axis 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 from collections.abc import Sequence
@@ -56,7 +57,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-__all__ = ["FIGURE_FILES", "METHOD_ORDER", "load_runs", "make_figures", "main"]
+__all__ = ["FIGURE_FILES", "METHOD_ORDER", "load_runs", "main", "make_figures", "model_mass"]
 
 #: Figure file names, in the order they are written.
 FIGURE_FILES = ("fig3_predictions.png", "fig4_prediction_error.png", "fig5_trajectories.png",
@@ -367,8 +368,31 @@ def _computation(logs, style, out_dir, title, written) -> None:
 
 
 # ------------------------------------------------------------------------------ API
+def model_mass(sweep_dir: Path) -> tuple[float, float, float, float]:
+    """The controllers' model inertia ``(m_x, m_y, m_z, I_z)`` (kg, kg m^2: rigid body plus
+    added mass) of a sweep, as its summaries record it (``model_mass_4dof``; the same divisor
+    as the tables' prediction error). Sweeps made before it was recorded: the folder's
+    ``scenario.toml`` (its ``[controller]`` params, else its plant's)."""
+    for summary in sorted(Path(sweep_dir).glob("runs/*/seed*/summary.json")):
+        try:
+            value = json.loads(summary.read_text()).get("model_mass_4dof")
+        except (OSError, ValueError):
+            continue
+        if value is not None:
+            return tuple(float(v) for v in value)
+    from auv_gym.params import get_params
+    from benchmarks.scenarios import load_scenario
+
+    if not (Path(sweep_dir) / "scenario.toml").is_file():
+        raise ValueError(f"{sweep_dir}: no summary records model_mass_4dof and there is no "
+                         "scenario.toml: pass mass=(m_x, m_y, m_z, I_z)")
+    scenario = load_scenario(Path(sweep_dir) / "scenario.toml")
+    name = scenario.controller_params or scenario.env.get("params", "table_i")
+    return tuple(float(v) for v in get_params(name).mass_4dof)
+
+
 def make_figures(sweep_dir: Path, out_dir: Path | None = None, *, seed: int | None = None,
-                 mass: tuple[float, float, float, float] = (14.0, 29.9, 24.7, 0.525),
+                 mass: tuple[float, float, float, float] | None = None,
                  axis: str = "x", title: str = "", pred_shift: int = 0,
                  smooth_s: float = 1.0, mean_after: float = 10.0) -> list[Path]:
     """Write the sweep's figures (see the module docstring) and return their paths.
@@ -378,7 +402,8 @@ def make_figures(sweep_dir: Path, out_dir: Path | None = None, *, seed: int | No
         out_dir: where to write the PNGs (created); default ``sweep_dir/figures``.
         seed: the seed to plot; default the smallest seed present, per method.
         mass: total masses (kg, kg, kg, kg m^2) for x, y, z, mz: the disturbance is plotted
-            as ``delta / mass`` (m/s^2, rad/s^2), as in the paper.
+            as ``delta / mass`` (m/s^2, rad/s^2), as in the paper; default
+            :func:`model_mass` of the sweep (what the tables divide by).
         axis: disturbance axis of Figs. 3, 4 and the weights: ``x``, ``y``, ``z`` or ``mz``.
         title: optional suptitle of every figure (e.g. the scenario).
         pred_shift: compare ``delta_pred`` of row k with ``delta`` of row ``k + pred_shift``
@@ -389,12 +414,15 @@ def make_figures(sweep_dir: Path, out_dir: Path | None = None, *, seed: int | No
     """
     if axis not in _AXES:
         raise ValueError(f"axis must be one of {_AXES}, got {axis!r}")
-    if len(mass) != 4 or not all(math.isfinite(m) and m > 0 for m in mass):
-        raise ValueError(f"mass must be 4 positive numbers, got {mass!r}")
     sweep_dir = Path(sweep_dir)
+    if mass is not None and (len(mass) != 4
+                             or not all(math.isfinite(m) and m > 0 for m in mass)):
+        raise ValueError(f"mass must be 4 positive numbers, got {mass!r}")
     logs = load_runs(sweep_dir, seed=seed, axis=axis)
     if not logs:
         return []
+    if mass is None:
+        mass = model_mass(sweep_dir)
     out_dir = Path(out_dir) if out_dir is not None else sweep_dir / "figures"
     out_dir.mkdir(parents=True, exist_ok=True)
     used = sorted({df.attrs.get("seed") for df in logs.values()} - {None})

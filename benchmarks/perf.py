@@ -232,6 +232,7 @@ def run_estimators(steps: int | None, out: Path | None, echo: Callable[[str], No
     episode unless ``steps``: the steps a sweep times, D^1 phase included); against the
     sweep ``compare``."""
     from controllers.base import ControlContext
+    from controllers.estimators import NoDisturbance
     from controllers.methods import METHODS, MPCController
 
     # Record the (obs, info) a nominal-MPC closed loop hands its controller (the estimators
@@ -253,8 +254,8 @@ def run_estimators(steps: int | None, out: Path | None, echo: Callable[[str], No
     for name, spec in METHODS.items():
         if spec.unavailable():
             continue
-        probe = spec.factory()
-        if getattr(probe, "estimator", None) is None and name != "oracle":
+        probe = getattr(spec.factory(), "estimator", None)
+        if probe is None or isinstance(probe, NoDisturbance):  # nothing to time
             continue
         times[name] = {}
         for mode in ("isolated", "in loop"):

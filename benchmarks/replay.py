@@ -4,7 +4,7 @@
 
 Every estimator of the registry (``gp-mpc``, ``fast-agp``, ``lambda-*``, ``df-gp``,
 ``df-gp-qp``, ``mhe-mpc``, ``last-delta``) is stepped through the log row by row exactly as
-the MPC steps it online (:meth:`controllers.methods.MPCController.predict_delta`): at row k it
+the MPC steps it online (:meth:`controllers.methods.MPCController.estimate`): at row k it
 ingests the measurement (time, state, acceleration, the wrench applied over the interval that
 ended then, the measured disturbance of eq. (9)) and predicts ``Delta`` for the next interval.
 Each prediction is scored against the *next measured disturbance* (what a real log can offer)
@@ -46,7 +46,8 @@ import pandas as pd
 from auv_gym.dynamics import STATE_NAMES
 from auv_gym.params import VehicleParams, get_params
 from benchmarks.sweep import save_figure_atomic, write_atomic
-from controllers.estimators import measured_disturbance
+from controllers.estimators import NoDisturbance, measured_disturbance
+from controllers.measurement import Measurement
 from controllers.methods import make_method
 
 __all__ = ["ESTIMATOR_METHODS", "FORMATS", "POOL_RECORDING", "LogError", "ReplayLog",
@@ -211,8 +212,8 @@ def replay(log: ReplayLog, method: str, params: str | VehicleParams = "table_i"
            ) -> np.ndarray:
     """Predictions (n, 4) of ``method``'s estimator: row k is the ``Delta`` (N) predicted at
     row k for the interval that follows, as the MPC would have used it."""
-    estimator = make_method(method).estimator
-    if estimator is None:
+    estimator = getattr(make_method(method), "estimator", None)
+    if estimator is None or isinstance(estimator, NoDisturbance) or estimator.reads_truth:
         raise ValueError(f"method {method!r} has no disturbance estimator to replay")
     estimator.reset(get_params(params), log.dt)
     if hasattr(estimator, "d1_stride"):  # D^1 sampled at 10 Hz whatever the log's rate
@@ -227,7 +228,7 @@ def replay(log: ReplayLog, method: str, params: str | VehicleParams = "table_i"
     out = np.zeros((len(d), 4))
     for k in range(len(d)):
         if measured[k]:
-            estimator.update(float(times[k]), states[k], accel[k], wrench[k], delta[k])
+            estimator.update(Measurement.of(times[k], states[k], wrench[k], delta[k], accel[k]))
         pred, _ = estimator.predict()
         out[k] = np.where(np.isfinite(pred), pred, 0.0)
     return out

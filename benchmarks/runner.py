@@ -7,7 +7,7 @@ import pandas as pd
 
 from auv_gym.dynamics import CONTROL_NAMES, STATE_NAMES
 from controllers.base import ControlContext, Controller
-from controllers.estimators import measured_disturbance
+from controllers.measurement import Truth
 
 __all__ = ["run_episode"]
 
@@ -54,8 +54,7 @@ def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | 
         row["position_error"] = info["position_error"]
         row.update(zip((f"delta_{a}" for a in _AXES), info["delta"].tolist(), strict=True))
         # the same truth with respect to the controller's model (differs under model mismatch)
-        truth = measured_disturbance(info["state"], info["nu_dot"][[0, 1, 2, 5]],
-                                     info["action"], context.params)
+        truth = Truth.from_info(info, context.params).disturbance
         row.update(zip((f"delta_model_{a}" for a in _AXES), truth.tolist(), strict=True))
         row.update(zip((f"delta_pred_{a}" for a in _AXES), np.asarray(stats.delta_pred).tolist(),
                        strict=True))

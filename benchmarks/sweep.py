@@ -180,7 +180,9 @@ def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
     pin_threads()  # again: the method may have loaded torch
     log = run_episode(env, controller, seed=seed, context=context)
     base = env.unwrapped
-    metrics, timing = summarise(log, base.trajectory, base.params.mass_4dof,
+    # the prediction error is an acceleration in the controller's model: Delta / its inertia
+    model_mass = context.params.mass_4dof
+    metrics, timing = summarise(log, base.trajectory, model_mass,
                                 scenario.disturbed_axes, six_dof=base.dofs == 6)
     realisation = base.disturbance.realisation()  # the declared ranges' draws of this seed
     env.close()
@@ -188,7 +190,8 @@ def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
     text = Path(scenario.source).read_bytes()
     summary = {"scenario": scenario.name, "method": method, "seed": seed,
                "scenario_hash": scenario_hash(text), **metrics,
-               "disturbance_realisation": realisation, "provenance": provenance()}
+               "disturbance_realisation": realisation,
+               "model_mass_4dof": [float(v) for v in model_mass], "provenance": provenance()}
     buf = log.to_csv(index=False, float_format="%.9g").encode()
     write_atomic(folder / "steps.csv.gz", gzip.compress(buf, mtime=0))
     write_atomic(folder / "timing.json", _json(timing))

@@ -31,7 +31,7 @@ import math
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Sequence
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
@@ -39,12 +39,15 @@ from auv_gym.dynamics import measured_delta
 from auv_gym.params import VehicleParams
 from controllers.gp.kernels import SEHyper, fit_hyperparameters
 from controllers.gp.weights import horizon_weights, lp_weights, qp_weights
+from controllers.measurement import Measurement
 
 __all__ = [
     "DFGPEstimator",
     "DisturbanceEstimator",
     "GPEstimator",
-    "TrueDelta",
+    "HoldLast",
+    "NoDisturbance",
+    "Oracle",
     "measured_disturbance",
 ]
 
@@ -58,9 +61,17 @@ def measured_disturbance(x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray,
 
 
 class DisturbanceEstimator(ABC):
-    """Predicts the body-frame ``Delta`` for the next control interval."""
+    """Predicts the body-frame ``Delta`` for the next control interval from measurements.
+
+    Every disturbance source of the MPC is one: :class:`NoDisturbance` (the nominal MPC),
+    :class:`Oracle`, :class:`HoldLast`, the GPs, DF-GP and the MHE. Per step the controller
+    calls :meth:`update` with the step's :class:`~controllers.measurement.Measurement` (only
+    once a control interval has ended, except for oracles) and then :meth:`predict`.
+    """
 
     name = "estimator"
+    #: True for oracles: their measurements carry the simulator's truth (never a vehicle's).
+    reads_truth: ClassVar[bool] = False
 
     def reset(self, params: VehicleParams, dt: float) -> None:
         """Forget everything; ``params`` is the MPC's model, ``dt`` the control period (s)."""
@@ -68,11 +79,8 @@ class DisturbanceEstimator(ABC):
         self.dt = dt
 
     @abstractmethod
-    def update(self, t: float, x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray,
-               delta_meas: np.ndarray) -> None:
-        """Ingest step k's measurement: time (s), measured state (8,), measured
-        ``[u_dot, v_dot, w_dot, r_dot]``, the wrench applied over the last interval and the
-        measured disturbance (4,) computed from them."""
+    def update(self, m: Measurement) -> None:
+        """Ingest one step's measurement (its ``disturbance`` is eq. (9)'s ``Delta_k``)."""
 
     @abstractmethod
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
@@ -83,8 +91,41 @@ class DisturbanceEstimator(ABC):
         return {}
 
 
-class TrueDelta(DisturbanceEstimator):
-    """Not an estimator: returns the last measured disturbance (zero-order hold)."""
+class NoDisturbance(DisturbanceEstimator):
+    """``Delta = 0`` (variance unknown): the nominal MPC of ``no-gp`` and ``ideal``."""
+
+    name = "zero"
+
+    def update(self, m: Measurement) -> None:
+        """Nothing to learn."""
+
+    def predict(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros(4), np.full(4, math.nan)
+
+
+class Oracle(DisturbanceEstimator):
+    """The true current ``Delta`` with respect to the MPC's own model (:class:`Truth`), held
+    over the horizon: a lower bound no estimator can beat (not in the paper)."""
+
+    name = "oracle"
+    reads_truth = True
+
+    def reset(self, params: VehicleParams, dt: float) -> None:
+        super().reset(params, dt)
+        self._delta = np.zeros(4)
+
+    def update(self, m: Measurement) -> None:
+        if m.truth is None:
+            raise ValueError("the oracle needs a Measurement built with truth=True")
+        self._delta = np.array(m.truth.disturbance)
+
+    def predict(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._delta.copy(), np.zeros(4)
+
+
+class HoldLast(DisturbanceEstimator):
+    """The last measured disturbance held (zero-order hold): the naive baseline
+    ``last-delta`` the learners must beat (not in the paper)."""
 
     name = "last-delta"
 
@@ -92,8 +133,8 @@ class TrueDelta(DisturbanceEstimator):
         super().reset(params, dt)
         self._last = np.zeros(4)
 
-    def update(self, t, x, nu_dot, u_prev, delta_meas) -> None:
-        self._last = np.asarray(delta_meas, dtype=float).copy()
+    def update(self, m: Measurement) -> None:
+        self._last = np.array(m.disturbance)
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
         return self._last.copy(), np.zeros(4)
@@ -184,9 +225,10 @@ class GPEstimator(DisturbanceEstimator):
     # velocity component of each axis in the 8-state: u, v, w, r
     _VEL = (3, 4, 5, 7)
 
-    def update(self, t, x, nu_dot, u_prev, delta_meas) -> None:
+    def update(self, m: Measurement) -> None:
+        x, u_prev, delta_meas = m.state, m.applied, m.disturbance
         self._steps += 1
-        collecting = t <= self.d1_duration + 1e-9
+        collecting = m.time <= self.d1_duration + 1e-9
         for j, ax in self._axes.items():
             ax.raw.append(np.array([delta_meas[j], x[self._VEL[j]], u_prev[j]]))
             a_now = ax.features()
@@ -276,12 +318,12 @@ class DFGPEstimator(GPEstimator):
         self._eta = {j: np.full(k, 1.0 / k) for j in self.axes}
         self._alpha: dict[int, np.ndarray] = {}
 
-    def update(self, t, x, nu_dot, u_prev, delta_meas) -> None:
+    def update(self, m: Measurement) -> None:
         for j in self.axes:
             if self._pending[j] is not None:  # score last step's predictions on Delta_k
                 self._mu_hist[j].appendleft(self._pending[j])
-                self._target_hist[j].appendleft(float(delta_meas[j]))
-        super().update(t, x, nu_dot, u_prev, delta_meas)
+                self._target_hist[j].appendleft(float(m.disturbance[j]))
+        super().update(m)
 
     def _predict_all(self) -> None:
         solve = lp_weights if self.weights == "lp" else qp_weights

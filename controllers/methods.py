@@ -1,15 +1,17 @@
 """MPC-based methods and the method registry (one source of truth for method names).
 
-A method composes a disturbance *source* with the NMPC of :mod:`controllers.mpc`. Every
-learning method learns ``Delta`` on the x, y, z axes (as the paper) from the measured
-disturbance, with the data sets and features of :mod:`controllers.estimators` (D^1 = first
-10 s at 10 Hz for standardisation and hyperparameters, D^2 = FIFO of 10):
+A method composes a disturbance estimator (:mod:`controllers.estimators`, fed one
+:class:`~controllers.measurement.Measurement` per step) with the NMPC of
+:mod:`controllers.mpc`. Every learning method learns ``Delta`` on the x, y, z axes (as the
+paper) from the measured disturbance, with the data sets and features of
+:mod:`controllers.estimators` (D^1 = first 10 s at 10 Hz for standardisation and
+hyperparameters, D^2 = FIFO of 10):
 
 * ``ideal``: nominal MPC; the scenario runs *without* its disturbance (best case).
 * ``no-gp``: nominal MPC (``Delta = 0``) with the disturbance present.
-* ``oracle``: the MPC is given the true current ``Delta`` with respect to its own model (from
-  the true state and acceleration; ``info["delta"]`` when plant and model agree), held over
-  the horizon -- a lower bound no estimator can beat (the paper has no such row).
+* ``oracle``: the MPC is given the true current ``Delta`` with respect to its own model
+  (:class:`~controllers.measurement.Truth`; ``info["delta"]`` when plant and model agree),
+  held over the horizon -- a lower bound no estimator can beat (the paper has no such row).
 * ``last-delta``: the last measured ``Delta`` held (zero-order hold; a naive baseline the
   learners must beat; not in the paper).
 * ``mhe-mpc``: moving-horizon estimate of the disturbance force (ref. [30]), see
@@ -24,8 +26,6 @@ disturbance, with the data sets and features of :mod:`controllers.estimators` (D
 * ``df-gp``: the three ASGPs sharing data and hyperparameters, combined by the LP (26)
   over N = 20 steps with alpha_i = exp(0.05 (N - i)); ``df-gp-qp``: the same GPs combined
   by the simplex-constrained least squares (a convex combination; not in the paper).
-
-Later issues register the learning methods (GP-MPC, Fast-AGP, fixed-lambda GPs, MHE, DF-GP).
 """
 
 from __future__ import annotations
@@ -43,12 +43,14 @@ from controllers.estimators import (
     DFGPEstimator,
     DisturbanceEstimator,
     GPEstimator,
-    TrueDelta,
-    measured_disturbance,
+    HoldLast,
+    NoDisturbance,
+    Oracle,
 )
 from controllers.gp.asgp import ForgettingSparseGP
 from controllers.gp.dense import DenseGP
 from controllers.gp.kernels import SEHyper
+from controllers.measurement import Measurement
 from controllers.mhe import MHEEstimator
 from controllers.mpc import NMPC, MPCConfig
 
@@ -56,26 +58,21 @@ __all__ = ["METHODS", "MPCController", "MethodSpec", "make_method"]
 
 
 class MPCController(Controller):
-    """NMPC (RTI) with a disturbance source.
+    """NMPC (RTI) with a disturbance estimator.
 
     Args:
         config: NMPC settings.
-        delta_source: ``"zero"``, ``"oracle"`` (reads ``info["delta"]``) or ``"estimator"``.
-        estimator: the disturbance estimator (with ``delta_source="estimator"``); it is fed
-            the measured disturbance of every step (eq. 9, see :mod:`controllers.estimators`).
+        name: registry name.
+        estimator: the source of the ``Delta`` the MPC uses (default :class:`NoDisturbance`,
+            the nominal MPC); fed each step's :class:`Measurement` (see
+            :mod:`controllers.estimators`).
     """
 
-    def __init__(self, config: MPCConfig | None = None, delta_source: str = "zero",
-                 name: str = "mpc", estimator: DisturbanceEstimator | None = None) -> None:
+    def __init__(self, config: MPCConfig | None = None, name: str = "mpc",
+                 estimator: DisturbanceEstimator | None = None) -> None:
         super().__init__()
-        if delta_source not in ("zero", "oracle", "estimator"):
-            raise ValueError("delta_source must be 'zero', 'oracle' or 'estimator', got "
-                             f"{delta_source!r}")
-        if (delta_source == "estimator") != (estimator is not None):
-            raise ValueError("pass an estimator exactly when delta_source='estimator'")
         self.config = config or MPCConfig()
-        self.delta_source = delta_source
-        self.estimator = estimator
+        self.estimator = estimator if estimator is not None else NoDisturbance()
         self.name = name
         self.mpc: NMPC | None = None
         self._mpc_key: tuple | None = None
@@ -89,14 +86,9 @@ class MPCController(Controller):
                             context.action_high, self.config)
             self._mpc_key = key
         self.mpc.reset()
-        if self.estimator is not None:
-            self.estimator.reset(context.params, context.dt)
+        self.estimator.reset(context.params, context.dt)
         self._actions: deque[np.ndarray] = deque(maxlen=64)  # applied wrenches, newest last
-
-    def _delay_steps(self, info: Mapping[str, Any]) -> int:
-        """Measurement latency in control steps (``info["time"] - info["measurement_time"]``)."""
-        lag = float(info["time"]) - float(info.get("measurement_time", info["time"]))
-        return min(max(0, round(lag / self.context.dt)), len(self._actions))
+        self._measurement: Measurement | None = None
 
     def _applied(self, steps_back: int) -> np.ndarray:
         """The wrench applied ``steps_back`` steps before the latest one (0 = latest)."""
@@ -104,59 +96,40 @@ class MPCController(Controller):
             return np.zeros(4)
         return self._actions[-1 - steps_back]
 
-    def predict_delta(self, obs: np.ndarray, info: Mapping[str, Any]) -> tuple[np.ndarray,
-                                                                                np.ndarray]:
-        """``(Delta, variance)`` (N, Nm; N^2) the MPC uses this step."""
-        if self.delta_source == "oracle":
-            # The true Delta with respect to the MPC's own model: from the true state and
-            # acceleration (equals info["delta"] when the plant has the same parameters; with
-            # a model mismatch it includes the model error, as a perfect estimator would).
-            nu_dot = np.asarray(info["nu_dot"], dtype=float)[[0, 1, 2, 5]]
-            return measured_disturbance(np.asarray(info["state"], dtype=float), nu_dot,
-                                        np.asarray(info["action"], dtype=float),
-                                        self.context.params), np.zeros(4)
-        if self.estimator is None:
-            return np.zeros(4), np.full(4, np.nan)
-        if float(info.get("measurement_time", info["time"])) > 0.0:  # no reading at t = 0
-            x = np.asarray(info["measured_state"], dtype=float)
-            nu_dot = np.asarray(info["measured_acceleration"], dtype=float)
-            # the wrench applied over the interval that ended at the measurement time
-            u_prev = self._applied(self._delay_steps(info))
-            delta_meas = measured_disturbance(x, nu_dot, u_prev, self.context.params)
-            self.estimator.update(float(info["time"]), x, nu_dot, u_prev, delta_meas)
-        delta, var = self.estimator.predict()
-        return np.where(np.isfinite(delta), delta, 0.0), var
-
     def estimate(self, obs: np.ndarray, info: Mapping[str, Any]) -> tuple[np.ndarray,
                                                                            np.ndarray]:
         """The disturbance half of a control step: record the wrench applied over the last
-        step, update the estimator with the newest measurement and return the ``(Delta,
-        variance)`` (N, Nm; N^2) for this step. :meth:`act` = this + the MPC solve; its
+        step, hand the estimator this step's measurement and return the ``(Delta, variance)``
+        (N, Nm; N^2) for this step. :meth:`act` = this + the MPC solve; its
         ``stats.estimator_ms`` times this."""
         if self.mpc is None or self.context is None:
             raise RuntimeError("call reset(context) before act()")
         if info["time"] > 0.0:
             self._actions.append(np.asarray(info["action"], dtype=float).copy())
-        return self.predict_delta(obs, info)
+        m = Measurement.from_info(info, self.context.params, truth=self.estimator.reads_truth)
+        self._measurement = m
+        if m.interval_ended or self.estimator.reads_truth:  # no reading before the 1st step
+            self.estimator.update(m)
+        delta, var = self.estimator.predict()
+        return np.where(np.isfinite(delta), delta, 0.0), var
 
     def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
         start = time.perf_counter()
         delta, var = self.estimate(obs, info)
         estimator_ms = (time.perf_counter() - start) * 1e3
-        x = np.asarray(info["measured_state"], dtype=float)
+        m = self._measurement
+        x = np.asarray(m.state)
         # Delay compensation: predict the delayed measurement forward through the wrenches
         # applied since (the model with the current Delta estimate).
-        for k in range(self._delay_steps(info) - 1, -1, -1):
+        for k in range(min(m.age, len(self._actions)) - 1, -1, -1):
             x = np.asarray(self.mpc.f_d(x, self._applied(k), delta)).ravel()
-        t = float(info["time"])
-        refs = self.context.trajectory.preview(t, self.mpc.N, self.context.dt)
+        refs = self.context.trajectory.preview(m.time, self.mpc.N, self.context.dt)
         result = self.mpc.solve(x, refs, delta)
         self.failures += not result.ok
-        extra = self.estimator.diagnostics() if self.estimator is not None else {}
         self.stats = StepStats(mpc_ms=result.solve_ms, estimator_ms=estimator_ms,
                                qp_iterations=result.qp_iterations, status=result.status,
                                failed=not result.ok, delta_pred=delta, delta_var=var,
-                               extra=extra)
+                               extra=self.estimator.diagnostics())
         return result.u
 
 
@@ -220,7 +193,7 @@ def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], A
 
 
 def _mpc(name: str, estimator: Callable[[], DisturbanceEstimator]) -> Callable[[], Controller]:
-    return lambda: MPCController(delta_source="estimator", estimator=estimator(), name=name)
+    return lambda: MPCController(estimator=estimator(), name=name)
 
 
 def _fixed_lambda(lam: float) -> MethodSpec:
@@ -237,9 +210,9 @@ METHODS: dict[str, MethodSpec] = {
         MethodSpec("no-gp", "nominal MPC, Delta = 0, disturbance present",
                    lambda: MPCController(name="no-gp")),
         MethodSpec("oracle", "MPC given the true current Delta (lower bound)",
-                   lambda: MPCController(delta_source="oracle", name="oracle")),
+                   _mpc("oracle", Oracle)),
         MethodSpec("last-delta", "last measured Delta held (naive baseline)",
-                   _mpc("last-delta", TrueDelta)),
+                   _mpc("last-delta", HoldLast)),
         MethodSpec("mhe-mpc", "moving-horizon estimate of Delta [30]",
                    _mpc("mhe-mpc", MHEEstimator)),
         MethodSpec("gp-mpc", "dense GP on D1 + D2 [14]",

@@ -128,6 +128,7 @@ import numpy as np
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
 from controllers.estimators import DisturbanceEstimator
+from controllers.measurement import Measurement
 
 __all__ = ["MHEEstimator", "MHEWeights"]
 
@@ -384,31 +385,19 @@ class MHEEstimator(DisturbanceEstimator):
         return 0.5 * (P + P.T)
 
     # ------------------------------------------------------------------ public API
-    def update(self, t: float, x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray,
-               delta_meas: np.ndarray) -> None:
-        """Ingest the measurement at the end of a control interval.
-
-        Args:
-            t: time of the measurement (s).
-            x: measured state (8,) ``[x, y, z, u, v, w, psi, r]`` (eq. 10; body FRD
-                velocities in m/s, yaw rate in rad/s); only ``u, v, w, r`` are used.
-            nu_dot: measured body acceleration (4,) -- not used (velocity-based observer).
-            u_prev: wrench ``[X, Y, Z, Mz]`` (N, Nm) applied over the interval just ended.
-            delta_meas: the model-implied disturbance (4,) -- not used (classical MHE).
+    def update(self, m: Measurement) -> None:
+        """Ingest the measurement at the end of a control interval: its time (s), the
+        measured ``u, v, w, r`` of its state (eq. 10; body FRD, m/s and rad/s) and the wrench
+        ``[X, Y, Z, Mz]`` (N, Nm) applied over the interval just ended. The measured
+        acceleration and disturbance are not used (a velocity-based, classical MHE).
 
         Non-finite values make the sample a gap (the window restarts at the next one).
         """
         if self.params is None:
             raise RuntimeError("call reset(params, dt) before update()")
-        x = np.asarray(x, dtype=float)
-        u_prev = np.asarray(u_prev, dtype=float)
-        if x.shape != (8,):
-            raise ValueError(f"x must have shape (8,) [x, y, z, u, v, w, psi, r], got {x.shape}")
-        if u_prev.shape != (4,):
-            raise ValueError(f"u_prev must have shape (4,) [X, Y, Z, Mz], got {u_prev.shape}")
+        t, x, u_prev = m.time, m.state, m.applied
         start = time.perf_counter()
         self._updates += 1
-        t = float(t)
         y = x[[3, 4, 5, 7]] if self.yaw else x[3:6].copy()  # measured [u, v, w(, r)]
         r = float(x[7])
         if not (math.isfinite(t) and np.all(np.isfinite(y)) and math.isfinite(r)

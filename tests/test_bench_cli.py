@@ -356,3 +356,33 @@ def test_seeds_draw_the_declared_ranges_and_methods_share_them(tmp_path):
         np.testing.assert_allclose(log.delta_x, expected, atol=1e-6)
     assert cli.main(["table", str(out)]) == 0
     assert "Each seed draws max_force in [2, 4]" in (out / "table.md").read_text()
+
+
+def test_prediction_error_and_figures_divide_by_the_controllers_model_inertia(
+        tmp_path, monkeypatch):
+    """Under model mismatch (plant von Benzon 2022, controller Table I) the table's prediction
+    error and Fig. 3/4 both use the controller's inertia, not the plant's or a constant."""
+    from auv_gym.params import get_params
+    from benchmarks import figures
+
+    path = tmp_path / "mismatch.toml"
+    path.write_text(SHORT.format(extra="").replace(
+        'disturbance = "paper"\n', 'disturbance = "paper"\nparams = "von_benzon_2022"\n')
+        .replace("[run]", '[controller]\nparams = "table_i"\n[run]')
+        .replace('"no-gp", "oracle"', '"last-delta"').replace("cycles = 0.12", "cycles = 0.3"))
+    out = tmp_path / "sweep"
+    assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1", "--seeds", "1"]) == 0
+    model = get_params("table_i").mass_4dof
+    assert not np.allclose(model, get_params("von_benzon_2022").mass_4dof)
+    summary = json.loads((out / "runs/last-delta/seed0/summary.json").read_text())
+    assert summary["model_mass_4dof"] == pytest.approx(model.tolist())
+    log = pd.read_csv(out / "runs/last-delta/seed0/steps.csv.gz")
+    late = log[log.time > 10.0]
+    expected_x = np.mean(np.abs(late.delta_pred_x - late.delta_model_x)) / model[0]
+    assert summary["prediction_error_x"] == pytest.approx(expected_x, rel=1e-6)  # csv: 9 digits
+    captured = {}
+    monkeypatch.setattr(figures, "_save", lambda fig, out_dir, name, *a: captured.update(
+        {name: fig}))
+    figures.make_figures(out)
+    truth_line = captured["fig3_predictions.png"].axes[0].lines[0]
+    np.testing.assert_allclose(truth_line.get_ydata(), log.delta_model_x / model[0])

@@ -14,6 +14,7 @@ from auv_gym.trajectories import Lemniscate
 from benchmarks.runner import run_episode
 from controllers.estimators import DFGPEstimator, GPEstimator
 from controllers.gp.weights import horizon_weights
+from controllers.measurement import Measurement
 from controllers.methods import DFGP_LAMBDAS, METHODS, _asgp, make_method
 
 DT = 0.05
@@ -37,7 +38,7 @@ def _one_step_predictions(estimator) -> np.ndarray:
     estimator.reset(TABLE_I, DT)
     preds = []
     for tk, d in zip(t, sig, strict=True):
-        estimator.update(tk, np.zeros(8), np.zeros(4), np.zeros(4), np.array([d, 0, 0, 0]))
+        estimator.update(Measurement.of(tk, np.zeros(8), np.zeros(4), [d, 0, 0, 0]))
         preds.append(estimator.predict()[0][0])
     return np.array(preds)
 

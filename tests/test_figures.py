@@ -13,6 +13,7 @@ from benchmarks.figures import FIGURE_FILES, load_runs, make_figures
 mpimg = pytest.importorskip("matplotlib.image")
 
 _AXES = ("x", "y", "z", "mz")
+TABLE_I_MASS = (14.0, 29.9, 24.7, 0.525)
 
 
 def _log(method: str, n: int = 200, dt: float = 0.05, seed: int = 0) -> pd.DataFrame:
@@ -67,7 +68,7 @@ def _check_png(path: Path) -> None:
 
 def test_all_figures(tmp_path: Path) -> None:
     sweep = _sweep(tmp_path / "sweep", ("no-gp", "gp-mpc", "df-gp"), seeds=(3, 1))
-    written = make_figures(sweep, title="synthetic")
+    written = make_figures(sweep, title="synthetic", mass=TABLE_I_MASS)
     out = sweep / "figures"
     assert [p.name for p in written] == list(FIGURE_FILES)
     for p in written:
@@ -78,7 +79,7 @@ def test_all_figures(tmp_path: Path) -> None:
 def test_no_learning_methods(tmp_path: Path) -> None:
     sweep = _sweep(tmp_path / "sweep", ("ideal", "no-gp"))
     out = tmp_path / "figs"
-    names = {p.name for p in make_figures(sweep, out)}
+    names = {p.name for p in make_figures(sweep, out, mass=TABLE_I_MASS)}
     assert {"fig5_trajectories.png", "fig6_tracking_error.png"} <= names
     assert not names & {"fig3_predictions.png", "fig4_prediction_error.png", "weights_eta.png"}
     assert {p.name for p in out.iterdir()} == names

@@ -13,6 +13,7 @@ import auv_gym  # noqa: F401
 from auv_gym.disturbances import Sequence, Sine
 from auv_gym.dynamics import f, rk4
 from auv_gym.params import TABLE_I
+from controllers.measurement import Measurement
 from controllers.mhe import MHEEstimator, MHEWeights
 
 CONSTANT = (12.0, -8.0, 3.0, 0.0)
@@ -42,8 +43,7 @@ def _run(disturbance, estimator: MHEEstimator, duration: float) -> tuple[np.ndar
     times, truth, est, var = [], [], [], []
     for k in range(round(duration / base.control_period)):
         *_, info = env.step(_wrench((k + 1) * base.control_period))
-        estimator.update(info["time"], info["measured_state"], info["measured_acceleration"],
-                         info["action"], info["delta"])
+        estimator.update(Measurement.from_info(info, base.params))
         d, v = estimator.predict()
         times.append(info["time"])
         truth.append(info["delta"])
@@ -116,16 +116,16 @@ def test_gaps_restart_the_window_and_keep_the_estimate():
     x = np.zeros(8)
     for k in range(200):
         x = rk4(model, x, u, delta, 0.05)
-        mhe.update(0.05 * (k + 1), x, np.zeros(4), u, np.zeros(4))
+        mhe.update(Measurement.of(0.05 * (k + 1), x, u, np.zeros(4)))
     assert mhe.diagnostics()["mhe_window"] == 5
     np.testing.assert_allclose(mhe.predict()[0], delta, atol=1e-3)
-    mhe.update(10.05, np.full(8, np.nan), np.zeros(4), u, np.zeros(4))  # a lost sample
+    mhe.update(Measurement.of(10.05, np.full(8, np.nan), u, np.zeros(4)))  # a lost sample
     assert mhe.diagnostics()["mhe_restarts"] == 1
     assert np.all(mhe.predict()[0] == 0.0)  # nothing until the next valid sample
-    mhe.update(10.10, x, np.zeros(4), u, np.zeros(4))  # new window, force prior kept
+    mhe.update(Measurement.of(10.10, x, u, np.zeros(4)))  # new window, force prior kept
     assert mhe.diagnostics()["mhe_window"] == 0
     assert mhe.predict()[0][0] == pytest.approx(1.5, abs=1e-3)
-    mhe.update(10.20, x, np.zeros(4), u, np.zeros(4))  # a skipped step also restarts
+    mhe.update(Measurement.of(10.20, x, u, np.zeros(4)))  # a skipped step also restarts
     assert mhe.diagnostics()["mhe_restarts"] == 2
     mhe.reset(TABLE_I, 0.05)
     assert np.all(mhe.predict()[0] == 0.0) and mhe.diagnostics()["mhe_restarts"] == 0
@@ -152,13 +152,13 @@ def test_bad_weights_and_call_arguments():
         MHEWeights(reference_dt=-0.01)
     mhe = MHEEstimator()
     with pytest.raises(RuntimeError, match="reset"):
-        mhe.update(0.05, np.zeros(8), np.zeros(4), np.zeros(4), np.zeros(4))
+        mhe.update(Measurement.of(0.05, np.zeros(8), np.zeros(4), np.zeros(4)))
     with pytest.raises(ValueError, match="dt"):
         mhe.reset(TABLE_I, 0.0)
     with pytest.raises(ValueError, match="params"):
         mhe.reset("table_i", 0.05)
     mhe.reset(TABLE_I, 0.05)
-    with pytest.raises(ValueError, match="x must"):
-        mhe.update(0.05, np.zeros(6), np.zeros(4), np.zeros(4), np.zeros(4))
-    with pytest.raises(ValueError, match="u_prev"):
-        mhe.update(0.05, np.zeros(8), np.zeros(4), np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match="state must"):
+        mhe.update(Measurement.of(0.05, np.zeros(6), np.zeros(4), np.zeros(4)))
+    with pytest.raises(ValueError, match="applied must"):
+        mhe.update(Measurement.of(0.05, np.zeros(8), np.zeros(3), np.zeros(4)))
