@@ -42,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 import auv_gym  # noqa: F401  (registers the environments)
+from benchmarks.provenance import code_version, git_commit, package_versions
 from benchmarks.sweep import write_atomic
 
 ENV_CASES: dict[str, tuple[str, dict]] = {
@@ -100,9 +101,12 @@ def _finish(title: str, command_note: str, header: list[str], rows: list[str],
     """Print a Markdown report (command, machine, table) and write it atomically to ``out``."""
     command = f"python -m benchmarks.perf {sys.argv[1] if len(sys.argv) > 1 else ''} " + \
         " ".join(sys.argv[2:])
+    versions = ", ".join(f"{name} {version}" for name, version in package_versions().items())
     lines = [f"# {title}", "", f"Command: `{command.strip()}`{command_note}",
              f"Machine: {platform.processor() or platform.machine()}, Python "
-             f"{platform.python_version()}, {os.cpu_count()} logical cores.", "",
+             f"{platform.python_version()}, {os.cpu_count()} logical cores. Code: auv-gym "
+             f"{code_version()}, commit {git_commit() or 'unknown'}; {versions}; "
+             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.", "",
              "| " + " | ".join(header) + " |",
              "|---|" + "---:|" * (len(header) - 1), *rows]
     text = "\n".join(lines) + "\n"
@@ -210,7 +214,7 @@ def run_mpc(steps: int | None, ipopt_stride: int, out: Path | None,
     swept = sweep_means(compare, "mpc_ms_mean").get("no-gp")
     rows = [f"| {label} | {np.median(ms):.2f} | {np.mean(ms):.2f} | {np.percentile(ms, 99):.2f} "
             f"| {ref / np.median(ms):.1f} | "
-            + (_against_sweep(float(np.mean(ms)), swept) if label.startswith("RTI, C")
+            + (_against_sweep(float(np.mean(ms)), swept) if label.startswith("RTI, C-compiled")
                else "- | -") + " |"
             for label, ms in times.items()]
     n = len(next(iter(times.values())))

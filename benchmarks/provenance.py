@@ -12,7 +12,8 @@ from functools import cache
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["code_version", "git_commit", "provenance", "scenario_hash", "table_provenance"]
+__all__ = ["code_version", "git_commit", "package_versions", "provenance", "scenario_hash",
+           "table_provenance"]
 
 _ROOT = Path(__file__).resolve().parent.parent
 _PACKAGES = ("mujoco", "casadi", "numpy", "scipy", "gymnasium", "osqp", "pandas")
@@ -48,7 +49,8 @@ def git_commit() -> str | None:
     return head.strip() + ("-dirty" if dirty.strip() else "")
 
 
-def _versions() -> dict[str, str]:
+def package_versions() -> dict[str, str]:
+    """Python and the key packages' versions (torch only when this process loaded it)."""
     out = {"python": platform.python_version()}
     for name in _PACKAGES:
         try:
@@ -63,7 +65,7 @@ def _versions() -> dict[str, str]:
 def provenance(scenario_text: str | bytes | None = None) -> dict[str, object]:
     """Provenance of a run: scenario hash, code version and commit, versions, command."""
     out: dict[str, object] = {"version": code_version(), "commit": git_commit(),
-                              "packages": _versions(), "command": " ".join(sys.argv)}
+                              "packages": package_versions(), "command": " ".join(sys.argv)}
     if scenario_text is not None:
         out["scenario_hash"] = scenario_hash(scenario_text)
     return out
