@@ -36,6 +36,7 @@ perf: $(VENV)/.test-installed
 lint: $(VENV)/.test-installed
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/codespell
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info

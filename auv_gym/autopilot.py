@@ -35,8 +35,14 @@ from dataclasses import dataclass, fields
 
 from auv_gym.thrusters import ALLOCATION_PINV, MAX_FORWARD_THRUST, MAX_REVERSE_THRUST
 
-__all__ = ["ARDUSUB_ANGLE_P", "ARDUSUB_RATE_I", "ARDUSUB_RATE_IMAX", "ARDUSUB_RATE_P",
-           "AttitudeHold", "full_moment"]
+__all__ = [
+    "ARDUSUB_ANGLE_P",
+    "ARDUSUB_RATE_I",
+    "ARDUSUB_RATE_IMAX",
+    "ARDUSUB_RATE_P",
+    "AttitudeHold",
+    "full_moment",
+]
 
 ARDUSUB_ANGLE_P = 6.0  # 1/s, AC_ATC_SUB_ANGLE_P
 ARDUSUB_RATE_P = 0.135  # normalised output per rad/s, AC_ATC_SUB_RATE_RP_P
@@ -48,8 +54,11 @@ def full_moment(axis: int) -> float:
     """Largest pure moment (Nm) about body ``axis`` (3 = roll, 4 = pitch) that the
     minimum-norm allocation produces with every thruster inside its T200 limits."""
     column = ALLOCATION_PINV[:, axis]
-    scale = min(MAX_FORWARD_THRUST / c if c > 0 else -MAX_REVERSE_THRUST / c
-                for c in column if abs(c) > 1e-12)
+    scale = min(
+        MAX_FORWARD_THRUST / c if c > 0 else -MAX_REVERSE_THRUST / c
+        for c in column
+        if abs(c) > 1e-12
+    )
     return float(scale)
 
 
@@ -78,13 +87,15 @@ class AttitudeHold:
         for f in fields(self):
             value = getattr(self, f.name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"AttitudeHold.{f.name} must be a finite number >= 0, got "
-                                 f"{value!r}")
+                raise ValueError(
+                    f"AttitudeHold.{f.name} must be a finite number >= 0, got {value!r}"
+                )
 
     @property
     def has_integral(self) -> bool:
         return (self.ki_roll > 0 and self.i_max_roll > 0) or (
-            self.ki_pitch > 0 and self.i_max_pitch > 0)
+            self.ki_pitch > 0 and self.i_max_pitch > 0
+        )
 
     @classmethod
     def ardusub(cls, integral: bool = True) -> AttitudeHold:
@@ -92,10 +103,13 @@ class AttitudeHold:
         (``integral=False``: the PD part only)."""
         roll, pitch = full_moment(3), full_moment(4)
         i = 1.0 if integral else 0.0
-        return cls(kp_roll=roll * ARDUSUB_RATE_P * ARDUSUB_ANGLE_P,
-                   kd_roll=roll * ARDUSUB_RATE_P,
-                   kp_pitch=pitch * ARDUSUB_RATE_P * ARDUSUB_ANGLE_P,
-                   kd_pitch=pitch * ARDUSUB_RATE_P,
-                   ki_roll=i * roll * ARDUSUB_RATE_I, ki_pitch=i * pitch * ARDUSUB_RATE_I,
-                   i_max_roll=i * roll * ARDUSUB_RATE_IMAX,
-                   i_max_pitch=i * pitch * ARDUSUB_RATE_IMAX)
+        return cls(
+            kp_roll=roll * ARDUSUB_RATE_P * ARDUSUB_ANGLE_P,
+            kd_roll=roll * ARDUSUB_RATE_P,
+            kp_pitch=pitch * ARDUSUB_RATE_P * ARDUSUB_ANGLE_P,
+            kd_pitch=pitch * ARDUSUB_RATE_P,
+            ki_roll=i * roll * ARDUSUB_RATE_I,
+            ki_pitch=i * pitch * ARDUSUB_RATE_I,
+            i_max_roll=i * roll * ARDUSUB_RATE_IMAX,
+            i_max_pitch=i * pitch * ARDUSUB_RATE_IMAX,
+        )

@@ -66,6 +66,7 @@ from auv_gym._validation import positive as _positive
 __all__ = [
     "DEFAULT_AXES",
     "DISTURBANCES",
+    "RANGE_KEY",
     "Cable",
     "CableSpec",
     "CombinedSine",
@@ -73,7 +74,6 @@ __all__ = [
     "DisturbanceSample",
     "OceanCurrent",
     "PaperDisturbance",
-    "RANGE_KEY",
     "Randomized",
     "Sequence",
     "Sine",
@@ -107,8 +107,11 @@ _PAPER_T = 10.0
 # ---------------------------------------------------------------------------- helpers
 def _array(name: str, value: object, shape: tuple[int, ...] | None = None) -> np.ndarray:
     """``value`` as a finite float array (of ``shape`` if given), else ValueError."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and (
-            shape is None or value.shape == shape):  # fast path, once per control step
+    if (
+        type(value) is np.ndarray
+        and value.dtype == np.float64
+        and (shape is None or value.shape == shape)
+    ):  # fast path, once per control step
         if not np.isfinite(value).all():
             raise ValueError(f"{name} must be finite, got {value!r}")
         return value.copy()
@@ -308,8 +311,7 @@ class CableSpec(_KeyedSpec):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "anchor", _freeze(_array("anchor", self.anchor, (3,))))
-        object.__setattr__(self, "attachment",
-                           _freeze(_array("attachment", self.attachment, (3,))))
+        object.__setattr__(self, "attachment", _freeze(_array("attachment", self.attachment, (3,))))
         object.__setattr__(self, "segments", _integer("segments", self.segments, 2))
         for name in ("length", "diameter", "mass_per_length", "axial_stiffness"):
             object.__setattr__(self, name, _positive(name, getattr(self, name)))
@@ -322,9 +324,19 @@ class CableSpec(_KeyedSpec):
         return self.length / self.segments
 
     def _key(self) -> tuple[object, ...]:
-        return (tuple(self.anchor.tolist()), self.length, self.segments, self.diameter,
-                self.mass_per_length, self.wet_weight, self.axial_stiffness, self.cd_normal,
-                self.cd_tangential, self.damping, tuple(self.attachment.tolist()))
+        return (
+            tuple(self.anchor.tolist()),
+            self.length,
+            self.segments,
+            self.diameter,
+            self.mass_per_length,
+            self.wet_weight,
+            self.axial_stiffness,
+            self.cd_normal,
+            self.cd_tangential,
+            self.damping,
+            tuple(self.attachment.tolist()),
+        )
 
 
 # ---------------------------------------------------------------------------- base class
@@ -763,7 +775,10 @@ class PaperDisturbance(Disturbance):
     """
 
     def __init__(
-        self, max_force: float = 3.0, period: float = 10.0, noise_std: float = 0.1,
+        self,
+        max_force: float = 3.0,
+        period: float = 10.0,
+        noise_std: float = 0.1,
         phase: float = 0.0,
     ) -> None:
         self.max_force = _finite("max_force", max_force)
@@ -881,13 +896,17 @@ def _ranges(node: object, path: _Path = ()) -> list[tuple[_Path, float, float]]:
         where = _path_name(path) or "disturbance"
         bounds = node[RANGE_KEY]
         if set(node) != {RANGE_KEY}:
-            raise ValueError(f"{where}: a range is {{{RANGE_KEY} = [low, high]}}, got keys "
-                             f"{sorted(node)}")
-        if (not isinstance(bounds, list | tuple) or len(bounds) != 2
-                or not all(isinstance(b, int | float) and not isinstance(b, bool)
-                           for b in bounds)):
-            raise ValueError(f"{where}: {RANGE_KEY} must be [low, high] (two numbers), "
-                             f"got {bounds!r}")
+            raise ValueError(
+                f"{where}: a range is {{{RANGE_KEY} = [low, high]}}, got keys {sorted(node)}"
+            )
+        if (
+            not isinstance(bounds, list | tuple)
+            or len(bounds) != 2
+            or not all(isinstance(b, int | float) and not isinstance(b, bool) for b in bounds)
+        ):
+            raise ValueError(
+                f"{where}: {RANGE_KEY} must be [low, high] (two numbers), got {bounds!r}"
+            )
         low, high = (float(b) for b in bounds)
         if not (math.isfinite(low) and math.isfinite(high) and low <= high):
             raise ValueError(f"{where}: {RANGE_KEY} needs finite low <= high, got {bounds!r}")
@@ -915,13 +934,16 @@ def _build(spec: object, where: str = "disturbance") -> Disturbance:
     if isinstance(spec, Disturbance):
         return spec
     if not isinstance(spec, Mapping):
-        raise ValueError(f"{where}: a disturbance spec is a table {{type = name, ...}}, got "
-                         f"{type(spec).__name__}")
+        raise ValueError(
+            f"{where}: a disturbance spec is a table {{type = name, ...}}, got "
+            f"{type(spec).__name__}"
+        )
     kwargs = dict(spec)
     kind = kwargs.pop("type", None)
     if kind not in DISTURBANCES:
-        raise ValueError(f"{where}: type {kind!r} unknown; allowed: "
-                         f"{', '.join(sorted(DISTURBANCES))}")
+        raise ValueError(
+            f"{where}: type {kind!r} unknown; allowed: {', '.join(sorted(DISTURBANCES))}"
+        )
     if kind == "sequence":
         segments = kwargs.pop("segments", None)
         if not isinstance(segments, list | tuple) or not segments:
@@ -982,13 +1004,16 @@ class Randomized(Disturbance):
         self.ranges = _ranges(self.spec)
         if not self.ranges:
             raise ValueError("Randomized needs at least one {uniform = [low, high]} entry")
-        self._nominal = _build(_substitute(
-            self.spec, {p: 0.5 * (lo + hi) for p, lo, hi in self.ranges}))
+        self._nominal = _build(
+            _substitute(self.spec, {p: 0.5 * (lo + hi) for p, lo, hi in self.ranges})
+        )
         for corner in (0, 1):  # any ranged tether parameter moves a corner off the midpoint
             built = _build(_substitute(self.spec, {p: b[corner] for p, *b in self.ranges}))
             if built.tether() != self._nominal.tether():
-                raise ValueError("a tether's parameters cannot be ranges: the tether is part "
-                                 "of the MuJoCo model, built once per environment")
+                raise ValueError(
+                    "a tether's parameters cannot be ranges: the tether is part "
+                    "of the MuJoCo model, built once per environment"
+                )
         self._current = self._nominal
         self._values: dict[str, float] = {}
 
@@ -1026,6 +1051,8 @@ def _plain(node: object) -> object:
     if isinstance(node, list | tuple):
         return [_plain(v) for v in node]
     if isinstance(node, Disturbance):
-        raise ValueError("a randomised spec must be plain data (tables, lists, numbers), "
-                         f"not a {type(node).__name__} object")
+        raise ValueError(
+            "a randomised spec must be plain data (tables, lists, numbers), "
+            f"not a {type(node).__name__} object"
+        )
     return node

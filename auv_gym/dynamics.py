@@ -26,8 +26,8 @@ import numpy as np
 from auv_gym.params import VehicleParams
 
 __all__ = [
-    "STATE_NAMES",
     "CONTROL_NAMES",
+    "STATE_NAMES",
     "accel_to_delta",
     "casadi_dynamics",
     "delta_to_accel",
@@ -71,8 +71,14 @@ def rhs(
         (u[2] + (p.Z_w + p.Z_wc * abs_(ww)) * ww + p.weight - p.buoyancy + delta[2]) / mw,
         # eq. (6): weight down (+z), buoyancy up
         r,  # eq. (7)
-        (u[3] - (m - p.Y_vdot) * uu * vv + (m - p.X_udot) * uu * vv
-         + (p.N_r + p.N_rc * abs_(r)) * r + delta[3]) / mr,  # eq. (8)
+        (
+            u[3]
+            - (m - p.Y_vdot) * uu * vv
+            + (m - p.X_udot) * uu * vv
+            + (p.N_r + p.N_rc * abs_(r)) * r
+            + delta[3]
+        )
+        / mr,  # eq. (8)
     ]
 
 

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 from collections import deque
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import mujoco
@@ -137,7 +138,7 @@ class BlueROV2Env(gym.Env):
       quaternion attitude and saturated thrusters); the 4-DOF mode is unchanged.
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
     def __init__(
         self,
@@ -164,8 +165,7 @@ class BlueROV2Env(gym.Env):
     ) -> None:
         control_period = bounded("control_period", control_period, low=0.0)
         max_position_error = bounded("max_position_error", max_position_error, low=0.0)
-        reset_noise_scale = bounded("reset_noise_scale", reset_noise_scale, low=0.0,
-                                    inclusive=True)
+        reset_noise_scale = bounded("reset_noise_scale", reset_noise_scale, low=0.0, inclusive=True)
         if physics_timestep is not None:
             physics_timestep = bounded("physics_timestep", physics_timestep, low=0.0)
         width, height = (integer(n, v, 1) for n, v in (("width", width), ("height", height)))
@@ -173,41 +173,28 @@ class BlueROV2Env(gym.Env):
         if isinstance(dofs, bool) or dofs not in (4, 6) or not isinstance(dofs, int):
             raise ValueError(f"dofs must be the integer 4 or 6, got {dofs!r}")
         if not (isinstance(sensor_noise, bool | Mapping) or sensor_noise is None):
-            raise ValueError(f"sensor_noise must be True, False or a dict of stds, got "
-                             f"{sensor_noise!r}")
+            raise ValueError(
+                f"sensor_noise must be True, False or a dict of stds, got {sensor_noise!r}"
+            )
         self.trajectory = self._make_trajectory(trajectory, trajectory_kwargs)
         self.disturbance = self._make_disturbance(disturbance, disturbance_kwargs)
         self.params = get_params(params)
         self._mass_4dof = self.params.mass_4dof
-        if scene not in SCENES:
-            raise ValueError(f"unknown scene {scene!r}; valid scenes: {', '.join(SCENES)}")
-        timestep = _SCENE_TIMESTEP[scene] if physics_timestep is None else physics_timestep
-        if not (math.isfinite(timestep) and 0 < timestep <= control_period):
-            raise ValueError(
-                f"physics_timestep must be in (0, control_period], got {physics_timestep!r}"
-            )
-        n_sub = round(control_period / timestep)
-        if abs(n_sub * timestep - control_period) > 1e-9 * control_period:
-            raise ValueError(
-                f"physics_timestep {timestep} must divide control_period {control_period}"
-            )
+        timestep, n_sub = self._physics_step(scene, control_period, physics_timestep)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"unknown render_mode {render_mode!r}; valid: "
-                             f"{', '.join(self.metadata['render_modes'])} or None")
+            raise ValueError(
+                f"unknown render_mode {render_mode!r}; valid: "
+                f"{', '.join(self.metadata['render_modes'])} or None"
+            )
         if sensors is not None and sensor_noise is not False:
             raise ValueError("give either sensors or the legacy sensor_noise, not both")
         self.noise_std = self._noise(sensor_noise)
         if sensors is None:
-            sensors = SensorSpec("white", self.noise_std) if any(self.noise_std.values()) \
-                else "ideal"
+            sensors = (
+                SensorSpec("white", self.noise_std) if any(self.noise_std.values()) else "ideal"
+            )
         self.sensor_spec = make_sensor_spec(sensors)
-        self.reward_weights = dict(_REWARD_WEIGHTS)
-        for key, value in (reward_weights or {}).items():
-            if key not in _REWARD_WEIGHTS:
-                raise ValueError(f"unknown reward weight {key!r}; valid: "
-                                 f"{', '.join(_REWARD_WEIGHTS)}")
-            self.reward_weights[key] = bounded(f"reward_weights[{key!r}]", value, low=0.0,
-                                               inclusive=True)
+        self.reward_weights = self._reward_weights(reward_weights)
         self.preview_times = np.asarray(preview_times, dtype=float)
         if self.preview_times.ndim != 1 or not np.all(np.isfinite(self.preview_times)):
             raise ValueError("preview_times must be a 1-D sequence of finite times (s)")
@@ -219,20 +206,20 @@ class BlueROV2Env(gym.Env):
         self.measurement_delay = measurement_delay
         self.max_position_error = float(max_position_error)
         self.reset_noise_scale = float(reset_noise_scale)
-        if isinstance(attitude_hold, AttitudeHold):
-            hold = attitude_hold
-        elif isinstance(attitude_hold, bool):
-            hold = AttitudeHold.ardusub() if attitude_hold else None
-        else:
-            raise ValueError(f"attitude_hold must be True, False or an AttitudeHold, got "
-                             f"{attitude_hold!r}")
-        self.plant = Plant(self.params, dofs=dofs, scene=scene, timestep=timestep,
-                           tether=self.disturbance.tether(),
-                           attitude_hold=hold if dofs == 6 else None)
+        hold = self._attitude_hold(attitude_hold)
+        self.plant = Plant(
+            self.params,
+            dofs=dofs,
+            scene=scene,
+            timestep=timestep,
+            tether=self.disturbance.tether(),
+            attitude_hold=hold if dofs == 6 else None,
+        )
 
         low, high = wrench_limits()
-        self.action_space = spaces.Box(low.astype(np.float32), high.astype(np.float32),
-                                       dtype=np.float32)
+        self.action_space = spaces.Box(
+            low.astype(np.float32), high.astype(np.float32), dtype=np.float32
+        )
         # Bounds as the float32 values the space holds, so an action at the bound is not clipped.
         self._a_low = self.action_space.low.astype(np.float64)
         self._a_high = self.action_space.high.astype(np.float64)
@@ -248,8 +235,9 @@ class BlueROV2Env(gym.Env):
         self.width, self.height = int(width), int(height)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
-        self._path = self.trajectory.reference(
-            np.linspace(0.0, self.trajectory.duration, 300))[:, :3]
+        self._path = self.trajectory.reference(np.linspace(0.0, self.trajectory.duration, 300))[
+            :, :3
+        ]
 
         self.time = 0.0
         self._step_count = 0
@@ -267,21 +255,68 @@ class BlueROV2Env(gym.Env):
         return make_trajectory(trajectory, **dict(kwargs or {}))  # ValueError lists names
 
     @staticmethod
-    def _make_disturbance(disturbance: str | Mapping | Disturbance,
-                          kwargs: Mapping | None) -> Disturbance:
+    def _physics_step(
+        scene: str, control_period: float, physics_timestep: float | None
+    ) -> tuple[float, int]:
+        """The physics step (s) of ``scene`` and the substeps per control period."""
+        if scene not in SCENES:
+            raise ValueError(f"unknown scene {scene!r}; valid scenes: {', '.join(SCENES)}")
+        timestep = _SCENE_TIMESTEP[scene] if physics_timestep is None else physics_timestep
+        if not (math.isfinite(timestep) and 0 < timestep <= control_period):
+            raise ValueError(
+                f"physics_timestep must be in (0, control_period], got {physics_timestep!r}"
+            )
+        n_sub = round(control_period / timestep)
+        if abs(n_sub * timestep - control_period) > 1e-9 * control_period:
+            raise ValueError(
+                f"physics_timestep {timestep} must divide control_period {control_period}"
+            )
+        return timestep, n_sub
+
+    @staticmethod
+    def _reward_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
+        out = dict(_REWARD_WEIGHTS)
+        for key, value in (weights or {}).items():
+            if key not in _REWARD_WEIGHTS:
+                raise ValueError(
+                    f"unknown reward weight {key!r}; valid: {', '.join(_REWARD_WEIGHTS)}"
+                )
+            out[key] = bounded(f"reward_weights[{key!r}]", value, low=0.0, inclusive=True)
+        return out
+
+    @staticmethod
+    def _attitude_hold(attitude_hold: bool | AttitudeHold) -> AttitudeHold | None:
+        if isinstance(attitude_hold, AttitudeHold):
+            return attitude_hold
+        if isinstance(attitude_hold, bool):
+            return AttitudeHold.ardusub() if attitude_hold else None
+        raise ValueError(
+            f"attitude_hold must be True, False or an AttitudeHold, got {attitude_hold!r}"
+        )
+
+    @staticmethod
+    def _make_disturbance(
+        disturbance: str | Mapping | Disturbance, kwargs: Mapping | None
+    ) -> Disturbance:
         if isinstance(disturbance, Disturbance):
             if kwargs:
-                raise ValueError("disturbance_kwargs apply to a disturbance given by name, "
-                                 "not to a Disturbance object")
+                raise ValueError(
+                    "disturbance_kwargs apply to a disturbance given by name, "
+                    "not to a Disturbance object"
+                )
             return copy.deepcopy(disturbance)  # own copy: vector envs must not share state
         if isinstance(disturbance, Mapping):
             if kwargs:
-                raise ValueError("disturbance_kwargs apply to a disturbance given by name; "
-                                 "put them into the spec")
+                raise ValueError(
+                    "disturbance_kwargs apply to a disturbance given by name; "
+                    "put them into the spec"
+                )
             return from_spec(disturbance)
         if not isinstance(disturbance, str):
-            raise ValueError("disturbance must be a name, a spec {type = name, ...} or a "
-                             f"Disturbance, got {type(disturbance).__name__}")
+            raise ValueError(
+                "disturbance must be a name, a spec {type = name, ...} or a "
+                f"Disturbance, got {type(disturbance).__name__}"
+            )
         # by name; kwargs may declare ranges ({"uniform": [lo, hi]}); ValueError lists names
         return from_spec({"type": disturbance, **dict(kwargs or {})})
 
@@ -293,8 +328,10 @@ class BlueROV2Env(gym.Env):
             return dict.fromkeys(DEFAULT_SENSOR_NOISE, 0.0)
         unknown = set(sensor_noise) - set(DEFAULT_SENSOR_NOISE)
         if unknown:
-            raise ValueError(f"unknown sensor_noise keys {sorted(unknown)}; valid: "
-                             f"{', '.join(DEFAULT_SENSOR_NOISE)}")
+            raise ValueError(
+                f"unknown sensor_noise keys {sorted(unknown)}; valid: "
+                f"{', '.join(DEFAULT_SENSOR_NOISE)}"
+            )
         out = dict.fromkeys(DEFAULT_SENSOR_NOISE, 0.0)
         for key, value in sensor_noise.items():
             if not (math.isfinite(value) and value >= 0):
@@ -302,15 +339,18 @@ class BlueROV2Env(gym.Env):
             out[key] = float(value)
         return out
 
-    def set_task(self, trajectory: Trajectory | None = None,
-                 disturbance: Disturbance | None = None) -> None:
+    def set_task(
+        self, trajectory: Trajectory | None = None, disturbance: Disturbance | None = None
+    ) -> None:
         """Swap the reference and/or the disturbance between episodes (e.g. for domain
         randomisation); effective from the next :meth:`reset`. A disturbance with a physical
         tether changes the MuJoCo model, so it must match the current one."""
         if disturbance is not None:
             if disturbance.tether() != self.disturbance.tether():
-                raise ValueError("set_task cannot change the tether (it is part of the model); "
-                                 "make a new environment instead")
+                raise ValueError(
+                    "set_task cannot change the tether (it is part of the model); "
+                    "make a new environment instead"
+                )
             self.disturbance = disturbance
         if trajectory is not None:
             if not isinstance(trajectory, Trajectory):
@@ -335,8 +375,12 @@ class BlueROV2Env(gym.Env):
             if x0.ndim != 1 or x0.size not in sizes or not np.all(np.isfinite(x0)):
                 raise ValueError(
                     "options['state'] must be 8 finite numbers [x, y, z, u, v, w, psi, r]"
-                    + (" or 12 [x, y, z, phi, theta, psi, u, v, w, p, q, r]"
-                       if self.dofs == 6 else ""))
+                    + (
+                        " or 12 [x, y, z, phi, theta, psi, u, v, w, p, q, r]"
+                        if self.dofs == 6
+                        else ""
+                    )
+                )
         else:
             x0 = self.trajectory.reference(0.0)
             s = self.reset_noise_scale
@@ -345,18 +389,22 @@ class BlueROV2Env(gym.Env):
         if x0.size == 12:
             self.plant.set_state(x0[:6], x0[6:])
         else:
-            self.plant.set_state([x0[0], x0[1], x0[2], 0.0, 0.0, x0[6]],
-                                 [x0[3], x0[4], x0[5], 0.0, 0.0, x0[7]])
+            self.plant.set_state(
+                [x0[0], x0[1], x0[2], 0.0, 0.0, x0[6]], [x0[3], x0[4], x0[5], 0.0, 0.0, x0[7]]
+            )
         # The disturbance acting over the first step is already there at t = 0: the reset
         # measurement (and info["delta"]) see it, with zero thrust.
         self._sample = self.disturbance.sample(0.0, self.control_period)
-        self.plant.hold([0.0, 0.0, 0.0, 0.0], self._sample.current.tolist(),
-                        self._sample.wrench.tolist())
+        self.plant.hold(
+            [0.0, 0.0, 0.0, 0.0], self._sample.current.tolist(), self._sample.wrench.tolist()
+        )
         problem = self.plant.divergence(self._sample.current.tolist())
         if problem is not None:
-            raise ValueError(f"the initial state (options['state'] or the reference) in the "
-                             f"initial current cannot be simulated: {problem}; a smaller "
-                             "physics_timestep raises the limit")
+            raise ValueError(
+                f"the initial state (options['state'] or the reference) in the "
+                f"initial current cannot be simulated: {problem}; a smaller "
+                "physics_timestep raises the limit"
+            )
         self.plant.forward()
         kin = self.plant.kinematics()
         refs = self._references()
@@ -394,8 +442,11 @@ class BlueROV2Env(gym.Env):
 
         kin = self.plant.kinematics()
         refs = self._references()
-        self._measurements.append(self._sensors.measure(
-            kin[1], kin[2], kin[3], self.plant.velocity_world, self.control_period, self.time))
+        self._measurements.append(
+            self._sensors.measure(
+                kin[1], kin[2], kin[3], self.plant.velocity_world, self.control_period, self.time
+            )
+        )
         self._measured_actions.append(applied)
         info = self._info(applied, clipped, kin, refs[0], sample)
         self._sample = self.disturbance.sample(self.time, self.control_period)
@@ -429,8 +480,10 @@ class BlueROV2Env(gym.Env):
         if not math.isfinite(state_sum):
             return "state not finite"
         if e_pos > self.max_position_error:
-            return (f"position error {e_pos:.4g} m above max_position_error "
-                    f"{self.max_position_error:g} m")
+            return (
+                f"position error {e_pos:.4g} m above max_position_error "
+                f"{self.max_position_error:g} m"
+            )
         return None
 
     # ------------------------------------------------------------------ observations
@@ -462,19 +515,36 @@ class BlueROV2Env(gym.Env):
         out[6] = (psi + math.pi) % (2.0 * math.pi) - math.pi
         for rx, ry, rz, _, _, _, rpsi, _ in refs.tolist():
             dx, dy = rx - x0, ry - x1
-            out += (c * dx + s * dy, c * dy - s * dx, rz - x2,
-                    (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi)
+            out += (
+                c * dx + s * dy,
+                c * dy - s * dx,
+                rz - x2,
+                (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi,
+            )
         return np.array(out)
 
-    def _info(self, applied: np.ndarray, clipped: bool, kin: tuple, ref: np.ndarray,
-              sample: DisturbanceSample) -> dict[str, Any]:
+    def _info(
+        self,
+        applied: np.ndarray,
+        clipped: bool,
+        kin: tuple,
+        ref: np.ndarray,
+        sample: DisturbanceSample,
+    ) -> dict[str, Any]:
         p = self.plant
         x, eta, nu, nu_dot = kin
         # Ground-truth lumped disturbance: whatever makes the 4-DOF model (with the plant's own
         # parameters) reproduce the true acceleration -- applied profile, tether, current,
         # roll/pitch coupling -- in N/Nm and m/s^2.
-        nominal = model_rhs(x.tolist(), applied.tolist(), (0.0, 0.0, 0.0, 0.0), self.params,
-                            sin=math.sin, cos=math.cos, abs_=abs)
+        nominal = model_rhs(
+            x.tolist(),
+            applied.tolist(),
+            (0.0, 0.0, 0.0, 0.0),
+            self.params,
+            sin=math.sin,
+            cos=math.cos,
+            abs_=abs,
+        )
         delta = self._mass_4dof * (nu_dot[[0, 1, 2, 5]] - np.array(nominal)[[3, 4, 5, 7]])
         tether = p.tether_wrench() if p.tether_spec is not None else _ZERO6
         return {
@@ -484,8 +554,9 @@ class BlueROV2Env(gym.Env):
             "nu": nu,
             "nu_dot": nu_dot,
             "measured_state": self._measurements[0][:8].copy(),
-            "measurement_time": max(0.0, self.time - (len(self._measurements) - 1)
-                                    * self.control_period),
+            "measurement_time": max(
+                0.0, self.time - (len(self._measurements) - 1) * self.control_period
+            ),
             "measured_acceleration": self._measurements[0][8:12].copy(),
             "measured_action": self._measured_actions[0].copy(),
             "measurement_age": min(self._step_count, self.measurement_delay),
@@ -501,16 +572,22 @@ class BlueROV2Env(gym.Env):
             "roll": float(eta[3]),
             "pitch": float(eta[4]),
             **(self._thruster_info() if p.thrusters else {}),
-            **({"tether_tension": p.tether_tension(), "tether_shape": p.tether_shape()}
-               if p.tether_spec is not None else {}),
+            **(
+                {"tether_tension": p.tether_tension(), "tether_shape": p.tether_shape()}
+                if p.tether_spec is not None
+                else {}
+            ),
         }
 
     def _thruster_info(self) -> dict[str, Any]:
         """Thrusts (8,) in N and the body wrench ``[X, Y, Z, K, M, N]`` they produce, at the end
         of the step, and whether any thruster hit its limit during the step (6-DOF)."""
         p = self.plant
-        return {"thruster_forces": np.array(p.thrust), "thrust_wrench": np.array(p.thrust_wrench),
-                "thrusters_saturated": p.saturated_stages > 0}
+        return {
+            "thruster_forces": np.array(p.thrust),
+            "thrust_wrench": np.array(p.thrust_wrench),
+            "thrusters_saturated": p.saturated_stages > 0,
+        }
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
@@ -537,19 +614,25 @@ class BlueROV2Env(gym.Env):
         """Draw the reference path (line strip) and the current reference point."""
         rgba = np.array([0.1, 0.9, 0.3, 0.9], dtype=np.float32)
         pts = self._path
-        for a, b in zip(pts[:-1], pts[1:], strict=True):
+        for a, b in itertools.pairwise(pts):
             if scene.ngeom >= scene.maxgeom:
                 return
             geom = scene.geoms[scene.ngeom]
-            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3),
-                                np.eye(3).ravel(), rgba)
+            mujoco.mjv_initGeom(
+                geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba
+            )
             mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, 3.0, a, b)
             scene.ngeom += 1
         if scene.ngeom < scene.maxgeom:
             ref = self.trajectory.reference(self.time)[:3]
-            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
-                                np.array([0.03, 0, 0]), ref, np.eye(3).ravel(),
-                                np.array([1.0, 0.2, 0.2, 0.8], dtype=np.float32))
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mujoco.mjtGeom.mjGEOM_SPHERE,
+                np.array([0.03, 0, 0]),
+                ref,
+                np.eye(3).ravel(),
+                np.array([1.0, 0.2, 0.2, 0.8], dtype=np.float32),
+            )
             scene.ngeom += 1
 
     def __getstate__(self) -> dict:

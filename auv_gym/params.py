@@ -103,8 +103,9 @@ class VehicleParams:
     @property
     def M_A(self) -> np.ndarray:
         """Added-mass matrix (6, 6), diagonal, positive: ``-diag(X_udot, ..., N_rdot)``."""
-        return -np.diag([self.X_udot, self.Y_vdot, self.Z_wdot, self.K_pdot, self.M_qdot,
-                         self.N_rdot])
+        return -np.diag(
+            [self.X_udot, self.Y_vdot, self.Z_wdot, self.K_pdot, self.M_qdot, self.N_rdot]
+        )
 
     @property
     def linear_damping(self) -> np.ndarray:
@@ -120,8 +121,14 @@ class VehicleParams:
     def mass_4dof(self) -> np.ndarray:
         """Total (rigid + added) inertia (4,) of the 4-DOF model ``[m - X_udot, m - Y_vdot,
         m - Z_wdot, Izz - N_rdot]`` (kg, kg, kg, kg m^2); divides ``Delta`` into m/s^2."""
-        return np.array([self.m - self.X_udot, self.m - self.Y_vdot, self.m - self.Z_wdot,
-                         self.Izz - self.N_rdot])
+        return np.array(
+            [
+                self.m - self.X_udot,
+                self.m - self.Y_vdot,
+                self.m - self.Z_wdot,
+                self.Izz - self.N_rdot,
+            ]
+        )
 
     def replace(self, **changes: float | str) -> VehicleParams:
         """A copy with some fields changed (unknown names raise ``TypeError``)."""
@@ -129,26 +136,59 @@ class VehicleParams:
 
 
 # Roll/pitch entries and the CB offset, shared by both presets (von Benzon et al. 2022, A1).
-_ROLL_PITCH = dict(Ixx=0.26, Iyy=0.23, K_pdot=-0.189, M_qdot=-0.135, K_p=0.0, M_q=-0.8,
-                   K_pc=-1.19, M_qc=-0.47, z_b=-0.01)
+_ROLL_PITCH = dict(
+    Ixx=0.26,
+    Iyy=0.23,
+    K_pdot=-0.189,
+    M_qdot=-0.135,
+    K_p=0.0,
+    M_q=-0.8,
+    K_pc=-1.19,
+    M_qc=-0.47,
+    z_b=-0.01,
+)
 
 TABLE_I = VehicleParams(
-    m=11.4, Izz=0.245,
-    X_udot=-2.6, Y_vdot=-18.5, Z_wdot=-13.3, N_rdot=-0.28,
-    X_u=-0.09, Y_v=-0.26, Z_w=-0.19, N_r=-4.64,
-    X_uc=-34.96, Y_vc=-103.25, Z_wc=-74.23, N_rc=-0.43,
-    V_sub=0.0115, rho=1026.0, g=9.82,
+    m=11.4,
+    Izz=0.245,
+    X_udot=-2.6,
+    Y_vdot=-18.5,
+    Z_wdot=-13.3,
+    N_rdot=-0.28,
+    X_u=-0.09,
+    Y_v=-0.26,
+    Z_w=-0.19,
+    N_r=-4.64,
+    X_uc=-34.96,
+    Y_vc=-103.25,
+    Z_wc=-74.23,
+    N_rc=-0.43,
+    V_sub=0.0115,
+    rho=1026.0,
+    g=9.82,
     name="table_i",
     source="Paper Table I with the authors' unrounded values; roll/pitch from von Benzon 2022",
     **_ROLL_PITCH,
 )
 
 VON_BENZON_2022 = VehicleParams(
-    m=13.5, Izz=0.37,
-    X_udot=-6.36, Y_vdot=-7.12, Z_wdot=-18.68, N_rdot=-0.222,
-    X_u=-13.7, Y_v=0.0, Z_w=-33.0, N_r=0.0,
-    X_uc=-141.0, Y_vc=-217.0, Z_wc=-190.0, N_rc=-1.5,
-    V_sub=0.0134, rho=1000.0, g=9.81,
+    m=13.5,
+    Izz=0.37,
+    X_udot=-6.36,
+    Y_vdot=-7.12,
+    Z_wdot=-18.68,
+    N_rdot=-0.222,
+    X_u=-13.7,
+    Y_v=0.0,
+    Z_w=-33.0,
+    N_r=0.0,
+    X_uc=-141.0,
+    Y_vc=-217.0,
+    Z_wc=-190.0,
+    N_rc=-1.5,
+    V_sub=0.0134,
+    rho=1000.0,
+    g=9.81,
     name="von_benzon_2022",
     source="von Benzon et al., J. Mar. Sci. Eng. 2022, 10, 1898, Table A1",
     **_ROLL_PITCH,

@@ -69,13 +69,15 @@ from auv_gym.thrusters import (
     prioritise,
 )
 
-__all__ = ["RK4_STABILITY", "SCENES", "Plant", "asset_path", "rotation_matrix",
-           "stability_speeds"]
+__all__ = ["RK4_STABILITY", "SCENES", "Plant", "asset_path", "rotation_matrix", "stability_speeds"]
 
 SCENES = ("open_water", "pool")
 _DOFS = (4, 6)
-_UNSTABLE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-             mujoco.mjtWarning.mjWARN_BADQVEL)
+_UNSTABLE = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+)
 #: Interval (s) over which the cable's drag is held (see Plant._cable_drag).
 CABLE_DRAG_HOLD = 0.01
 #: Stability interval of classical RK4 on the negative real axis: |lambda h| < 2.785.
@@ -150,13 +152,16 @@ class Plant:
             raise ValueError(f"dofs must be one of {_DOFS}, got {dofs!r}")
         thrusters = dofs == 6 if thrusters is None else bool(thrusters)
         if thrusters and dofs != 6:
-            raise ValueError("thruster-level actuation needs dofs=6 (dofs=4 applies the "
-                             "wrench at the CG, as the paper's model does)")
+            raise ValueError(
+                "thruster-level actuation needs dofs=6 (dofs=4 applies the "
+                "wrench at the CG, as the paper's model does)"
+            )
         if attitude_hold is not None and not thrusters:
             raise ValueError("attitude_hold acts through the thrusters: it needs thrusters=True")
         if attitude_hold is not None and not isinstance(attitude_hold, AttitudeHold):
-            raise ValueError(f"attitude_hold must be an AttitudeHold or None, got "
-                             f"{attitude_hold!r}")
+            raise ValueError(
+                f"attitude_hold must be an AttitudeHold or None, got {attitude_hold!r}"
+            )
         if scene not in SCENES:
             raise ValueError(f"scene must be one of {', '.join(SCENES)}; got {scene!r}")
         if not (np.isfinite(timestep) and timestep > 0):
@@ -194,8 +199,16 @@ class Plant:
         self.attitude_hold = attitude_hold
         self._command = [0.0] * 6  # controller's wrench, through the thrusters (6-DOF)
         self._f_command = [0.0] * 8  # its minimum-norm thrusts
-        self._gains = ((attitude_hold.kp_roll, attitude_hold.kd_roll, attitude_hold.kp_pitch,
-                        attitude_hold.kd_pitch) if attitude_hold is not None else None)
+        self._gains = (
+            (
+                attitude_hold.kp_roll,
+                attitude_hold.kd_roll,
+                attitude_hold.kp_pitch,
+                attitude_hold.kd_pitch,
+            )
+            if attitude_hold is not None
+            else None
+        )
         self._integral = attitude_hold is not None and attitude_hold.has_integral
         self.attitude_integral = [0.0, 0.0]  # the hold's integrator [I_roll, I_pitch] (Nm)
         self.thrust = [0.0] * 8  # thrusts of the last callback (N)
@@ -209,8 +222,7 @@ class Plant:
         self._v_limit = float(min(self.speed_limits[:3]))
         self._w_limit = float(min(self.speed_limits[i] for i in axes if i >= 3))
         self._views = self._data_views(self.data)
-        self._callback = (self._apply_hydrodynamics_4dof if dofs == 4
-                          else self._apply_hydrodynamics)
+        self._callback = self._apply_hydrodynamics_4dof if dofs == 4 else self._apply_hydrodynamics
         self._cable = isinstance(tether, CableSpec)
         if self._cable:
             self._drag_every = max(1, round(CABLE_DRAG_HOLD / timestep))
@@ -219,8 +231,12 @@ class Plant:
     # ------------------------------------------------------------------ model building
     @staticmethod
     def _build_spec(
-        p: VehicleParams, dofs: int, scene: str, timestep: float,
-        tether: TetherSpec | CableSpec | None) -> mujoco.MjSpec:
+        p: VehicleParams,
+        dofs: int,
+        scene: str,
+        timestep: float,
+        tether: TetherSpec | CableSpec | None,
+    ) -> mujoco.MjSpec:
         spec = mujoco.MjSpec.from_file(str(asset_path(f"{scene}.xml")))
         spec.option.timestep = timestep
         spec.option.gravity = [0.0, 0.0, p.g]
@@ -244,23 +260,34 @@ class Plant:
         right = np.cross(forward, [0.0, 0.0, -1.0])
         right /= np.linalg.norm(right)
         up = np.cross(right, forward)
-        spec.worldbody.add_camera(name="chase", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-                                  pos=eye.tolist(), fovy=60.0)
+        spec.worldbody.add_camera(
+            name="chase", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=eye.tolist(), fovy=60.0
+        )
         cam = spec.camera("chase")
         cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
         cam.alt.xyaxes = [*right.tolist(), *up.tolist()]
         return spec
 
     @staticmethod
-    def _add_chain(spec: mujoco.MjSpec, anchor: np.ndarray, segments: int, link: float,
-                   vertex_mass: float, gravcomp: float, damping: float, stiffness: float,
-                   size: float, width: float) -> None:
+    def _add_chain(
+        spec: mujoco.MjSpec,
+        anchor: np.ndarray,
+        segments: int,
+        link: float,
+        vertex_mass: float,
+        gravcomp: float,
+        damping: float,
+        stiffness: float,
+        size: float,
+        width: float,
+    ) -> None:
         """Anchor site, ``segments - 1`` point-mass vertices (world slides, joint damping,
         gravity compensated by ``gravcomp``) and ``segments`` slack-capable spring links
         (tendons with the dead band ``[0, link]``) from the anchor to ``tether_attach``."""
         world = spec.worldbody
-        world.add_site(name="tether_anchor", pos=anchor.tolist(), size=[0.02, 0, 0],
-                       rgba=[0.95, 0.75, 0.1, 1])
+        world.add_site(
+            name="tether_anchor", pos=anchor.tolist(), size=[0.02, 0, 0], rgba=[0.95, 0.75, 0.1, 1]
+        )
         rov_start = np.asarray(spec.body("rov").pos, dtype=float)
         sites = ["tether_anchor"]
         for i in range(segments - 1):
@@ -268,17 +295,32 @@ class Plant:
             frac = (i + 1) / segments
             pos = (1 - frac) * anchor + frac * rov_start
             body = world.add_body(name=f"tether_v{i}", pos=pos.tolist(), gravcomp=gravcomp)
-            body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[size, 0, 0],
-                          mass=vertex_mass, contype=0, conaffinity=0, material="tether")
+            body.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[size, 0, 0],
+                mass=vertex_mass,
+                contype=0,
+                conaffinity=0,
+                material="tether",
+            )
             for name, axis in (("x", (1, 0, 0)), ("y", (0, 1, 0)), ("z", (0, 0, 1))):
-                body.add_joint(name=f"tether_v{i}_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE,
-                               axis=axis, damping=damping)
+                body.add_joint(
+                    name=f"tether_v{i}_{name}",
+                    type=mujoco.mjtJoint.mjJNT_SLIDE,
+                    axis=axis,
+                    damping=damping,
+                )
             body.add_site(name=f"tether_s{i}", size=[0.005, 0, 0])
             sites.append(f"tether_s{i}")
         sites.append("tether_attach")
         for i in range(segments):
-            tendon = spec.add_tendon(name=f"tether_link{i}", stiffness=stiffness,
-                                     springlength=[0.0, link], width=width, material="tether")
+            tendon = spec.add_tendon(
+                name=f"tether_link{i}",
+                stiffness=stiffness,
+                springlength=[0.0, link],
+                width=width,
+                material="tether",
+            )
             tendon.wrap_site(sites[i])
             tendon.wrap_site(sites[i + 1])
 
@@ -287,13 +329,23 @@ class Plant:
         """Tether: ``segments`` slack-capable spring links (tendons with a dead band
         ``[0, L/segments]``) joining neutrally buoyant point masses (gravity compensated),
         from a wall anchor to the vehicle's stern; linear drag on each vertex."""
-        Plant._add_chain(spec, t.anchor, t.segments, t.length / t.segments,
-                         t.mass / max(t.segments - 1, 1), 1.0, t.drag, t.stiffness, 0.012,
-                         0.006)
+        Plant._add_chain(
+            spec,
+            t.anchor,
+            t.segments,
+            t.length / t.segments,
+            t.mass / max(t.segments - 1, 1),
+            1.0,
+            t.drag,
+            t.stiffness,
+            0.012,
+            0.006,
+        )
 
     @staticmethod
-    def _add_cable(spec: mujoco.MjSpec, c: CableSpec, rho: float, g: float,
-                   timestep: float) -> None:
+    def _add_cable(
+        spec: mujoco.MjSpec, c: CableSpec, rho: float, g: float, timestep: float
+    ) -> None:
         """Physical tether (:class:`CableSpec`): a chain of ``segments`` links for its shape,
         weight and drag, and a *reach* tendon from the anchor straight to the attachment with
         the cable's axial stiffness ``EA / length`` beyond the tether's length.
@@ -314,11 +366,25 @@ class Plant:
         # Net weight w l of a vertex: MuJoCo's gravity on its mass, compensated in part.
         gravcomp = 1.0 - c.wet_weight * link / (vertex_mass * g)
         stable = 0.4 * (RK4_STABILITY / timestep) ** 2 * vertex_mass / 2.0
-        Plant._add_chain(spec, c.anchor, c.segments, link, vertex_mass, gravcomp, c.damping,
-                         min(c.axial_stiffness / link, stable), c.diameter, 0.004)
-        reach = spec.add_tendon(name="tether_reach", stiffness=c.axial_stiffness / c.length,
-                                springlength=[0.0, c.length], width=0.001,
-                                rgba=[0.0, 0.0, 0.0, 0.0])
+        Plant._add_chain(
+            spec,
+            c.anchor,
+            c.segments,
+            link,
+            vertex_mass,
+            gravcomp,
+            c.damping,
+            min(c.axial_stiffness / link, stable),
+            c.diameter,
+            0.004,
+        )
+        reach = spec.add_tendon(
+            name="tether_reach",
+            stiffness=c.axial_stiffness / c.length,
+            springlength=[0.0, c.length],
+            width=0.001,
+            rgba=[0.0, 0.0, 0.0, 0.0],
+        )
         reach.wrap_site("tether_anchor")
         reach.wrap_site("tether_attach")
 
@@ -372,8 +438,11 @@ class Plant:
         """
         eta = np.asarray(eta, dtype=float)
         nu = np.asarray(nu, dtype=float)
-        if eta.shape != (6,) or nu.shape != (6,) or not (np.all(np.isfinite(eta))
-                                                          and np.all(np.isfinite(nu))):
+        if (
+            eta.shape != (6,)
+            or nu.shape != (6,)
+            or not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu)))
+        ):
             raise ValueError("set_state needs eta and nu of 6 finite numbers each")
         d, a, j = self.data, self._qpos_adr, self._dof_adr
         mujoco.mj_resetData(self.model, d)  # no passive call
@@ -381,17 +450,17 @@ class Plant:
         if self.dofs == 4:
             if abs(eta[3]) > 0 or abs(eta[4]) > 0 or abs(nu[3]) > 0 or abs(nu[4]) > 0:
                 raise ValueError("dofs=4 locks roll and pitch: phi, theta, p, q must be zero")
-            d.qpos[a:a + 3] = eta[:3] - self.model.body_pos[self._rov]
-            d.qvel[j:j + 3] = rot @ nu[:3]
+            d.qpos[a : a + 3] = eta[:3] - self.model.body_pos[self._rov]
+            d.qvel[j : j + 3] = rot @ nu[:3]
             d.qpos[a + 3] = eta[5]
             d.qvel[j + 3] = nu[5]
         else:
-            d.qpos[a:a + 3] = eta[:3]  # a free joint's position is absolute
+            d.qpos[a : a + 3] = eta[:3]  # a free joint's position is absolute
             quat = np.empty(4)
             mujoco.mju_mat2Quat(quat, rot.ravel())
-            d.qpos[a + 3:a + 7] = quat
-            d.qvel[j:j + 3] = rot @ nu[:3]  # world-frame linear velocity
-            d.qvel[j + 3:j + 6] = nu[3:]  # body-frame angular velocity
+            d.qpos[a + 3 : a + 7] = quat
+            d.qvel[j : j + 3] = rot @ nu[:3]  # world-frame linear velocity
+            d.qvel[j + 3 : j + 6] = nu[3:]  # body-frame angular velocity
         self._psi = float(eta[5])
         self.failure = None
         self.attitude_integral = [0.0, 0.0]
@@ -409,15 +478,17 @@ class Plant:
         t = self._tether.spec
         reach = float(np.linalg.norm(attach - t.anchor))
         if reach > 2.0 * t.length:
-            raise ValueError(f"the tether attachment starts {reach:.3g} m from the anchor "
-                             f"{t.anchor.tolist()}, more than twice the tether's length "
-                             f"{t.length:g} m: move the anchor or the start")
+            raise ValueError(
+                f"the tether attachment starts {reach:.3g} m from the anchor "
+                f"{t.anchor.tolist()}, more than twice the tether's length "
+                f"{t.length:g} m: move the anchor or the start"
+            )
         for i in range(t.segments - 1):
             body = self.model.body(f"tether_v{i}")
             adr = self.model.jnt_qposadr[body.jntadr[0]]
             frac = (i + 1) / t.segments
             target = (1 - frac) * t.anchor + frac * attach
-            self.data.qpos[adr:adr + 3] = target - self.model.body_pos[body.id]
+            self.data.qpos[adr : adr + 3] = target - self.model.body_pos[body.id]
 
     @property
     def rotation(self) -> np.ndarray:
@@ -432,7 +503,7 @@ class Plant:
     @property
     def velocity_world(self) -> np.ndarray:
         """World NED velocity of the CG (m/s), shape (3,)."""
-        return self.data.qvel[self._dof_adr:self._dof_adr + 3].copy()
+        return self.data.qvel[self._dof_adr : self._dof_adr + 3].copy()
 
     @property
     def nu(self) -> np.ndarray:
@@ -464,8 +535,8 @@ class Plant:
         d, j, n = self.data, self._dof_adr, self._ndof
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = d.xmat[self._rov].tolist()
         x, y, z = d.xpos[self._rov].tolist()
-        qv = d.qvel[j:j + n].tolist()
-        qa = d.qacc[j:j + n].tolist()
+        qv = d.qvel[j : j + n].tolist()
+        qa = d.qacc[j : j + n].tolist()
         if n == 6:
             p, q, r = qv[3:]  # a free joint's angular velocity is in the body frame
             pd, qd, rd = qa[3:]
@@ -531,8 +602,12 @@ class Plant:
         return np.vstack([t.spec.anchor, d.xpos[t.vertex_bodies], d.site_xpos[t.attach_site]])
 
     # ------------------------------------------------------------------ stepping
-    def set_inputs(self, wrench: np.ndarray, current: np.ndarray | None = None,
-                   disturbance: np.ndarray | None = None) -> None:
+    def set_inputs(
+        self,
+        wrench: np.ndarray,
+        current: np.ndarray | None = None,
+        disturbance: np.ndarray | None = None,
+    ) -> None:
         """Hold a commanded body wrench, a water current and a disturbance until the next call.
 
         Args:
@@ -553,15 +628,18 @@ class Plant:
             self._current = cur.tolist()
         self._hold6(wr, dist)
 
-    def hold(self, wrench4: list[float], current: list[float],
-             disturbance4: list[float] | None = None) -> None:
+    def hold(
+        self, wrench4: list[float], current: list[float], disturbance4: list[float] | None = None
+    ) -> None:
         """Unchecked :meth:`set_inputs` for callers that validated already (the env's hot
         path): ``wrench4 = [X, Y, Z, Mz]`` commanded (N, Nm), ``current`` world NED (m/s),
         ``disturbance4`` the same layout as ``wrench4``, acting on the body directly."""
         self._current = current
         dist = disturbance4 or (0.0, 0.0, 0.0, 0.0)
-        self._hold6([wrench4[0], wrench4[1], wrench4[2], 0.0, 0.0, wrench4[3]],
-                    [dist[0], dist[1], dist[2], 0.0, 0.0, dist[3]])
+        self._hold6(
+            [wrench4[0], wrench4[1], wrench4[2], 0.0, 0.0, wrench4[3]],
+            [dist[0], dist[1], dist[2], 0.0, 0.0, dist[3]],
+        )
 
     def _hold6(self, command: list[float], disturbance: list[float]) -> None:
         if not self.thrusters:  # the sum is the same float as numpy's (applied + wrench)
@@ -596,11 +674,16 @@ class Plant:
             mujoco.mj_forward(self.model, self.data)
         finally:
             mujoco.set_mjcb_passive(None)
-        bad = [mujoco.mjtWarning(w).name.removeprefix("mjWARN_") for w in _UNSTABLE
-               if warnings[w].number]
+        bad = [
+            mujoco.mjtWarning(w).name.removeprefix("mjWARN_")
+            for w in _UNSTABLE
+            if warnings[w].number
+        ]
         if bad:
-            self.failure = (f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
-                            "state to the initial pose")
+            self.failure = (
+                f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
+                "state to the initial pose"
+            )
         else:
             self.failure = self.divergence(self._current)
 
@@ -608,16 +691,18 @@ class Plant:
         """Explicit Euler step of the attitude hold's integrator (ArduSub's rate-loop I term,
         clamped to its IMAX) from the attitude and rates at the end of a physics step."""
         d, a, j, hold = self.data, self._qpos_adr, self._dof_adr, self.attitude_hold
-        qw, qx, qy, qz = d.qpos[a + 3:a + 7].tolist()
-        p, q = d.qvel[j + 3:j + 5].tolist()
+        qw, qx, qy, qz = d.qpos[a + 3 : a + 7].tolist()
+        p, q = d.qvel[j + 3 : j + 5].tolist()
         phi = math.atan2(2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
         theta = -math.asin(max(-1.0, min(1.0, 2.0 * (qx * qz - qw * qy))))
         h = self.model.opt.timestep
         i_roll, i_pitch = self.attitude_integral
         i_roll += h * hold.ki_roll * (-hold.angle_p * phi - p)
         i_pitch += h * hold.ki_pitch * (-hold.angle_p * theta - q)
-        self.attitude_integral = [max(-hold.i_max_roll, min(hold.i_max_roll, i_roll)),
-                                  max(-hold.i_max_pitch, min(hold.i_max_pitch, i_pitch))]
+        self.attitude_integral = [
+            max(-hold.i_max_roll, min(hold.i_max_roll, i_roll)),
+            max(-hold.i_max_pitch, min(hold.i_max_pitch, i_pitch)),
+        ]
 
     def divergence(self, current: list[float] | None = None) -> str | None:
         """Why the state is beyond what the integrator can follow, or None.
@@ -629,18 +714,22 @@ class Plant:
         world NED m/s, and body rates).
         """
         d, j = self.data, self._dof_adr
-        vx, vy, vz = d.qvel[j:j + 3].tolist()
+        vx, vy, vz = d.qvel[j : j + 3].tolist()
         cx, cy, cz = current or (0.0, 0.0, 0.0)
         speed = math.sqrt((vx - cx) ** 2 + (vy - cy) ** 2 + (vz - cz) ** 2)
-        rate = float(np.linalg.norm(d.qvel[j + 3:j + self._ndof]))
+        rate = float(np.linalg.norm(d.qvel[j + 3 : j + self._ndof]))
         if not (math.isfinite(speed) and math.isfinite(rate)):
             return "state not finite"
         if speed > self._v_limit:
-            return (f"speed through the water {speed:.3g} m/s beyond {self._v_limit:.3g} m/s, "
-                    f"where the {self.model.opt.timestep:g} s RK4 step becomes unstable")
+            return (
+                f"speed through the water {speed:.3g} m/s beyond {self._v_limit:.3g} m/s, "
+                f"where the {self.model.opt.timestep:g} s RK4 step becomes unstable"
+            )
         if rate > self._w_limit:
-            return (f"angular rate {rate:.3g} rad/s beyond {self._w_limit:.3g} rad/s, where the "
-                    f"{self.model.opt.timestep:g} s RK4 step becomes unstable")
+            return (
+                f"angular rate {rate:.3g} rad/s beyond {self._w_limit:.3g} rad/s, where the "
+                f"{self.model.opt.timestep:g} s RK4 step becomes unstable"
+            )
         return None
 
     def forward(self) -> None:
@@ -655,19 +744,37 @@ class Plant:
             mujoco.set_mjcb_passive(None)
 
     # ------------------------------------------------------------------ copying
-    _STATE_FIELDS = ("_wrench", "_current", "_command", "_f_command", "thrust", "thrust_wrench",
-                     "saturated_stages", "failure", "_psi", "attitude_integral")
+    _STATE_FIELDS = (
+        "_wrench",
+        "_current",
+        "_command",
+        "_f_command",
+        "thrust",
+        "thrust_wrench",
+        "saturated_stages",
+        "failure",
+        "_psi",
+        "attitude_integral",
+    )
 
     def __getstate__(self) -> dict:
         """Pickle / deepcopy: the constructor's arguments and the simulation state (the
         compiled model and its registration in the callback table are rebuilt on load)."""
         d = self.data
         return {
-            "args": dict(params=self.params, dofs=self.dofs, scene=self.scene,
-                         timestep=float(self.model.opt.timestep), tether=self.tether_spec,
-                         thrusters=self.thrusters, attitude_hold=self.attitude_hold),
-            "data": {name: getattr(d, name).copy() for name in
-                     ("qpos", "qvel", "act", "qfrc_applied", "qacc_warmstart")},
+            "args": dict(
+                params=self.params,
+                dofs=self.dofs,
+                scene=self.scene,
+                timestep=float(self.model.opt.timestep),
+                tether=self.tether_spec,
+                thrusters=self.thrusters,
+                attitude_hold=self.attitude_hold,
+            ),
+            "data": {
+                name: getattr(d, name).copy()
+                for name in ("qpos", "qvel", "act", "qfrc_applied", "qacc_warmstart")
+            },
             "time": float(d.time),
             "fields": {name: copy.deepcopy(getattr(self, name)) for name in self._STATE_FIELDS},
         }
@@ -690,14 +797,18 @@ class Plant:
         """Views into ``d`` used by the callback: xmat of the vehicle, and its qvel,
         qfrc_passive, qfrc_applied, qfrc_bias entries (valid as long as ``d`` lives)."""
         j, n = self._dof_adr, self._ndof
-        return (d.xmat[self._rov], d.qvel[j:j + n], d.qfrc_passive[j:j + n],
-                d.qfrc_applied[j:j + n], d.qfrc_bias[j:j + n])
+        return (
+            d.xmat[self._rov],
+            d.qvel[j : j + n],
+            d.qfrc_passive[j : j + n],
+            d.qfrc_applied[j : j + n],
+            d.qfrc_bias[j : j + n],
+        )
 
     def _apply_hydrodynamics_4dof(self, d: mujoco.MjData) -> None:
         """:meth:`_apply_hydrodynamics` with roll and pitch locked (p = q = 0, R = Rz(psi)):
         the same terms, fewer of them -- this runs five times per control step."""
-        xmat, qvel, passive, applied, bias = (
-            self._views if d is self.data else self._data_views(d))
+        xmat, qvel, passive, applied, bias = self._views if d is self.data else self._data_views(d)
         c, s = xmat[0], xmat[3]  # cos psi, sin psi
         xd, yd, zd, r = qvel.tolist()
         g0, g1, g2, g3 = (passive + applied - bias).tolist()
@@ -741,14 +852,17 @@ class Plant:
             i_roll, i_pitch = self.attitude_integral
             k_att = -kp_r * phi - kd_r * p + i_roll
             m_att = -kp_p * theta - kd_p * q + i_pitch
-        f = [c + k_att * a + m_att * b
-             for c, a, b in zip(fc, _B_PINV_ROLL, _B_PINV_PITCH, strict=True)]
+        f = [
+            c + k_att * a + m_att * b
+            for c, a, b in zip(fc, _B_PINV_ROLL, _B_PINV_PITCH, strict=True)
+        ]
         if max(f) <= self._f_max and min(f) >= self._f_min:
             # Inside every limit: B f = B B^+ tau = tau exactly (B has full row rank).
             tau = [cmd[0], cmd[1], cmd[2], cmd[3] + k_att, cmd[4] + m_att, cmd[5]]
         else:
-            f_att = [k_att * a + m_att * b
-                     for a, b in zip(_B_PINV_ROLL, _B_PINV_PITCH, strict=True)]
+            f_att = [
+                k_att * a + m_att * b for a, b in zip(_B_PINV_ROLL, _B_PINV_PITCH, strict=True)
+            ]
             f = prioritise(f_att, fc, self._f_min, self._f_max)[0]
             tau = [sum(b * x for b, x in zip(row, f, strict=True)) for row in _B]
             self.saturated_stages += 1
@@ -762,8 +876,7 @@ class Plant:
 
         Written with Python floats: at 6-vector size this is several times faster than numpy.
         """
-        xmat, qvel, passive, applied, bias = (
-            self._views if d is self.data else self._data_views(d))
+        xmat, qvel, passive, applied, _bias = self._views if d is self.data else self._data_views(d)
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = xmat.tolist()
         vx, vy, vz, p, q, r = qvel.tolist()  # world linear, body angular velocity
         # MuJoCo's own generalised forces so far (tether springs, user forces): world force on
@@ -790,8 +903,7 @@ class Plant:
         # External body wrench: thrust + disturbance + damping D(nu_r) nu_r + buoyancy at CB.
         dl, dq, dist = self._d_lin, self._d_quad, self._wrench
         thrust = self._thrust(r20, r21, r22, p, q) if self.thrusters else (0.0,) * 6
-        ext = [thrust[i] + dist[i] + (dl[i] + dq[i] * abs(nu_r[i])) * nu_r[i]
-               for i in range(6)]
+        ext = [thrust[i] + dist[i] + (dl[i] + dq[i] * abs(nu_r[i])) * nu_r[i] for i in range(6)]
         buoy, zb = self._buoyancy, self._z_b
         fbx, fby, fbz = -buoy * r20, -buoy * r21, -buoy * r22  # R^T (0, 0, -B)
         ext[0] += fbx
@@ -835,7 +947,9 @@ class Plant:
             r00 * t0 + r01 * t1 + r02 * t2,  # world force
             r10 * t0 + r11 * t1 + r12 * t2,
             r20 * t0 + r21 * t1 + r22 * t2,
-            t3, t4, t5,  # body torque
+            t3,
+            t4,
+            t5,  # body torque
         )
 
 
@@ -868,8 +982,10 @@ def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
     cp, sp = np.cos(psi), np.sin(psi)
-    return np.array([
-        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-        [-st, ct * sf, ct * cf],
-    ])
+    return np.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )

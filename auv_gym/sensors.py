@@ -62,8 +62,12 @@ class ImuSpec:
     gyro_bias_walk: float = 1e-5  # assumption: ~0.03 deg/s per 10 s
 
     def __post_init__(self) -> None:
-        for name in ("accel_noise_density", "gyro_noise_density", "accel_bias_walk",
-                     "gyro_bias_walk"):
+        for name in (
+            "accel_noise_density",
+            "gyro_noise_density",
+            "accel_bias_walk",
+            "gyro_bias_walk",
+        ):
             nonnegative(f"ImuSpec.{name}", getattr(self, name))
 
 
@@ -105,11 +109,11 @@ class SensorSpec:
 
     def __post_init__(self) -> None:
         if self.kind not in ("ideal", "white", "physical"):
-            raise ValueError(f"SensorSpec.kind must be ideal, white or physical, got "
-                             f"{self.kind!r}")
+            raise ValueError(f"SensorSpec.kind must be ideal, white or physical, got {self.kind!r}")
         if self.position not in ("dead_reckoning", "fix"):
-            raise ValueError(f"SensorSpec.position must be dead_reckoning or fix, got "
-                             f"{self.position!r}")
+            raise ValueError(
+                f"SensorSpec.position must be dead_reckoning or fix, got {self.position!r}"
+            )
         nonnegative("SensorSpec.depth_std", self.depth_std)
         nonnegative("SensorSpec.heading_std", self.heading_std)
         positive("SensorSpec.fix_rate", self.fix_rate)
@@ -120,8 +124,13 @@ class SensorSpec:
 
 #: The white-noise stds of the ``"white"`` preset (the former ``DEFAULT_SENSOR_NOISE``):
 #: position (m), DVL velocity (m/s), IMU acceleration (m/s^2), heading (rad), yaw rate (rad/s).
-WHITE_NOISE: dict[str, float] = {"position": 0.01, "velocity": 0.01, "acceleration": 0.05,
-                                 "heading": 0.01, "yaw_rate": 0.005}
+WHITE_NOISE: dict[str, float] = {
+    "position": 0.01,
+    "velocity": 0.01,
+    "acceleration": 0.05,
+    "heading": 0.01,
+    "yaw_rate": 0.005,
+}
 
 PRESETS: dict[str, SensorSpec] = {
     "ideal": SensorSpec("ideal"),
@@ -137,8 +146,9 @@ def make_sensor_spec(sensors: str | SensorSpec) -> SensorSpec:
     try:
         return PRESETS[sensors]
     except (KeyError, TypeError):
-        raise ValueError(f"unknown sensors {sensors!r}; valid: {', '.join(PRESETS)} or a "
-                         "SensorSpec") from None
+        raise ValueError(
+            f"unknown sensors {sensors!r}; valid: {', '.join(PRESETS)} or a SensorSpec"
+        ) from None
 
 
 class SensorSuite:
@@ -155,8 +165,14 @@ class SensorSuite:
         self.g = float(gravity)
         self.readings: dict[str, np.ndarray | float | bool] = {}
 
-    def reset(self, rng: np.random.Generator, eta: np.ndarray, nu: np.ndarray,
-              v_world: np.ndarray, t: float = 0.0) -> np.ndarray:
+    def reset(
+        self,
+        rng: np.random.Generator,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        v_world: np.ndarray,
+        t: float = 0.0,
+    ) -> np.ndarray:
         """Start an episode; returns the first navigation estimate (zero acceleration)."""
         self.rng = rng
         self._accel_bias = np.zeros(3)
@@ -171,8 +187,15 @@ class SensorSuite:
         self.readings = {}
         return self.measure(eta, nu, np.zeros(6), v_world, 0.0, t)
 
-    def measure(self, eta: np.ndarray, nu: np.ndarray, nu_dot: np.ndarray,
-                v_world: np.ndarray, dt: float, t: float) -> np.ndarray:
+    def measure(
+        self,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        nu_dot: np.ndarray,
+        v_world: np.ndarray,
+        dt: float,
+        t: float,
+    ) -> np.ndarray:
         """Navigation estimate (12,) after a control period of ``dt`` s ending at ``t``."""
         kind = self.spec.kind
         exact = np.concatenate([eta[:3], nu[:3], [eta[5], nu[5]], nu_dot[[0, 1, 2, 5]]])
@@ -180,8 +203,13 @@ class SensorSuite:
             return exact
         if kind == "white":
             return self._white(exact, dt > 0)
-        return self._physical(np.asarray(eta, dtype=float), np.asarray(nu, dtype=float),
-                              np.asarray(v_world, dtype=float), dt, t)
+        return self._physical(
+            np.asarray(eta, dtype=float),
+            np.asarray(nu, dtype=float),
+            np.asarray(v_world, dtype=float),
+            dt,
+            t,
+        )
 
     def _white(self, out: np.ndarray, with_acceleration: bool) -> np.ndarray:
         n, rng = self.spec.white, self.rng
@@ -194,8 +222,9 @@ class SensorSuite:
         out[8:12] += n.get("acceleration", 0.0) * rng.standard_normal(4)
         return out
 
-    def _physical(self, eta: np.ndarray, nu: np.ndarray, v_world: np.ndarray, dt: float,
-                  t: float) -> np.ndarray:
+    def _physical(
+        self, eta: np.ndarray, nu: np.ndarray, v_world: np.ndarray, dt: float, t: float
+    ) -> np.ndarray:
         s, rng = self.spec, self.rng
         rot = rotation_matrix(*eta[3:])
         gravity = np.array([0.0, 0.0, self.g])
@@ -204,10 +233,16 @@ class SensorSuite:
             a_mean = (v_world - self._v_world) / dt
             self._accel_bias += s.imu.accel_bias_walk * math.sqrt(dt) * rng.standard_normal(3)
             self._gyro_bias += s.imu.gyro_bias_walk * math.sqrt(dt) * rng.standard_normal(3)
-            f = rot.T @ (a_mean - gravity) + self._accel_bias \
+            f = (
+                rot.T @ (a_mean - gravity)
+                + self._accel_bias
                 + s.imu.accel_noise_density / math.sqrt(dt) * rng.standard_normal(3)
-            gyro = nu[3:] + self._gyro_bias \
+            )
+            gyro = (
+                nu[3:]
+                + self._gyro_bias
                 + s.imu.gyro_noise_density / math.sqrt(dt) * rng.standard_normal(3)
+            )
         else:
             f = -rot.T @ gravity
             gyro = nu[3:].copy()
@@ -236,10 +271,15 @@ class SensorSuite:
         accel = f + rot_hat.T @ gravity - np.cross(gyro, v_hat)
         r_dot = 0.0 if (self._r_prev is None or dt == 0) else (gyro[2] - self._r_prev) / dt
         self._r_prev = float(gyro[2])
-        self.readings = {"imu_specific_force": f, "gyro": gyro, "dvl_velocity": v_hat.copy(),
-                         "dvl_valid": dvl_valid, "depth": float(depth),
-                         "heading": float(heading)}
-        out = np.concatenate([self._position, v_hat, [heading, gyro[2]],
-                              accel if dt > 0 else np.zeros(3), [r_dot]])
+        self.readings = {
+            "imu_specific_force": f,
+            "gyro": gyro,
+            "dvl_velocity": v_hat.copy(),
+            "dvl_valid": dvl_valid,
+            "depth": float(depth),
+            "heading": float(heading),
+        }
+        out = np.concatenate(
+            [self._position, v_hat, [heading, gyro[2]], accel if dt > 0 else np.zeros(3), [r_dot]]
+        )
         return out
-

@@ -49,32 +49,38 @@ MAX_FORWARD_THRUST = 51.5  # N, T200 at 16 V
 MAX_REVERSE_THRUST = 40.2  # N, T200 at 16 V
 
 _S = np.sqrt(0.5)
-THRUSTER_POSITIONS = np.array([
-    [0.156, 0.111, 0.085],
-    [0.156, -0.111, 0.085],
-    [-0.156, 0.111, 0.085],
-    [-0.156, -0.111, 0.085],
-    [0.120, 0.218, 0.0],
-    [0.120, -0.218, 0.0],
-    [-0.120, 0.218, 0.0],
-    [-0.120, -0.218, 0.0],
-])  # m, body FRD
-THRUSTER_DIRECTIONS = np.array([
-    [_S, -_S, 0.0],
-    [_S, _S, 0.0],
-    [-_S, -_S, 0.0],
-    [-_S, _S, 0.0],
-    [0.0, 0.0, -1.0],
-    [0.0, 0.0, 1.0],
-    [0.0, 0.0, 1.0],
-    [0.0, 0.0, -1.0],
-])  # unit vectors of positive (forward) thrust, body FRD
+THRUSTER_POSITIONS = np.array(
+    [
+        [0.156, 0.111, 0.085],
+        [0.156, -0.111, 0.085],
+        [-0.156, 0.111, 0.085],
+        [-0.156, -0.111, 0.085],
+        [0.120, 0.218, 0.0],
+        [0.120, -0.218, 0.0],
+        [-0.120, 0.218, 0.0],
+        [-0.120, -0.218, 0.0],
+    ]
+)  # m, body FRD
+THRUSTER_DIRECTIONS = np.array(
+    [
+        [_S, -_S, 0.0],
+        [_S, _S, 0.0],
+        [-_S, -_S, 0.0],
+        [-_S, _S, 0.0],
+        [0.0, 0.0, -1.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ]
+)  # unit vectors of positive (forward) thrust, body FRD
 
 #: Allocation matrix (6, 8): column i is ``[d_i, r_i x d_i]``.
-ALLOCATION = np.vstack([
-    THRUSTER_DIRECTIONS.T,
-    np.cross(THRUSTER_POSITIONS, THRUSTER_DIRECTIONS).T,
-])
+ALLOCATION = np.vstack(
+    [
+        THRUSTER_DIRECTIONS.T,
+        np.cross(THRUSTER_POSITIONS, THRUSTER_DIRECTIONS).T,
+    ]
+)
 
 #: Minimum-norm allocation (8, 6): ``f = ALLOCATION_PINV tau``; ``ALLOCATION`` has full row
 #: rank, so ``ALLOCATION @ ALLOCATION_PINV`` is the identity (to ~1e-14).
@@ -91,8 +97,9 @@ def _limits() -> tuple[np.ndarray, np.ndarray]:
         others = [i for i in range(6) if i != axis]
         a_eq = ALLOCATION[others]
         for sign, out in ((1.0, upper), (-1.0, lower)):
-            res = linprog(-sign * ALLOCATION[axis], A_eq=a_eq, b_eq=np.zeros(5), bounds=bounds,
-                          method="highs")
+            res = linprog(
+                -sign * ALLOCATION[axis], A_eq=a_eq, b_eq=np.zeros(5), bounds=bounds, method="highs"
+            )
             if not res.success:  # pragma: no cover - geometry is fixed
                 raise RuntimeError(f"thruster LP failed on axis {axis}: {res.message}")
             out[k] = ALLOCATION[axis] @ res.x
@@ -129,8 +136,12 @@ def _largest_scale(base: list[float], step: list[float], lo: float, hi: float) -
     return max(s, 0.0)
 
 
-def prioritise(first: list[float], rest: list[float], lo: float = -MAX_REVERSE_THRUST,
-               hi: float = MAX_FORWARD_THRUST) -> tuple[list[float], float, float]:
+def prioritise(
+    first: list[float],
+    rest: list[float],
+    lo: float = -MAX_REVERSE_THRUST,
+    hi: float = MAX_FORWARD_THRUST,
+) -> tuple[list[float], float, float]:
     """Thrusts (N) for ``first + rest`` held inside ``[lo, hi]``, ``first`` with priority.
 
     Args:
@@ -150,8 +161,9 @@ def prioritise(first: list[float], rest: list[float], lo: float = -MAX_REVERSE_T
     return [b + s_rest * r for b, r in zip(base, rest, strict=True)], s_first, s_rest
 
 
-def mix(command: np.ndarray, attitude: np.ndarray | None = None
-        ) -> tuple[np.ndarray, np.ndarray, bool]:
+def mix(
+    command: np.ndarray, attitude: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """Allocate a 6-D body wrench to saturated thrusts (numpy front end of the plant's mixer).
 
     Args:
@@ -163,8 +175,9 @@ def mix(command: np.ndarray, attitude: np.ndarray | None = None
         ``tau = B f`` they produce (6,), and whether any limit was reached.
     """
     rest = (ALLOCATION_PINV @ np.asarray(command, dtype=float)).tolist()
-    first = (ALLOCATION_PINV @ (np.zeros(6) if attitude is None
-                                else np.asarray(attitude, dtype=float))).tolist()
+    first = (
+        ALLOCATION_PINV @ (np.zeros(6) if attitude is None else np.asarray(attitude, dtype=float))
+    ).tolist()
     f, s_first, s_rest = prioritise(first, rest)
     f = np.array(f)
     return f, ALLOCATION @ f, bool(s_first < 1.0 or s_rest < 1.0)

@@ -115,9 +115,7 @@ class Trajectory(ABC):
 
     def __init__(self, *, heading: str = "constant", psi0: float = 0.0) -> None:
         if heading not in HEADING_MODES:
-            raise ValueError(
-                f"heading must be one of {', '.join(HEADING_MODES)}; got {heading!r}"
-            )
+            raise ValueError(f"heading must be one of {', '.join(HEADING_MODES)}; got {heading!r}")
         self.heading: str = heading
         self.psi0: float = _finite("psi0", psi0)
 

@@ -29,6 +29,7 @@ measured disturbance over time, sim and real).
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -49,14 +50,18 @@ from controllers.methods import make_method
 __all__ = ["TARGETS", "calibrate", "disturbance_features", "real_features"]
 
 #: quantity -> (kind, tolerance): "rel" = within +-tol relative, "factor" = within x tol.
-TARGETS = {"closest_point_error": ("rel", 0.30), "delta_circle_rms": ("factor", 1.5),
-           "delta_residual": ("factor", 2.0)}
+TARGETS = {
+    "closest_point_error": ("rel", 0.30),
+    "delta_circle_rms": ("factor", 1.5),
+    "delta_residual": ("factor", 2.0),
+}
 _SKIP = 5.0  # s of start-up left out of the disturbance features
 _REAL_DT = 0.1  # s, the recording's sampling period
 
 
-def disturbance_features(t: np.ndarray, delta: np.ndarray, omega: float,
-                         position: np.ndarray | None = None) -> dict[str, float]:
+def disturbance_features(
+    t: np.ndarray, delta: np.ndarray, omega: float, position: np.ndarray | None = None
+) -> dict[str, float]:
     """Circle-frequency RMS and 1 s residual of ``delta`` (n, 2) sampled at times ``t``; with
     the x-y ``position`` (n, 2), also the phase (deg) of each axis' disturbance ahead of that
     axis' position on the circle (0: pointing outward from the centre, 180: inward)."""
@@ -72,15 +77,21 @@ def disturbance_features(t: np.ndarray, delta: np.ndarray, omega: float,
             # a cos + b sin = A cos(omega t - phi), phi = atan2(b, a): the lag of each signal
             lead = math.atan2(pcoef[1, i], pcoef[0, i]) - math.atan2(coef[1, i], coef[0, i])
             phases[f"delta_phase_{axis}_deg"] = math.degrees(
-                (lead + math.pi) % (2 * math.pi) - math.pi)
+                (lead + math.pi) % (2 * math.pi) - math.pi
+            )
     dt = float(np.median(np.diff(t)))
     window = 2 * round(0.5 / dt) + 1  # odd, so that the centred average has no delay
     smooth = pd.DataFrame(delta).rolling(window, center=True).mean().to_numpy()
     resid = np.nanstd(delta - smooth, axis=0)  # the edges, without a full window, left out
-    return {"delta_circle_rms": float(np.hypot(*rms)), "delta_circle_rms_x": float(rms[0]),
-            "delta_circle_rms_y": float(rms[1]), "delta_residual": float(np.hypot(*resid)),
-            "delta_residual_x": float(resid[0]), "delta_residual_y": float(resid[1]),
-            **phases}
+    return {
+        "delta_circle_rms": float(np.hypot(*rms)),
+        "delta_circle_rms_x": float(rms[0]),
+        "delta_circle_rms_y": float(rms[1]),
+        "delta_residual": float(np.hypot(*resid)),
+        "delta_residual_x": float(resid[0]),
+        "delta_residual_y": float(resid[1]),
+        **phases,
+    }
 
 
 def real_features(path: Path = POOL_RECORDING) -> tuple[dict[str, float], pd.DataFrame, float]:
@@ -93,13 +104,15 @@ def real_features(path: Path = POOL_RECORDING) -> tuple[dict[str, float], pd.Dat
     angle = np.unwrap(np.arctan2(ref[:, 1] - centre[1], ref[:, 0] - centre[0]))
     omega = abs(float(np.polyfit(d["time"], angle, 1)[0]))
     first = d.iloc[:700]
-    dense = np.concatenate([np.linspace(a, b, 20, endpoint=False)
-                            for a, b in zip(ref[:-1], ref[1:], strict=True)])
+    dense = np.concatenate(
+        [np.linspace(a, b, 20, endpoint=False) for a, b in itertools.pairwise(ref)]
+    )
     dist, _ = cKDTree(dense).query(first[["x", "y"]].to_numpy())
     delta = d[["delta_x", "delta_y"]].to_numpy() / RECDATA_MASS
-    out = {"closest_point_error": float(np.mean(dist)),
-           **disturbance_features(d["time"].to_numpy(), delta, omega,
-                                  d[["x", "y"]].to_numpy())}
+    out = {
+        "closest_point_error": float(np.mean(dist)),
+        **disturbance_features(d["time"].to_numpy(), delta, omega, d[["x", "y"]].to_numpy()),
+    }
     return out, d, omega
 
 
@@ -118,8 +131,13 @@ def _sim_run(scenario_name: str, seed: int, sensors: str | None):
     return steps, base, context
 
 
-def calibrate(scenario_name: str = "pool-tether", seeds: int = 3, sensors: str | None = None,
-              out: Path | None = None, command: str = "") -> pd.DataFrame:
+def calibrate(
+    scenario_name: str = "pool-tether",
+    seeds: int = 3,
+    sensors: str | None = None,
+    out: Path | None = None,
+    command: str = "",
+) -> pd.DataFrame:
     """Fit table (quantity, sim mean over seeds, real, ratio, target, met)."""
     real, real_rows, _ = real_features()
     sims, first_steps = [], None
@@ -127,12 +145,17 @@ def calibrate(scenario_name: str = "pool-tether", seeds: int = 3, sensors: str |
         steps, base, context = _sim_run(scenario_name, seed, sensors)
         rows = from_steps(steps, context.params, base.control_period)
         # Sampled at the recording's 10 Hz, as its logger did (the residual depends on it).
-        rows = rows.iloc[::max(1, round(_REAL_DT / base.control_period))]
+        rows = rows.iloc[:: max(1, round(_REAL_DT / base.control_period))]
         omega = 2.0 * math.pi / base.trajectory.period
         delta = rows[["delta_x", "delta_y"]].to_numpy() / RECDATA_MASS
-        sims.append({"closest_point_error": path_error(steps, base.trajectory),
-                     **disturbance_features(rows["time"].to_numpy(), delta, omega,
-                                            rows[["x", "y"]].to_numpy())})
+        sims.append(
+            {
+                "closest_point_error": path_error(steps, base.trajectory),
+                **disturbance_features(
+                    rows["time"].to_numpy(), delta, omega, rows[["x", "y"]].to_numpy()
+                ),
+            }
+        )
         if first_steps is None:
             first_steps = (steps, rows, base.trajectory)
     sim = pd.DataFrame(sims).mean()
@@ -144,11 +167,18 @@ def calibrate(scenario_name: str = "pool-tether", seeds: int = 3, sensors: str |
         if target is not None:
             kind, tol = target
             met = abs(ratio - 1.0) <= tol if kind == "rel" else 1.0 / tol <= ratio <= tol
-        table.append({"quantity": quantity, "sim": float(sim[quantity]),
-                      "real": real[quantity], "ratio": float(ratio),
-                      "target": "" if target is None else (
-                          f"+-{target[1]:.0%}" if target[0] == "rel" else f"x{target[1]:g}"),
-                      "met": "" if met is None else ("yes" if met else "no")})
+        table.append(
+            {
+                "quantity": quantity,
+                "sim": float(sim[quantity]),
+                "real": real[quantity],
+                "ratio": float(ratio),
+                "target": ""
+                if target is None
+                else (f"+-{target[1]:.0%}" if target[0] == "rel" else f"x{target[1]:g}"),
+                "met": "" if met is None else ("yes" if met else "no"),
+            }
+        )
     table = pd.DataFrame(table)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -158,21 +188,30 @@ def calibrate(scenario_name: str = "pool-tether", seeds: int = 3, sensors: str |
     return table
 
 
-def _markdown(table: pd.DataFrame, scenario: str, seeds: int, sensors: str | None,
-              command: str) -> str:
-    lines = [f"# Calibration of `{scenario}` against the real pool run", "",
-             f"Command: `{command}`." if command else "",
-             f"Nominal MPC (no-gp), {seeds} seeds (sim = mean), sensors "
-             f"{sensors or 'as in the scenario'}; real = `real_nogp1.txt` (the authors' "
-             "nominal-MPC pool run). Disturbances in the recording's unit, Delta / 13.4 kg "
-             "(m/s^2).", "",
-             "| quantity | sim | real | sim / real | target | met |",
-             "|---|---:|---:|---:|---|---|"]
+def _markdown(
+    table: pd.DataFrame, scenario: str, seeds: int, sensors: str | None, command: str
+) -> str:
+    lines = [
+        f"# Calibration of `{scenario}` against the real pool run",
+        "",
+        f"Command: `{command}`." if command else "",
+        f"Nominal MPC (no-gp), {seeds} seeds (sim = mean), sensors "
+        f"{sensors or 'as in the scenario'}; real = `real_nogp1.txt` (the authors' "
+        "nominal-MPC pool run). Disturbances in the recording's unit, Delta / 13.4 kg "
+        "(m/s^2).",
+        "",
+        "| quantity | sim | real | sim / real | target | met |",
+        "|---|---:|---:|---:|---|---|",
+    ]
     for r in table.itertuples():
-        compare = (f"{(r.sim - r.real + 180) % 360 - 180:+.0f} deg apart"
-                   if "phase" in r.quantity else f"{r.ratio:.3g}")
-        lines.append(f"| {r.quantity} | {r.sim:.4g} | {r.real:.4g} | {compare} | "
-                     f"{r.target} | {r.met} |")
+        compare = (
+            f"{(r.sim - r.real + 180) % 360 - 180:+.0f} deg apart"
+            if "phase" in r.quantity
+            else f"{r.ratio:.3g}"
+        )
+        lines.append(
+            f"| {r.quantity} | {r.sim:.4g} | {r.real:.4g} | {compare} | {r.target} | {r.met} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -182,7 +221,7 @@ def _plot(sim, real_rows: pd.DataFrame, path: Path, scenario: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    steps, rows, trajectory = sim
+    steps, rows, _trajectory = sim
     fig = plt.figure(figsize=(12, 7))
     ax = fig.add_subplot(1, 2, 1)
     ref = real_rows[["ref_x", "ref_y"]].to_numpy()
@@ -198,8 +237,7 @@ def _plot(sim, real_rows: pd.DataFrame, path: Path, scenario: str) -> None:
     ax.grid(alpha=0.3)
     for k, axis in enumerate(("x", "y")):
         a = fig.add_subplot(2, 2, 2 + 2 * k)
-        a.plot(real_rows["time"], real_rows[f"delta_{axis}"] / RECDATA_MASS, lw=0.8,
-               label="real")
+        a.plot(real_rows["time"], real_rows[f"delta_{axis}"] / RECDATA_MASS, lw=0.8, label="real")
         a.plot(rows["time"], rows[f"delta_{axis}"] / RECDATA_MASS, lw=0.8, label="sim")
         a.set_ylabel(f"Delta {axis} / 13.4 kg [m/s²]")
         a.grid(alpha=0.3)

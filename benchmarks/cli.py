@@ -63,7 +63,8 @@ def _seeds(value: str) -> list[int]:
             seeds = list(range(_positive(value)))
     except (ValueError, argparse.ArgumentTypeError):
         raise argparse.ArgumentTypeError(
-            f"{value!r}: give a count N (seeds 0..N-1), a list A,B or a range A-B") from None
+            f"{value!r}: give a count N (seeds 0..N-1), a list A,B or a range A-B"
+        ) from None
     if any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
         raise argparse.ArgumentTypeError(f"{value!r}: seeds must be distinct and >= 0")
     return seeds
@@ -74,8 +75,11 @@ class _DefaultsFormatter(argparse.HelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
-        if action.default not in (None, False, argparse.SUPPRESS) and "%(default)" not in text \
-                and action.option_strings:
+        if (
+            action.default not in (None, False, argparse.SUPPRESS)
+            and "%(default)" not in text
+            and action.option_strings
+        ):
             text += " (default: %(default)s)"
         return text
 
@@ -88,28 +92,43 @@ def _version() -> str:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="auv-bench", description=__doc__, allow_abbrev=False,
-                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _Parser(
+        prog="auv-bench",
+        description=__doc__,
+        allow_abbrev=False,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def command(name: str, **kwargs) -> argparse.ArgumentParser:
-        return sub.add_parser(name, allow_abbrev=False, formatter_class=_DefaultsFormatter,
-                              **kwargs)
+        return sub.add_parser(
+            name, allow_abbrev=False, formatter_class=_DefaultsFormatter, **kwargs
+        )
 
     command("list", help="shipped scenarios and registered methods")
     run = command("run", help="run a scenario's (method, seed) grid into DIR")
     run.add_argument("scenario", help="shipped name or path to a .toml file")
     run.add_argument("--methods", nargs="+", help="subset of the scenario's methods")
-    run.add_argument("--seeds", type=_seeds,
-                     help="N (seeds 0..N-1), a list A,B or a range A-B; default: the scenario's")
-    run.add_argument("--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)),
-                     help="parallel processes")
+    run.add_argument(
+        "--seeds",
+        type=_seeds,
+        help="N (seeds 0..N-1), a list A,B or a range A-B; default: the scenario's",
+    )
+    run.add_argument(
+        "--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)), help="parallel processes"
+    )
     run.add_argument("--out", type=Path, help="sweep directory (default runs/SCENARIO)")
-    run.add_argument("--force", action="store_true",
-                     help="remove runs of another scenario version from DIR instead of refusing")
-    run.add_argument("--keep-going", action="store_true",
-                     help="run the rest when a run fails (its traceback: RUN/error.txt)")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="remove runs of another scenario version from DIR instead of refusing",
+    )
+    run.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="run the rest when a run fails (its traceback: RUN/error.txt)",
+    )
     check = command("check", help="validate a scenario (builds its env once) and show it")
     check.add_argument("scenario", help="shipped name or path to a .toml file")
     table = command("table", help="build table.csv and table.md from a sweep")
@@ -117,14 +136,24 @@ def _parser() -> argparse.ArgumentParser:
     plot = command("plot", help="draw the figures of a sweep into DIR/figures")
     plot.add_argument("dir", type=Path)
     rep = command("reproduce", help="run + table + plot for paper-sim")
-    rep.add_argument("--seeds", type=_seeds,
-                     help="N (seeds 0..N-1), a list A,B or a range A-B; default: the scenario's")
-    rep.add_argument("--force", action="store_true",
-                     help="remove runs of another scenario version from DIR instead of refusing")
+    rep.add_argument(
+        "--seeds",
+        type=_seeds,
+        help="N (seeds 0..N-1), a list A,B or a range A-B; default: the scenario's",
+    )
+    rep.add_argument(
+        "--force",
+        action="store_true",
+        help="remove runs of another scenario version from DIR instead of refusing",
+    )
     rep.add_argument("--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)))
-    rep.add_argument("--out", type=Path, default=Path("runs") / "paper-sim",
-                     help="sweep directory (default runs/paper-sim, not committed; the "
-                          "committed results/paper-sim was made with --out results/paper-sim)")
+    rep.add_argument(
+        "--out",
+        type=Path,
+        default=Path("runs") / "paper-sim",
+        help="sweep directory (default runs/paper-sim, not committed; the "
+        "committed results/paper-sim was made with --out results/paper-sim)",
+    )
     perf = command("perf", help="all speed benchmarks (env, mpc, estimators)")
     perf.add_argument("--out", type=Path, default=DEFAULT_OUT)
     rl = command("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
@@ -134,12 +163,16 @@ def _parser() -> argparse.ArgumentParser:
     rl.add_argument("--envs", type=_positive, default=1)
     rl.add_argument("--out", type=Path, help="default results/rl/ALGO")
     replay = command("replay", help="step the estimators offline through a recorded log")
-    replay.add_argument("log", help="log file (benchmarks/data/pool-recording/real_nogp1.txt "
-                                    "is the real pool run)")
+    replay.add_argument(
+        "log", help="log file (benchmarks/data/pool-recording/real_nogp1.txt is the real pool run)"
+    )
     replay.add_argument("--format", choices=("recdata", "csv"), default="recdata")
     replay.add_argument("--methods", nargs="+", help="subset of the estimator methods")
-    replay.add_argument("--params", default="table_i",
-                        help="model parameters for csv logs (m/s^2 scale; default table_i)")
+    replay.add_argument(
+        "--params",
+        default="table_i",
+        help="model parameters for csv logs (m/s^2 scale; default table_i)",
+    )
     replay.add_argument("--out", type=Path, help="default results/replay/<log name>")
     cal = command("calibrate", help="fit a pool scenario's nominal run to the real one")
     cal.add_argument("scenario", nargs="?", default="pool-tether")
@@ -156,12 +189,15 @@ def _run(scenario_name, methods, seeds, jobs, out, force=False, keep_going=False
     scenario = load_scenario(scenario_name)
     unknown = [m for m in methods or [] if m not in scenario.methods]
     if unknown:
-        raise ValueError(f"methods {unknown} are not in scenario {scenario.name!r} "
-                         f"(its methods: {', '.join(scenario.methods)})")
+        raise ValueError(
+            f"methods {unknown} are not in scenario {scenario.name!r} "
+            f"(its methods: {', '.join(scenario.methods)})"
+        )
     out = out or Path("runs") / scenario.name
     start = time.perf_counter()
-    ran = run_sweep(scenario, out, methods=methods, seeds=seeds, jobs=jobs, force=force,
-                    keep_going=keep_going)
+    ran = run_sweep(
+        scenario, out, methods=methods, seeds=seeds, jobs=jobs, force=force, keep_going=keep_going
+    )
     print(f"{scenario.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {out}")
     return out
 
@@ -182,79 +218,115 @@ def _plot(folder: Path) -> None:
         raise FileNotFoundError(
             f"no step logs (runs/*/seed*/steps.csv.gz) under {folder}: figures need them and "
             f"they are not committed; rerun into a new folder, then plot it: auv-bench run "
-            f"{folder / 'scenario.toml'} --out NEWDIR && auv-bench plot NEWDIR")
+            f"{folder / 'scenario.toml'} --out NEWDIR && auv-bench plot NEWDIR"
+        )
     paths = make_figures(folder, title=scenario.name)
     print(f"{len(paths)} figures -> {folder / 'figures'}")
+
+
+def _cmd_list(_args: argparse.Namespace, _invoked: str) -> None:
+    from benchmarks.scenarios import list_scenarios, load_scenario
+    from controllers.methods import METHODS
+
+    names = list_scenarios()
+    width = max(len(n) for n in [*names, *METHODS])
+    print("scenarios:")
+    for name in names:
+        print(f"  {name:{width}s} {load_scenario(name).description}")
+    print("methods:")
+    for spec in METHODS.values():
+        print(f"  {spec.name:{width}s} {spec.description}")
+
+
+def _cmd_run(args: argparse.Namespace, _invoked: str) -> None:
+    _run(args.scenario, args.methods, args.seeds, args.jobs, args.out, args.force, args.keep_going)
+
+
+def _cmd_check(args: argparse.Namespace, _invoked: str) -> None:
+    from benchmarks.provenance import scenario_hash
+    from benchmarks.scenarios import describe_randomness, load_scenario
+
+    sc = load_scenario(args.scenario)
+    print(
+        f"{sc.name}: ok (hash {scenario_hash(Path(sc.source).read_bytes())}); "
+        f"{len(sc.methods)} methods x {sc.seeds} seeds; env {sc.env}. "
+        f"{describe_randomness(sc)}"
+    )
+
+
+def _cmd_reproduce(args: argparse.Namespace, invoked: str) -> None:
+    start = time.perf_counter()
+    out = _run("paper-sim", None, args.seeds, args.jobs, args.out, args.force)
+    _table(out, invoked)
+    _plot(out)
+    print(f"reproduce: {time.perf_counter() - start:.1f} s")
+
+
+def _cmd_perf(args: argparse.Namespace, _invoked: str) -> None:
+    from threadpoolctl import threadpool_limits
+
+    from benchmarks import perf
+
+    threadpool_limits(1)  # timings measure code, not BLAS/OpenMP thread contention
+    args.out.mkdir(parents=True, exist_ok=True)
+    perf.run_env(5000, 3, args.out / "perf_env.md")
+    compare = DEFAULT_OUT / "paper-sim"
+    perf.run_mpc(None, 8, args.out / "perf_mpc.md", compare=compare)
+    perf.run_estimators(None, args.out / "perf_estimators.md", compare=compare)
+
+
+def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
+    try:
+        from benchmarks.train_rl import train
+    except ImportError as exc:
+        raise ValueError(f"train-rl needs the rl extra (pip install '.[rl]'): {exc}") from None
+    print(
+        train(
+            args.algo,
+            args.timesteps,
+            args.seed,
+            args.envs,
+            args.out or DEFAULT_OUT / "rl" / args.algo,
+        )
+    )
+
+
+def _cmd_replay(args: argparse.Namespace, invoked: str) -> None:
+    from benchmarks.replay import main_args
+
+    out = args.out or DEFAULT_OUT / "replay" / Path(args.log).stem
+    main_args(args.log, args.format, args.methods, out, invoked, args.params)
+
+
+def _cmd_calibrate(args: argparse.Namespace, invoked: str) -> None:
+    from benchmarks.calibrate import calibrate
+
+    name = Path(args.scenario).stem + (f"-{args.sensors}" if args.sensors else "")
+    out = args.out or DEFAULT_OUT / "calibration" / name
+    calibrate(args.scenario, args.seeds, args.sensors, out, invoked)
+    print((out / "fit.md").read_text())
+
+
+#: One function per sub-command, each ``(args, invoked command line) -> None``.
+COMMANDS = {
+    "list": _cmd_list,
+    "run": _cmd_run,
+    "check": _cmd_check,
+    "table": lambda args, invoked: _table(args.dir, invoked),
+    "plot": lambda args, _invoked: _plot(args.dir),
+    "reproduce": _cmd_reproduce,
+    "perf": _cmd_perf,
+    "train-rl": _cmd_train_rl,
+    "replay": _cmd_replay,
+    "calibrate": _cmd_calibrate,
+}
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     invoked = " ".join(["auv-bench", *(argv if argv is not None else sys.argv[1:])])
     try:
-        if args.command == "list":
-            from benchmarks.scenarios import list_scenarios, load_scenario
-            from controllers.methods import METHODS
-
-            names = list_scenarios()
-            width = max(len(n) for n in [*names, *METHODS])
-            print("scenarios:")
-            for name in names:
-                print(f"  {name:{width}s} {load_scenario(name).description}")
-            print("methods:")
-            for spec in METHODS.values():
-                print(f"  {spec.name:{width}s} {spec.description}")
-        elif args.command == "run":
-            _run(args.scenario, args.methods, args.seeds, args.jobs, args.out, args.force,
-                 args.keep_going)
-        elif args.command == "check":
-            from benchmarks.provenance import scenario_hash
-            from benchmarks.scenarios import load_scenario
-
-            sc = load_scenario(args.scenario)
-            print(f"{sc.name}: ok (hash {scenario_hash(Path(sc.source).read_bytes())}); "
-                  f"{len(sc.methods)} methods x {sc.seeds} seeds; env {sc.env}")
-        elif args.command == "table":
-            _table(args.dir, invoked)
-        elif args.command == "plot":
-            _plot(args.dir)
-        elif args.command == "reproduce":
-            start = time.perf_counter()
-            out = _run("paper-sim", None, args.seeds, args.jobs, args.out, args.force)
-            _table(out, invoked)
-            _plot(out)
-            print(f"reproduce: {time.perf_counter() - start:.1f} s")
-        elif args.command == "perf":
-            from threadpoolctl import threadpool_limits
-
-            from benchmarks import perf
-
-            threadpool_limits(1)  # timings measure code, not BLAS/OpenMP thread contention
-            args.out.mkdir(parents=True, exist_ok=True)
-            perf.run_env(5000, 3, args.out / "perf_env.md")
-            compare = DEFAULT_OUT / "paper-sim"
-            perf.run_mpc(None, 8, args.out / "perf_mpc.md", compare=compare)
-            perf.run_estimators(None, args.out / "perf_estimators.md", compare=compare)
-        elif args.command == "train-rl":
-            try:
-                from benchmarks.train_rl import train
-            except ImportError as exc:
-                raise ValueError(f"train-rl needs the rl extra (pip install '.[rl]'): {exc}"
-                                 ) from None
-            facts = train(args.algo, args.timesteps, args.seed, args.envs,
-                          args.out or DEFAULT_OUT / "rl" / args.algo)
-            print(facts)
-        elif args.command == "replay":
-            from benchmarks.replay import main_args
-
-            out = args.out or DEFAULT_OUT / "replay" / Path(args.log).stem
-            main_args(args.log, args.format, args.methods, out, invoked, args.params)
-        elif args.command == "calibrate":
-            from benchmarks.calibrate import calibrate
-
-            name = Path(args.scenario).stem + (f"-{args.sensors}" if args.sensors else "")
-            out = args.out or DEFAULT_OUT / "calibration" / name
-            calibrate(args.scenario, args.seeds, args.sensors, out, invoked)
-            print((out / "fit.md").read_text())
+        COMMANDS[args.command](args, invoked)
     except (ValueError, FileNotFoundError) as exc:
         sys.stderr.write(f"auv-bench: error: {str(exc).splitlines()[0]}\n")
         return 2

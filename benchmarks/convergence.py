@@ -29,8 +29,7 @@ MODES = {"dofs=4": {"dofs": 4}, "dofs=6, thrusters + attitude hold": {"dofs": 6}
 def _fly(kwargs: dict, actions: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Poses (T, 6) after each step, and the actions flown (closed loop when ``actions`` is
     None, else replayed)."""
-    env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper", max_position_error=1e6,
-                   **kwargs)
+    env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper", max_position_error=1e6, **kwargs)
     controller = make_method("no-gp") if actions is None else None
     if controller is not None:
         controller.reset(ControlContext.from_env(env))
@@ -56,13 +55,23 @@ def run(reference_step: float, out: Path | None) -> list[str]:
         dpos = np.max(np.linalg.norm(coarse[:n, :3] - fine[:n, :3], axis=1))
         datt = np.max(np.abs(coarse[:n, 3:] - fine[:n, 3:]))
         rows.append(f"| {label} | {n} | {dpos:.2e} | {math.degrees(datt):.2e} |")
-    text = "\n".join([
-        "# Physics step convergence", "",
-        f"Command: `python -m benchmarks.convergence --reference-step {reference_step:g}`. "
-        "Nominal MPC (no-gp) on the lemniscate with the paper disturbance at the default 0.05 s "
-        f"physics step; the same actions replayed with a {reference_step:g} s step.", "",
-        "| mode | steps | max position difference [m] | max attitude difference [deg] |",
-        "|---|---:|---:|---:|", *rows]) + "\n"
+    text = (
+        "\n".join(
+            [
+                "# Physics step convergence",
+                "",
+                "Command: `python -m benchmarks.convergence --reference-step "
+                f"{reference_step:g}`. Nominal MPC (no-gp) on the lemniscate with the paper "
+                "disturbance at the default 0.05 s physics step; the same actions replayed "
+                f"with a {reference_step:g} s step.",
+                "",
+                "| mode | steps | max position difference [m] | max attitude difference [deg] |",
+                "|---|---:|---:|---:|",
+                *rows,
+            ]
+        )
+        + "\n"
+    )
     print(text)
     if out is not None:
         write_atomic(out, text)
@@ -70,9 +79,11 @@ def run(reference_step: float, out: Path | None) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.convergence",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.convergence",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--reference-step", type=float, default=0.0005)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)

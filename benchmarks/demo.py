@@ -40,10 +40,13 @@ def run(dofs: int = 4, seed: int = 0) -> dict[str, dict[str, float]]:
         log = run_episode(env, controller, seed=seed)
         env.close()
         late = log[log.time > 2.0]
-        results[name] = {"mean_error_m": float(late.position_error.mean()),
-                         "max_error_m": float(late.position_error.max()),
-                         "mpc_ms_median": float(np.median(log.mpc_ms)),
-                         "failures": int(log.failed.sum()), "steps": len(log)}
+        results[name] = {
+            "mean_error_m": float(late.position_error.mean()),
+            "max_error_m": float(late.position_error.max()),
+            "mpc_ms_median": float(np.median(log.mpc_ms)),
+            "failures": int(log.failed.sum()),
+            "steps": len(log),
+        }
     return results
 
 
@@ -52,12 +55,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dofs", type=int, default=4, choices=(4, 6))
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
-    print(f"lemniscate (83.8 s), paper disturbance, dofs={args.dofs}, seed={args.seed}; "
-          "position error after the first 2 s")
+    print(
+        f"lemniscate (83.8 s), paper disturbance, dofs={args.dofs}, seed={args.seed}; "
+        "position error after the first 2 s"
+    )
     print(f"{'method':8s} {'mean [m]':>9s} {'max [m]':>9s} {'MPC ms':>7s} {'fails':>5s}")
     for name, r in run(args.dofs, args.seed).items():
-        print(f"{name:8s} {r['mean_error_m']:9.4f} {r['max_error_m']:9.4f} "
-              f"{r['mpc_ms_median']:7.2f} {r['failures']:5d}")
+        print(
+            f"{name:8s} {r['mean_error_m']:9.4f} {r['max_error_m']:9.4f} "
+            f"{r['mpc_ms_median']:7.2f} {r['failures']:5d}"
+        )
     return 0
 
 

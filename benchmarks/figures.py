@@ -60,21 +60,61 @@ from matplotlib.figure import Figure
 __all__ = ["FIGURE_FILES", "METHOD_ORDER", "load_runs", "main", "make_figures", "model_mass"]
 
 #: Figure file names, in the order they are written.
-FIGURE_FILES = ("fig3_predictions.png", "fig4_prediction_error.png", "fig5_trajectories.png",
-                "fig6_tracking_error.png", "weights_eta.png", "computation.png")
+FIGURE_FILES = (
+    "fig3_predictions.png",
+    "fig4_prediction_error.png",
+    "fig5_trajectories.png",
+    "fig6_tracking_error.png",
+    "weights_eta.png",
+    "computation.png",
+)
 
 #: Canonical method order (the registry of :mod:`controllers.methods`); others follow, sorted.
-METHOD_ORDER = ("ideal", "no-gp", "oracle", "last-delta", "mhe-mpc", "gp-mpc", "fast-agp",
-                "lambda-1.0", "lambda-0.8", "lambda-0.6", "df-gp", "df-gp-qp")
+METHOD_ORDER = (
+    "ideal",
+    "no-gp",
+    "oracle",
+    "last-delta",
+    "mhe-mpc",
+    "gp-mpc",
+    "fast-agp",
+    "lambda-1.0",
+    "lambda-0.8",
+    "lambda-0.6",
+    "df-gp",
+    "df-gp-qp",
+)
 
-_LABELS = {"ideal": "Ideal", "no-gp": "No GP", "oracle": "Oracle", "last-delta": "Last Δ",
-           "mhe-mpc": "MHE-MPC", "gp-mpc": "GP-MPC", "fast-agp": "Fast-AGP",
-           "lambda-1.0": "λ = 1.0", "lambda-0.8": "λ = 0.8", "lambda-0.6": "λ = 0.6",
-           "df-gp": "DF-GP", "df-gp-qp": "DF-GP (QP)"}
-_COLORS = {"ideal": "#7f7f7f", "no-gp": "#d62728", "oracle": "#17becf", "last-delta": "#bcbd22",
-           "mhe-mpc": "#8c564b", "gp-mpc": "#ff7f0e", "fast-agp": "#2ca02c",
-           "lambda-1.0": "#9467bd", "lambda-0.8": "#e377c2", "lambda-0.6": "#8c6d31",
-           "df-gp": "#1f77b4", "df-gp-qp": "#393b79", "rl-sac": "#6b6ecf", "rl-ppo": "#b5cf6b"}
+_LABELS = {
+    "ideal": "Ideal",
+    "no-gp": "No GP",
+    "oracle": "Oracle",
+    "last-delta": "Last Δ",
+    "mhe-mpc": "MHE-MPC",
+    "gp-mpc": "GP-MPC",
+    "fast-agp": "Fast-AGP",
+    "lambda-1.0": "λ = 1.0",
+    "lambda-0.8": "λ = 0.8",
+    "lambda-0.6": "λ = 0.6",
+    "df-gp": "DF-GP",
+    "df-gp-qp": "DF-GP (QP)",
+}
+_COLORS = {
+    "ideal": "#7f7f7f",
+    "no-gp": "#d62728",
+    "oracle": "#17becf",
+    "last-delta": "#bcbd22",
+    "mhe-mpc": "#8c564b",
+    "gp-mpc": "#ff7f0e",
+    "fast-agp": "#2ca02c",
+    "lambda-1.0": "#9467bd",
+    "lambda-0.8": "#e377c2",
+    "lambda-0.6": "#8c6d31",
+    "df-gp": "#1f77b4",
+    "df-gp-qp": "#393b79",
+    "rl-sac": "#6b6ecf",
+    "rl-ppo": "#b5cf6b",
+}
 # Further methods: colours far from the named ones (no second red, orange or blue).
 _EXTRA_COLORS = ("#637939", "#7b4173", "#636363", "#e7ba52", "#843c39", "#5254a3")
 _FIG4_METHODS = ("lambda-1.0", "lambda-0.8", "lambda-0.6", "df-gp", "df-gp-qp")
@@ -84,8 +124,9 @@ _AXIS_NAMES = {"x": "surge x", "y": "sway y", "z": "heave z", "mz": "yaw"}
 _DPI = 150
 _SEED_DIR = re.compile(r"^seed(-?\d+)$")
 _ETA_COL = re.compile(r"^eta_([a-z]+)_(\d+)$")
-_BASE_COLS = frozenset({"time", "x", "y", "ref_x", "ref_y", "position_error", "mpc_ms",
-                        "estimator_ms"})
+_BASE_COLS = frozenset(
+    {"time", "x", "y", "ref_x", "ref_y", "position_error", "mpc_ms", "estimator_ms"}
+)
 
 
 # ------------------------------------------------------------------------------ data
@@ -116,8 +157,9 @@ def load_runs(sweep_dir: Path, seed: int | None = None, axis: str = "x") -> dict
         return c in wanted or (m is not None and m.group(1) == axis)
 
     logs = {}
-    for method_dir in sorted((d for d in runs_dir.iterdir() if d.is_dir()),
-                             key=lambda d: _order_key(d.name)):
+    for method_dir in sorted(
+        (d for d in runs_dir.iterdir() if d.is_dir()), key=lambda d: _order_key(d.name)
+    ):
         seeds = _seed_dirs(method_dir)
         if not seeds:
             continue
@@ -145,8 +187,9 @@ def _col(df: pd.DataFrame, name: str) -> np.ndarray | None:
     return a if np.isfinite(a).any() else None
 
 
-def _prediction(df: pd.DataFrame, axis: str, scale: float,
-                shift: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def _prediction(
+    df: pd.DataFrame, axis: str, scale: float, shift: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """``(time, prediction, truth)`` aligned and scaled to acceleration, or None when the
     method has no prediction (column absent, all NaN or all zero)."""
     # truth with respect to the controller's model (= delta_* unless the model is mismatched)
@@ -181,13 +224,18 @@ class _Style:
 
     def __call__(self, name: str) -> dict:
         main = name.startswith("df-gp")
-        return {"color": self.colors[name], "label": _LABELS.get(name, name),
-                "lw": 1.8 if main else 1.0, "zorder": 3 if main else 2,
-                "ls": "--" if name == "df-gp-qp" else ("-." if name == "ideal" else "-")}
+        return {
+            "color": self.colors[name],
+            "label": _LABELS.get(name, name),
+            "lw": 1.8 if main else 1.0,
+            "zorder": 3 if main else 2,
+            "ls": "--" if name == "df-gp-qp" else ("-." if name == "ideal" else "-"),
+        }
 
 
-def _new_figure(width: float, height: float, nrows: int = 1, ncols: int = 1,
-                **kw) -> tuple[Figure, np.ndarray]:
+def _new_figure(
+    width: float, height: float, nrows: int = 1, ncols: int = 1, **kw
+) -> tuple[Figure, np.ndarray]:
     fig = Figure(figsize=(width, height), layout="constrained")
     axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False, **kw)).ravel()
     for ax in axes:
@@ -211,15 +259,23 @@ def _save(fig: Figure, out_dir: Path, name: str, title: str, written: list[Path]
 
 
 def _fig3(logs, style, axis, scale, unit, shift, out_dir, title, written) -> None:
-    preds = {m: p for m, df in logs.items()
-             if (p := _prediction(df, axis, scale, shift)) is not None}
+    preds = {
+        m: p for m, df in logs.items() if (p := _prediction(df, axis, scale, shift)) is not None
+    }
     if not preds:
         return
     ref = "df-gp" if "df-gp" in preds else next(iter(preds))
     fig, (ax,) = _new_figure(10.0, 4.5)
     t, _, truth = preds[ref]
-    ax.plot(t, truth, color="k", lw=2.2, alpha=0.55, zorder=1,
-            label=f"true disturbance ({_LABELS.get(ref, ref)} run)")
+    ax.plot(
+        t,
+        truth,
+        color="k",
+        lw=2.2,
+        alpha=0.55,
+        zorder=1,
+        label=f"true disturbance ({_LABELS.get(ref, ref)} run)",
+    )
     for m, (t, pred, _) in preds.items():
         st = style(m)
         if m in ("oracle", "last-delta"):
@@ -232,8 +288,9 @@ def _fig3(logs, style, axis, scale, unit, shift, out_dir, title, written) -> Non
     _save(fig, out_dir, FIGURE_FILES[0], title, written)
 
 
-def _fig4(logs, style, axis, scale, unit, shift, smooth_s, mean_after, out_dir, title,
-          written) -> None:
+def _fig4(
+    logs, style, axis, scale, unit, shift, smooth_s, mean_after, out_dir, title, written
+) -> None:
     fig, (ax,) = _new_figure(10.0, 4.5)
     n = 0
     for m in _FIG4_METHODS:
@@ -259,13 +316,22 @@ def _fig4(logs, style, axis, scale, unit, shift, smooth_s, mean_after, out_dir, 
 
 
 def _fig5(logs, style, out_dir, title, written) -> None:
-    paths = {m: (df["x"].to_numpy(dtype=float), df["y"].to_numpy(dtype=float))
-             for m, df in logs.items() if _col(df, "x") is not None and _col(df, "y") is not None}
+    paths = {
+        m: (df["x"].to_numpy(dtype=float), df["y"].to_numpy(dtype=float))
+        for m, df in logs.items()
+        if _col(df, "x") is not None and _col(df, "y") is not None
+    }
     if not paths:
         return
     fig, (ax,) = _new_figure(8.5, 6.5)
-    ref = next((df for df in logs.values()
-                if _col(df, "ref_x") is not None and _col(df, "ref_y") is not None), None)
+    ref = next(
+        (
+            df
+            for df in logs.values()
+            if _col(df, "ref_x") is not None and _col(df, "ref_y") is not None
+        ),
+        None,
+    )
     if ref is not None:
         rx, ry = ref["ref_x"].to_numpy(dtype=float), ref["ref_y"].to_numpy(dtype=float)
         ax.plot(ry, rx, color="k", ls="--", lw=1.6, zorder=4, label="reference")
@@ -281,8 +347,12 @@ def _fig5(logs, style, out_dir, title, written) -> None:
             lo_y, hi_y = ry[ok].min() - span, ry[ok].max() + span
             x_all = np.concatenate([p[0] for p in paths.values()])
             y_all = np.concatenate([p[1] for p in paths.values()])
-            if np.nanmin(x_all) < lo_x or np.nanmax(x_all) > hi_x \
-                    or np.nanmin(y_all) < lo_y or np.nanmax(y_all) > hi_y:
+            if (
+                np.nanmin(x_all) < lo_x
+                or np.nanmax(x_all) > hi_x
+                or np.nanmin(y_all) < lo_y
+                or np.nanmax(y_all) > hi_y
+            ):
                 ax.set_xlim(max(lo_y, np.nanmin(y_all)), min(hi_y, np.nanmax(y_all)))
                 ax.set_ylim(max(lo_x, np.nanmin(x_all)), min(hi_x, np.nanmax(x_all)))
     ax.set_xlabel("y east [m]")
@@ -293,8 +363,11 @@ def _fig5(logs, style, out_dir, title, written) -> None:
 
 
 def _fig6(logs, style, out_dir, title, written) -> None:
-    errs = {m: (df["time"].to_numpy(dtype=float), e) for m, df in logs.items()
-            if (e := _col(df, "position_error")) is not None}
+    errs = {
+        m: (df["time"].to_numpy(dtype=float), e)
+        for m, df in logs.items()
+        if (e := _col(df, "position_error")) is not None
+    }
     if not errs:
         return
     fig, (ax,) = _new_figure(10.0, 4.5)
@@ -319,8 +392,10 @@ def _fig6(logs, style, out_dir, title, written) -> None:
 def _weights(logs, axis, out_dir, title, written) -> None:
     panels = {}
     for m, df in logs.items():
-        cols = sorted((c for c in df.columns if (g := _ETA_COL.match(c)) and g.group(1) == axis),
-                      key=lambda c: int(_ETA_COL.match(c).group(2)))
+        cols = sorted(
+            (c for c in df.columns if (g := _ETA_COL.match(c)) and g.group(1) == axis),
+            key=lambda c: int(_ETA_COL.match(c).group(2)),
+        )
         w = df[cols].to_numpy(dtype=float) if cols else None
         if w is not None and np.isfinite(w).any():
             panels[m] = (df["time"].to_numpy(dtype=float), cols, w)
@@ -330,8 +405,13 @@ def _weights(logs, axis, out_dir, title, written) -> None:
     for ax, (m, (t, cols, w)) in zip(axes, panels.items(), strict=True):
         lam = _DFGP_LAMBDAS if len(cols) == len(_DFGP_LAMBDAS) else None
         labels = [f"λ = {lam[j]:.1f}" if lam else f"GP {j}" for j in range(len(cols))]
-        ax.stackplot(t, np.nan_to_num(w, nan=0.0).T, labels=labels, alpha=0.8,
-                     colors=("#1f77b4", "#ff7f0e", "#2ca02c", *_EXTRA_COLORS)[:len(cols)])
+        ax.stackplot(
+            t,
+            np.nan_to_num(w, nan=0.0).T,
+            labels=labels,
+            alpha=0.8,
+            colors=("#1f77b4", "#ff7f0e", "#2ca02c", *_EXTRA_COLORS)[: len(cols)],
+        )
         ax.set_ylim(0.0, 1.05)
         ax.set_ylabel("weight η [-]")
         ax.set_title(f"{_LABELS.get(m, m)} weights ({_AXIS_NAMES[axis]})")
@@ -353,16 +433,23 @@ def _computation(logs, style, out_dir, title, written) -> None:
     for ax, k, what in zip(axes, (0, 1), ("estimator", "MPC"), strict=True):
         pos = [i for i, m in enumerate(names) if len(data[m][k])]
         if pos:
-            bp = ax.boxplot([data[names[i]][k] for i in pos], positions=pos, widths=0.6,
-                            whis=(5, 95), showfliers=False, patch_artist=True)
+            bp = ax.boxplot(
+                [data[names[i]][k] for i in pos],
+                positions=pos,
+                widths=0.6,
+                whis=(5, 95),
+                showfliers=False,
+                patch_artist=True,
+            )
             for patch, i in zip(bp["boxes"], pos, strict=True):
                 patch.set(facecolor=style(names[i])["color"], alpha=0.6)
             for med in bp["medians"]:
                 med.set(color="k")
         ax.set_ylabel(f"{what} time [ms]")
         ax.set_ylim(bottom=0.0)
-    axes[-1].set_xticks(range(len(names)), [_LABELS.get(m, m) for m in names], rotation=30,
-                        ha="right")
+    axes[-1].set_xticks(
+        range(len(names)), [_LABELS.get(m, m) for m in names], rotation=30, ha="right"
+    )
     axes[0].set_title("Computation time per control step (box 25-75 %, whiskers 5-95 %)")
     _save(fig, out_dir, FIGURE_FILES[5], title, written)
 
@@ -384,17 +471,27 @@ def model_mass(sweep_dir: Path) -> tuple[float, float, float, float]:
     from benchmarks.scenarios import load_scenario
 
     if not (Path(sweep_dir) / "scenario.toml").is_file():
-        raise ValueError(f"{sweep_dir}: no summary records model_mass_4dof and there is no "
-                         "scenario.toml: pass mass=(m_x, m_y, m_z, I_z)")
+        raise ValueError(
+            f"{sweep_dir}: no summary records model_mass_4dof and there is no "
+            "scenario.toml: pass mass=(m_x, m_y, m_z, I_z)"
+        )
     scenario = load_scenario(Path(sweep_dir) / "scenario.toml")
     name = scenario.controller_params or scenario.env.get("params", "table_i")
     return tuple(float(v) for v in get_params(name).mass_4dof)
 
 
-def make_figures(sweep_dir: Path, out_dir: Path | None = None, *, seed: int | None = None,
-                 mass: tuple[float, float, float, float] | None = None,
-                 axis: str = "x", title: str = "", pred_shift: int = 0,
-                 smooth_s: float = 1.0, mean_after: float = 10.0) -> list[Path]:
+def make_figures(
+    sweep_dir: Path,
+    out_dir: Path | None = None,
+    *,
+    seed: int | None = None,
+    mass: tuple[float, float, float, float] | None = None,
+    axis: str = "x",
+    title: str = "",
+    pred_shift: int = 0,
+    smooth_s: float = 1.0,
+    mean_after: float = 10.0,
+) -> list[Path]:
     """Write the sweep's figures (see the module docstring) and return their paths.
 
     Args:
@@ -415,8 +512,7 @@ def make_figures(sweep_dir: Path, out_dir: Path | None = None, *, seed: int | No
     if axis not in _AXES:
         raise ValueError(f"axis must be one of {_AXES}, got {axis!r}")
     sweep_dir = Path(sweep_dir)
-    if mass is not None and (len(mass) != 4
-                             or not all(math.isfinite(m) and m > 0 for m in mass)):
+    if mass is not None and (len(mass) != 4 or not all(math.isfinite(m) and m > 0 for m in mass)):
         raise ValueError(f"mass must be 4 positive numbers, got {mass!r}")
     logs = load_runs(sweep_dir, seed=seed, axis=axis)
     if not logs:
@@ -428,14 +524,14 @@ def make_figures(sweep_dir: Path, out_dir: Path | None = None, *, seed: int | No
     used = sorted({df.attrs.get("seed") for df in logs.values()} - {None})
     if used:
         title = (f"{title}, " if title else "") + (
-            f"seed {used[0]}" if len(used) == 1 else f"seeds {', '.join(map(str, used))}")
+            f"seed {used[0]}" if len(used) == 1 else f"seeds {', '.join(map(str, used))}"
+        )
     scale = float(mass[_AXES.index(axis)])
     unit = "rad/s²" if axis == "mz" else "m/s²"
     style = _Style(list(logs))
     written: list[Path] = []
     _fig3(logs, style, axis, scale, unit, pred_shift, out_dir, title, written)
-    _fig4(logs, style, axis, scale, unit, pred_shift, smooth_s, mean_after, out_dir, title,
-          written)
+    _fig4(logs, style, axis, scale, unit, pred_shift, smooth_s, mean_after, out_dir, title, written)
     _fig5(logs, style, out_dir, title, written)
     _fig6(logs, style, out_dir, title, written)
     _weights(logs, axis, out_dir, title, written)
@@ -452,8 +548,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--title", default="")
     parser.add_argument("--pred-shift", type=int, default=0)
     args = parser.parse_args(argv)
-    for path in make_figures(args.sweep_dir, args.out, seed=args.seed, axis=args.axis,
-                             title=args.title, pred_shift=args.pred_shift):
+    for path in make_figures(
+        args.sweep_dir,
+        args.out,
+        seed=args.seed,
+        axis=args.axis,
+        title=args.title,
+        pred_shift=args.pred_shift,
+    ):
         print(path)
     return 0
 

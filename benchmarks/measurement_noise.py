@@ -21,8 +21,9 @@ from auv_gym.params import get_params
 from benchmarks.replay import from_steps
 
 
-def measurement_noise(sweep: Path, method: str = "no-gp", params: str = "table_i",
-                      dt: float = 0.05) -> dict[str, float]:
+def measurement_noise(
+    sweep: Path, method: str = "no-gp", params: str = "table_i", dt: float = 0.05
+) -> dict[str, float]:
     """Mean over seeds of the per-axis error std (N) and the median-power frequency (Hz)."""
     logs = sorted((sweep / "runs" / method).glob("seed*/steps.csv.gz"))
     if not logs:
@@ -36,22 +37,30 @@ def measurement_noise(sweep: Path, method: str = "no-gp", params: str = "table_i
         f, pxx = welch(err[:, 0], fs=1.0 / dt, nperseg=256)
         half.append(f[np.searchsorted(np.cumsum(pxx) / np.sum(pxx), 0.5)])
     s = np.mean(stds, axis=0)
-    return {"std_x": float(s[0]), "std_y": float(s[1]), "half_power_hz": float(np.mean(half)),
-            "seeds": len(logs)}
+    return {
+        "std_x": float(s[0]),
+        "std_y": float(s[1]),
+        "half_power_hz": float(np.mean(half)),
+        "seeds": len(logs),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.measurement_noise",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.measurement_noise",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("sweep", type=Path)
     parser.add_argument("--method", default="no-gp")
     parser.add_argument("--params", default="table_i")
     args = parser.parse_args(argv)
     out = measurement_noise(args.sweep, args.method, args.params)
-    print(f"{args.sweep} {args.method}, {out['seeds']} seeds: measured-Delta error std "
-          f"{out['std_x']:.3g} N (x), {out['std_y']:.3g} N (y); half of its power below "
-          f"{out['half_power_hz']:.2g} Hz")
+    print(
+        f"{args.sweep} {args.method}, {out['seeds']} seeds: measured-Delta error std "
+        f"{out['std_x']:.3g} N (x), {out['std_y']:.3g} N (y); half of its power below "
+        f"{out['half_power_hz']:.2g} Hz"
+    )
     return 0
 
 

@@ -37,8 +37,9 @@ AXES = ("x", "y", "z", "mz")
 TILT_LIMIT_DEG = 10.0
 
 
-def prediction_error(log: pd.DataFrame, mass_4dof: np.ndarray, axes: tuple[str, ...],
-                     after: float) -> dict[str, float]:
+def prediction_error(
+    log: pd.DataFrame, mass_4dof: np.ndarray, axes: tuple[str, ...], after: float
+) -> dict[str, float]:
     """Mean absolute one-step prediction error per axis and averaged (m/s^2); NaN for methods
     without a prediction (all zero, e.g. the nominal MPC)."""
     out = {}
@@ -70,8 +71,11 @@ def attitude(log: pd.DataFrame) -> dict[str, float]:
     steps with a saturated thruster (0 when the log has no such column)."""
     roll, pitch = log["roll"].to_numpy(), log["pitch"].to_numpy()
     tilt = np.degrees(np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0)))
-    saturated = (log["thrusters_saturated"].to_numpy(dtype=bool)
-                 if "thrusters_saturated" in log else np.zeros(len(log), dtype=bool))
+    saturated = (
+        log["thrusters_saturated"].to_numpy(dtype=bool)
+        if "thrusters_saturated" in log
+        else np.zeros(len(log), dtype=bool)
+    )
     return {
         "max_abs_roll_deg": float(np.degrees(np.max(np.abs(roll)))),
         "max_abs_pitch_deg": float(np.degrees(np.max(np.abs(pitch)))),
@@ -80,9 +84,14 @@ def attitude(log: pd.DataFrame) -> dict[str, float]:
     }
 
 
-def summarise(log: pd.DataFrame, trajectory: Trajectory, mass_4dof: np.ndarray,
-              axes: tuple[str, ...], d1_duration: float = 10.0,
-              six_dof: bool = False) -> tuple[dict, dict]:
+def summarise(
+    log: pd.DataFrame,
+    trajectory: Trajectory,
+    mass_4dof: np.ndarray,
+    axes: tuple[str, ...],
+    d1_duration: float = 10.0,
+    six_dof: bool = False,
+) -> tuple[dict, dict]:
     """``(metrics, timing)`` of one run: the deterministic metrics (byte-identical for the same
     seed) and the wall-clock ones; ``six_dof`` adds the attitude metrics."""
     pred = prediction_error(log, mass_4dof, axes, d1_duration)

@@ -47,17 +47,24 @@ from benchmarks.sweep import write_atomic
 
 ENV_CASES: dict[str, tuple[str, dict]] = {
     "BlueROV2-v0, dofs=4, open water": ("auv_gym/BlueROV2-v0", {}),
-    "BlueROV2-v0, dofs=6, open water (thrusters, attitude hold)": ("auv_gym/BlueROV2-v0",
-                                                                   {"dofs": 6}),
+    "BlueROV2-v0, dofs=6, open water (thrusters, attitude hold)": (
+        "auv_gym/BlueROV2-v0",
+        {"dofs": 6},
+    ),
     "BlueROV2-v0, dofs=6, open water (thrusters, passive)": (
-        "auv_gym/BlueROV2-v0", {"dofs": 6, "attitude_hold": False}),
-    "BlueROV2Pool-v0 (6-DOF, spring-chain tether, white noise)": ("auv_gym/BlueROV2Pool-v0",
-                                                                  {}),
+        "auv_gym/BlueROV2-v0",
+        {"dofs": 6, "attitude_hold": False},
+    ),
+    "BlueROV2Pool-v0 (6-DOF, spring-chain tether, white noise)": ("auv_gym/BlueROV2Pool-v0", {}),
     "BlueROV2Pool-v0 (6-DOF, physical cable, bluerov2 sensors: pool-real)": (
         "auv_gym/BlueROV2Pool-v0",
-        {"disturbance": "cable", "disturbance_kwargs": {"anchor": (0.0, -2.5, 1.0),
-                                                        "length": 3.1},
-         "sensor_noise": False, "sensors": "bluerov2"}),
+        {
+            "disturbance": "cable",
+            "disturbance_kwargs": {"anchor": (0.0, -2.5, 1.0), "length": 3.1},
+            "sensor_noise": False,
+            "sensors": "bluerov2",
+        },
+    ),
 }
 BASELINE = ("HalfCheetah-v5 (baseline)", ("HalfCheetah-v5", {}))
 RESULTS = Path(__file__).resolve().parent.parent / "results"
@@ -75,8 +82,9 @@ def _timed_rollout(env: gym.Env, actions: np.ndarray, seed: int) -> float:
     return len(actions) / (time.perf_counter() - start)
 
 
-def measure(cases: dict[str, tuple[str, dict]], steps: int, repeats: int, seed: int = 0
-            ) -> dict[str, float]:
+def measure(
+    cases: dict[str, tuple[str, dict]], steps: int, repeats: int, seed: int = 0
+) -> dict[str, float]:
     """Median steps/s per case, with random actions at 20% of the bounds. The cases are
     interleaved within each repeat so that drifts in machine load hit all of them alike."""
     envs, actions = {}, {}
@@ -84,8 +92,9 @@ def measure(cases: dict[str, tuple[str, dict]], steps: int, repeats: int, seed: 
     for name, (env_id, kwargs) in cases.items():
         env = gym.make(env_id, **kwargs)
         space = env.action_space
-        actions[name] = (0.2 * rng.uniform(space.low, space.high, size=(steps, *space.shape))
-                         ).astype(space.dtype)
+        actions[name] = (
+            0.2 * rng.uniform(space.low, space.high, size=(steps, *space.shape))
+        ).astype(space.dtype)
         envs[name] = env
     rates: dict[str, list[float]] = {name: [] for name in cases}
     for r in range(repeats):
@@ -96,38 +105,59 @@ def measure(cases: dict[str, tuple[str, dict]], steps: int, repeats: int, seed: 
     return {name: statistics.median(values) for name, values in rates.items()}
 
 
-def _finish(title: str, command_note: str, header: list[str], rows: list[str],
-            out: Path | None, echo: Callable[[str], None]) -> None:
+def _finish(
+    title: str,
+    command_note: str,
+    header: list[str],
+    rows: list[str],
+    out: Path | None,
+    echo: Callable[[str], None],
+) -> None:
     """Print a Markdown report (command, machine, table) and write it atomically to ``out``."""
-    command = f"python -m benchmarks.perf {sys.argv[1] if len(sys.argv) > 1 else ''} " + \
-        " ".join(sys.argv[2:])
+    command = f"python -m benchmarks.perf {sys.argv[1] if len(sys.argv) > 1 else ''} " + " ".join(
+        sys.argv[2:]
+    )
     versions = ", ".join(f"{name} {version}" for name, version in package_versions().items())
-    lines = [f"# {title}", "", f"Command: `{command.strip()}`{command_note}",
-             f"Machine: {platform.processor() or platform.machine()}, Python "
-             f"{platform.python_version()}, {os.cpu_count()} logical cores. Code: auv-gym "
-             f"{code_version()}, commit {git_commit() or 'unknown'}; {versions}; "
-             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.", "",
-             "| " + " | ".join(header) + " |",
-             "|---|" + "---:|" * (len(header) - 1), *rows]
+    lines = [
+        f"# {title}",
+        "",
+        f"Command: `{command.strip()}`{command_note}",
+        f"Machine: {platform.processor() or platform.machine()}, Python "
+        f"{platform.python_version()}, {os.cpu_count()} logical cores. Code: auv-gym "
+        f"{code_version()}, commit {git_commit() or 'unknown'}; {versions}; "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|---|" + "---:|" * (len(header) - 1),
+        *rows,
+    ]
     text = "\n".join(lines) + "\n"
     echo(text)
     if out is not None:
         write_atomic(out, text)
 
 
-def run_env(steps: int, repeats: int, out: Path | None, echo: Callable[[str], None] = print
-            ) -> dict[str, float]:
+def run_env(
+    steps: int, repeats: int, out: Path | None, echo: Callable[[str], None] = print
+) -> dict[str, float]:
     name, baseline = BASELINE
     rates = measure({name: baseline}, steps, repeats)  # before any plant exists (see above)
     rates.update(measure(ENV_CASES, steps, repeats))
     base, four = rates[name], rates[next(iter(ENV_CASES))]
-    rows = [f"| {case} | {rate:,.0f} | {rate / base:.2f} | {rate / four:.2f} |"
-            for case, rate in rates.items()]
-    _finish("Environment speed", f" ({steps} steps x {repeats} repeats, median; HalfCheetah "
-            "first, then the BlueROV2 cases interleaved; random actions at 20% of the bounds; "
-            "one process).",
-            ["environment", "steps/s", "ratio to HalfCheetah-v5", "ratio to dofs=4"], rows,
-            out, echo)
+    rows = [
+        f"| {case} | {rate:,.0f} | {rate / base:.2f} | {rate / four:.2f} |"
+        for case, rate in rates.items()
+    ]
+    _finish(
+        "Environment speed",
+        f" ({steps} steps x {repeats} repeats, median; HalfCheetah "
+        "first, then the BlueROV2 cases interleaved; random actions at 20% of the bounds; "
+        "one process).",
+        ["environment", "steps/s", "ratio to HalfCheetah-v5", "ratio to dofs=4"],
+        rows,
+        out,
+        echo,
+    )
     return rates
 
 
@@ -166,14 +196,21 @@ def _compare_note(sweep: Path | None, found: bool) -> str:
         return ""
     if not found:
         return f" No finished sweep in `{sweep}` to compare with."
-    return (f" *Sweep*: the mean over the seeds of each run's mean ms per step in `{sweep}` "
-            "(one thread per worker); a ratio within 0.7-1.3 means the sweep's ms column "
-            "measures the method, not the machine.")
+    return (
+        f" *Sweep*: the mean over the seeds of each run's mean ms per step in `{sweep}` "
+        "(one thread per worker); a ratio within 0.7-1.3 means the sweep's ms column "
+        "measures the method, not the machine."
+    )
 
 
-def run_mpc(steps: int | None, ipopt_stride: int, out: Path | None,
-            echo: Callable[[str], None] = print, scenario: str = "paper-sim",
-            compare: Path | None = None) -> dict[str, np.ndarray]:
+def run_mpc(
+    steps: int | None,
+    ipopt_stride: int,
+    out: Path | None,
+    echo: Callable[[str], None] = print,
+    scenario: str = "paper-sim",
+    compare: Path | None = None,
+) -> dict[str, np.ndarray]:
     """RTI ms per step in closed loop on ``scenario`` (seed 0, the nominal MPC, the whole
     episode unless ``steps``), C-compiled and on the VM, and IPOPT on every
     ``ipopt_stride``-th state; against the no-gp runs of the sweep ``compare``."""
@@ -183,8 +220,10 @@ def run_mpc(steps: int | None, ipopt_stride: int, out: Path | None,
 
     times: dict[str, np.ndarray] = {}
     states = []
-    for label, codegen in (("RTI, C-compiled linearisation", True),
-                           ("RTI, CasADi virtual machine", False)):
+    for label, codegen in (
+        ("RTI, C-compiled linearisation", True),
+        ("RTI, CasADi virtual machine", False),
+    ):
         env, _ = _scenario_env(scenario)
         controller = MPCController(MPCConfig(codegen=codegen))
         controller.reset(ControlContext.from_env(env))
@@ -212,25 +251,47 @@ def run_mpc(steps: int | None, ipopt_stride: int, out: Path | None,
     times["IPOPT reference (same OCP, to convergence)"] = np.array(ipopt_ms)
     ref = float(np.median(ipopt_ms))
     swept = sweep_means(compare, "mpc_ms_mean").get("no-gp")
-    rows = [f"| {label} | {np.median(ms):.2f} | {np.mean(ms):.2f} | {np.percentile(ms, 99):.2f} "
-            f"| {ref / np.median(ms):.1f} | "
-            + (_against_sweep(float(np.mean(ms)), swept) if label.startswith("RTI, C-compiled")
-               else "- | -") + " |"
-            for label, ms in times.items()]
+    rows = [
+        f"| {label} | {np.median(ms):.2f} | {np.mean(ms):.2f} | {np.percentile(ms, 99):.2f} "
+        f"| {ref / np.median(ms):.1f} | "
+        + (
+            _against_sweep(float(np.mean(ms)), swept)
+            if label.startswith("RTI, C-compiled")
+            else "- | -"
+        )
+        + " |"
+        for label, ms in times.items()
+    ]
     n = len(next(iter(times.values())))
-    _finish("NMPC speed", f": {n} closed-loop steps of scenario `{scenario}` (seed 0, the "
-            f"nominal MPC), N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; "
-            f"IPOPT at every {ipopt_stride}th state of the same run."
-            + _compare_note(compare, swept is not None),
-            ["solver", "median ms/step", "mean ms/step", "p99 ms/step",
-             "IPOPT median / median", "sweep no-gp mean ms", "mean / sweep"], rows, out,
-            echo)
+    _finish(
+        "NMPC speed",
+        f": {n} closed-loop steps of scenario `{scenario}` (seed 0, the "
+        f"nominal MPC), N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; "
+        f"IPOPT at every {ipopt_stride}th state of the same run."
+        + _compare_note(compare, swept is not None),
+        [
+            "solver",
+            "median ms/step",
+            "mean ms/step",
+            "p99 ms/step",
+            "IPOPT median / median",
+            "sweep no-gp mean ms",
+            "mean / sweep",
+        ],
+        rows,
+        out,
+        echo,
+    )
     return times
 
 
-def run_estimators(steps: int | None, out: Path | None, echo: Callable[[str], None] = print,
-                   scenario: str = "paper-sim", compare: Path | None = None
-                   ) -> dict[str, dict[str, np.ndarray]]:
+def run_estimators(
+    steps: int | None,
+    out: Path | None,
+    echo: Callable[[str], None] = print,
+    scenario: str = "paper-sim",
+    compare: Path | None = None,
+) -> dict[str, dict[str, np.ndarray]]:
     """Estimator ms per step (measured-disturbance update + prediction + weights), replayed
     on the measurements of a nominal-MPC closed loop of ``scenario`` (seed 0, the whole
     episode unless ``steps``: the steps a sweep times, D^1 phase included); against the
@@ -266,52 +327,88 @@ def run_estimators(steps: int | None, out: Path | None, echo: Callable[[str], No
             controller = spec.factory()
             controller.reset(context)
             ms = np.empty(len(records))
-            for k, (obs, info) in enumerate(records):
+            for k, (_, info) in enumerate(records):
                 start = time.perf_counter()  # exactly what a sweep's estimator column times
-                delta, _ = controller.estimate(obs, info)
+                delta, _ = controller.estimate(info)
                 ms[k] = (time.perf_counter() - start) * 1e3
                 if mode == "in loop":  # an MPC solve in between evicts the estimator's data
-                    mpc.solve(np.asarray(info["measured_state"], dtype=float),
-                              trajectory.preview(float(info["time"]), mpc.N, mpc.dt), delta)
+                    mpc.solve(
+                        np.asarray(info["measured_state"], dtype=float),
+                        trajectory.preview(float(info["time"]), mpc.N, mpc.dt),
+                        delta,
+                    )
             times[name][mode] = ms
     swept = sweep_means(compare, "estimator_ms_mean")
-    rows = [f"| {name} | {np.median(t['isolated']):.3f} | {np.mean(t['isolated']):.3f} "
-            f"| {np.mean(t['in loop']):.3f} | {np.percentile(t['in loop'], 99):.3f} "
-            f"| {_against_sweep(float(np.mean(t['in loop'])), swept.get(name))} |"
-            for name, t in times.items()]
-    _finish("Disturbance estimator speed", f": {len(records)} steps (the whole episode, D^1 "
-            f"phase included, as a sweep times them) of measurements recorded in a nominal-MPC "
-            f"closed loop of scenario `{scenario}` (seed 0), replayed through each method's "
-            "`estimate` (measured disturbance + update + predict (+ weights), the call a "
-            "sweep's estimator column times); `oracle` computes the true disturbance. "
-            "*Isolated*: the calls back to back (hot caches); *in loop*: an MPC solve between "
-            "calls, as in closed loop, which evicts the estimator's data from the caches."
-            + _compare_note(compare, bool(swept)),
-            ["estimator", "median ms/step (isolated)", "mean ms/step (isolated)",
-             "mean ms/step (in loop)", "p99 ms/step (in loop)", "sweep mean ms",
-             "in loop / sweep"], rows, out, echo)
+    rows = [
+        f"| {name} | {np.median(t['isolated']):.3f} | {np.mean(t['isolated']):.3f} "
+        f"| {np.mean(t['in loop']):.3f} | {np.percentile(t['in loop'], 99):.3f} "
+        f"| {_against_sweep(float(np.mean(t['in loop'])), swept.get(name))} |"
+        for name, t in times.items()
+    ]
+    _finish(
+        "Disturbance estimator speed",
+        f": {len(records)} steps (the whole episode, D^1 "
+        f"phase included, as a sweep times them) of measurements recorded in a nominal-MPC "
+        f"closed loop of scenario `{scenario}` (seed 0), replayed through each method's "
+        "`estimate` (measured disturbance + update + predict (+ weights), the call a "
+        "sweep's estimator column times); `oracle` computes the true disturbance. "
+        "*Isolated*: the calls back to back (hot caches); *in loop*: an MPC solve between "
+        "calls, as in closed loop, which evicts the estimator's data from the caches."
+        + _compare_note(compare, bool(swept)),
+        [
+            "estimator",
+            "median ms/step (isolated)",
+            "mean ms/step (isolated)",
+            "mean ms/step (in loop)",
+            "p99 ms/step (in loop)",
+            "sweep mean ms",
+            "in loop / sweep",
+        ],
+        rows,
+        out,
+        echo,
+    )
     return times
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.perf", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.perf",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = parser.add_subparsers(dest="what", required=True)
     p_env = sub.add_parser("env", help="environment steps per second vs HalfCheetah-v5")
     p_env.add_argument("--steps", type=int, default=5000)
     p_env.add_argument("--repeats", type=int, default=3)
     p_env.add_argument("--out", type=Path, default=None, help="also write the table here")
+
     def _workload(p: argparse.ArgumentParser, stride: bool) -> None:
-        p.add_argument("--scenario", default="paper-sim",
-                       help="scenario whose closed loop is timed (default paper-sim)")
-        p.add_argument("--steps", type=int, default=None,
-                       help="control steps (default: the whole episode, as a sweep)")
+        p.add_argument(
+            "--scenario",
+            default="paper-sim",
+            help="scenario whose closed loop is timed (default paper-sim)",
+        )
+        p.add_argument(
+            "--steps",
+            type=int,
+            default=None,
+            help="control steps (default: the whole episode, as a sweep)",
+        )
         if stride:
-            p.add_argument("--ipopt-stride", type=int, default=8,
-                           help="solve IPOPT at every k-th closed-loop state (default 8)")
-        p.add_argument("--compare", type=Path, default=None,
-                       help="sweep folder whose ms columns to compare with (default "
-                            "results/SCENARIO when it exists)")
+            p.add_argument(
+                "--ipopt-stride",
+                type=int,
+                default=8,
+                help="solve IPOPT at every k-th closed-loop state (default 8)",
+            )
+        p.add_argument(
+            "--compare",
+            type=Path,
+            default=None,
+            help="sweep folder whose ms columns to compare with (default "
+            "results/SCENARIO when it exists)",
+        )
         p.add_argument("--out", type=Path, default=None, help="also write the table here")
 
     _workload(sub.add_parser("mpc", help="RTI NMPC ms per step vs the IPOPT reference"), True)
@@ -333,8 +430,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.what == "mpc":
             if args.ipopt_stride < 1:
                 parser.error("--ipopt-stride must be >= 1")
-            run_mpc(args.steps, args.ipopt_stride, args.out, scenario=args.scenario,
-                    compare=compare)
+            run_mpc(
+                args.steps, args.ipopt_stride, args.out, scenario=args.scenario, compare=compare
+            )
         else:
             run_estimators(args.steps, args.out, scenario=args.scenario, compare=compare)
     return 0

@@ -12,8 +12,14 @@ from functools import cache
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["code_version", "git_commit", "package_versions", "provenance", "scenario_hash",
-           "table_provenance"]
+__all__ = [
+    "code_version",
+    "git_commit",
+    "package_versions",
+    "provenance",
+    "scenario_hash",
+    "table_provenance",
+]
 
 _ROOT = Path(__file__).resolve().parent.parent
 _PACKAGES = ("mujoco", "casadi", "numpy", "scipy", "gymnasium", "osqp", "pandas")
@@ -38,12 +44,30 @@ def git_commit() -> str | None:
     """``HEAD`` of the source tree (with ``-dirty`` when its code has uncommitted changes), or
     None outside a git checkout."""
     try:
-        head = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=_ROOT,
-                              capture_output=True, text=True, timeout=10, check=True).stdout
+        head = subprocess.run(
+            ["git", "rev-parse", "--short=12", "HEAD"],
+            cwd=_ROOT,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout
         # Uncommitted changes to the code (not to results/, which runs write) mark it dirty.
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
-                                ".", ":(exclude)results"],
-                               cwd=_ROOT, capture_output=True, text=True, timeout=10).stdout
+        dirty = subprocess.run(
+            [
+                "git",
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+                "--",
+                ".",
+                ":(exclude)results",
+            ],
+            cwd=_ROOT,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout
     except (OSError, subprocess.SubprocessError):
         return None
     return head.strip() + ("-dirty" if dirty.strip() else "")
@@ -64,8 +88,12 @@ def package_versions() -> dict[str, str]:
 
 def provenance(scenario_text: str | bytes | None = None) -> dict[str, object]:
     """Provenance of a run: scenario hash, code version and commit, versions, command."""
-    out: dict[str, object] = {"version": code_version(), "commit": git_commit(),
-                              "packages": package_versions(), "command": " ".join(sys.argv)}
+    out: dict[str, object] = {
+        "version": code_version(),
+        "commit": git_commit(),
+        "packages": package_versions(),
+        "command": " ".join(sys.argv),
+    }
     if scenario_text is not None:
         out["scenario_hash"] = scenario_hash(scenario_text)
     return out
@@ -73,5 +101,8 @@ def provenance(scenario_text: str | bytes | None = None) -> dict[str, object]:
 
 def table_provenance(command: str) -> dict[str, str]:
     """What a table states about itself: the command, commit and UTC date that built it."""
-    return {"command": command, "commit": git_commit() or "unknown",
-            "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")}
+    return {
+        "command": command,
+        "commit": git_commit() or "unknown",
+        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+    }

@@ -50,14 +50,33 @@ from controllers.estimators import NoDisturbance, measured_disturbance
 from controllers.measurement import Measurement
 from controllers.methods import make_method
 
-__all__ = ["ESTIMATOR_METHODS", "FORMATS", "POOL_RECORDING", "LogError", "ReplayLog",
-           "from_steps", "load_log", "replay", "run_replay", "score"]
+__all__ = [
+    "ESTIMATOR_METHODS",
+    "FORMATS",
+    "POOL_RECORDING",
+    "LogError",
+    "ReplayLog",
+    "from_steps",
+    "load_log",
+    "replay",
+    "run_replay",
+    "score",
+]
 
 FORMATS = ("recdata", "csv")
 #: The authors' real nominal-MPC pool run, shipped with the package (recdata format).
 POOL_RECORDING = Path(__file__).resolve().parent / "data" / "pool-recording" / "real_nogp1.txt"
-ESTIMATOR_METHODS = ("mhe-mpc", "gp-mpc", "fast-agp", "lambda-1.0", "lambda-0.8", "lambda-0.6",
-                     "df-gp", "df-gp-qp", "last-delta")
+ESTIMATOR_METHODS = (
+    "mhe-mpc",
+    "gp-mpc",
+    "fast-agp",
+    "lambda-1.0",
+    "lambda-0.8",
+    "lambda-0.6",
+    "df-gp",
+    "df-gp-qp",
+    "last-delta",
+)
 AXES = ("x", "y", "z", "mz")
 RECDATA_MASS = 13.4  # kg: the mass the authors' logger divided Delta by
 _RECDATA_COLUMNS = 30
@@ -99,10 +118,12 @@ def _numeric(frame: pd.DataFrame, path: Path, first_line: int) -> pd.DataFrame:
     if bad.to_numpy().any():
         row, col = np.argwhere(bad.to_numpy())[0]
         value = frame.iat[row, col]
-        what = "missing" if pd.isna(value) or str(value).strip() == "" else \
-            f"not a number ({str(value)[:20]!r})"
-        raise LogError(f"{path}: line {first_line + row}, column {frame.columns[col]!r}: "
-                       f"{what}")
+        what = (
+            "missing"
+            if pd.isna(value) or str(value).strip() == ""
+            else f"not a number ({str(value)[:20]!r})"
+        )
+        raise LogError(f"{path}: line {first_line + row}, column {frame.columns[col]!r}: {what}")
     return out.astype(float)
 
 
@@ -114,28 +135,45 @@ def _load_recdata(path: Path) -> ReplayLog:
         if not line.strip():
             continue
         if len(cells) < _RECDATA_COLUMNS:
-            raise LogError(f"{path}: line {i}, column {len(cells)}: missing (recdata rows "
-                           f"have {_RECDATA_COLUMNS} columns, this one {len(cells)})")
+            raise LogError(
+                f"{path}: line {i}, column {len(cells)}: missing (recdata rows "
+                f"have {_RECDATA_COLUMNS} columns, this one {len(cells)})"
+            )
         rows.append(cells[:_RECDATA_COLUMNS])
     if not rows:
         raise LogError(f"{path}: line 1, column 0: missing (empty log)")
-    raw = _numeric(pd.DataFrame(rows, columns=[str(c) for c in range(_RECDATA_COLUMNS)]),
-                   path, 1)
+    raw = _numeric(pd.DataFrame(rows, columns=[str(c) for c in range(_RECDATA_COLUMNS)]), path, 1)
     n = len(raw)
     dt = 0.1
     qz = raw["19"].clip(-1.0, 1.0)
-    data = pd.DataFrame({
-        "time": np.arange(n) * dt,
-        "measured": np.ones(n, dtype=bool),
-        "x": raw["3"], "y": raw["4"], "z": raw["5"],
-        "u": raw["12"], "v": raw["13"], "w": raw["14"],
-        "psi": 2.0 * np.arctan2(qz, np.sqrt(1.0 - qz**2)), "r": 0.0,
-        "udot": 0.0, "vdot": 0.0, "wdot": 0.0, "rdot": 0.0,
-        "X": 0.0, "Y": 0.0, "Z": 0.0, "Mz": 0.0,
-        "delta_x": raw["28"] * RECDATA_MASS, "delta_y": raw["29"] * RECDATA_MASS,
-        "delta_z": 0.0, "delta_mz": 0.0,
-        "ref_x": raw["0"], "ref_y": raw["1"],
-    })
+    data = pd.DataFrame(
+        {
+            "time": np.arange(n) * dt,
+            "measured": np.ones(n, dtype=bool),
+            "x": raw["3"],
+            "y": raw["4"],
+            "z": raw["5"],
+            "u": raw["12"],
+            "v": raw["13"],
+            "w": raw["14"],
+            "psi": 2.0 * np.arctan2(qz, np.sqrt(1.0 - qz**2)),
+            "r": 0.0,
+            "udot": 0.0,
+            "vdot": 0.0,
+            "wdot": 0.0,
+            "rdot": 0.0,
+            "X": 0.0,
+            "Y": 0.0,
+            "Z": 0.0,
+            "Mz": 0.0,
+            "delta_x": raw["28"] * RECDATA_MASS,
+            "delta_y": raw["29"] * RECDATA_MASS,
+            "delta_z": 0.0,
+            "delta_mz": 0.0,
+            "ref_x": raw["0"],
+            "ref_y": raw["1"],
+        }
+    )
     return ReplayLog(data, dt, np.full(4, RECDATA_MASS), ("x", "y"), False, str(path))
 
 
@@ -150,8 +188,9 @@ def _load_csv(path: Path, params: VehicleParams) -> ReplayLog:
         raise LogError(f"{path}: line 1, column 0: not a CSV table ({exc})") from None
     missing = [c for c in _CSV_REQUIRED if c not in frame.columns]
     if missing:
-        raise LogError(f"{path}: line 1, column {missing[0]!r}: missing (required: "
-                       f"{', '.join(_CSV_REQUIRED)})")
+        raise LogError(
+            f"{path}: line 1, column {missing[0]!r}: missing (required: {', '.join(_CSV_REQUIRED)})"
+        )
     frame = frame.replace("", np.nan)
     data = _numeric(frame, path, 2)
     for col in _CSV_OPTIONAL:
@@ -162,12 +201,19 @@ def _load_csv(path: Path, params: VehicleParams) -> ReplayLog:
     if len(times) < 2 or not np.all(np.diff(times) > 0):
         raise LogError(f"{path}: line 2, column 'time': not strictly increasing")
     axes = tuple(a for a in AXES if a in ("x", "y") or f"delta_{a}" in frame.columns)
-    return ReplayLog(data, float(np.median(np.diff(times))), params.mass_4dof, axes,
-                     all(c in frame.columns for c in ("X", "Y", "Z", "Mz")), str(path))
+    return ReplayLog(
+        data,
+        float(np.median(np.diff(times))),
+        params.mass_4dof,
+        axes,
+        all(c in frame.columns for c in ("X", "Y", "Z", "Mz")),
+        str(path),
+    )
 
 
-def load_log(path: str | Path, fmt: str = "recdata", params: str | VehicleParams = "table_i"
-             ) -> ReplayLog:
+def load_log(
+    path: str | Path, fmt: str = "recdata", params: str | VehicleParams = "table_i"
+) -> ReplayLog:
     """Read a log (see the module docstring); LogError names file, line and column."""
     path = Path(path)
     if fmt not in FORMATS:
@@ -186,8 +232,10 @@ def from_steps(steps: pd.DataFrame, params: VehicleParams, dt: float) -> pd.Data
     over step k (``delta_model_*``).
     """
     if "meas_time" not in steps:
-        raise ValueError("the step log has no measurement columns (meas_*): it was made before "
-                         "benchmarks.runner logged them; rerun the sweep")
+        raise ValueError(
+            "the step log has no measurement columns (meas_*): it was made before "
+            "benchmarks.runner logged them; rerun the sweep"
+        )
     actions = steps[["X", "Y", "Z", "Mz"]].to_numpy()
     rows = []
     for k, r in enumerate(steps.itertuples(index=False)):
@@ -198,18 +246,23 @@ def from_steps(steps: pd.DataFrame, params: VehicleParams, dt: float) -> pd.Data
         x = np.array([getattr(r, f"meas_{n}") for n in STATE_NAMES])
         nu_dot = np.array([r.meas_udot, r.meas_vdot, r.meas_wdot, r.meas_rdot])
         delta = measured_disturbance(x, nu_dot, u_prev, params)
-        row = {"time": start, "measured": int(r.meas_time > 0.0),
-               **dict(zip(STATE_NAMES, x.tolist(), strict=True)),
-               "udot": nu_dot[0], "vdot": nu_dot[1], "wdot": nu_dot[2], "rdot": nu_dot[3],
-               **dict(zip(("X", "Y", "Z", "Mz"), u_prev.tolist(), strict=True)),
-               **{f"delta_{a}": d for a, d in zip(AXES, delta.tolist(), strict=True)},
-               **{f"truth_{a}": getattr(r, f"delta_model_{a}") for a in AXES}}
+        row = {
+            "time": start,
+            "measured": int(r.meas_time > 0.0),
+            **dict(zip(STATE_NAMES, x.tolist(), strict=True)),
+            "udot": nu_dot[0],
+            "vdot": nu_dot[1],
+            "wdot": nu_dot[2],
+            "rdot": nu_dot[3],
+            **dict(zip(("X", "Y", "Z", "Mz"), u_prev.tolist(), strict=True)),
+            **{f"delta_{a}": d for a, d in zip(AXES, delta.tolist(), strict=True)},
+            **{f"truth_{a}": getattr(r, f"delta_model_{a}") for a in AXES},
+        }
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def replay(log: ReplayLog, method: str, params: str | VehicleParams = "table_i"
-           ) -> np.ndarray:
+def replay(log: ReplayLog, method: str, params: str | VehicleParams = "table_i") -> np.ndarray:
     """Predictions (n, 4) of ``method``'s estimator: row k is the ``Delta`` (N) predicted at
     row k for the interval that follows, as the MPC would have used it."""
     estimator = getattr(make_method(method), "estimator", None)
@@ -245,12 +298,12 @@ def score(log: ReplayLog, pred: np.ndarray, after: float = _AFTER) -> dict[str, 
             continue
         nxt = d[f"delta_{a}"].to_numpy()[1:]
         keep = end[:-1] > after
-        out[f"next_{a}"] = float(np.mean(np.abs(pred[:-1, i][keep] - nxt[keep]))
-                                 / log.scale[i])
+        out[f"next_{a}"] = float(np.mean(np.abs(pred[:-1, i][keep] - nxt[keep])) / log.scale[i])
         if f"truth_{a}" in d:
             keep = end > after
-            out[f"truth_{a}"] = float(np.mean(np.abs(pred[keep, i] - d[f"truth_{a}"][keep]))
-                                      / log.scale[i])
+            out[f"truth_{a}"] = float(
+                np.mean(np.abs(pred[keep, i] - d[f"truth_{a}"][keep])) / log.scale[i]
+            )
     for kind in ("next", "truth"):
         values = [v for k, v in out.items() if k.startswith(kind)]
         if values:
@@ -258,8 +311,12 @@ def score(log: ReplayLog, pred: np.ndarray, after: float = _AFTER) -> dict[str, 
     return out
 
 
-def run_replay(log: ReplayLog, methods: tuple[str, ...] = ESTIMATOR_METHODS,
-               out: Path | None = None, command: str = "") -> pd.DataFrame:
+def run_replay(
+    log: ReplayLog,
+    methods: tuple[str, ...] = ESTIMATOR_METHODS,
+    out: Path | None = None,
+    command: str = "",
+) -> pd.DataFrame:
     """Replay ``methods`` through ``log``; write ``predictions.csv``, ``table.csv``,
     ``table.md`` and ``replay.png`` into ``out`` when given. Returns the table."""
     predictions = {"time": log.data["time"].to_numpy()}
@@ -274,8 +331,10 @@ def run_replay(log: ReplayLog, methods: tuple[str, ...] = ESTIMATOR_METHODS,
     table = pd.DataFrame(rows)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        write_atomic(out / "predictions.csv", pd.DataFrame(predictions).to_csv(
-            index=False, float_format="%.9g"))
+        write_atomic(
+            out / "predictions.csv",
+            pd.DataFrame(predictions).to_csv(index=False, float_format="%.9g"),
+        )
         write_atomic(out / "table.csv", table.to_csv(index=False, float_format="%.6g"))
         write_atomic(out / "table.md", _markdown(table, log, command))
         _plot(log, predictions, methods, out / "replay.png")
@@ -283,25 +342,36 @@ def run_replay(log: ReplayLog, methods: tuple[str, ...] = ESTIMATOR_METHODS,
 
 
 def _markdown(table: pd.DataFrame, log: ReplayLog, command: str) -> str:
-    unit = ("Delta / 13.4 kg, m/s^2 (the log's unit)" if log.scale[0] == RECDATA_MASS
-            else "Delta / axis inertia, m/s^2")
+    unit = (
+        "Delta / 13.4 kg, m/s^2 (the log's unit)"
+        if log.scale[0] == RECDATA_MASS
+        else "Delta / axis inertia, m/s^2"
+    )
     has_truth = "truth" in table
-    lines = [f"# Replay of `{Path(log.source).name}`", "",
-             f"Command: `{command}`." if command else "",
-             f"{len(log.data)} rows at {1 / log.dt:.3g} Hz; axes {', '.join(log.axes)}; "
-             f"force {'logged' if log.force_logged else 'not logged (zero wrench fed)'}. "
-             f"Mean absolute one-step prediction error after t = {_AFTER:g} s, in {unit}, "
-             "against the next measured disturbance" + (" and the truth." if has_truth else
-                                                         "."), "",
-             "| method | " + " | ".join(f"vs next measured {a}" for a in log.axes)
-             + " | vs next measured (mean) |" + (" vs truth (mean) |" if has_truth else ""),
-             "|---|" + "---:|" * (len(log.axes) + 1 + has_truth)]
+    lines = [
+        f"# Replay of `{Path(log.source).name}`",
+        "",
+        f"Command: `{command}`." if command else "",
+        f"{len(log.data)} rows at {1 / log.dt:.3g} Hz; axes {', '.join(log.axes)}; "
+        f"force {'logged' if log.force_logged else 'not logged (zero wrench fed)'}. "
+        f"Mean absolute one-step prediction error after t = {_AFTER:g} s, in {unit}, "
+        "against the next measured disturbance" + (" and the truth." if has_truth else "."),
+        "",
+        "| method | "
+        + " | ".join(f"vs next measured {a}" for a in log.axes)
+        + " | vs next measured (mean) |"
+        + (" vs truth (mean) |" if has_truth else ""),
+        "|---|" + "---:|" * (len(log.axes) + 1 + has_truth),
+    ]
     for r in table.to_dict("records"):
         cells = [f"{r[f'next_{a}']:.4g}" for a in log.axes] + [f"{r['next']:.4g}"]
         if has_truth:
             cells.append(f"{r['truth']:.4g}")
-        note = " (thrust not logged: not comparable)" if (
-            r["method"] == "mhe-mpc" and not log.force_logged) else ""
+        note = (
+            " (thrust not logged: not comparable)"
+            if (r["method"] == "mhe-mpc" and not log.force_logged)
+            else ""
+        )
         lines.append(f"| {r['method']}{note} | " + " | ".join(cells) + " |")
     return "\n".join(line for line in lines if line is not None) + "\n"
 
@@ -312,17 +382,20 @@ def _plot(log: ReplayLog, predictions: dict, methods: tuple[str, ...], path: Pat
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(log.axes), 1, figsize=(10, 3.2 * len(log.axes)), sharex=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        len(log.axes), 1, figsize=(10, 3.2 * len(log.axes)), sharex=True, squeeze=False
+    )
     t = log.data["time"].to_numpy()
     for ax, a in zip(axes[:, 0], log.axes, strict=True):
         i = AXES.index(a)
-        ax.plot(t + log.dt, log.data[f"delta_{a}"] / log.scale[i], color="k", lw=1.2,
-                label="measured")
+        ax.plot(
+            t + log.dt, log.data[f"delta_{a}"] / log.scale[i], color="k", lw=1.2, label="measured"
+        )
         for method in methods:
             if method in ("df-gp", "gp-mpc", "last-delta"):
-                ax.plot(t + log.dt, predictions[f"{method}_{a}"] / log.scale[i], lw=0.9,
-                        label=method)
+                ax.plot(
+                    t + log.dt, predictions[f"{method}_{a}"] / log.scale[i], lw=0.9, label=method
+                )
         ax.set_ylabel(f"Delta {a} [m/s²]")
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="upper right", ncol=4, fontsize=8)
@@ -332,13 +405,16 @@ def _plot(log: ReplayLog, predictions: dict, methods: tuple[str, ...], path: Pat
     save_figure_atomic(fig, path, dpi=120)
 
 
-def main_args(log: str, fmt: str, methods: list[str] | None, out: Path, command: str,
-              params: str = "table_i") -> pd.DataFrame:
+def main_args(
+    log: str, fmt: str, methods: list[str] | None, out: Path, command: str, params: str = "table_i"
+) -> pd.DataFrame:
     """CLI body (see :mod:`benchmarks.cli`)."""
     unknown = [m for m in methods or () if m not in ESTIMATOR_METHODS]
     if unknown:
-        raise ValueError(f"replay: unknown estimator method {unknown[0]!r}; valid: "
-                         f"{', '.join(ESTIMATOR_METHODS)}")
+        raise ValueError(
+            f"replay: unknown estimator method {unknown[0]!r}; valid: "
+            f"{', '.join(ESTIMATOR_METHODS)}"
+        )
     loaded = load_log(log, fmt, params)
     table = run_replay(loaded, tuple(methods or ESTIMATOR_METHODS), out, command)
     print((out / "table.md").read_text())

@@ -14,8 +14,14 @@ __all__ = ["run_episode"]
 _AXES = ("x", "y", "z", "mz")
 
 
-def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | None = None,
-                context: ControlContext | None = None) -> pd.DataFrame:
+def run_episode(
+    env,
+    controller: Controller,
+    *,
+    seed: int = 0,
+    max_steps: int | None = None,
+    context: ControlContext | None = None,
+) -> pd.DataFrame:
     """Run one episode and return one row per control step.
 
     Columns: ``time`` (s, end of the step); the measurement the controller acted on at the
@@ -43,26 +49,46 @@ def run_episode(env, controller: Controller, *, seed: int = 0, max_steps: int | 
         obs, reward, terminated, truncated, info = env.step(action)
         done = terminated or truncated
         row = {"time": info["time"], "meas_time": seen["measurement_time"]}
-        row.update(zip((f"meas_{n}" for n in STATE_NAMES), seen["measured_state"].tolist(),
-                       strict=True))
-        row.update(zip((f"meas_{n}dot" for n in ("u", "v", "w", "r")),
-                       seen["measured_acceleration"].tolist(), strict=True))
+        row.update(
+            zip((f"meas_{n}" for n in STATE_NAMES), seen["measured_state"].tolist(), strict=True)
+        )
+        row.update(
+            zip(
+                (f"meas_{n}dot" for n in ("u", "v", "w", "r")),
+                seen["measured_acceleration"].tolist(),
+                strict=True,
+            )
+        )
         row.update(zip(STATE_NAMES, info["state"].tolist(), strict=True))
-        row.update(zip((f"ref_{n}" for n in STATE_NAMES), info["reference"].tolist(),
-                       strict=True))
+        row.update(zip((f"ref_{n}" for n in STATE_NAMES), info["reference"].tolist(), strict=True))
         row.update(zip(CONTROL_NAMES, info["action"].tolist(), strict=True))
         row["position_error"] = info["position_error"]
         row.update(zip((f"delta_{a}" for a in _AXES), info["delta"].tolist(), strict=True))
         # the same truth with respect to the controller's model (differs under model mismatch)
         truth = Truth.from_info(info, context.params).disturbance
         row.update(zip((f"delta_model_{a}" for a in _AXES), truth.tolist(), strict=True))
-        row.update(zip((f"delta_pred_{a}" for a in _AXES), np.asarray(stats.delta_pred).tolist(),
-                       strict=True))
-        row.update(zip((f"delta_var_{a}" for a in _AXES), np.asarray(stats.delta_var).tolist(),
-                       strict=True))
-        row.update(mpc_ms=stats.mpc_ms, estimator_ms=stats.estimator_ms,
-                   qp_iterations=stats.qp_iterations, status=stats.status, failed=stats.failed,
-                   clipped=info["action_clipped"], reward=reward, terminated=terminated)
+        row.update(
+            zip(
+                (f"delta_pred_{a}" for a in _AXES),
+                np.asarray(stats.delta_pred).tolist(),
+                strict=True,
+            )
+        )
+        row.update(
+            zip(
+                (f"delta_var_{a}" for a in _AXES), np.asarray(stats.delta_var).tolist(), strict=True
+            )
+        )
+        row.update(
+            mpc_ms=stats.mpc_ms,
+            estimator_ms=stats.estimator_ms,
+            qp_iterations=stats.qp_iterations,
+            status=stats.status,
+            failed=stats.failed,
+            clipped=info["action_clipped"],
+            reward=reward,
+            terminated=terminated,
+        )
         row.update(roll=info["roll"], pitch=info["pitch"])
         if "thrusters_saturated" in info:
             row["thrusters_saturated"] = info["thrusters_saturated"]

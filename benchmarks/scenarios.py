@@ -36,18 +36,43 @@ from auv_gym.disturbances import Randomized, from_spec
 from auv_gym.params import PARAMETER_SETS
 from controllers.methods import METHODS
 
-__all__ = ["SCENARIO_DIR", "Scenario", "ScenarioError", "describe_randomness", "list_scenarios",
-           "load_scenario"]
+__all__ = [
+    "SCENARIO_DIR",
+    "Scenario",
+    "ScenarioError",
+    "describe_randomness",
+    "list_scenarios",
+    "load_scenario",
+]
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
-_TOP = {"name": str, "description": str, "env": dict, "controller": dict, "run": dict,
-        "paper": dict}
-_ENV = {"trajectory": str, "trajectory_kwargs": dict, "disturbance": str,
-        "disturbance_kwargs": dict, "params": str, "dofs": int, "scene": str,
-        "sensor_noise": (bool, dict), "measurement_delay": int, "control_period": float,
-        "physics_timestep": float, "reset_noise_scale": float, "max_position_error": float,
-        "preview_times": list, "attitude_hold": bool, "sensors": str}
+_TOP = {
+    "name": str,
+    "description": str,
+    "env": dict,
+    "controller": dict,
+    "run": dict,
+    "paper": dict,
+}
+_ENV = {
+    "trajectory": str,
+    "trajectory_kwargs": dict,
+    "disturbance": str,
+    "disturbance_kwargs": dict,
+    "params": str,
+    "dofs": int,
+    "scene": str,
+    "sensor_noise": (bool, dict),
+    "measurement_delay": int,
+    "control_period": float,
+    "physics_timestep": float,
+    "reset_noise_scale": float,
+    "max_position_error": float,
+    "preview_times": list,
+    "attitude_hold": bool,
+    "sensors": str,
+}
 _CONTROLLER = {"params": str}
 _RUN = {"methods": list, "seeds": int, "disturbed_axes": list}
 _PAPER = {"prediction": float, "trajectory": float, "comp_ms": float}
@@ -78,8 +103,9 @@ class Scenario:
         kwargs = dict(self.env)
         spec_kwargs = kwargs.pop("disturbance_kwargs", {})
         name = kwargs.pop("disturbance", "zero")
-        kwargs["disturbance"] = ("zero" if disturbance_free
-                                 else from_spec({"type": name, **spec_kwargs}))
+        kwargs["disturbance"] = (
+            "zero" if disturbance_free else from_spec({"type": name, **spec_kwargs})
+        )
         return kwargs
 
 
@@ -92,24 +118,67 @@ def describe_randomness(scenario: Scenario) -> str:
     if offset:
         drawn.append(f"the initial offset (±{offset:g} per state)")
     drawn.append("the noise")
-    return "Each seed draws " + ", ".join(drawn[:-1]) + (" and " if len(drawn) > 1 else "") \
-        + drawn[-1] + " anew."
+    return (
+        "Each seed draws "
+        + ", ".join(drawn[:-1])
+        + (" and " if len(drawn) > 1 else "")
+        + drawn[-1]
+        + " anew."
+    )
 
 
 def _check_table(table: dict, schema: dict, where: str) -> None:
     for key, value in table.items():
         if key not in schema:
-            raise ScenarioError(f"{where}: unknown key {key!r}; allowed: "
-                                f"{', '.join(sorted(schema))}")
+            raise ScenarioError(
+                f"{where}: unknown key {key!r}; allowed: {', '.join(sorted(schema))}"
+            )
         expected = schema[key]
         ok = isinstance(value, expected) and not (expected is int and isinstance(value, bool))
         if expected is float:
             ok = isinstance(value, int | float) and not isinstance(value, bool)
         if not ok:
-            names = (expected.__name__ if isinstance(expected, type)
-                     else " or ".join(t.__name__ for t in expected))
-            raise ScenarioError(f"{where}: key {key!r} must be {names}, got "
-                                f"{type(value).__name__}")
+            names = (
+                expected.__name__
+                if isinstance(expected, type)
+                else " or ".join(t.__name__ for t in expected)
+            )
+            raise ScenarioError(f"{where}: key {key!r} must be {names}, got {type(value).__name__}")
+
+
+def _choice(value: str | None, allowed: object, where: str, what: str) -> None:
+    """Refuse ``value`` (if given) unless it is one of ``allowed``."""
+    if value is not None and value not in allowed:
+        raise ScenarioError(
+            f"{where}: unknown {what} {value!r}; allowed: {', '.join(map(str, allowed))}"
+        )
+
+
+def _parse_run(run: dict, source: str) -> tuple[tuple[str, ...], int, tuple[str, ...]]:
+    """``[run]``: methods (default all), seeds (>= 1), disturbed axes."""
+    _check_table(run, _RUN, f"{source} [run]")
+    methods = tuple(run.get("methods", list(METHODS)))
+    for m in methods:
+        _choice(m, METHODS, f"{source} [run]", "method")
+    seeds = run.get("seeds", 1)
+    if seeds < 1:
+        raise ScenarioError(f"{source} [run]: seeds must be >= 1, got {seeds}")
+    axes = tuple(run.get("disturbed_axes", ["x", "y"]))
+    for a in axes:
+        _choice(a, AXES, f"{source} [run]", "disturbed axis")
+    return methods, int(seeds), axes
+
+
+def _parse_paper(paper: dict, source: str) -> dict[str, dict[str, float]]:
+    """``[paper]``: the paper's values per method."""
+    out = {}
+    for method, values in paper.items():
+        _choice(method, METHODS, f"{source} [paper]", "method")
+        if not isinstance(values, dict):
+            raise ScenarioError(f"{source} [paper]: {method!r} must be a table")
+        _check_table(values, _PAPER, f"{source} [paper.{method}]")
+        out[method] = {k: float(v) for k, v in values.items()}
+    return out
 
 
 def _parse(data: dict, source: str) -> Scenario:
@@ -117,48 +186,31 @@ def _parse(data: dict, source: str) -> Scenario:
     if "name" not in data:
         raise ScenarioError(f"{source}: missing key 'name'")
     if not _SAFE_NAME.fullmatch(data["name"]):
-        raise ScenarioError(f"{source}: name {data['name']!r} must be a safe identifier "
-                            "(letters, digits, '-', '_', '.'; it names folders)")
+        raise ScenarioError(
+            f"{source}: name {data['name']!r} must be a safe identifier "
+            "(letters, digits, '-', '_', '.'; it names folders)"
+        )
     env = dict(data.get("env", {}))
     _check_table(env, _ENV, f"{source} [env]")
-    if "params" in env and env["params"] not in PARAMETER_SETS:
-        raise ScenarioError(f"{source} [env]: params {env['params']!r} unknown; allowed: "
-                            f"{', '.join(PARAMETER_SETS)}")
+    _choice(env.get("params"), PARAMETER_SETS, f"{source} [env]", "params")
     controller = data.get("controller", {})
     _check_table(controller, _CONTROLLER, f"{source} [controller]")
     ctrl_params = controller.get("params")
-    if ctrl_params is not None and ctrl_params not in PARAMETER_SETS:
-        raise ScenarioError(f"{source} [controller]: params {ctrl_params!r} unknown; "
-                            f"allowed: {', '.join(PARAMETER_SETS)}")
-    run = data.get("run", {})
-    _check_table(run, _RUN, f"{source} [run]")
-    methods = tuple(run.get("methods", list(METHODS)))
-    for m in methods:
-        if m not in METHODS:
-            raise ScenarioError(f"{source} [run]: unknown method {m!r}; allowed: "
-                                f"{', '.join(METHODS)}")
-    seeds = run.get("seeds", 1)
-    if seeds < 1:
-        raise ScenarioError(f"{source} [run]: seeds must be >= 1, got {seeds}")
-    axes = tuple(run.get("disturbed_axes", ["x", "y"]))
-    for a in axes:
-        if a not in AXES:
-            raise ScenarioError(f"{source} [run]: disturbed axis {a!r} unknown; allowed: "
-                                f"{', '.join(AXES)}")
-    paper = {}
-    for method, values in data.get("paper", {}).items():
-        if method not in METHODS:
-            raise ScenarioError(f"{source} [paper]: unknown method {method!r}")
-        if not isinstance(values, dict):
-            raise ScenarioError(f"{source} [paper]: {method!r} must be a table")
-        _check_table(values, _PAPER, f"{source} [paper.{method}]")
-        paper[method] = {k: float(v) for k, v in values.items()}
-    scenario = Scenario(name=data["name"], description=data.get("description", ""), env=env,
-                        controller_params=ctrl_params, methods=methods, seeds=int(seeds),
-                        disturbed_axes=axes, paper=paper, source=source)
+    _choice(ctrl_params, PARAMETER_SETS, f"{source} [controller]", "params")
+    methods, seeds, axes = _parse_run(data.get("run", {}), source)
+    scenario = Scenario(
+        name=data["name"],
+        description=data.get("description", ""),
+        env=env,
+        controller_params=ctrl_params,
+        methods=methods,
+        seeds=seeds,
+        disturbed_axes=axes,
+        paper=_parse_paper(data.get("paper", {}), source),
+        source=source,
+    )
     try:  # build the env once, so that every bad [env] value fails here, not in a run
-        env = gym.make("auv_gym/BlueROV2-v0", **scenario.env_kwargs())
-        env.close()
+        gym.make("auv_gym/BlueROV2-v0", **scenario.env_kwargs()).close()
     except (ValueError, TypeError) as exc:
         raise ScenarioError(f"{source} [env]: {str(exc).splitlines()[0]}") from None
     return scenario
@@ -170,8 +222,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if not path.suffix:
         path = SCENARIO_DIR / f"{name_or_path}.toml"
         if not path.is_file():
-            raise ScenarioError(f"unknown scenario {str(name_or_path)!r}; shipped: "
-                                f"{', '.join(list_scenarios())} (or pass a .toml path)")
+            raise ScenarioError(
+                f"unknown scenario {str(name_or_path)!r}; shipped: "
+                f"{', '.join(list_scenarios())} (or pass a .toml path)"
+            )
     try:
         data = tomllib.loads(path.read_text())
     except FileNotFoundError:

@@ -23,7 +23,7 @@ import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -38,8 +38,17 @@ from benchmarks.scenarios import Scenario, load_scenario
 from controllers.base import ControlContext
 from controllers.methods import METHODS, make_method
 
-__all__ = ["RunFailed", "SweepError", "pin_threads", "read_summary", "run_dir", "run_one",
-           "run_sweep", "save_figure_atomic", "write_atomic"]
+__all__ = [
+    "RunFailed",
+    "SweepError",
+    "pin_threads",
+    "read_summary",
+    "run_dir",
+    "run_one",
+    "run_sweep",
+    "save_figure_atomic",
+    "write_atomic",
+]
 
 
 def write_atomic(path: Path, data: bytes | str) -> None:
@@ -162,8 +171,10 @@ def run_one(scenario_path: str, method: str, seed: int, out: str) -> dict | None
         return _run_one(scenario_path, method, seed, folder)
     except Exception as exc:
         write_atomic(folder / "error.txt", traceback.format_exc())
-        raise RunFailed(f"run {method} seed {seed} failed: {type(exc).__name__}: {exc} "
-                        f"(traceback in {folder / 'error.txt'})") from None
+        raise RunFailed(
+            f"run {method} seed {seed} failed: {type(exc).__name__}: {exc} "
+            f"(traceback in {folder / 'error.txt'})"
+        ) from None
     finally:
         (folder / ".lock").unlink(missing_ok=True)
 
@@ -182,16 +193,23 @@ def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
     base = env.unwrapped
     # the prediction error is an acceleration in the controller's model: Delta / its inertia
     model_mass = context.params.mass_4dof
-    metrics, timing = summarise(log, base.trajectory, model_mass,
-                                scenario.disturbed_axes, six_dof=base.dofs == 6)
+    metrics, timing = summarise(
+        log, base.trajectory, model_mass, scenario.disturbed_axes, six_dof=base.dofs == 6
+    )
     realisation = base.disturbance.realisation()  # the declared ranges' draws of this seed
     env.close()
     timing["wall_s"] = time.perf_counter() - start
     text = Path(scenario.source).read_bytes()
-    summary = {"scenario": scenario.name, "method": method, "seed": seed,
-               "scenario_hash": scenario_hash(text), **metrics,
-               "disturbance_realisation": realisation,
-               "model_mass_4dof": [float(v) for v in model_mass], "provenance": provenance()}
+    summary = {
+        "scenario": scenario.name,
+        "method": method,
+        "seed": seed,
+        "scenario_hash": scenario_hash(text),
+        **metrics,
+        "disturbance_realisation": realisation,
+        "model_mass_4dof": [float(v) for v in model_mass],
+        "provenance": provenance(),
+    }
     buf = log.to_csv(index=False, float_format="%.9g").encode()
     write_atomic(folder / "steps.csv.gz", gzip.compress(buf, mtime=0))
     write_atomic(folder / "timing.json", _json(timing))
@@ -199,11 +217,14 @@ def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
     return summary
 
 
-def pending_runs(out: Path, methods: Iterable[str], seeds: Iterable[int]
-                 ) -> list[tuple[str, int]]:
+def pending_runs(out: Path, methods: Iterable[str], seeds: Iterable[int]) -> list[tuple[str, int]]:
     """The (method, seed) pairs without a summary in ``out``."""
-    return [(m, s) for m in methods for s in seeds
-            if read_summary(run_dir(out, m, s) / "summary.json") is None]
+    return [
+        (m, s)
+        for m in methods
+        for s in seeds
+        if read_summary(run_dir(out, m, s) / "summary.json") is None
+    ]
 
 
 def _check_folder(out: Path, current_hash: str, force: bool) -> None:
@@ -217,9 +238,11 @@ def _check_folder(out: Path, current_hash: str, force: bool) -> None:
         return
     if not force:
         found = read_summary(stale[0] / "summary.json").get("scenario_hash") or "none recorded"
-        raise SweepError(f"{out} holds {len(stale)} runs of another scenario version (hash "
-                         f"{found}, this one {current_hash}); use --force to remove them, or "
-                         "another --out")
+        raise SweepError(
+            f"{out} holds {len(stale)} runs of another scenario version (hash "
+            f"{found}, this one {current_hash}); use --force to remove them, or "
+            "another --out"
+        )
     for folder in stale:
         shutil.rmtree(folder)
 
@@ -234,9 +257,16 @@ def _check_writable(out: Path) -> None:
         raise SweepError(f"cannot write into {out}: {exc.strerror or exc}") from None
 
 
-def run_sweep(scenario: Scenario, out: Path, methods: Iterable[str] | None = None,
-              seeds: Iterable[int] | None = None, jobs: int = 1, progress: bool = True,
-              force: bool = False, keep_going: bool = False) -> list[tuple[str, int]]:
+def run_sweep(
+    scenario: Scenario,
+    out: Path,
+    methods: Iterable[str] | None = None,
+    seeds: Iterable[int] | None = None,
+    jobs: int = 1,
+    progress: bool = True,
+    force: bool = False,
+    keep_going: bool = False,
+) -> list[tuple[str, int]]:
     """Run every missing (method, seed) of ``scenario`` into ``out``; returns what ran (runs
     that a concurrent sweep into the same folder took are skipped, each run executes once).
 
@@ -248,12 +278,7 @@ def run_sweep(scenario: Scenario, out: Path, methods: Iterable[str] | None = Non
             scenario (its content hash differs) and ``force`` is off; with ``force`` those
             runs are removed first.
     """
-    methods = list(methods or scenario.methods)
-    for m in list(methods):
-        reason = METHODS[m].unavailable()
-        if reason:
-            print(f"skipping {reason}")
-            methods.remove(m)
+    methods = _available(methods or scenario.methods)
     seeds = list(range(scenario.seeds) if seeds is None else seeds)
     _check_writable(out)
     text = Path(scenario.source).read_bytes()
@@ -283,30 +308,55 @@ def run_sweep(scenario: Scenario, out: Path, methods: Iterable[str] | None = Non
             raise SweepError(str(exc))
 
     try:
-        if jobs <= 1:
-            for job in todo:
-                try:
-                    finished(job, run_one(scenario.source, *job, str(out)))
-                except RunFailed as exc:
-                    failure(exc)
-        else:
-            pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
-            try:
-                futures = {pool.submit(run_one, scenario.source, m, s, str(out)): (m, s)
-                           for m, s in todo}
-                for future in as_completed(futures):
-                    try:
-                        finished(futures[future], future.result())
-                    except RunFailed as exc:
-                        failure(exc)  # without keep_going: raises, queued runs cancelled
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
+        _execute(scenario.source, todo, out, jobs, finished, failure)
     finally:
         if bar:
             bar.close()
     if failed:
         raise SweepError(f"{len(failed)} of {len(todo)} runs failed; first: {failed[0]}")
     return ran
+
+
+def _available(methods: Iterable[str]) -> list[str]:
+    """The methods that can run here; says why each other one is skipped."""
+    out = []
+    for m in methods:
+        reason = METHODS[m].unavailable()
+        if reason:
+            print(f"skipping {reason}")
+        else:
+            out.append(m)
+    return out
+
+
+def _execute(
+    source: str,
+    todo: list[tuple[str, int]],
+    out: Path,
+    jobs: int,
+    finished: Callable[[tuple[str, int], dict | None], None],
+    failure: Callable[[RunFailed], None],
+) -> None:
+    """Run ``todo`` in this process (``jobs <= 1``) or in a pool of ``jobs`` workers,
+    reporting each result to ``finished`` and each failure to ``failure`` as it happens
+    (``failure`` may raise to stop: queued runs are then cancelled)."""
+    if jobs <= 1:
+        for job in todo:
+            try:
+                finished(job, run_one(source, *job, str(out)))
+            except RunFailed as exc:
+                failure(exc)
+        return
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
+    try:
+        futures = {pool.submit(run_one, source, m, s, str(out)): (m, s) for m, s in todo}
+        for future in as_completed(futures):
+            try:
+                finished(futures[future], future.result())
+            except RunFailed as exc:
+                failure(exc)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _worker_init() -> None:

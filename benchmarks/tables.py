@@ -39,8 +39,10 @@ def load_results(sweep: Path) -> pd.DataFrame:
         raise FileNotFoundError(f"no finished runs under {sweep / 'runs'}")
     hashes = {row.get("scenario_hash") for row in rows}
     if len(hashes) > 1:
-        raise ValueError(f"{sweep} mixes runs of {len(hashes)} scenario versions (hashes "
-                         f"{', '.join(sorted(str(h) for h in hashes))}); rerun with --force")
+        raise ValueError(
+            f"{sweep} mixes runs of {len(hashes)} scenario versions (hashes "
+            f"{', '.join(sorted(str(h) for h in hashes))}); rerun with --force"
+        )
     return pd.DataFrame(rows)
 
 
@@ -55,8 +57,9 @@ def _ci(values: pd.Series) -> tuple[float, float]:
 
 
 def _improvement(value: float, baseline: float) -> float:
-    return 100.0 * (baseline - value) / baseline if baseline and not math.isnan(baseline) \
-        else math.nan
+    return (
+        100.0 * (baseline - value) / baseline if baseline and not math.isnan(baseline) else math.nan
+    )
 
 
 PAIRED_REFERENCES = ("no-gp", "df-gp")
@@ -73,8 +76,9 @@ def _paired(results: pd.DataFrame, method: str, reference: str) -> tuple[float, 
     return _ci(a[common] - b[common]) if len(common) else (math.nan, math.nan)
 
 
-def build_table(sweep: Path, scenario: Scenario | None = None, command: str | None = None
-                ) -> pd.DataFrame:
+def build_table(
+    sweep: Path, scenario: Scenario | None = None, command: str | None = None
+) -> pd.DataFrame:
     """Aggregate the sweep and write ``table.csv`` and ``table.md`` into it; both state the
     command (default: this process's command line), commit and date that built them."""
     scenario = scenario or load_scenario(sweep / "scenario.toml")
@@ -89,37 +93,53 @@ def build_table(sweep: Path, scenario: Scenario | None = None, command: str | No
         track, track_ci = _ci(r.tracking_error_mean)
         est, est_ci = _ci(r.estimator_ms_mean) if "estimator_ms_mean" in r else (math.nan,) * 2
         mpc, _ = _ci(r.mpc_ms_mean) if "mpc_ms_mean" in r else (math.nan, math.nan)
-        rows.append({
-            "method": method, "seeds": len(r),
-            "prediction_error": pred, "prediction_error_ci95": pred_ci,
-            "trajectory_error": traj, "trajectory_error_ci95": traj_ci,
-            "tracking_error": track, "tracking_error_ci95": track_ci,
-            "estimator_ms": est, "estimator_ms_ci95": est_ci, "mpc_ms": mpc,
-            "failures": int(r.failures.sum()), "terminated": int(r.terminated.sum()),
-            "paper_prediction_error": paper_value(scenario, method, "prediction"),
-            "paper_trajectory_error": paper_value(scenario, method, "trajectory"),
-            "paper_comp_ms": paper_value(scenario, method, "comp_ms"),
-            **_attitude_columns(r),
-            **{f"{col}{suffix}": value
-               for ref in PAIRED_REFERENCES
-               for col in (f"traj_diff_vs_{ref.replace('-', '_')}",)
-               for suffix, value in zip(("", "_ci95"), _paired(results, method, ref),
-                                        strict=True)},
-        })
+        rows.append(
+            {
+                "method": method,
+                "seeds": len(r),
+                "prediction_error": pred,
+                "prediction_error_ci95": pred_ci,
+                "trajectory_error": traj,
+                "trajectory_error_ci95": traj_ci,
+                "tracking_error": track,
+                "tracking_error_ci95": track_ci,
+                "estimator_ms": est,
+                "estimator_ms_ci95": est_ci,
+                "mpc_ms": mpc,
+                "failures": int(r.failures.sum()),
+                "terminated": int(r.terminated.sum()),
+                "paper_prediction_error": paper_value(scenario, method, "prediction"),
+                "paper_trajectory_error": paper_value(scenario, method, "trajectory"),
+                "paper_comp_ms": paper_value(scenario, method, "comp_ms"),
+                **_attitude_columns(r),
+                **{
+                    f"{col}{suffix}": value
+                    for ref in PAIRED_REFERENCES
+                    for col in (f"traj_diff_vs_{ref.replace('-', '_')}",)
+                    for suffix, value in zip(
+                        ("", "_ci95"), _paired(results, method, ref), strict=True
+                    )
+                },
+            }
+        )
     table = pd.DataFrame(rows)
     by = table.set_index("method")
     gp = by.prediction_error.get("gp-mpc", math.nan)
     nominal = by.trajectory_error.get("no-gp", math.nan)
-    table.insert(4, "prediction_improvement_pct",
-                 [_improvement(v, gp) for v in table.prediction_error])
-    table.insert(7, "trajectory_improvement_pct",
-                 [_improvement(v, nominal) for v in table.trajectory_error])
+    table.insert(
+        4, "prediction_improvement_pct", [_improvement(v, gp) for v in table.prediction_error]
+    )
+    table.insert(
+        7, "trajectory_improvement_pct", [_improvement(v, nominal) for v in table.trajectory_error]
+    )
     paper_gp = paper_value(scenario, "gp-mpc", "prediction")
     paper_nominal = paper_value(scenario, "no-gp", "trajectory")
     table["paper_prediction_improvement_pct"] = [
-        _improvement(v, paper_gp) for v in table.paper_prediction_error]
+        _improvement(v, paper_gp) for v in table.paper_prediction_error
+    ]
     table["paper_trajectory_improvement_pct"] = [
-        _improvement(v, paper_nominal) for v in table.paper_trajectory_error]
+        _improvement(v, paper_nominal) for v in table.paper_trajectory_error
+    ]
     built = table_provenance(command or " ".join(["auv-bench", *sys.argv[1:]]))
     hashes = results["scenario_hash"].dropna().unique() if "scenario_hash" in results else []
     built["scenario_hash"] = str(hashes[0]) if len(hashes) else "not recorded"
@@ -158,8 +178,9 @@ def _pct(value: float) -> str:
     return "-" if math.isnan(value) else f"{value:.1f}"
 
 
-def to_markdown(table: pd.DataFrame, scenario: Scenario, built: dict[str, str] | None = None
-                ) -> str:
+def to_markdown(
+    table: pd.DataFrame, scenario: Scenario, built: dict[str, str] | None = None
+) -> str:
     seeds = int(table.seeds.max()) if len(table) else 0
     lines = [
         f"# {scenario.name}: Table II",
@@ -180,20 +201,30 @@ def to_markdown(table: pd.DataFrame, scenario: Scenario, built: dict[str, str] |
     ]
     six_dof = "max_abs_roll_deg" in table
     if six_dof:
-        lines[2] += (f" *Attitude* (6-DOF): max |roll|, max |pitch| over all seeds, share of "
-                     f"steps tilted more than {TILT_LIMIT_DEG:g}° and share with a thruster at "
-                     "its limit (seed means).")
+        lines[2] += (
+            f" *Attitude* (6-DOF): max |roll|, max |pitch| over all seeds, share of "
+            f"steps tilted more than {TILT_LIMIT_DEG:g}° and share with a thruster at "
+            "its limit (seed means)."
+        )
         lines[4] += " max abs roll [°] | max abs pitch [°] | tilted > 10° % | saturated % |"
         lines[5] += "---:|---:|---:|---:|"
     for r in table.itertuples():
-        paper_pred = "" if math.isnan(r.paper_prediction_error) else \
-            f" *({r.paper_prediction_error:.3g})*"
-        paper_pimp = "" if math.isnan(r.paper_prediction_improvement_pct) else \
-            f" *({r.paper_prediction_improvement_pct:.1f})*"
-        paper_traj = "" if math.isnan(r.paper_trajectory_error) else \
-            f" *({r.paper_trajectory_error:.3g})*"
-        paper_timp = "" if math.isnan(r.paper_trajectory_improvement_pct) else \
-            f" *({r.paper_trajectory_improvement_pct:.1f})*"
+        paper_pred = (
+            "" if math.isnan(r.paper_prediction_error) else f" *({r.paper_prediction_error:.3g})*"
+        )
+        paper_pimp = (
+            ""
+            if math.isnan(r.paper_prediction_improvement_pct)
+            else f" *({r.paper_prediction_improvement_pct:.1f})*"
+        )
+        paper_traj = (
+            "" if math.isnan(r.paper_trajectory_error) else f" *({r.paper_trajectory_error:.3g})*"
+        )
+        paper_timp = (
+            ""
+            if math.isnan(r.paper_trajectory_improvement_pct)
+            else f" *({r.paper_trajectory_improvement_pct:.1f})*"
+        )
         paper_comp = "" if math.isnan(r.paper_comp_ms) else f" *({r.paper_comp_ms:.3g})*"
         lines.append(
             f"| {r.method} | {_fmt(r.prediction_error, r.prediction_error_ci95)}{paper_pred} "
@@ -205,9 +236,17 @@ def to_markdown(table: pd.DataFrame, scenario: Scenario, built: dict[str, str] |
             f"| {_fmt(r.tracking_error, r.tracking_error_ci95)} "
             f"| {_fmt(r.estimator_ms, digits=3)}{paper_comp} | {_fmt(r.mpc_ms, digits=3)} "
             f"| {r.failures} | {r.terminated} of {r.seeds} |"
-            + (f" {r.max_abs_roll_deg:.3g} | {r.max_abs_pitch_deg:.3g} | {r.tilted_pct:.1f} "
-               f"| {r.saturated_pct:.1f} |" if six_dof else ""))
+            + (
+                f" {r.max_abs_roll_deg:.3g} | {r.max_abs_pitch_deg:.3g} | {r.tilted_pct:.1f} "
+                f"| {r.saturated_pct:.1f} |"
+                if six_dof
+                else ""
+            )
+        )
     if built:
-        lines += ["", f"Built by `{built['command']}` on commit {built['commit']}, "
-                      f"{built['date']}; scenario hash {built['scenario_hash']}."]
+        lines += [
+            "",
+            f"Built by `{built['command']}` on commit {built['commit']}, "
+            f"{built['date']}; scenario hash {built['scenario_hash']}.",
+        ]
     return "\n".join(lines) + "\n"

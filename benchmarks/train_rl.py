@@ -43,11 +43,17 @@ class RandomTask(gym.Wrapper):
         rng = base.np_random
         cycles = 3.0
         if rng.random() < 0.5:
-            traj = Lemniscate(a=rng.uniform(1.0, 2.0), b=rng.uniform(0.4, 1.0),
-                              omega=rng.uniform(0.1, 0.22), cx=0.0, cycles=cycles)
+            traj = Lemniscate(
+                a=rng.uniform(1.0, 2.0),
+                b=rng.uniform(0.4, 1.0),
+                omega=rng.uniform(0.1, 0.22),
+                cx=0.0,
+                cycles=cycles,
+            )
         else:
-            traj = Circle(diameter=rng.uniform(0.6, 3.0), omega=rng.uniform(0.15, 0.4),
-                          cycles=cycles)
+            traj = Circle(
+                diameter=rng.uniform(0.6, 3.0), omega=rng.uniform(0.15, 0.4), cycles=cycles
+            )
         segments, start = [], 0.0
         while start < EPISODE_S:
             amp = np.zeros(4)
@@ -68,16 +74,18 @@ class RandomTask(gym.Wrapper):
 
 
 def make_training_env(seed: int = 0) -> gym.Env:
-    env = gym.make("auv_gym/BlueROV2-v0", reset_noise_scale=0.05,
-                   max_episode_steps=round(EPISODE_S / 0.05))
+    env = gym.make(
+        "auv_gym/BlueROV2-v0", reset_noise_scale=0.05, max_episode_steps=round(EPISODE_S / 0.05)
+    )
     env = RandomTask(env)
     env = gym.wrappers.RescaleAction(env, -1.0, 1.0)
     env.reset(seed=seed)
     return env
 
 
-def train(algo: str, timesteps: int, seed: int, envs: int, out: Path,
-          eval_every: int = 10_000) -> dict:
+def train(
+    algo: str, timesteps: int, seed: int, envs: int, out: Path, eval_every: int = 10_000
+) -> dict:
     """Train and save the policy into ``out``; returns the run facts."""
     from importlib.util import find_spec
 
@@ -93,12 +101,29 @@ def train(algo: str, timesteps: int, seed: int, envs: int, out: Path,
     vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=10.0)
     tensorboard = str(out / "tensorboard") if find_spec("tensorboard") else None
     if algo == "sac":
-        model = sb3.SAC("MlpPolicy", vec, seed=seed, verbose=0, device="cpu",
-                        learning_starts=min(2_000, timesteps // 2), batch_size=256,
-                        train_freq=1, gradient_steps=1, tensorboard_log=tensorboard)
+        model = sb3.SAC(
+            "MlpPolicy",
+            vec,
+            seed=seed,
+            verbose=0,
+            device="cpu",
+            learning_starts=min(2_000, timesteps // 2),
+            batch_size=256,
+            train_freq=1,
+            gradient_steps=1,
+            tensorboard_log=tensorboard,
+        )
     elif algo == "ppo":
-        model = sb3.PPO("MlpPolicy", vec, seed=seed, verbose=0, device="cpu", n_steps=1024,
-                        batch_size=256, tensorboard_log=tensorboard)
+        model = sb3.PPO(
+            "MlpPolicy",
+            vec,
+            seed=seed,
+            verbose=0,
+            device="cpu",
+            n_steps=1024,
+            batch_size=256,
+            tensorboard_log=tensorboard,
+        )
     else:
         raise ValueError(f"algo must be sac or ppo, got {algo!r}")
     history: list[tuple[int, float, float]] = []
@@ -111,16 +136,16 @@ def train(algo: str, timesteps: int, seed: int, envs: int, out: Path,
             super().__init__()
             from tqdm import tqdm
 
-            self.bar = tqdm(total=timesteps, desc=f"train {algo}", unit="step",
-                            mininterval=5.0)
+            self.bar = tqdm(total=timesteps, desc=f"train {algo}", unit="step", mininterval=5.0)
             self.next_eval = eval_every
 
         def _on_step(self) -> bool:
             self.bar.update(self.training_env.num_envs)
             if self.num_timesteps >= self.next_eval:
                 self.next_eval += eval_every
-                history.append((self.num_timesteps, evaluate(model, vec), time.perf_counter()
-                                - start))
+                history.append(
+                    (self.num_timesteps, evaluate(model, vec), time.perf_counter() - start)
+                )
                 model.save(str(out / "checkpoint.zip"))
             return True
 
@@ -137,9 +162,15 @@ def train(algo: str, timesteps: int, seed: int, envs: int, out: Path,
         writer.writerow(["timesteps", "eval_mean_return", "wall_s"])
         writer.writerows(history)
     _plot_curve(history, out / "training.png", algo)
-    facts = {"command": "auv-bench train-rl " + " ".join(sys.argv[2:]), "algo": algo,
-             "timesteps": timesteps, "seed": seed, "envs": envs, "wall_s": wall,
-             "final_eval_return": history[-1][1] if history else None}
+    facts = {
+        "command": "auv-bench train-rl " + " ".join(sys.argv[2:]),
+        "algo": algo,
+        "timesteps": timesteps,
+        "seed": seed,
+        "envs": envs,
+        "wall_s": wall,
+        "final_eval_return": history[-1][1] if history else None,
+    }
     (out / "train.json").write_text(json.dumps(facts, indent=1) + "\n")
     vec.close()
     return facts

@@ -38,10 +38,13 @@ class ControlContext:
         """Context of a :class:`auv_gym.env.BlueROV2Env` (wrapped or not); the model parameters
         default to the plant's."""
         base = env.unwrapped
-        return cls(trajectory=base.trajectory, dt=base.control_period,
-                   action_low=np.asarray(base.action_space.low, dtype=float),
-                   action_high=np.asarray(base.action_space.high, dtype=float),
-                   params=params or base.params)
+        return cls(
+            trajectory=base.trajectory,
+            dt=base.control_period,
+            action_low=np.asarray(base.action_space.low, dtype=float),
+            action_high=np.asarray(base.action_space.high, dtype=float),
+            params=params or base.params,
+        )
 
 
 @dataclass

@@ -54,8 +54,9 @@ __all__ = [
 AXIS_NAMES = ("x", "y", "z", "mz")
 
 
-def measured_disturbance(x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray,
-                         params: VehicleParams) -> np.ndarray:
+def measured_disturbance(
+    x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray, params: VehicleParams
+) -> np.ndarray:
     """``Delta`` (N, N, N, Nm) implied by the measured acceleration (eq. 9); see module doc."""
     return measured_delta(x, nu_dot, u_prev, params)
 
@@ -195,10 +196,19 @@ class GPEstimator(DisturbanceEstimator):
             GP extrapolating wildly (the MHE uses the same bound).
     """
 
-    def __init__(self, make_regressor: Callable[[SEHyper], Regressor], name: str,
-                 axes: Sequence[int] = (0, 1, 2), history: int = 1, differences: bool = False,
-                 d1_duration: float = 10.0, d1_stride: int = 2, fit_iterations: int = 50,
-                 min_noise_std: float = 0.05, delta_bound: float = 60.0) -> None:
+    def __init__(
+        self,
+        make_regressor: Callable[[SEHyper], Regressor],
+        name: str,
+        axes: Sequence[int] = (0, 1, 2),
+        history: int = 1,
+        differences: bool = False,
+        d1_duration: float = 10.0,
+        d1_stride: int = 2,
+        fit_iterations: int = 50,
+        min_noise_std: float = 0.05,
+        delta_bound: float = 60.0,
+    ) -> None:
         if not set(axes) <= {0, 1, 2, 3}:
             raise ValueError(f"axes must be indices into [x, y, z, Mz], got {axes!r}")
         if history < 1 or d1_stride < 1 or d1_duration <= 0:
@@ -259,8 +269,9 @@ class GPEstimator(DisturbanceEstimator):
             ax.std_y = float(y.std()) if y.std() > 1e-9 else 1.0
             a_s = (a - ax.mean_a) / ax.std_a
             y_s = (y - ax.mean_y) / ax.std_y
-            hyper = fit_hyperparameters(a_s, y_s, maxiter=self.fit_iterations,
-                                        min_noise_std=self.min_noise_std)
+            hyper = fit_hyperparameters(
+                a_s, y_s, maxiter=self.fit_iterations, min_noise_std=self.min_noise_std
+            )
             ax.model = self.make_regressor(hyper)
             ax.model.fit(a_s, y_s)
         self._ready = True
@@ -274,8 +285,9 @@ class GPEstimator(DisturbanceEstimator):
         if not self._ready or a is None:
             return None
         mean, var = ax.model.predict((a - ax.mean_a) / ax.std_a)
-        mean = np.clip(np.atleast_1d(mean) * ax.std_y + ax.mean_y, -self.delta_bound,
-                       self.delta_bound)
+        mean = np.clip(
+            np.atleast_1d(mean) * ax.std_y + ax.mean_y, -self.delta_bound, self.delta_bound
+        )
         return mean, np.atleast_1d(var) * ax.std_y**2
 
     def _predict_all(self) -> None:
@@ -298,9 +310,16 @@ class DFGPEstimator(GPEstimator):
         alpha_rate: ``alpha_i = exp(alpha_rate (N - i))`` (paper: 0.05).
     """
 
-    def __init__(self, make_regressor: Callable[[SEHyper], Regressor], name: str,
-                 num_models: int, weights: str = "lp", horizon: int = 20,
-                 alpha_rate: float = 0.05, **kwargs) -> None:
+    def __init__(
+        self,
+        make_regressor: Callable[[SEHyper], Regressor],
+        name: str,
+        num_models: int,
+        weights: str = "lp",
+        horizon: int = 20,
+        alpha_rate: float = 0.05,
+        **kwargs,
+    ) -> None:
         if weights not in ("lp", "qp"):
             raise ValueError(f"weights must be 'lp' or 'qp', got {weights!r}")
         super().__init__(make_regressor, name, **kwargs)
@@ -344,5 +363,8 @@ class DFGPEstimator(GPEstimator):
             self._variance[j] = float(eta @ variances)  # eq. (29)
 
     def diagnostics(self) -> dict[str, float]:
-        return {f"eta_{AXIS_NAMES[j]}_{i}": float(w)
-                for j in self.axes for i, w in enumerate(self._eta[j])}
+        return {
+            f"eta_{AXIS_NAMES[j]}_{i}": float(w)
+            for j in self.axes
+            for i, w in enumerate(self._eta[j])
+        }

@@ -64,29 +64,48 @@ class Measurement:
     truth: Truth | None = None
 
     @classmethod
-    def from_info(cls, info: Mapping[str, Any], params: VehicleParams,
-                  truth: bool = False) -> Measurement:
+    def from_info(
+        cls, info: Mapping[str, Any], params: VehicleParams, truth: bool = False
+    ) -> Measurement:
         """The measurement in an env's ``info`` (from ``reset`` or ``step``), with the
         disturbance computed with the controller's model ``params``; ``truth=True`` attaches
         :meth:`Truth.from_info` (oracles only)."""
         state = _vector("measured_state", info["measured_state"], 8)
         acceleration = _vector("measured_acceleration", info["measured_acceleration"], 4)
         applied = _vector("measured_action", info["measured_action"], 4)
-        disturbance = _vector("disturbance", measured_delta(state, acceleration, applied,
-                                                            params), 4)
-        return cls(time=float(info["time"]), age=int(info["measurement_age"]), state=state,
-                   acceleration=acceleration, applied=applied, disturbance=disturbance,
-                   interval_ended=float(info["measurement_time"]) > 0.0,
-                   truth=Truth.from_info(info, params) if truth else None)
+        disturbance = _vector(
+            "disturbance", measured_delta(state, acceleration, applied, params), 4
+        )
+        return cls(
+            time=float(info["time"]),
+            age=int(info["measurement_age"]),
+            state=state,
+            acceleration=acceleration,
+            applied=applied,
+            disturbance=disturbance,
+            interval_ended=float(info["measurement_time"]) > 0.0,
+            truth=Truth.from_info(info, params) if truth else None,
+        )
 
     @classmethod
-    def of(cls, time: float, state: Any, applied: Any, disturbance: Any,
-           acceleration: Any = (0.0, 0.0, 0.0, 0.0), age: int = 0) -> Measurement:
+    def of(
+        cls,
+        time: float,
+        state: Any,
+        applied: Any,
+        disturbance: Any,
+        acceleration: Any = (0.0, 0.0, 0.0, 0.0),
+        age: int = 0,
+    ) -> Measurement:
         """A measurement from plain numbers (replayed logs, tests)."""
-        return cls(time=float(time), age=int(age), state=_vector("state", state, 8),
-                   acceleration=_vector("acceleration", acceleration, 4),
-                   applied=_vector("applied", applied, 4),
-                   disturbance=_vector("disturbance", disturbance, 4))
+        return cls(
+            time=float(time),
+            age=int(age),
+            state=_vector("state", state, 8),
+            acceleration=_vector("acceleration", acceleration, 4),
+            applied=_vector("applied", applied, 4),
+            disturbance=_vector("disturbance", disturbance, 4),
+        )
 
 
 @dataclass(frozen=True)
@@ -113,6 +132,11 @@ class Truth:
         state = _vector("state", info["state"], 8)
         acceleration = _vector("nu_dot", np.asarray(info["nu_dot"])[[0, 1, 2, 5]], 4)
         applied = _vector("action", info["action"], 4)
-        return cls(state=state, acceleration=acceleration, applied=applied,
-                   disturbance=_vector("disturbance", measured_delta(
-                       state, acceleration, applied, params), 4))
+        return cls(
+            state=state,
+            acceleration=acceleration,
+            applied=applied,
+            disturbance=_vector(
+                "disturbance", measured_delta(state, acceleration, applied, params), 4
+            ),
+        )

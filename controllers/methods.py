@@ -68,8 +68,12 @@ class MPCController(Controller):
             :mod:`controllers.estimators`).
     """
 
-    def __init__(self, config: MPCConfig | None = None, name: str = "mpc",
-                 estimator: DisturbanceEstimator | None = None) -> None:
+    def __init__(
+        self,
+        config: MPCConfig | None = None,
+        name: str = "mpc",
+        estimator: DisturbanceEstimator | None = None,
+    ) -> None:
         super().__init__()
         self.config = config or MPCConfig()
         self.estimator = estimator if estimator is not None else NoDisturbance()
@@ -79,11 +83,16 @@ class MPCController(Controller):
 
     def reset(self, context: ControlContext) -> None:
         super().reset(context)
-        key = (id(context.params), context.dt, tuple(context.action_low),
-               tuple(context.action_high))
+        key = (
+            id(context.params),
+            context.dt,
+            tuple(context.action_low),
+            tuple(context.action_high),
+        )
         if self.mpc is None or key != self._mpc_key:  # rebuilding costs ~0.1-1 s
-            self.mpc = NMPC(context.params, context.dt, context.action_low,
-                            context.action_high, self.config)
+            self.mpc = NMPC(
+                context.params, context.dt, context.action_low, context.action_high, self.config
+            )
             self._mpc_key = key
         self.mpc.reset()
         self.estimator.reset(context.params, context.dt)
@@ -96,8 +105,7 @@ class MPCController(Controller):
             return np.zeros(4)
         return self._actions[-1 - steps_back]
 
-    def estimate(self, obs: np.ndarray, info: Mapping[str, Any]) -> tuple[np.ndarray,
-                                                                           np.ndarray]:
+    def estimate(self, info: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """The disturbance half of a control step: record the wrench applied over the last
         step, hand the estimator this step's measurement and return the ``(Delta, variance)``
         (N, Nm; N^2) for this step. :meth:`act` = this + the MPC solve; its
@@ -113,9 +121,10 @@ class MPCController(Controller):
         delta, var = self.estimator.predict()
         return np.where(np.isfinite(delta), delta, 0.0), var
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:  # noqa: ARG002
+        # the Measurement is built from info (obs[:8] is its measured state, plus features)
         start = time.perf_counter()
-        delta, var = self.estimate(obs, info)
+        delta, var = self.estimate(info)
         estimator_ms = (time.perf_counter() - start) * 1e3
         m = self._measurement
         x = np.asarray(m.state)
@@ -126,10 +135,16 @@ class MPCController(Controller):
         refs = self.context.trajectory.preview(m.time, self.mpc.N, self.context.dt)
         result = self.mpc.solve(x, refs, delta)
         self.failures += not result.ok
-        self.stats = StepStats(mpc_ms=result.solve_ms, estimator_ms=estimator_ms,
-                               qp_iterations=result.qp_iterations, status=result.status,
-                               failed=not result.ok, delta_pred=delta, delta_var=var,
-                               extra=self.estimator.diagnostics())
+        self.stats = StepStats(
+            mpc_ms=result.solve_ms,
+            estimator_ms=estimator_ms,
+            qp_iterations=result.qp_iterations,
+            status=result.status,
+            failed=not result.ok,
+            delta_pred=delta,
+            delta_var=var,
+            extra=self.estimator.diagnostics(),
+        )
         return result.u
 
 
@@ -161,8 +176,10 @@ def _rl_unavailable(algo: str) -> str | None:
     if find_spec("stable_baselines3") is None:
         return f"rl-{algo} needs the rl extra (pip install '.[rl]')"
     if not (policy_dir(algo) / "policy.zip").is_file():
-        return (f"rl-{algo}: no policy at {policy_dir(algo) / 'policy.zip'}; train one with: "
-                f"auv-bench train-rl --algo {algo}")
+        return (
+            f"rl-{algo}: no policy at {policy_dir(algo) / 'policy.zip'}; train one with: "
+            f"auv-bench train-rl --algo {algo} (then AUV_GYM_RL_DIR=results/rl)"
+        )
     return None
 
 
@@ -172,8 +189,12 @@ def _rl(algo: str) -> MethodSpec:
 
         return RLController(algo)
 
-    return MethodSpec(f"rl-{algo}", f"stable-baselines3 {algo.upper()} policy (model-free)",
-                      build, unavailable=lambda: _rl_unavailable(algo))
+    return MethodSpec(
+        f"rl-{algo}",
+        f"stable-baselines3 {algo.upper()} policy (model-free)",
+        build,
+        unavailable=lambda: _rl_unavailable(algo),
+    )
 
 
 #: ASGP settings shared by the lambda-* and DF-GP methods. The authors' code used the current
@@ -189,6 +210,7 @@ DFGP_LAMBDAS = (1.0, 0.8, 0.6)
 def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], Any]:
     def build(hyper: SEHyper) -> ForgettingSparseGP:
         return ForgettingSparseGP(hyper, lambdas=lambdas, **{**ASGP_SETTINGS, **overrides})
+
     return build
 
 
@@ -198,35 +220,63 @@ def _mpc(name: str, estimator: Callable[[], DisturbanceEstimator]) -> Callable[[
 
 def _fixed_lambda(lam: float) -> MethodSpec:
     name = f"lambda-{lam:.1f}"
-    return MethodSpec(name, f"ASGP, fixed forgetting factor {lam}",
-                      _mpc(name, lambda: GPEstimator(_asgp((lam,)), name)))
+    return MethodSpec(
+        name,
+        f"ASGP, fixed forgetting factor {lam}",
+        _mpc(name, lambda: GPEstimator(_asgp((lam,)), name)),
+    )
 
 
 METHODS: dict[str, MethodSpec] = {
     spec.name: spec
     for spec in (
-        MethodSpec("ideal", "nominal MPC on the undisturbed scenario",
-                   lambda: MPCController(name="ideal"), disturbance_free=True),
-        MethodSpec("no-gp", "nominal MPC, Delta = 0, disturbance present",
-                   lambda: MPCController(name="no-gp")),
-        MethodSpec("oracle", "MPC given the true current Delta (lower bound)",
-                   _mpc("oracle", Oracle)),
-        MethodSpec("last-delta", "last measured Delta held (naive baseline)",
-                   _mpc("last-delta", HoldLast)),
-        MethodSpec("mhe-mpc", "moving-horizon estimate of Delta [30]",
-                   _mpc("mhe-mpc", MHEEstimator)),
-        MethodSpec("gp-mpc", "dense GP on D1 + D2 [14]",
-                   _mpc("gp-mpc", lambda: GPEstimator(lambda h: DenseGP(h, window=10),
-                                                      "gp-mpc"))),
-        MethodSpec("fast-agp", "forgetting sparse GP, lambda 0.97, dynamic inducing [19]",
-                   _mpc("fast-agp", lambda: GPEstimator(_asgp((0.97,)), "fast-agp"))),
+        MethodSpec(
+            "ideal",
+            "nominal MPC on the undisturbed scenario",
+            lambda: MPCController(name="ideal"),
+            disturbance_free=True,
+        ),
+        MethodSpec(
+            "no-gp",
+            "nominal MPC, Delta = 0, disturbance present",
+            lambda: MPCController(name="no-gp"),
+        ),
+        MethodSpec(
+            "oracle", "MPC given the true current Delta (lower bound)", _mpc("oracle", Oracle)
+        ),
+        MethodSpec(
+            "last-delta", "last measured Delta held (naive baseline)", _mpc("last-delta", HoldLast)
+        ),
+        MethodSpec(
+            "mhe-mpc", "moving-horizon estimate of Delta [30]", _mpc("mhe-mpc", MHEEstimator)
+        ),
+        MethodSpec(
+            "gp-mpc",
+            "dense GP on D1 + D2 [14]",
+            _mpc("gp-mpc", lambda: GPEstimator(lambda h: DenseGP(h, window=10), "gp-mpc")),
+        ),
+        MethodSpec(
+            "fast-agp",
+            "forgetting sparse GP, lambda 0.97, dynamic inducing [19]",
+            _mpc("fast-agp", lambda: GPEstimator(_asgp((0.97,)), "fast-agp")),
+        ),
         *(_fixed_lambda(lam) for lam in DFGP_LAMBDAS),
-        MethodSpec("df-gp", "DF-GP: LP weights (26) over lambdas 1, 0.8, 0.6",
-                   _mpc("df-gp", lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp",
-                                                       num_models=3, weights="lp"))),
-        MethodSpec("df-gp-qp", "DF-GP with convex (QP) weights (not in the paper)",
-                   _mpc("df-gp-qp", lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp-qp",
-                                                          num_models=3, weights="qp"))),
+        MethodSpec(
+            "df-gp",
+            "DF-GP: LP weights (26) over lambdas 1, 0.8, 0.6",
+            _mpc(
+                "df-gp",
+                lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp", num_models=3, weights="lp"),
+            ),
+        ),
+        MethodSpec(
+            "df-gp-qp",
+            "DF-GP with convex (QP) weights (not in the paper)",
+            _mpc(
+                "df-gp-qp",
+                lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp-qp", num_models=3, weights="qp"),
+            ),
+        ),
         _rl("sac"),
         _rl("ppo"),
     )

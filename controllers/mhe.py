@@ -172,8 +172,12 @@ class MHEWeights:
             object.__setattr__(self, name, _weights4(name, getattr(self, name)))
         for name in ("initial_force", "reference_dt"):
             value = getattr(self, name)
-            if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
-                    and math.isfinite(value) and value > 0):
+            if not (
+                isinstance(value, numbers.Real)
+                and not isinstance(value, bool)
+                and math.isfinite(value)
+                and value > 0
+            ):
                 raise ValueError(f"MHEWeights.{name} must be a finite number > 0, got {value!r}")
 
 
@@ -203,24 +207,38 @@ class MHEEstimator(DisturbanceEstimator):
     name = "mhe"
     gn_iterations: int = 1  # Gauss-Newton iterations per update (1 = real-time iteration)
 
-    def __init__(self, horizon: int = 20, weights: MHEWeights | None = None,
-                 delta_bound: float = 60.0, axes: tuple[int, ...] = (0, 1, 2)) -> None:
+    def __init__(
+        self,
+        horizon: int = 20,
+        weights: MHEWeights | None = None,
+        delta_bound: float = 60.0,
+        axes: tuple[int, ...] = (0, 1, 2),
+    ) -> None:
         if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {horizon!r}")
         if weights is None:
             weights = MHEWeights()
         if not isinstance(weights, MHEWeights):
             raise ValueError(f"weights must be an MHEWeights, got {type(weights).__name__}")
-        if not (isinstance(delta_bound, numbers.Real) and not isinstance(delta_bound, bool)
-                and math.isfinite(delta_bound) and delta_bound > 0):
+        if not (
+            isinstance(delta_bound, numbers.Real)
+            and not isinstance(delta_bound, bool)
+            and math.isfinite(delta_bound)
+            and delta_bound > 0
+        ):
             raise ValueError(f"delta_bound must be a finite number > 0 (N), got {delta_bound!r}")
         try:
             axes_t = tuple(sorted(axes))
         except TypeError:
             raise ValueError(f"axes must be a subset of (0, 1, 2, 3), got {axes!r}") from None
-        if (not axes_t or len(set(axes_t)) != len(axes_t)
-                or any(isinstance(a, bool) or not isinstance(a, int | np.integer)
-                       or not 0 <= a <= 3 for a in axes_t)):
+        if (
+            not axes_t
+            or len(set(axes_t)) != len(axes_t)
+            or any(
+                isinstance(a, bool) or not isinstance(a, int | np.integer) or not 0 <= a <= 3
+                for a in axes_t
+            )
+        ):
             raise ValueError(f"axes must be a non-empty subset of (0, 1, 2, 3), got {axes!r}")
         self.horizon = int(horizon)
         self.weights = weights
@@ -239,8 +257,12 @@ class MHEEstimator(DisturbanceEstimator):
         period ``dt`` (s) (cached while both are unchanged)."""
         if not isinstance(params, VehicleParams):
             raise ValueError(f"params must be a VehicleParams, got {type(params).__name__}")
-        if not (isinstance(dt, numbers.Real) and not isinstance(dt, bool) and math.isfinite(dt)
-                and dt > 0):
+        if not (
+            isinstance(dt, numbers.Real)
+            and not isinstance(dt, bool)
+            and math.isfinite(dt)
+            and dt > 0
+        ):
             raise ValueError(f"dt must be a finite number > 0 (s), got {dt!r}")
         super().reset(params, float(dt))
         key = (params, float(dt))
@@ -310,8 +332,9 @@ class MHEEstimator(DisturbanceEstimator):
             for i in range(ns):
                 t_rows += [k * ns + i] * (ns + 2)
                 t_cols += [*i_s[k], i_w[k][i], i_s[k + 1][i]]
-        order = ca.DM.triplet(t_rows, t_cols, ca.DM(np.arange(len(t_rows), dtype=float)),
-                              n * ns, nv)
+        order = ca.DM.triplet(
+            t_rows, t_cols, ca.DM(np.arange(len(t_rows), dtype=float)), n * ns, nv
+        )
         a_sparsity = order.sparsity()
         a_perm = np.array(order.nonzeros(), dtype=int).tolist()
 
@@ -343,11 +366,17 @@ class MHEEstimator(DisturbanceEstimator):
         lbx = ca.vertcat(ca.vec(ca.vertcat(lo_s[:, :n], -inf_w)), lo_s[:, n])
         ubx = ca.vertcat(ca.vec(ca.vertcat(hi_s[:, :n], inf_w)), hi_s[:, n])
         prep = ca.Function(f"mhe_prep_{n}", [S, U, Rr, Y, prior, P_arr], [H, g, a, lbx, ubx])
-        opts = {"N": n, "nx": [ns] * (n + 1), "nu": [ns] * n + [0], "ng": [0] * (n + 1),
-                "error_on_fail": False, "print_problem": False, "print_time": False,
-                "hpipm": {"mode": "robust", "iter_max": 50}}
-        qp = ca.conic(f"mhe_qp_{n}", "hpipm",
-                      {"h": prep.sparsity_out(0), "a": a_sparsity}, opts)
+        opts = {
+            "N": n,
+            "nx": [ns] * (n + 1),
+            "nu": [ns] * n + [0],
+            "ng": [0] * (n + 1),
+            "error_on_fail": False,
+            "print_problem": False,
+            "print_time": False,
+            "hpipm": {"mode": "robust", "iter_max": 50},
+        }
+        qp = ca.conic(f"mhe_qp_{n}", "hpipm", {"h": prep.sparsity_out(0), "a": a_sparsity}, opts)
         window = _Window(prep, qp, i_s)
         self._windows[n] = window
         return window
@@ -367,8 +396,9 @@ class MHEEstimator(DisturbanceEstimator):
     def _start(self, t: float, y: np.ndarray, r: float) -> None:
         """First node of a new window: the prior ``[y, F_prior]``, no interval yet."""
         s0 = np.concatenate([y, self._force_prior])
-        P0 = np.diag(np.concatenate([1.0 / self._R,
-                                     np.full(self.n_f, 1.0 / self.weights.initial_force)]))
+        P0 = np.diag(
+            np.concatenate([1.0 / self._R, np.full(self.n_f, 1.0 / self.weights.initial_force)])
+        )
         self._y.append(y)
         self._r.append(r)
         self._priors.append((s0, P0))
@@ -400,8 +430,12 @@ class MHEEstimator(DisturbanceEstimator):
         self._updates += 1
         y = x[[3, 4, 5, 7]] if self.yaw else x[3:6].copy()  # measured [u, v, w(, r)]
         r = float(x[7])
-        if not (math.isfinite(t) and np.all(np.isfinite(y)) and math.isfinite(r)
-                and np.all(np.isfinite(u_prev))):
+        if not (
+            math.isfinite(t)
+            and np.all(np.isfinite(y))
+            and math.isfinite(r)
+            and np.all(np.isfinite(u_prev))
+        ):
             self._gap()
             self._last_ms = (time.perf_counter() - start) * 1e3
             return
@@ -437,7 +471,7 @@ class MHEEstimator(DisturbanceEstimator):
         self._last_ms = (time.perf_counter() - start) * 1e3
 
     def _gap(self) -> None:
-        force = self._S[-1, self.n_nu:] if self._S is not None else self._force_prior
+        force = self._S[-1, self.n_nu :] if self._S is not None else self._force_prior
         self._clear(np.asarray(force, dtype=float).copy())
         self._restarts += 1
 
@@ -462,8 +496,9 @@ class MHEEstimator(DisturbanceEstimator):
                 self._qp_failures += 1
                 break
             self._S = self._S + dw[win.i_s]
-        self._S[:, self.n_nu:] = np.clip(self._S[:, self.n_nu:], -self.delta_bound,
-                                         self.delta_bound)
+        self._S[:, self.n_nu :] = np.clip(
+            self._S[:, self.n_nu :], -self.delta_bound, self.delta_bound
+        )
         self._last_iterations = iterations
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
@@ -474,8 +509,8 @@ class MHEEstimator(DisturbanceEstimator):
         var = np.full(4, math.nan)
         if self.params is None or self._S is None:
             return delta, var
-        delta[list(self.axes)] = self._S[-1, self.n_nu:]
-        P_f = np.diag(self._P_post)[self.n_nu:] + 1.0 / self._Q[self.n_nu:]
+        delta[list(self.axes)] = self._S[-1, self.n_nu :]
+        P_f = np.diag(self._P_post)[self.n_nu :] + 1.0 / self._Q[self.n_nu :]
         var[list(self.axes)] = P_f
         return delta, var
 
@@ -484,6 +519,10 @@ class MHEEstimator(DisturbanceEstimator):
         window length (intervals), counts of QP failures and window restarts."""
         if self.params is None:
             return {}
-        return {"mhe_ms": float(self._last_ms), "mhe_qp_iterations": float(self._last_iterations),
-                "mhe_window": float(len(self._u)), "mhe_qp_failures": float(self._qp_failures),
-                "mhe_restarts": float(self._restarts)}
+        return {
+            "mhe_ms": float(self._last_ms),
+            "mhe_qp_iterations": float(self._last_iterations),
+            "mhe_window": float(len(self._u)),
+            "mhe_qp_failures": float(self._qp_failures),
+            "mhe_restarts": float(self._restarts),
+        }

@@ -41,7 +41,7 @@ import numpy as np
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
 
-__all__ = ["MPCConfig", "NMPC", "SolveResult"]
+__all__ = ["NMPC", "MPCConfig", "SolveResult"]
 
 NX, NU = 8, 4
 _PSI = 6  # index of the heading in the state
@@ -153,9 +153,12 @@ def _compile(fun: ca.Function, tag: str) -> ca.Function:
     digest = hashlib.sha1(code.encode()).hexdigest()[:16]
     cache = cache_dir()
     if not _private_dir(cache):
-        warnings.warn(f"CasADi cache {cache} is not a private writable folder: using "
-                      "CasADi's virtual machine (set AUV_GYM_CACHE to another folder)",
-                      RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"CasADi cache {cache} is not a private writable folder: using "
+            "CasADi's virtual machine (set AUV_GYM_CACHE to another folder)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
         return fun
     lib = cache / f"{tag}_{digest}.so"
     stamp = lib.with_suffix(".sha256")
@@ -165,15 +168,22 @@ def _compile(fun: ca.Function, tag: str) -> ca.Function:
     tmp = cache / f"{tag}_{digest}.{os.getpid()}.tmp"  # per process: no collisions
     try:
         src.write_text(code)
-        subprocess.run([compiler, "-O3", "-fPIC", "-shared", str(src), "-o", str(tmp)],
-                       check=True, capture_output=True, timeout=300)
+        subprocess.run(
+            [compiler, "-O3", "-fPIC", "-shared", str(src), "-o", str(tmp)],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
         stamp_tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
         stamp_tmp.write_text(_sha256(tmp))
         tmp.replace(lib)  # atomic: concurrent processes never load a partial file
         stamp_tmp.replace(stamp)
     except (subprocess.SubprocessError, OSError) as exc:
-        warnings.warn(f"compiling {tag} failed ({exc}): using CasADi's virtual machine",
-                      RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"compiling {tag} failed ({exc}): using CasADi's virtual machine",
+            RuntimeWarning,
+            stacklevel=3,
+        )
         return fun
     finally:
         src.unlink(missing_ok=True)
@@ -190,8 +200,14 @@ class NMPC:
         config: see :class:`MPCConfig`.
     """
 
-    def __init__(self, params: VehicleParams, dt: float, action_low: np.ndarray,
-                 action_high: np.ndarray, config: MPCConfig | None = None) -> None:
+    def __init__(
+        self,
+        params: VehicleParams,
+        dt: float,
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+        config: MPCConfig | None = None,
+    ) -> None:
         self.config = cfg = config or MPCConfig()
         self.params = params
         self.dt = float(dt)
@@ -199,8 +215,11 @@ class NMPC:
         bound = np.asarray(cfg.u_bounds, dtype=float)
         self.u_low = np.maximum(np.asarray(action_low, dtype=float), -bound)
         self.u_high = np.minimum(np.asarray(action_high, dtype=float), bound)
-        self.u_ref = (np.array([0.0, 0.0, params.buoyancy - params.weight, 0.0])
-                      if cfg.u_ref is None else np.asarray(cfg.u_ref, dtype=float))
+        self.u_ref = (
+            np.array([0.0, 0.0, params.buoyancy - params.weight, 0.0])
+            if cfg.u_ref is None
+            else np.asarray(cfg.u_ref, dtype=float)
+        )
         self.Q = np.asarray(cfg.Q, dtype=float)
         self.R = np.asarray(cfg.R, dtype=float)
         self.Q_T = cfg.terminal_factor * self.Q
@@ -241,7 +260,7 @@ class NMPC:
         a = ca.MX(a_sparsity, ca.vec(trip)[a_perm])
         two_pi = 2.0 * math.pi
         psi_ref = refs[_PSI, :] + two_pi * ca.floor((Xs[_PSI, :] - refs[_PSI, :]) / two_pi + 0.5)
-        refs_unwrapped = ca.vertcat(refs[:_PSI, :], psi_ref, refs[_PSI + 1:, :])
+        refs_unwrapped = ca.vertcat(refs[:_PSI, :], psi_ref, refs[_PSI + 1 :, :])
         ex = Xs - refs_unwrapped
         gx = ca.diag(ca.DM(self.Q)) @ ex[:, :N]
         gu = ca.diag(ca.DM(self.R)) @ (Us - urefs)
@@ -262,11 +281,19 @@ class NMPC:
         self._prep = prep
         hdiag = np.concatenate([*(np.r_[self.Q, self.R] for _ in range(N)), self.Q_T])
         self._H = ca.DM(ca.Sparsity.diag(nv), hdiag)
+
         def hpipm(mode: str, **extra: float) -> ca.Function:
-            opts = {"N": N, "nx": [NX] * (N + 1), "nu": [NU] * N + [0], "ng": [0] * (N + 1),
-                    "error_on_fail": False, "hpipm": {"mode": mode, **extra}}
-            return ca.conic(f"rti_qp_{mode}", "hpipm",
-                            {"h": self._H.sparsity(), "a": a_sparsity}, opts)
+            opts = {
+                "N": N,
+                "nx": [NX] * (N + 1),
+                "nu": [NU] * N + [0],
+                "ng": [0] * (N + 1),
+                "error_on_fail": False,
+                "hpipm": {"mode": mode, **extra},
+            }
+            return ca.conic(
+                f"rti_qp_{mode}", "hpipm", {"h": self._H.sparsity(), "a": a_sparsity}, opts
+            )
 
         self._qp = hpipm(cfg.hpipm_mode, iter_max=30)
         self._nlp = None
@@ -311,8 +338,12 @@ class NMPC:
         return delta
 
     # ------------------------------------------------------------------ RTI step
-    def solve(self, x0: np.ndarray, refs: np.ndarray, delta: np.ndarray | None = None,
-              ) -> SolveResult:
+    def solve(
+        self,
+        x0: np.ndarray,
+        refs: np.ndarray,
+        delta: np.ndarray | None = None,
+    ) -> SolveResult:
         """One Gauss-Newton RTI step from state ``x0`` (8,) with references ``refs`` (N+1, 8)
         and disturbance ``delta`` ((4,) held over the horizon, or (N, 4) per stage).
 
@@ -328,22 +359,25 @@ class NMPC:
                 self._init(refs[0], refs)
             else:
                 self._init(x0, refs)
-        if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(refs))
-                and np.all(np.isfinite(deltas))):
-            return self._fallback("non-finite measurement or data", 0, start, deltas)
+        if not (
+            np.all(np.isfinite(x0)) and np.all(np.isfinite(refs)) and np.all(np.isfinite(deltas))
+        ):
+            return self._fallback("non-finite measurement or data", 0, start)
         dw, status, iters = self._qp_step(x0, refs, deltas)
         if dw is None:
-            return self._fallback(status, iters, start, deltas)
+            return self._fallback(status, iters, start)
         self.X += dw[self._ix]
         self.U += dw[self._iu]
         u0 = np.clip(self.U[0], self.u_low, self.u_high)
         self.shift()
         return SolveResult(u0, True, "ok", iters, (time.perf_counter() - start) * 1e3)
 
-    def _qp_step(self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
-                 ) -> tuple[np.ndarray | None, str, int]:
-        g, a, gap, lbx, ubx = self._prep(self.X.T, self.U.T, deltas.T, x0, refs.T,
-                                         self._u_refs(deltas).T)
+    def _qp_step(
+        self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
+    ) -> tuple[np.ndarray | None, str, int]:
+        g, a, gap, lbx, ubx = self._prep(
+            self.X.T, self.U.T, deltas.T, x0, refs.T, self._u_refs(deltas).T
+        )
         qp = self._qp
         sol = qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)
         stats = qp.stats()
@@ -353,15 +387,20 @@ class NMPC:
             return None, f"qp: {stats.get('return_status', 'failed')}", iters
         return dw, "ok", iters
 
-    def _fallback(self, status: str, iters: int, start: float, deltas: np.ndarray
-                  ) -> SolveResult:
+    def _fallback(self, status: str, iters: int, start: float) -> SolveResult:
         u0 = np.clip(self.U[0], self.u_low, self.u_high)
         self.shift()
         return SolveResult(u0, False, status, iters, (time.perf_counter() - start) * 1e3)
 
     # ------------------------------------------------------------------ convergence / IPOPT
-    def converge(self, x0: np.ndarray, refs: np.ndarray, delta: np.ndarray | None = None,
-                 max_iter: int = 500, tol: float = 1e-10) -> np.ndarray:
+    def converge(
+        self,
+        x0: np.ndarray,
+        refs: np.ndarray,
+        delta: np.ndarray | None = None,
+        max_iter: int = 500,
+        tol: float = 1e-10,
+    ) -> np.ndarray:
         """Iterate Gauss-Newton SQP at a fixed state until the step is below ``tol``; returns
         the control sequence (N, 4). The iterate is left unshifted. (Gauss-Newton converges
         linearly, slowly far from the reference where the residuals are large.)"""
@@ -380,8 +419,9 @@ class NMPC:
                 break
         return self.U.copy()
 
-    def reference_solve(self, x0: np.ndarray, refs: np.ndarray,
-                        delta: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+    def reference_solve(
+        self, x0: np.ndarray, refs: np.ndarray, delta: np.ndarray | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Solve the same OCP to convergence with IPOPT (exact Hessian). Returns the control
         sequence (N, 4) and IPOPT's stats."""
         N = self.N
@@ -402,12 +442,21 @@ class NMPC:
                 g.append(self.f_d(Xs[k], Us[k], p_d[:, k]) - Xs[k + 1])
             eN = Xs[N] - p_ref[:, N]
             J += ca.dot(self.Q_T * eN, eN)
-            nlp = {"x": w, "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_d), ca.vec(p_uref)),
-                   "f": 0.5 * J,
-                   "g": ca.vertcat(*g)}
-            self._nlp = ca.nlpsol("ref", "ipopt", nlp, {
-                "ipopt": {"print_level": 0, "tol": 1e-12, "acceptable_tol": 1e-12},
-                "print_time": False})
+            nlp = {
+                "x": w,
+                "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_d), ca.vec(p_uref)),
+                "f": 0.5 * J,
+                "g": ca.vertcat(*g),
+            }
+            self._nlp = ca.nlpsol(
+                "ref",
+                "ipopt",
+                nlp,
+                {
+                    "ipopt": {"print_level": 0, "tol": 1e-12, "acceptable_tol": 1e-12},
+                    "print_time": False,
+                },
+            )
         x0 = np.asarray(x0, dtype=float)
         refs = np.array(refs, dtype=float)
         refs[:, _PSI] = self._unwrap_to(refs[:, _PSI], np.full(N + 1, x0[_PSI]))

@@ -28,8 +28,12 @@ class PDController:
         kd: derivative gains (1/s) for ``[u, v, w, r]``.
     """
 
-    def __init__(self, params: VehicleParams, kp: tuple[float, ...] = (4.0, 4.0, 4.0, 4.0),
-                 kd: tuple[float, ...] = (4.0, 4.0, 4.0, 4.0)) -> None:
+    def __init__(
+        self,
+        params: VehicleParams,
+        kp: tuple[float, ...] = (4.0, 4.0, 4.0, 4.0),
+        kd: tuple[float, ...] = (4.0, 4.0, 4.0, 4.0),
+    ) -> None:
         self.params = params
         self.kp = np.asarray(kp, dtype=float)
         self.kd = np.asarray(kd, dtype=float)
@@ -44,8 +48,14 @@ class PDController:
         psi_err = e[3]
         c, s = np.cos(psi_err), np.sin(psi_err)
         # Reference body velocity expressed in the vehicle's body frame.
-        u_ref = np.array([c * reference[3] - s * reference[4], s * reference[3] + c * reference[4],
-                          reference[5], reference[7]])
+        u_ref = np.array(
+            [
+                c * reference[3] - s * reference[4],
+                s * reference[3] + c * reference[4],
+                reference[5],
+                reference[7],
+            ]
+        )
         nu = obs[[3, 4, 5, 7]]
         accel = self.kp * e + self.kd * (u_ref - nu)
         lin = np.array([p.X_u, p.Y_v, p.Z_w, p.N_r])

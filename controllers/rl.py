@@ -21,17 +21,19 @@ import numpy as np
 
 from controllers.base import ControlContext, Controller, StepStats
 
-__all__ = ["ALGORITHMS", "RLController", "policy_dir"]
+__all__ = ["ALGORITHMS", "POLICIES", "RLController", "policy_dir"]
 
 ALGORITHMS = ("sac", "ppo")
-_ROOT = Path(__file__).resolve().parent.parent
+#: The shipped policies (package data, so a wheel install finds them too).
+POLICIES = Path(__file__).resolve().parent / "policies"
 
 
 def policy_dir(algo: str) -> Path:
-    """Where ``rl-<algo>``'s policy lives: ``$AUV_GYM_RL_DIR/<algo>`` or ``results/rl/<algo>``
-    of the source tree."""
-    base = Path(os.environ.get("AUV_GYM_RL_DIR", _ROOT / "results" / "rl"))
-    return base / algo
+    """Where ``rl-<algo>``'s policy lives: ``$AUV_GYM_RL_DIR/<algo>`` when that variable is
+    set (e.g. ``AUV_GYM_RL_DIR=results/rl`` after ``auv-bench train-rl``), else the policy
+    shipped in ``controllers/policies/<algo>`` (trained as ``results/rl/README.md`` says)."""
+    base = os.environ.get("AUV_GYM_RL_DIR")
+    return (Path(base) if base else POLICIES) / algo
 
 
 class RLController(Controller):
@@ -48,7 +50,8 @@ class RLController(Controller):
         if not model_path.is_file():
             raise FileNotFoundError(
                 f"no {self.name} policy at {model_path}; train one with: auv-bench train-rl "
-                f"--algo {algo} --out {self.folder}")
+                f"--algo {algo} --out {self.folder}"
+            )
         import stable_baselines3 as sb3
 
         cls = {"sac": sb3.SAC, "ppo": sb3.PPO}[algo]
@@ -63,12 +66,16 @@ class RLController(Controller):
     def reset(self, context: ControlContext) -> None:
         super().reset(context)
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:  # noqa: ARG002
+        """The policy reads only ``obs`` (the interface passes ``info`` too)."""
         start = time.perf_counter()
         o = np.asarray(obs, dtype=np.float64)
         if self._obs_rms is not None:
-            o = np.clip((o - self._obs_rms.mean) / np.sqrt(self._obs_rms.var + self._eps),
-                        -self._clip, self._clip)
+            o = np.clip(
+                (o - self._obs_rms.mean) / np.sqrt(self._obs_rms.var + self._eps),
+                -self._clip,
+                self._clip,
+            )
         scaled, _ = self.model.predict(o.astype(np.float32), deterministic=True)
         low, high = self.context.action_low, self.context.action_high
         action = low + (np.clip(scaled, -1.0, 1.0) + 1.0) * 0.5 * (high - low)

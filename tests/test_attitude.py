@@ -4,6 +4,7 @@ integration vs a fine-step quaternion RK4 written here."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -18,11 +19,21 @@ from auv_gym.thrusters import ALLOCATION, MAX_FORWARD_THRUST, MAX_REVERSE_THRUST
 
 # Thruster geometry typed in again (von Benzon et al. 2022), so the checks share no code.
 S = math.sqrt(0.5)
-POS = np.array([[0.156, 0.111, 0.085], [0.156, -0.111, 0.085], [-0.156, 0.111, 0.085],
-                [-0.156, -0.111, 0.085], [0.12, 0.218, 0], [0.12, -0.218, 0],
-                [-0.12, 0.218, 0], [-0.12, -0.218, 0]])
-DIR = np.array([[S, -S, 0], [S, S, 0], [-S, -S, 0], [-S, S, 0], [0, 0, -1], [0, 0, 1],
-                [0, 0, 1], [0, 0, -1]])
+POS = np.array(
+    [
+        [0.156, 0.111, 0.085],
+        [0.156, -0.111, 0.085],
+        [-0.156, 0.111, 0.085],
+        [-0.156, -0.111, 0.085],
+        [0.12, 0.218, 0],
+        [0.12, -0.218, 0],
+        [-0.12, 0.218, 0],
+        [-0.12, -0.218, 0],
+    ]
+)
+DIR = np.array(
+    [[S, -S, 0], [S, S, 0], [-S, -S, 0], [-S, S, 0], [0, 0, -1], [0, 0, 1], [0, 0, 1], [0, 0, -1]]
+)
 B = np.vstack([DIR.T, np.cross(POS, DIR).T])
 
 
@@ -49,7 +60,7 @@ def test_saturated_allocation_keeps_limits_and_attitude_priority(seed):
     rng = np.random.default_rng(seed)
     command = rng.uniform(-1, 1, 6) * [300, 300, 400, 0, 0, 60]
     attitude = np.r_[0, 0, 0, rng.uniform(-8, 8, 2), 0]  # fits alone (< 19 Nm pitch)
-    f, tau, saturated = mix(command, attitude)
+    f, _tau, saturated = mix(command, attitude)
     assert saturated
     tol = 1e-9
     assert np.all(f <= MAX_FORWARD_THRUST + tol) and np.all(f >= -MAX_REVERSE_THRUST - tol)
@@ -65,10 +76,13 @@ def test_saturated_allocation_keeps_limits_and_attitude_priority(seed):
 
 def test_attitude_alone_too_large_is_scaled_and_command_dropped():
     # 60 Nm of pitch exceeds what the vertical thrusters give; heave uses the same thrusters.
-    f, tau, saturated = mix(np.r_[0, 0, 100.0, 0, 0, 0], np.r_[0, 0, 0, 0, 60.0, 0])
+    _f, tau, saturated = mix(np.r_[0, 0, 100.0, 0, 0, 0], np.r_[0, 0, 0, 0, 60.0, 0])
     column = np.linalg.pinv(B)[:, 4]
-    capacity = min(MAX_FORWARD_THRUST / c if c > 0 else -MAX_REVERSE_THRUST / c
-                   for c in column if abs(c) > 1e-12)
+    capacity = min(
+        MAX_FORWARD_THRUST / c if c > 0 else -MAX_REVERSE_THRUST / c
+        for c in column
+        if abs(c) > 1e-12
+    )
     assert saturated
     assert tau[4] == pytest.approx(capacity, rel=1e-9)  # pitch scaled to what fits alone
     np.testing.assert_allclose(tau[[0, 1, 2, 3, 5]], 0.0, atol=1e-9)  # no headroom for heave
@@ -101,8 +115,10 @@ def _balance(hold, k_d, m_d, i_roll=0.0, i_pitch=0.0):
 
     def residual(x):
         ph, th = x
-        return [k_d + i_roll - hold.kp_roll * ph - bg * math.cos(th) * math.sin(ph),
-                m_d + i_pitch - hold.kp_pitch * th - bg * math.sin(th)]
+        return [
+            k_d + i_roll - hold.kp_roll * ph - bg * math.cos(th) * math.sin(ph),
+            m_d + i_pitch - hold.kp_pitch * th - bg * math.sin(th),
+        ]
 
     return fsolve(residual, [0.0, 0.0])
 
@@ -135,15 +151,25 @@ def test_attitude_hold_integrator_trims_moments_up_to_its_limit():
 def _quat_mul(a, b):
     w1, x1, y1, z1 = a
     w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
 
 
 def _quat_to_rot(q):
     w, x, y, z = q / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def _fossen_rhs(state, p):
@@ -176,17 +202,23 @@ def test_quaternion_attitude_is_fourth_order_against_reference_rk4():
     qz = np.array([math.cos(psi / 2), 0, 0, math.sin(psi / 2)])
     qy = np.array([math.cos(theta / 2), 0, math.sin(theta / 2), 0])
     qx = np.array([math.cos(phi / 2), math.sin(phi / 2), 0, 0])
-    ref = _reference(np.r_[eta0[:3], _quat_mul(_quat_mul(qz, qy), qx), nu0], p, 1e-4,
-                     round(duration / 1e-4))
+    ref = _reference(
+        np.r_[eta0[:3], _quat_mul(_quat_mul(qz, qy), qx), nu0], p, 1e-4, round(duration / 1e-4)
+    )
     errors = []
     for dt in (0.02, 0.01, 0.005):
         plant = Plant(p, dofs=6, timestep=dt, thrusters=False)
         plant.set_state(eta0, nu0)
         plant.step(round(duration / dt))
         rot_err = np.linalg.norm(plant.rotation - _quat_to_rot(ref[3:7]))
-        errors.append(max(rot_err, np.max(np.abs(plant.nu - ref[7:])),
-                          np.max(np.abs(plant.position - ref[:3]))))
+        errors.append(
+            max(
+                rot_err,
+                np.max(np.abs(plant.nu - ref[7:])),
+                np.max(np.abs(plant.position - ref[:3])),
+            )
+        )
         plant.close()
     assert errors[-1] < 1e-7
-    for coarse, fine in zip(errors[:-1], errors[1:], strict=True):
+    for coarse, fine in itertools.pairwise(errors):
         assert coarse / fine > 12.0  # 2^4 = 16 for a 4th-order method

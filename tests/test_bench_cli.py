@@ -37,7 +37,7 @@ def _scenario(tmp_path: Path, extra: str = "") -> Path:
     return path
 
 
-def test_cli_end_to_end(tmp_path, capsys):
+def test_cli_end_to_end(tmp_path):
     out = tmp_path / "sweep"
     assert cli.main(["run", str(_scenario(tmp_path)), "--out", str(out), "--jobs", "1"]) == 0
     assert cli.main(["table", str(out)]) == 0
@@ -47,10 +47,18 @@ def test_cli_end_to_end(tmp_path, capsys):
             for name in ("steps.csv.gz", "summary.json", "timing.json"):
                 assert (folder / name).is_file()
     table = pd.read_csv(out / "table.csv")
-    for column in ("method", "prediction_error", "prediction_improvement_pct",
-                   "trajectory_error", "trajectory_improvement_pct", "tracking_error",
-                   "estimator_ms", "mpc_ms", "paper_trajectory_error",
-                   "trajectory_error_ci95"):
+    for column in (
+        "method",
+        "prediction_error",
+        "prediction_improvement_pct",
+        "trajectory_error",
+        "trajectory_improvement_pct",
+        "tracking_error",
+        "estimator_ms",
+        "mpc_ms",
+        "paper_trajectory_error",
+        "trajectory_error_ci95",
+    ):
         assert column in table.columns
     assert list(table.method) == ["no-gp", "oracle"]
     assert table.trajectory_error.notna().all() and (table.trajectory_error > 0).all()
@@ -73,7 +81,10 @@ def test_resume_runs_only_missing_and_table_matches(tmp_path):
     stale.mkdir(parents=True)
     (stale / "steps.csv.gz").write_bytes(b"partial")
     assert pending_runs(partial, ["no-gp", "oracle"], [0, 1]) == [
-        ("no-gp", 1), ("oracle", 0), ("oracle", 1)]
+        ("no-gp", 1),
+        ("oracle", 0),
+        ("oracle", 1),
+    ]
     before = (partial / "runs" / "no-gp" / "seed0" / "summary.json").stat().st_mtime_ns
     cli.main(["run", str(scenario), "--out", str(partial), "--jobs", "1"])
     after = (partial / "runs" / "no-gp" / "seed0" / "summary.json").stat().st_mtime_ns
@@ -81,8 +92,9 @@ def test_resume_runs_only_missing_and_table_matches(tmp_path):
     cli.main(["table", str(full)])
     cli.main(["table", str(partial)])
     cols = ["method", "prediction_error", "trajectory_error", "tracking_error", "failures"]
-    pd.testing.assert_frame_equal(pd.read_csv(full / "table.csv")[cols],
-                                  pd.read_csv(partial / "table.csv")[cols])
+    pd.testing.assert_frame_equal(
+        pd.read_csv(full / "table.csv")[cols], pd.read_csv(partial / "table.csv")[cols]
+    )
 
 
 def test_same_seed_gives_byte_identical_summaries(tmp_path):
@@ -99,14 +111,19 @@ def test_same_seed_gives_byte_identical_summaries(tmp_path):
 
 @pytest.mark.parametrize(
     ("extra", "message"),
-    [("colour = 3", "unknown key 'colour'"),
-     ("[controller]\nparams = 4", "'params' must be str"),
-     ("[paper]\nmagic = { trajectory = 1.0 }", "unknown method 'magic'")],
+    [
+        ("colour = 3", "unknown key 'colour'"),
+        ("[controller]\nparams = 4", "'params' must be str"),
+        ("[paper]\nmagic = { trajectory = 1.0 }", "unknown method 'magic'"),
+    ],
 )
 def test_bad_scenario_files_give_one_line_error_exit_2(tmp_path, extra, message):
     path = _scenario(tmp_path, extra)
-    proc = subprocess.run([sys.executable, "-m", "benchmarks.cli", "run", str(path), "--out",
-                           str(tmp_path / "x")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "benchmarks.cli", "run", str(path), "--out", str(tmp_path / "x")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
@@ -122,9 +139,18 @@ def test_unknown_method_in_scenario_and_cli(tmp_path):
 def test_shipped_scenarios_load_and_cover_table_ii():
     assert {"paper-sim", "pool-tether", "current", "mismatch"} <= set(list_scenarios())
     paper = load_scenario("paper-sim")
-    table_ii = ["ideal", "no-gp", "mhe-mpc", "gp-mpc", "fast-agp", "lambda-1.0", "lambda-0.8",
-                "lambda-0.6", "df-gp"]
-    assert set(table_ii + ["df-gp-qp", "oracle"]) <= set(paper.methods)
+    table_ii = [
+        "ideal",
+        "no-gp",
+        "mhe-mpc",
+        "gp-mpc",
+        "fast-agp",
+        "lambda-1.0",
+        "lambda-0.8",
+        "lambda-0.6",
+        "df-gp",
+    ]
+    assert set([*table_ii, "df-gp-qp", "oracle"]) <= set(paper.methods)
     assert set(paper.methods) <= set(METHODS)
     assert paper.paper["df-gp"]["trajectory"] == 0.0285
 
@@ -146,11 +172,14 @@ def test_sweep_of_another_scenario_version_is_refused_unless_forced(tmp_path, ca
     assert cli.main(["run", str(edited), "--out", str(out), "--jobs", "1", "--seeds", "1"]) == 2
     assert "another scenario version" in _one_line_error(capsys)
     assert (out / "scenario.toml").read_text() == first.read_text()  # untouched
-    assert cli.main(["run", str(edited), "--out", str(out), "--jobs", "1", "--seeds", "1",
-                     "--force"]) == 0
+    assert (
+        cli.main(["run", str(edited), "--out", str(out), "--jobs", "1", "--seeds", "1", "--force"])
+        == 0
+    )
     assert (out / "scenario.toml").read_text() == edited.read_text()  # the one that ran
-    hashes = {json.loads(p.read_text())["scenario_hash"]
-              for p in out.glob("runs/*/seed*/summary.json")}
+    hashes = {
+        json.loads(p.read_text())["scenario_hash"] for p in out.glob("runs/*/seed*/summary.json")
+    }
     assert len(hashes) == 1
 
 
@@ -177,24 +206,56 @@ def test_unreadable_summary_means_not_done(tmp_path):
 def test_seed_lists_ranges_and_table_provenance(tmp_path):
     out = tmp_path / "sweep"
     scenario = _scenario(tmp_path)
-    assert cli.main(["run", str(scenario), "--out", str(out), "--jobs", "1", "--methods",
-                     "no-gp", "--seeds", "3,5"]) == 0
+    assert (
+        cli.main(
+            [
+                "run",
+                str(scenario),
+                "--out",
+                str(out),
+                "--jobs",
+                "1",
+                "--methods",
+                "no-gp",
+                "--seeds",
+                "3,5",
+            ]
+        )
+        == 0
+    )
     assert sorted(p.name for p in (out / "runs/no-gp").iterdir()) == ["seed3", "seed5"]
-    assert cli.main(["run", str(scenario), "--out", str(out), "--jobs", "1", "--methods",
-                     "no-gp", "--seeds", "3-4"]) == 0
-    assert sorted(p.name for p in (out / "runs/no-gp").iterdir()) == ["seed3", "seed4",
-                                                                       "seed5"]
+    assert (
+        cli.main(
+            [
+                "run",
+                str(scenario),
+                "--out",
+                str(out),
+                "--jobs",
+                "1",
+                "--methods",
+                "no-gp",
+                "--seeds",
+                "3-4",
+            ]
+        )
+        == 0
+    )
+    assert sorted(p.name for p in (out / "runs/no-gp").iterdir()) == ["seed3", "seed4", "seed5"]
     assert cli.main(["table", str(out)]) == 0
     assert "Built by `auv-bench table" in (out / "table.md").read_text()
     table = pd.read_csv(out / "table.csv")
     assert {"built_command", "built_commit", "built_date", "built_scenario_hash"} <= set(table)
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["run", "paper-sim", "--seed", "1"], "unrecognized arguments: --seed"),
-    (["run", "paper-sim", "--seeds", "4-2"], "give a count N"),
-    (["run", "paper-sim", "--seeds", "1,1"], "distinct"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["run", "paper-sim", "--seed", "1"], "unrecognized arguments: --seed"),
+        (["run", "paper-sim", "--seeds", "4-2"], "give a count N"),
+        (["run", "paper-sim", "--seeds", "1,1"], "distinct"),
+    ],
+)
 def test_cli_traps_are_one_line_errors(argv, message, capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main(argv)
@@ -205,8 +266,10 @@ def test_cli_traps_are_one_line_errors(argv, message, capsys):
 def test_unwritable_output_and_missing_logs_fail_before_running(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("")
-    assert cli.main(["run", str(_scenario(tmp_path)), "--out", str(blocker / "sub"),
-                     "--jobs", "1"]) == 2
+    assert (
+        cli.main(["run", str(_scenario(tmp_path)), "--out", str(blocker / "sub"), "--jobs", "1"])
+        == 2
+    )
     assert "cannot write into" in _one_line_error(capsys)
     empty = tmp_path / "empty"
     (empty / "runs").mkdir(parents=True)
@@ -230,7 +293,7 @@ def test_version_and_thread_pinning(capsys):
 def test_failing_run_surfaces_with_its_traceback(tmp_path, capsys, monkeypatch):
     from benchmarks import sweep
 
-    def boom(*args, **kwargs):
+    def boom(*_args, **_kwargs):
         raise RuntimeError("boom in the episode")
 
     monkeypatch.setattr(sweep, "run_episode", boom)
@@ -241,22 +304,24 @@ def test_failing_run_surfaces_with_its_traceback(tmp_path, capsys, monkeypatch):
     trace = (out / "runs/no-gp/seed0/error.txt").read_text()
     assert "Traceback" in trace and "boom in the episode" in trace
     assert not (out / "runs/oracle/seed0/error.txt").exists()  # stopped at once
-    assert cli.main(["run", str(scenario), "--out", str(out), "--jobs", "1",
-                     "--keep-going"]) == 2
+    assert cli.main(["run", str(scenario), "--out", str(out), "--jobs", "1", "--keep-going"]) == 2
     assert (out / "runs/oracle/seed1/error.txt").is_file()  # every run was tried
     assert "4 of 4 runs failed" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("env_line, message", [
-    ('trajectory = "lemniscat"', "unknown trajectory 'lemniscat'"),
-    ("dofs = 5", "dofs must be the integer 4 or 6"),
-    ("control_period = -1.0", "control_period must be finite"),
-    ('preview_times = ["a"]', "could not convert"),
-])
+@pytest.mark.parametrize(
+    "env_line, message",
+    [
+        ('trajectory = "lemniscat"', "unknown trajectory 'lemniscat'"),
+        ("dofs = 5", "dofs must be the integer 4 or 6"),
+        ("control_period = -1.0", "control_period must be finite"),
+        ('preview_times = ["a"]', "could not convert"),
+    ],
+)
 def test_bad_env_values_fail_at_load_naming_file_and_table(tmp_path, env_line, message):
     path = tmp_path / "bad.toml"
     path.write_text(f'name = "bad"\n[env]\n{env_line}\n')
-    with pytest.raises(ScenarioError, match="bad.toml \\[env\\]") as exc:
+    with pytest.raises(ScenarioError, match=r"bad\.toml \[env\]") as exc:
         load_scenario(path)
     assert message in str(exc.value)
     assert cli.main(["check", str(path)]) == 2
@@ -271,10 +336,23 @@ def test_unsafe_scenario_names_are_refused(tmp_path):
 
 def test_concurrent_sweeps_run_each_job_once(tmp_path):
     scenario, out = _scenario(tmp_path), tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "benchmarks.cli", "run", str(scenario), "--out", str(out),
-           "--jobs", "1", "--seeds", "3"]
-    procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                              text=True) for _ in range(2)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "benchmarks.cli",
+        "run",
+        str(scenario),
+        "--out",
+        str(out),
+        "--jobs",
+        "1",
+        "--seeds",
+        "3",
+    ]
+    procs = [
+        subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        for _ in range(2)
+    ]
     outputs = [p.communicate(timeout=300)[0] for p in procs]
     assert all(p.returncode == 0 for p in procs)
     ran = sum(int(o.split(": ")[1].split(" runs")[0]) for o in outputs)
@@ -289,9 +367,23 @@ def test_killing_the_parent_leaves_no_worker_behind(tmp_path):
     import time
 
     scenario, out = _scenario(tmp_path), tmp_path / "orphans"
-    proc = subprocess.Popen([sys.executable, "-m", "benchmarks.cli", "run", str(scenario),
-                             "--out", str(out), "--jobs", "2", "--seeds", "40"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "benchmarks.cli",
+            "run",
+            str(scenario),
+            "--out",
+            str(out),
+            "--jobs",
+            "2",
+            "--seeds",
+            "40",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     while not list(out.glob("runs/*/seed*/summary.json")) and time.time() < deadline:
         time.sleep(0.2)  # the workers are running
@@ -319,32 +411,52 @@ def test_table_paired_differences_against_a_hand_computed_t_interval(tmp_path):
     from scipy import stats
 
     out = tmp_path / "sweep"
-    assert cli.main(["run", str(_scenario(tmp_path)), "--out", str(out), "--jobs", "1",
-                     "--seeds", "3"]) == 0
+    assert (
+        cli.main(
+            ["run", str(_scenario(tmp_path)), "--out", str(out), "--jobs", "1", "--seeds", "3"]
+        )
+        == 0
+    )
     assert cli.main(["table", str(out)]) == 0
-    err = {m: [json.loads((out / f"runs/{m}/seed{s}/summary.json").read_text())
-               ["trajectory_error"] for s in range(3)] for m in ("no-gp", "oracle")}
+    err = {
+        m: [
+            json.loads((out / f"runs/{m}/seed{s}/summary.json").read_text())["trajectory_error"]
+            for s in range(3)
+        ]
+        for m in ("no-gp", "oracle")
+    }
     d = np.array(err["oracle"]) - np.array(err["no-gp"])
     half = stats.t.ppf(0.975, 2) * d.std(ddof=1) / np.sqrt(3)
     row = pd.read_csv(out / "table.csv").set_index("method").loc["oracle"]
     assert row.traj_diff_vs_no_gp == pytest.approx(d.mean(), rel=1e-4)
     assert row.traj_diff_vs_no_gp_ci95 == pytest.approx(half, rel=1e-3)
-    assert np.isnan(pd.read_csv(out / "table.csv").set_index("method")
-                    .loc["no-gp"].traj_diff_vs_no_gp)
+    assert np.isnan(
+        pd.read_csv(out / "table.csv").set_index("method").loc["no-gp"].traj_diff_vs_no_gp
+    )
     assert "Δ traj. vs no-gp [m]" in (out / "table.md").read_text()
 
 
 def test_seeds_draw_the_declared_ranges_and_methods_share_them(tmp_path):
-    ranged = _scenario(tmp_path).read_text().replace(
-        'disturbance = "paper"\n',
-        'disturbance = "paper"\ndisturbance_kwargs = { max_force = { uniform = [2.0, 4.0] } }\n')
+    ranged = (
+        _scenario(tmp_path)
+        .read_text()
+        .replace(
+            'disturbance = "paper"\n',
+            'disturbance = "paper"\n'
+            "disturbance_kwargs = { max_force = { uniform = [2.0, 4.0] } }\n",
+        )
+    )
     path = tmp_path / "ranged.toml"
     path.write_text(ranged)
     out = tmp_path / "sweep"
     assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1", "--seeds", "3"]) == 0
-    drawn = {(m, s): json.loads((out / f"runs/{m}/seed{s}/summary.json").read_text())
-             ["disturbance_realisation"]["max_force"]
-             for m in ("no-gp", "oracle") for s in range(3)}
+    drawn = {
+        (m, s): json.loads((out / f"runs/{m}/seed{s}/summary.json").read_text())[
+            "disturbance_realisation"
+        ]["max_force"]
+        for m in ("no-gp", "oracle")
+        for s in range(3)
+    }
     assert all(2.0 <= v <= 4.0 for v in drawn.values())
     assert len({drawn["no-gp", s] for s in range(3)}) == 3  # a new realisation per seed
     assert all(drawn["no-gp", s] == drawn["oracle", s] for s in range(3))  # paired
@@ -359,17 +471,21 @@ def test_seeds_draw_the_declared_ranges_and_methods_share_them(tmp_path):
 
 
 def test_prediction_error_and_figures_divide_by_the_controllers_model_inertia(
-        tmp_path, monkeypatch):
+    tmp_path, monkeypatch
+):
     """Under model mismatch (plant von Benzon 2022, controller Table I) the table's prediction
     error and Fig. 3/4 both use the controller's inertia, not the plant's or a constant."""
     from auv_gym.params import get_params
     from benchmarks import figures
 
     path = tmp_path / "mismatch.toml"
-    path.write_text(SHORT.format(extra="").replace(
-        'disturbance = "paper"\n', 'disturbance = "paper"\nparams = "von_benzon_2022"\n')
+    path.write_text(
+        SHORT.format(extra="")
+        .replace('disturbance = "paper"\n', 'disturbance = "paper"\nparams = "von_benzon_2022"\n')
         .replace("[run]", '[controller]\nparams = "table_i"\n[run]')
-        .replace('"no-gp", "oracle"', '"last-delta"').replace("cycles = 0.12", "cycles = 0.3"))
+        .replace('"no-gp", "oracle"', '"last-delta"')
+        .replace("cycles = 0.12", "cycles = 0.3")
+    )
     out = tmp_path / "sweep"
     assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1", "--seeds", "1"]) == 0
     model = get_params("table_i").mass_4dof
@@ -381,8 +497,9 @@ def test_prediction_error_and_figures_divide_by_the_controllers_model_inertia(
     expected_x = np.mean(np.abs(late.delta_pred_x - late.delta_model_x)) / model[0]
     assert summary["prediction_error_x"] == pytest.approx(expected_x, rel=1e-6)  # csv: 9 digits
     captured = {}
-    monkeypatch.setattr(figures, "_save", lambda fig, out_dir, name, *a: captured.update(
-        {name: fig}))
+    monkeypatch.setattr(
+        figures, "_save", lambda fig, _out_dir, name, *_a: captured.update({name: fig})
+    )
     figures.make_figures(out)
     truth_line = captured["fig3_predictions.png"].axes[0].lines[0]
     np.testing.assert_allclose(truth_line.get_ydata(), log.delta_model_x / model[0])

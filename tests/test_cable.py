@@ -28,11 +28,11 @@ def test_hanging_cable_matches_the_catenary():
     cg = end - plant.model.site_pos[plant.model.site("tether_attach").id]
     plant.set_state([*cg, 0.0, 0.0, 0.0], np.zeros(6))
     a, j = plant._qpos_adr, plant._dof_adr
-    pinned = plant.data.qpos[a:a + 4].copy()
+    pinned = plant.data.qpos[a : a + 4].copy()
     for _ in range(1500):  # 75 s: the chain settles under its weight; the vehicle is pinned
         plant.step(10)
-        plant.data.qpos[a:a + 4] = pinned
-        plant.data.qvel[j:j + 4] = 0.0
+        plant.data.qpos[a : a + 4] = pinned
+        plant.data.qvel[j : j + 4] = 0.0
         plant.forward()
     shape = plant.tether_shape()
     assert shape.shape == (n + 1, 3)
@@ -72,8 +72,11 @@ def test_taut_cable_holds_the_vehicle_within_its_elongation():
 
 
 def test_cable_in_the_env_reports_tension_and_shape():
-    env = gym.make("auv_gym/BlueROV2Pool-v0", disturbance="cable",
-                   disturbance_kwargs={"anchor": [0.0, -2.5, 1.0], "length": 3.2}).unwrapped
+    env = gym.make(
+        "auv_gym/BlueROV2Pool-v0",
+        disturbance="cable",
+        disturbance_kwargs={"anchor": [0.0, -2.5, 1.0], "length": 3.2},
+    ).unwrapped
     _, info = env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(4))
     assert info["tether_shape"].shape == (11, 3)
@@ -82,12 +85,18 @@ def test_cable_in_the_env_reports_tension_and_shape():
     env.close()
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    ({"diameter": -0.01}, "diameter"), ({"length": 0.0}, "length"),
-    ({"axial_stiffness": 0.0}, "axial_stiffness"), ({"cd_normal": -1.0}, "cd_normal"),
-    ({"segments": 1}, "segments"), ({"wet_weight": float("nan")}, "wet_weight"),
-    ({"mass_per_length": -0.04}, "mass_per_length"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"diameter": -0.01}, "diameter"),
+        ({"length": 0.0}, "length"),
+        ({"axial_stiffness": 0.0}, "axial_stiffness"),
+        ({"cd_normal": -1.0}, "cd_normal"),
+        ({"segments": 1}, "segments"),
+        ({"wet_weight": float("nan")}, "wet_weight"),
+        ({"mass_per_length": -0.04}, "mass_per_length"),
+    ],
+)
 def test_unphysical_cable_parameters_raise_naming_them(kwargs, name):
     with pytest.raises(ValueError, match=name):
         CableSpec(**kwargs)

@@ -15,8 +15,12 @@ def test_circle_rms_and_residual_of_a_known_signal():
     rng = np.random.default_rng(0)
     t = np.arange(0, 100, 0.1)
     omega = 0.25
-    delta = np.column_stack([0.6 * np.cos(omega * t + 0.4) + 0.03 * rng.standard_normal(t.size),
-                             1.1 * np.sin(omega * t) + 0.2])
+    delta = np.column_stack(
+        [
+            0.6 * np.cos(omega * t + 0.4) + 0.03 * rng.standard_normal(t.size),
+            1.1 * np.sin(omega * t) + 0.2,
+        ]
+    )
     f = disturbance_features(t, delta, omega)
     assert f["delta_circle_rms_x"] == pytest.approx(0.6 / math.sqrt(2), rel=0.01)
     assert f["delta_circle_rms_y"] == pytest.approx(1.1 / math.sqrt(2), rel=0.01)

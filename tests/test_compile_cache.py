@@ -12,8 +12,9 @@ import pytest
 
 from controllers import mpc
 
-pytestmark = pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
-                                reason="needs a C compiler")
+pytestmark = pytest.mark.skipif(
+    shutil.which("gcc") is None and shutil.which("cc") is None, reason="needs a C compiler"
+)
 
 
 def _fun() -> ca.Function:

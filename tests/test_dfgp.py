@@ -18,16 +18,26 @@ from controllers.measurement import Measurement
 from controllers.methods import DFGP_LAMBDAS, METHODS, _asgp, make_method
 
 DT = 0.05
-LEARNERS = ["mhe-mpc", "gp-mpc", "fast-agp", "lambda-1.0", "lambda-0.8", "lambda-0.6",
-            "df-gp", "df-gp-qp", "last-delta"]
+LEARNERS = [
+    "mhe-mpc",
+    "gp-mpc",
+    "fast-agp",
+    "lambda-1.0",
+    "lambda-0.8",
+    "lambda-0.6",
+    "df-gp",
+    "df-gp-qp",
+    "last-delta",
+]
 
 
 def _signal() -> tuple[np.ndarray, np.ndarray]:
     """A slow sine that switches to a square wave at 40 s (the paper's kind of change)."""
     t = np.arange(1, 1601) * DT
     rng = np.random.default_rng(0)
-    sig = np.where(t < 40, 6 * np.sin(2 * np.pi * t / 10),
-                   1 + 15 * np.sign(np.sin(2 * np.pi * t / 20)))
+    sig = np.where(
+        t < 40, 6 * np.sin(2 * np.pi * t / 10), 1 + 15 * np.sign(np.sin(2 * np.pi * t / 20))
+    )
     return t, sig + 0.1 * rng.standard_normal(t.size)
 
 
@@ -46,11 +56,16 @@ def _one_step_predictions(estimator) -> np.ndarray:
 @pytest.fixture(scope="module")
 def synthetic():
     t, sig = _signal()
-    single = {lam: _one_step_predictions(GPEstimator(_asgp((lam,)), f"l{lam}", axes=(0,)))
-              for lam in DFGP_LAMBDAS}
-    combined = {w: _one_step_predictions(DFGPEstimator(_asgp(DFGP_LAMBDAS), w, num_models=3,
-                                                       weights=w, axes=(0,)))
-                for w in ("lp", "qp")}
+    single = {
+        lam: _one_step_predictions(GPEstimator(_asgp((lam,)), f"l{lam}", axes=(0,)))
+        for lam in DFGP_LAMBDAS
+    }
+    combined = {
+        w: _one_step_predictions(
+            DFGPEstimator(_asgp(DFGP_LAMBDAS), w, num_models=3, weights=w, axes=(0,))
+        )
+        for w in ("lp", "qp")
+    }
     return t, sig, single, combined
 
 
@@ -64,8 +79,8 @@ def test_dfgp_lp_follows_the_gp_with_least_weighted_past_error(synthetic):
     n = 20
     checked = 0
     for k in range(start + n + 1, len(t)):
-        past = mu[k - n:k][::-1]  # predictions made at k-1-i for the step k-i, newest first
-        truth = sig[k - n + 1:k + 1][::-1]
+        past = mu[k - n : k][::-1]  # predictions made at k-1-i for the step k-i, newest first
+        truth = sig[k - n + 1 : k + 1][::-1]
         c = horizon_weights(n) @ (past - truth[:, None]) ** 2
         assert combined["lp"][k] == pytest.approx(mu[k, int(np.argmin(c))], abs=1e-9)
         checked += 1
@@ -81,16 +96,16 @@ def test_dfgp_against_fixed_lambdas_on_a_switching_signal(synthetic):
     of all after the switch to the square wave. Asserted: what does hold."""
     t, sig, single, combined = synthetic
     active = t[:-1] > 11.0
-    err = {k: np.mean(np.abs(p[:-1] - sig[1:])[active])
-           for k, p in {**single, **combined}.items()}
+    err = {k: np.mean(np.abs(p[:-1] - sig[1:])[active]) for k, p in {**single, **combined}.items()}
     best = min(err[lam] for lam in DFGP_LAMBDAS)
     worst = max(err[lam] for lam in DFGP_LAMBDAS)
     assert err["lp"] < worst
     assert err["qp"] < err["lp"]
     assert err["qp"] <= 1.1 * best
     square = t[:-1] > 40.0
-    err_square = {k: np.mean(np.abs(p[:-1] - sig[1:])[square])
-                  for k, p in {**single, **combined}.items()}
+    err_square = {
+        k: np.mean(np.abs(p[:-1] - sig[1:])[square]) for k, p in {**single, **combined}.items()
+    }
     assert err_square["qp"] < min(err_square[lam] for lam in DFGP_LAMBDAS)
 
 
@@ -98,8 +113,9 @@ def test_dfgp_against_fixed_lambdas_on_a_switching_signal(synthetic):
 def closed_loop_logs():
     logs = {}
     for name in ["no-gp", *LEARNERS]:
-        env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper",
-                       trajectory_kwargs={"cycles": 0.85})  # 35.6 s: past the 30 s switch
+        env = gym.make(
+            "auv_gym/BlueROV2-v0", disturbance="paper", trajectory_kwargs={"cycles": 0.85}
+        )  # 35.6 s: past the 30 s switch
         logs[name] = run_episode(env, make_method(name), seed=0)
         env.close()
     return logs

@@ -529,8 +529,12 @@ def test_paper_phase_is_a_time_shift_of_the_periodic_terms():
 
 
 def test_from_spec_draws_each_range_uniformly_and_reproducibly():
-    spec = {"type": "paper", "noise_std": 0.0, "max_force": {"uniform": [2.0, 4.0]},
-            "phase": {"uniform": [0.0, 1.0]}}
+    spec = {
+        "type": "paper",
+        "noise_std": 0.0,
+        "max_force": {"uniform": [2.0, 4.0]},
+        "phase": {"uniform": [0.0, 1.0]},
+    }
     dist = D.from_spec(spec)
     assert isinstance(dist, D.Randomized)
     assert dist.declared_ranges == {"max_force": (2.0, 4.0), "phase": (0.0, 1.0)}
@@ -555,27 +559,35 @@ def test_from_spec_draws_each_range_uniformly_and_reproducibly():
 
 
 def test_ranges_inside_sequences_and_lists():
-    spec = {"type": "sequence", "segments": [
-        [0.0, {"type": "current", "velocity": [{"uniform": [0.1, 0.3]}, 0.0, 0.0]}],
-        [{"uniform": [10.0, 20.0]}, {"type": "current", "velocity": [0.0, 0.5, 0.0]}]]}
+    spec = {
+        "type": "sequence",
+        "segments": [
+            [0.0, {"type": "current", "velocity": [{"uniform": [0.1, 0.3]}, 0.0, 0.0]}],
+            [{"uniform": [10.0, 20.0]}, {"type": "current", "velocity": [0.0, 0.5, 0.0]}],
+        ],
+    }
     dist = D.from_spec(spec)
     dist.reset(rng(3))
     drawn = dist.realisation()
     assert set(drawn) == {"segments[0][1].velocity[0]", "segments[1][0]"}
     turn = drawn["segments[1][0]"]
     assert dist.sample(turn - 0.01, DT).current == pytest.approx(
-        [drawn["segments[0][1].velocity[0]"], 0.0, 0.0])
+        [drawn["segments[0][1].velocity[0]"], 0.0, 0.0]
+    )
     assert dist.sample(turn + 0.01, DT).current == pytest.approx([0.0, 0.5, 0.0])
 
 
-@pytest.mark.parametrize(("spec", "message"), [
-    ({"type": "paper", "max_force": {"uniform": [4.0, 2.0]}}, "max_force: uniform needs"),
-    ({"type": "paper", "max_force": {"uniform": [1.0]}}, "max_force: uniform must be"),
-    ({"type": "paper", "max_force": {"uniform": [1, 2], "x": 1}}, "max_force: a range is"),
-    ({"type": "paper", "period": {"uniform": [-2.0, -1.0]}}, "period"),
-    ({"type": "tether", "length": {"uniform": [2.0, 3.0]}}, "tether's parameters cannot"),
-    ({"type": "sequence", "segments": [[0.0, {"type": "gale"}]]}, "segments\\[0\\]: type"),
-])
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ({"type": "paper", "max_force": {"uniform": [4.0, 2.0]}}, "max_force: uniform needs"),
+        ({"type": "paper", "max_force": {"uniform": [1.0]}}, "max_force: uniform must be"),
+        ({"type": "paper", "max_force": {"uniform": [1, 2], "x": 1}}, "max_force: a range is"),
+        ({"type": "paper", "period": {"uniform": [-2.0, -1.0]}}, "period"),
+        ({"type": "tether", "length": {"uniform": [2.0, 3.0]}}, "tether's parameters cannot"),
+        ({"type": "sequence", "segments": [[0.0, {"type": "gale"}]]}, "segments\\[0\\]: type"),
+    ],
+)
 def test_bad_specs_name_the_entry(spec, message):
     with pytest.raises(ValueError, match=message):
         D.from_spec(spec)

@@ -27,16 +27,26 @@ vec = st.lists(finite, min_size=4, max_size=4)
 def test_casadi_matches_numpy(x, u, delta):
     x, u, delta = np.array(x), 20 * np.array(u), 5 * np.array(delta)
     exact = casadi_dynamics(TABLE_I, abs_eps=0.0)
-    np.testing.assert_allclose(np.array(exact(x, u, delta)).ravel(), f(x, u, delta, TABLE_I),
-                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        np.array(exact(x, u, delta)).ravel(), f(x, u, delta, TABLE_I), rtol=1e-12, atol=1e-12
+    )
 
 
 @settings(max_examples=50, deadline=None)
 @given(st.lists(finite, min_size=8, max_size=8))
 def test_coriolis_terms_do_no_work(x):
     """With no thrust, damping or net buoyancy, d/dt 0.5 nu^T M nu = 0 (Fossen's passivity)."""
-    p = TABLE_I.replace(X_u=0.0, Y_v=0.0, Z_w=0.0, N_r=0.0, X_uc=0.0, Y_vc=0.0, Z_wc=0.0,
-                        N_rc=0.0, V_sub=TABLE_I.m / TABLE_I.rho)
+    p = TABLE_I.replace(
+        X_u=0.0,
+        Y_v=0.0,
+        Z_w=0.0,
+        N_r=0.0,
+        X_uc=0.0,
+        Y_vc=0.0,
+        Z_wc=0.0,
+        N_rc=0.0,
+        V_sub=TABLE_I.m / TABLE_I.rho,
+    )
     x = np.array(x)
     nu = x[[3, 4, 5, 7]]
     nu_dot = f(x, np.zeros(4), None, p)[[3, 4, 5, 7]]
@@ -47,8 +57,11 @@ def test_printed_eqs_4_5_would_inject_energy():
     """Documented deviation: the printed (m v + Y_vdot v) r and -(m u + X_udot u) r terms."""
     p = TABLE_I
     u, v, r = 0.3, 0.2, 0.5
-    printed = (u * (p.m * v + p.Y_vdot * v) * r - v * (p.m * u + p.X_udot * u) * r
-               + r * (p.Y_vdot - p.X_udot) * u * v)
+    printed = (
+        u * (p.m * v + p.Y_vdot * v) * r
+        - v * (p.m * u + p.X_udot * u) * r
+        + r * (p.Y_vdot - p.X_udot) * u * v
+    )
     assert abs(printed) > 0.1  # power (W) of the printed Coriolis terms: not zero
 
 
@@ -56,14 +69,15 @@ def test_smoothed_abs_is_close_to_exact_away_from_zero():
     smooth = casadi_dynamics(TABLE_I)
     x = np.array([0, 0, 0, 0.5, -0.4, 0.3, 0.2, 0.6])
     u = np.array([10.0, -5.0, 2.0, 1.0])
-    np.testing.assert_allclose(np.array(smooth(x, u, np.zeros(4))).ravel(),
-                               f(x, u, None, TABLE_I), rtol=1e-3, atol=1e-4)
+    np.testing.assert_allclose(
+        np.array(smooth(x, u, np.zeros(4))).ravel(), f(x, u, None, TABLE_I), rtol=1e-3, atol=1e-4
+    )
 
 
 def test_rk4_is_fourth_order_on_linear_decay():
     """x' = -x: one RK4 step gives the Taylor polynomial of exp(-h) to 4th order."""
     h = 0.1
-    out = rk4(lambda x, u, d: -x, np.array([1.0]), None, None, h)
+    out = rk4(lambda x, _u, _d: -x, np.array([1.0]), None, None, h)
     assert out[0] == pytest.approx(1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24, abs=1e-15)
 
 

@@ -38,8 +38,12 @@ def test_spaces_and_observation_layout():
 
 @pytest.mark.parametrize(
     ("action", "message"),
-    [([np.nan, 0, 0, 0], "finite"), ([np.inf, 0, 0, 0], "finite"), ([0, 0, 0], "shape"),
-     (np.zeros((2, 4)), "shape")],
+    [
+        ([np.nan, 0, 0, 0], "finite"),
+        ([np.inf, 0, 0, 0], "finite"),
+        ([0, 0, 0], "shape"),
+        (np.zeros((2, 4)), "shape"),
+    ],
 )
 def test_bad_actions_raise(action, message):
     env = gym.make("auv_gym/BlueROV2-v0").unwrapped
@@ -54,8 +58,9 @@ def test_out_of_bounds_action_is_clipped_and_flagged():
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([1e4, -1e4, 0.0, 0.0]))
     assert info["action_clipped"]
-    np.testing.assert_allclose(info["action"][:2], [env.action_space.high[0],
-                                                     env.action_space.low[1]], rtol=1e-6)
+    np.testing.assert_allclose(
+        info["action"][:2], [env.action_space.high[0], env.action_space.low[1]], rtol=1e-6
+    )
     _, _, _, _, info = env.step(np.zeros(4))
     assert not info["action_clipped"]
     env.close()
@@ -64,10 +69,17 @@ def test_out_of_bounds_action_is_clipped_and_flagged():
 @pytest.mark.filterwarnings("ignore:.*render_mode:UserWarning")
 @pytest.mark.parametrize(
     ("kwargs", "names"),
-    [({"trajectory": "spiral"}, "lemniscate"), ({"disturbance": "storm"}, "paper"),
-     ({"params": "bluerov3"}, "table_i"), ({"scene": "lake"}, "pool"), ({"dofs": 5}, "4"),
-     ({"render_mode": "video"}, "rgb_array"), ({"sensor_noise": {"sonar": 1.0}}, "velocity"),
-     ({"physics_timestep": 0.03}, "divide"), ({"reward_weights": {"speed": 1}}, "effort")],
+    [
+        ({"trajectory": "spiral"}, "lemniscate"),
+        ({"disturbance": "storm"}, "paper"),
+        ({"params": "bluerov3"}, "table_i"),
+        ({"scene": "lake"}, "pool"),
+        ({"dofs": 5}, "4"),
+        ({"render_mode": "video"}, "rgb_array"),
+        ({"sensor_noise": {"sonar": 1.0}}, "velocity"),
+        ({"physics_timestep": 0.03}, "divide"),
+        ({"reward_weights": {"speed": 1}}, "effort"),
+    ],
 )
 def test_unknown_keyword_values_list_valid_ones(kwargs, names):
     with pytest.raises(ValueError, match=names):
@@ -124,8 +136,9 @@ def test_vector_env_matches_single_envs():
 
 
 def test_truncated_at_trajectory_end_and_terminated_on_excursion():
-    env = gym.make("auv_gym/BlueROV2-v0", trajectory="hover",
-                   trajectory_kwargs={"duration": 1.0}).unwrapped
+    env = gym.make(
+        "auv_gym/BlueROV2-v0", trajectory="hover", trajectory_kwargs={"duration": 1.0}
+    ).unwrapped
     env.reset(seed=0)
     hold = np.array([0.0, 0.0, 3.918, 0.0])
     flags = [env.step(hold)[2:4] for _ in range(20)]
@@ -161,7 +174,7 @@ def test_reward_terms_sum_to_reward():
     _, reward, _, _, info = env.step(np.array([10.0, 0, 0, 0]))
     terms = info["reward_terms"]
     assert reward == pytest.approx(sum(terms.values()))
-    assert terms["position"] == pytest.approx(-info["position_error"] ** 2)
+    assert terms["position"] == pytest.approx(-(info["position_error"] ** 2))
 
 
 def test_set_task_swaps_reference_and_disturbance_between_episodes():
@@ -183,13 +196,19 @@ def test_set_task_swaps_reference_and_disturbance_between_episodes():
 
 
 # ---------------------------------------------------------------- no silent failure
-@pytest.mark.parametrize("kwargs, options, message", [
-    ({"dofs": 6}, {"state": [0, 0, 0, 1e6, 0, 0, 0, 0]}, "speed through the water"),
-    ({"dofs": 4}, {"state": [0, 0, 0, 0, 30.0, 0, 0, 0]}, "RK4 step becomes unstable"),
-    ({"dofs": 6, "disturbance": "current", "disturbance_kwargs": {"velocity": [100, 0, 0]}},
-     None, "100 m/s"),
-    ({"dofs": 6}, {"state": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1e3]}, "angular rate"),
-])
+@pytest.mark.parametrize(
+    "kwargs, options, message",
+    [
+        ({"dofs": 6}, {"state": [0, 0, 0, 1e6, 0, 0, 0, 0]}, "speed through the water"),
+        ({"dofs": 4}, {"state": [0, 0, 0, 0, 30.0, 0, 0, 0]}, "RK4 step becomes unstable"),
+        (
+            {"dofs": 6, "disturbance": "current", "disturbance_kwargs": {"velocity": [100, 0, 0]}},
+            None,
+            "100 m/s",
+        ),
+        ({"dofs": 6}, {"state": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1e3]}, "angular rate"),
+    ],
+)
 def test_absurd_initial_states_raise(kwargs, options, message):
     env = gym.make("auv_gym/BlueROV2-v0", **kwargs).unwrapped
     with pytest.raises(ValueError, match=message):
@@ -198,8 +217,9 @@ def test_absurd_initial_states_raise(kwargs, options, message):
 
 
 def test_tether_anchored_out_of_reach_raises():
-    env = gym.make("auv_gym/BlueROV2Pool-v0",
-                   disturbance_kwargs={"anchor": [100.0, 0.0, 1.0], "length": 2.5}).unwrapped
+    env = gym.make(
+        "auv_gym/BlueROV2Pool-v0", disturbance_kwargs={"anchor": [100.0, 0.0, 1.0], "length": 2.5}
+    ).unwrapped
     with pytest.raises(ValueError, match="twice the tether's length"):
         env.reset(seed=0)
     env.close()
@@ -235,8 +255,9 @@ def test_six_dof_info_reports_thrusters_and_attitude():
     assert info["thruster_forces"].shape == (8,)
     assert not info["thrusters_saturated"]
     # Unsaturated: the thrusters produce the action plus the attitude hold's K, M.
-    np.testing.assert_allclose(info["thrust_wrench"][[0, 1, 2, 5]], [20.0, 0.0, 5.0, 1.0],
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        info["thrust_wrench"][[0, 1, 2, 5]], [20.0, 0.0, 5.0, 1.0], atol=1e-9
+    )
     assert abs(info["roll"]) < 0.1 and abs(info["pitch"]) < 0.1
     _, _, _, _, info = env.step(env.action_space.high)
     assert info["thrusters_saturated"]
@@ -245,15 +266,20 @@ def test_six_dof_info_reports_thrusters_and_attitude():
     env.close()
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    ({"max_position_error": float("nan")}, "max_position_error"),
-    ({"max_position_error": -1.0}, "max_position_error"),
-    ({"reset_noise_scale": -0.1}, "reset_noise_scale"),
-    ({"dofs": 4.0}, "dofs"), ({"sensor_noise": "yes"}, "sensor_noise"),
-    ({"width": 0}, "width"), ({"measurement_delay": True}, "measurement_delay"),
-    ({"reward_weights": {"position": float("inf")}}, "reward_weights"),
-    ({"control_period": float("nan")}, "control_period"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"max_position_error": float("nan")}, "max_position_error"),
+        ({"max_position_error": -1.0}, "max_position_error"),
+        ({"reset_noise_scale": -0.1}, "reset_noise_scale"),
+        ({"dofs": 4.0}, "dofs"),
+        ({"sensor_noise": "yes"}, "sensor_noise"),
+        ({"width": 0}, "width"),
+        ({"measurement_delay": True}, "measurement_delay"),
+        ({"reward_weights": {"position": float("inf")}}, "reward_weights"),
+        ({"control_period": float("nan")}, "control_period"),
+    ],
+)
 def test_bad_numeric_keywords_raise_naming_them(kwargs, name):
     with pytest.raises(ValueError, match=name):
         gym.make("auv_gym/BlueROV2-v0", **kwargs)
@@ -268,11 +294,14 @@ def test_step_after_close_raises_and_render_fps_follows_the_control_period():
         env.step(np.zeros(4))
 
 
-@pytest.mark.parametrize("kwargs", [
-    {"disturbance": "paper"},
-    {"dofs": 6, "sensors": "bluerov2", "disturbance": "paper"},
-    {"scene": "pool", "dofs": 6, "trajectory": "circle", "disturbance": "cable"},
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"disturbance": "paper"},
+        {"dofs": 6, "sensors": "bluerov2", "disturbance": "paper"},
+        {"scene": "pool", "dofs": 6, "trajectory": "circle", "disturbance": "cable"},
+    ],
+)
 def test_pickle_and_deepcopy_round_trips_step_identically(kwargs):
     import copy
     import pickle
@@ -294,14 +323,20 @@ def test_vector_envs_do_not_share_a_disturbance_object():
     from auv_gym.disturbances import PaperDisturbance
 
     shared = PaperDisturbance()  # random noise term: state per episode
-    vec = gym.make_vec("auv_gym/BlueROV2-v0", num_envs=2, vectorization_mode="sync",
-                       disturbance=shared, max_position_error=1e6)
+    vec = gym.make_vec(
+        "auv_gym/BlueROV2-v0",
+        num_envs=2,
+        vectorization_mode="sync",
+        disturbance=shared,
+        max_position_error=1e6,
+    )
     vec.reset(seed=[3, 4])
     actions = np.zeros((2, 4), dtype=np.float32)
     vec_obs = np.array([vec.step(actions)[0] for _ in range(700)])  # noise after 30 s
     for k, seed in enumerate((3, 4)):
-        single = gym.make("auv_gym/BlueROV2-v0", disturbance=PaperDisturbance(),
-                          max_position_error=1e6)
+        single = gym.make(
+            "auv_gym/BlueROV2-v0", disturbance=PaperDisturbance(), max_position_error=1e6
+        )
         single.reset(seed=seed)
         obs = np.array([single.step(actions[k])[0] for _ in range(700)])
         np.testing.assert_array_equal(vec_obs[:, k], obs)

@@ -23,8 +23,9 @@ def make_env(**kwargs) -> gym.Env:
 
 def test_current_drift_without_thrust_reaches_water_velocity():
     current = np.array([0.2, -0.1, 0.0])
-    env = make_env(disturbance=OceanCurrent(velocity=current),
-                   trajectory_kwargs={"duration": 1000.0})
+    env = make_env(
+        disturbance=OceanCurrent(velocity=current), trajectory_kwargs={"duration": 1000.0}
+    )
     env.reset(seed=0)
     hold_depth = np.array([0.0, 0.0, -env.params.weight + env.params.buoyancy, 0.0])
     # Near zero relative speed only the weak linear damping acts (surge time constant
@@ -62,17 +63,19 @@ def test_sine_disturbance_is_recovered_as_ground_truth_delta():
         np.testing.assert_allclose(info["disturbance_wrench"], expected, atol=1e-12)
         # The lumped Delta (acceleration residual of the 4-DOF model) equals the applied force.
         np.testing.assert_allclose(info["delta"], expected, atol=1e-8)
-        np.testing.assert_allclose(info["delta_accel"] * env.params.mass_4dof, expected,
-                                   atol=1e-8)
+        np.testing.assert_allclose(info["delta_accel"] * env.params.mass_4dof, expected, atol=1e-8)
     env.close()
 
 
 def _pool_env(distance: float, length: float = 2.0) -> gym.Env:
     """Pool, tether from (0, -2.5, 1) to the vehicle placed ``distance`` m from the anchor."""
     env = gym.make(
-        "auv_gym/BlueROV2-v0", scene="pool", trajectory="hover",
+        "auv_gym/BlueROV2-v0",
+        scene="pool",
+        trajectory="hover",
         trajectory_kwargs={"position": (0.0, -2.5 + distance, 1.0), "duration": 30.0},
-        disturbance=Tether(anchor=(0.0, -2.5, 1.0), length=length), max_position_error=1e6,
+        disturbance=Tether(anchor=(0.0, -2.5, 1.0), length=length),
+        max_position_error=1e6,
     ).unwrapped
     env.reset(seed=0)
     return env
@@ -107,9 +110,13 @@ def test_tether_taut_pulls_toward_anchor():
 
 
 def test_pool_walls_stop_the_vehicle():
-    env = gym.make("auv_gym/BlueROV2-v0", scene="pool", trajectory="hover",
-                   trajectory_kwargs={"position": (0.0, 0.0, 1.0), "duration": 30.0},
-                   max_position_error=1e6).unwrapped
+    env = gym.make(
+        "auv_gym/BlueROV2-v0",
+        scene="pool",
+        trajectory="hover",
+        trajectory_kwargs={"position": (0.0, 0.0, 1.0), "duration": 30.0},
+        max_position_error=1e6,
+    ).unwrapped
     env.reset(seed=0)
     full_ahead = np.array([100.0, 0.0, -env.params.weight + env.params.buoyancy, 0.0])
     xs = []
@@ -123,8 +130,10 @@ def test_pool_walls_stop_the_vehicle():
 
 
 def test_declared_ranges_give_one_realisation_per_seed():
-    kwargs = {"disturbance": "paper",
-              "disturbance_kwargs": {"noise_std": 0.0, "max_force": {"uniform": [2.0, 4.0]}}}
+    kwargs = {
+        "disturbance": "paper",
+        "disturbance_kwargs": {"noise_std": 0.0, "max_force": {"uniform": [2.0, 4.0]}},
+    }
     a = gym.make("auv_gym/BlueROV2-v0", **kwargs)
     b = gym.make("auv_gym/BlueROV2-v0", **kwargs)
     seen = {}

@@ -30,8 +30,15 @@ def lambda_matrix(lam: float, n: int) -> np.ndarray:
     return np.diag([lam ** (n - 1 - i) for i in range(n)])
 
 
-def batch_asgp(s: np.ndarray, a: np.ndarray, y: np.ndarray, lam: float, a_star: np.ndarray,
-               hyper: SEHyper, jitter: float = JITTER) -> dict[str, np.ndarray | float]:
+def batch_asgp(
+    s: np.ndarray,
+    a: np.ndarray,
+    y: np.ndarray,
+    lam: float,
+    a_star: np.ndarray,
+    hyper: SEHyper,
+    jitter: float = JITTER,
+) -> dict[str, np.ndarray | float]:
     """eqs. (20)-(23) verbatim for one lambda and one test point."""
     sf2 = hyper.signal_std**2
     k_ss = kernel(s, s, hyper) + jitter * sf2 * np.eye(len(s))
@@ -63,9 +70,15 @@ def hyper() -> SEHyper:
     return SEHyper(np.full(DIM, 1.5), 1.3, 0.2)
 
 
-def check_against_batch(gp: ForgettingSparseGP, lams: tuple[float, ...], a: np.ndarray,
-                        y: np.ndarray, tests: np.ndarray, hyper: SEHyper,
-                        s: np.ndarray | None = None) -> None:
+def check_against_batch(
+    gp: ForgettingSparseGP,
+    lams: tuple[float, ...],
+    a: np.ndarray,
+    y: np.ndarray,
+    tests: np.ndarray,
+    hyper: SEHyper,
+    s: np.ndarray | None = None,
+) -> None:
     s = gp.inducing_points if s is None else s
     for a_star in tests:
         mean, var = gp.predict(a_star)
@@ -99,7 +112,8 @@ def test_recursive_equals_batch(hyper: SEHyper, lams: tuple[float, ...]) -> None
             y = np.concatenate([y1, y_new[lo:t]])
             np.testing.assert_array_equal(gp.training_inputs, a)
             np.testing.assert_allclose(
-                gp.weights, [np.diag(lambda_matrix(lam, len(a))) for lam in lams], rtol=1e-14)
+                gp.weights, [np.diag(lambda_matrix(lam, len(a))) for lam in lams], rtol=1e-14
+            )
             check_against_batch(gp, lams, a, y, tests, hyper)
         if t < 1000:
             gp.add(x_new[t], y_new[t])
@@ -136,8 +150,8 @@ def test_inputs_lambda_one_is_dense_gp(hyper: SEHyper) -> None:
             gp.add(x_new[step - 1], float(target(x_new[step - 1])[0]) + 0.3)
         if step not in (0, 3, 10, 25):
             continue
-        a = np.vstack([x1, x_new[max(0, step - 10):step]])
-        y = np.concatenate([target(x1), target(x_new[max(0, step - 10):step]) + 0.3])
+        a = np.vstack([x1, x_new[max(0, step - 10) : step]])
+        y = np.concatenate([target(x1), target(x_new[max(0, step - 10) : step]) + 0.3])
         np.testing.assert_array_equal(gp.inducing_points, a)
         k_y = kernel(a, a, hyper) + SIGMA**2 * np.eye(len(a))
         for a_star in rng.normal(size=(3, DIM)):
@@ -175,8 +189,9 @@ def test_dynamic_inducing_rule_and_batch(hyper: SEHyper) -> None:
     x1 = 0.3 * rng.normal(size=(40, DIM))
     lams = (1.0, 0.8, 0.6)
     novelty, cap = 0.1, 24
-    gp = ForgettingSparseGP(hyper, lambdas=lams, window=10, inducing="dynamic",
-                            num_inducing=cap, novelty=novelty)
+    gp = ForgettingSparseGP(
+        hyper, lambdas=lams, window=10, inducing="dynamic", num_inducing=cap, novelty=novelty
+    )
     gp.fit(x1, target(x1))
     s0 = gp.inducing_points
     sf2 = hyper.signal_std**2
@@ -197,8 +212,8 @@ def test_dynamic_inducing_rule_and_batch(hyper: SEHyper) -> None:
         y_t = float(target(x)[0])
         gp.add(x, y_t)
         lo = max(0, t + 1 - 10)
-        a = np.vstack([x1, path[lo:t + 1]])
-        y = np.concatenate([target(x1), target(path[lo:t + 1])])
+        a = np.vstack([x1, path[lo : t + 1]])
+        y = np.concatenate([target(x1), target(path[lo : t + 1])])
         novel = nystrom_residual(x, s_before)[0] > novelty * sf2
         s_after = gp.inducing_points
         if not novel:
@@ -209,8 +224,9 @@ def test_dynamic_inducing_rule_and_batch(hyper: SEHyper) -> None:
         else:
             replaced += 1
             k_sa = kernel(s_before, a, hyper)
-            support = np.max([np.diag(k_sa @ lambda_matrix(lam, len(a)) @ k_sa.T)
-                              for lam in lams], axis=0)
+            support = np.max(
+                [np.diag(k_sa @ lambda_matrix(lam, len(a)) @ k_sa.T) for lam in lams], axis=0
+            )
             expected = s_before.copy()
             expected[int(np.argmin(support))] = x
             np.testing.assert_array_equal(s_after, expected)
@@ -241,19 +257,22 @@ def test_prior_before_fit_and_add_needs_fit(hyper: SEHyper) -> None:
         gp.add(np.zeros(DIM), 0.0)
 
 
-@pytest.mark.parametrize(("kwargs", "name"), [
-    ({"lambdas": (1.0, 0.0)}, "lambdas"),
-    ({"lambdas": (1.2,)}, "lambdas"),
-    ({"lambdas": (-0.5,)}, "lambdas"),
-    ({"lambdas": (float("nan"),)}, "lambdas"),
-    ({"lambdas": ()}, "lambdas"),
-    ({"sigma": 0.0}, "sigma"),
-    ({"sigma": float("nan")}, "sigma"),
-    ({"window": 0}, "window"),
-    ({"inducing": "random"}, "inducing"),
-    ({"num_inducing": 0}, "num_inducing"),
-    ({"novelty": 1.0}, "novelty"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"lambdas": (1.0, 0.0)}, "lambdas"),
+        ({"lambdas": (1.2,)}, "lambdas"),
+        ({"lambdas": (-0.5,)}, "lambdas"),
+        ({"lambdas": (float("nan"),)}, "lambdas"),
+        ({"lambdas": ()}, "lambdas"),
+        ({"sigma": 0.0}, "sigma"),
+        ({"sigma": float("nan")}, "sigma"),
+        ({"window": 0}, "window"),
+        ({"inducing": "random"}, "inducing"),
+        ({"num_inducing": 0}, "num_inducing"),
+        ({"novelty": 1.0}, "novelty"),
+    ],
+)
 def test_bad_constructor_arguments(hyper: SEHyper, kwargs: dict, name: str) -> None:
     with pytest.raises(ValueError, match=name):
         ForgettingSparseGP(hyper, **kwargs)

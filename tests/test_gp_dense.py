@@ -29,18 +29,22 @@ def _hyper(rng: np.random.Generator, dim: int, noise: float = 0.1) -> SEHyper:
     return SEHyper(rng.uniform(0.6, 2.0, dim), float(rng.uniform(0.8, 1.5)), noise)
 
 
-def _sklearn(hyper: SEHyper, a: np.ndarray, y: np.ndarray,
-             alpha: float | None = None) -> GaussianProcessRegressor:
-    kernel = (ConstantKernel(hyper.signal_std**2, constant_value_bounds="fixed")
-              * RBF(hyper.lengthscales, length_scale_bounds="fixed"))
-    gpr = GaussianProcessRegressor(kernel=kernel,
-                                   alpha=hyper.noise_std**2 if alpha is None else alpha,
-                                   optimizer=None, normalize_y=False)
+def _sklearn(
+    hyper: SEHyper, a: np.ndarray, y: np.ndarray, alpha: float | None = None
+) -> GaussianProcessRegressor:
+    kernel = ConstantKernel(hyper.signal_std**2, constant_value_bounds="fixed") * RBF(
+        hyper.lengthscales, length_scale_bounds="fixed"
+    )
+    gpr = GaussianProcessRegressor(
+        kernel=kernel,
+        alpha=hyper.noise_std**2 if alpha is None else alpha,
+        optimizer=None,
+        normalize_y=False,
+    )
     return gpr.fit(a, y)
 
 
-def _assert_matches_sklearn(gp: DenseGP, a: np.ndarray, y: np.ndarray,
-                            a_star: np.ndarray) -> None:
+def _assert_matches_sklearn(gp: DenseGP, a: np.ndarray, y: np.ndarray, a_star: np.ndarray) -> None:
     mean, var = gp.predict(a_star)
     ref_mean, ref_std = _sklearn(gp.hyper, a, y).predict(a_star, return_std=True)
     assert mean.shape == var.shape == (a_star.shape[0],)
@@ -134,8 +138,7 @@ def test_chol_update_rank_one_and_rotated_rhs() -> None:
     np.testing.assert_allclose(new @ z_new, lower @ z + x * zeta, atol=1e-12)
 
 
-def test_fit_resets_window_and_fallback_refactorisation(monkeypatch: pytest.MonkeyPatch
-                                                        ) -> None:
+def test_fit_resets_window_and_fallback_refactorisation(monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(5)
     dim = 3
     hyper = _hyper(rng, dim)
@@ -193,8 +196,10 @@ def test_nll_gradient_matches_finite_differences() -> None:
     for j in range(theta.size):
         e = np.zeros_like(theta)
         e[j] = h
-        fd[j] = (neg_log_marginal_likelihood(theta + e, a, y)[0]
-                 - neg_log_marginal_likelihood(theta - e, a, y)[0]) / (2 * h)
+        fd[j] = (
+            neg_log_marginal_likelihood(theta + e, a, y)[0]
+            - neg_log_marginal_likelihood(theta - e, a, y)[0]
+        ) / (2 * h)
     np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-8)
 
 
@@ -210,28 +215,32 @@ def test_fit_hyperparameters_lowers_nll_and_matches_sklearn_lml() -> None:
     assert nll_best < nll_start
     # sklearn returns +log p(y | a); kernels.py adds the same 1e-10 jitter to sn^2
     for hyper, nll in ((best, nll_best), (start, nll_start)):
-        lml = _sklearn(hyper, a, y, alpha=hyper.noise_std**2 + JITTER
-                       ).log_marginal_likelihood_value_
+        lml = _sklearn(
+            hyper, a, y, alpha=hyper.noise_std**2 + JITTER
+        ).log_marginal_likelihood_value_
         np.testing.assert_allclose(-lml, nll, rtol=1e-9)
 
 
-@pytest.mark.parametrize(("call", "name"), [
-    (lambda gp: gp.fit(np.zeros((5, 2)), np.zeros(5)), "a"),
-    (lambda gp: gp.fit(np.zeros(3), np.zeros(3)), "a"),
-    (lambda gp: gp.fit(np.full((5, 3), np.nan), np.zeros(5)), "a"),
-    (lambda gp: gp.fit(np.zeros((5, 3)), np.zeros(4)), "y"),
-    (lambda gp: gp.fit(np.zeros((5, 3)), np.array([0, 0, np.inf, 0, 0])), "y"),
-    (lambda gp: gp.add(np.zeros(4), 0.0), "a"),
-    (lambda gp: gp.add(np.zeros((2, 3)), 0.0), "a"),
-    (lambda gp: gp.add(np.array([0.0, np.nan, 0.0]), 0.0), "a"),
-    (lambda gp: gp.add(np.zeros(3), float("nan")), "y"),
-    (lambda gp: gp.add(np.zeros(3), np.zeros(2)), "y"),
-    (lambda gp: gp.predict(np.zeros((4, 2))), "a_star"),
-    (lambda gp: gp.predict(np.array([[np.nan, 0.0, 0.0]])), "a_star"),
-    (lambda gp: DenseGP(SEHyper(np.ones(3), 1.0, 0.1), window=0), "window"),
-    (lambda gp: DenseGP(SEHyper(np.array([1.0, -1.0]), 1.0, 0.1)), "hyper.lengthscales"),
-    (lambda gp: DenseGP(SEHyper(np.ones(2), float("nan"), 0.1)), "hyper.signal_std"),
-])
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda gp: gp.fit(np.zeros((5, 2)), np.zeros(5)), "a"),
+        (lambda gp: gp.fit(np.zeros(3), np.zeros(3)), "a"),
+        (lambda gp: gp.fit(np.full((5, 3), np.nan), np.zeros(5)), "a"),
+        (lambda gp: gp.fit(np.zeros((5, 3)), np.zeros(4)), "y"),
+        (lambda gp: gp.fit(np.zeros((5, 3)), np.array([0, 0, np.inf, 0, 0])), "y"),
+        (lambda gp: gp.add(np.zeros(4), 0.0), "a"),
+        (lambda gp: gp.add(np.zeros((2, 3)), 0.0), "a"),
+        (lambda gp: gp.add(np.array([0.0, np.nan, 0.0]), 0.0), "a"),
+        (lambda gp: gp.add(np.zeros(3), float("nan")), "y"),
+        (lambda gp: gp.add(np.zeros(3), np.zeros(2)), "y"),
+        (lambda gp: gp.predict(np.zeros((4, 2))), "a_star"),
+        (lambda gp: gp.predict(np.array([[np.nan, 0.0, 0.0]])), "a_star"),
+        (lambda _gp: DenseGP(SEHyper(np.ones(3), 1.0, 0.1), window=0), "window"),
+        (lambda _gp: DenseGP(SEHyper(np.array([1.0, -1.0]), 1.0, 0.1)), "hyper.lengthscales"),
+        (lambda _gp: DenseGP(SEHyper(np.ones(2), float("nan"), 0.1)), "hyper.signal_std"),
+    ],
+)
 def test_bad_input_raises_value_error_naming_argument(call, name: str) -> None:
     gp = DenseGP(SEHyper(np.ones(3), 1.0, 0.1), window=4)
     gp.fit(np.zeros((2, 3)) + np.arange(2)[:, None], np.zeros(2))

@@ -22,8 +22,9 @@ def _run(**kwargs):
     for k in range(1300):  # crosses the 30 s and 60 s switches
         action = np.array([10 * np.sin(0.05 * k), 8 * np.cos(0.03 * k), 3.9, np.sin(0.1 * k)])
         _, _, _, _, info = env.step(action)
-        delta = measured_disturbance(info["measured_state"], info["measured_acceleration"],
-                                     info["action"], p)
+        delta = measured_disturbance(
+            info["measured_state"], info["measured_acceleration"], info["action"], p
+        )
         errors.append((delta - info["delta"]) / p.mass_4dof)  # m/s^2
     env.close()
     return np.array(errors)
@@ -87,8 +88,9 @@ def test_only_oracles_are_handed_the_truth():
             super().update(m)
 
     for estimator in (Spy(), OracleSpy()):
-        env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper",
-                       trajectory_kwargs={"cycles": 0.02})
+        env = gym.make(
+            "auv_gym/BlueROV2-v0", disturbance="paper", trajectory_kwargs={"cycles": 0.02}
+        )
         run_episode(env, MPCController(estimator=estimator), seed=0)
     assert seen["learner"] and all(t is None for t in seen["learner"])
     assert seen["oracle"] and all(isinstance(t, Truth) for t in seen["oracle"])

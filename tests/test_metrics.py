@@ -22,8 +22,15 @@ def test_prediction_error_pairs_each_step_with_its_own_prediction():
     t = np.arange(1, 401) * 0.05
     truth = np.sin(t)
     mass = np.array([14.0, 29.9, 24.7, 0.525])
-    log = pd.DataFrame({"time": t, "delta_x": truth, "delta_pred_x": truth + 0.7,
-                        "delta_y": 2 * truth, "delta_pred_y": np.zeros_like(t)})
+    log = pd.DataFrame(
+        {
+            "time": t,
+            "delta_x": truth,
+            "delta_pred_x": truth + 0.7,
+            "delta_y": 2 * truth,
+            "delta_pred_y": np.zeros_like(t),
+        }
+    )
     out = prediction_error(log, mass, ("x", "y"), after=10.0)
     assert out["x"] == pytest.approx(0.7 / 14.0)
     assert np.isnan(out["y"])  # no prediction at all on y (nominal MPC)

@@ -29,14 +29,25 @@ def _constant(offset: tuple[float, ...]) -> Sine:
 
 def _wrench(t: float) -> np.ndarray:
     """A time-varying open-loop wrench of a few N (and a small yaw moment)."""
-    return np.array([4.0 * math.sin(0.7 * t), 3.0 * math.sin(1.1 * t + 1.0),
-                     2.0 * math.sin(0.9 * t + 2.0), 0.3 * math.sin(0.5 * t)])
+    return np.array(
+        [
+            4.0 * math.sin(0.7 * t),
+            3.0 * math.sin(1.1 * t + 1.0),
+            2.0 * math.sin(0.9 * t + 2.0),
+            0.3 * math.sin(0.5 * t),
+        ]
+    )
 
 
 def _run(disturbance, estimator: MHEEstimator, duration: float) -> tuple[np.ndarray, ...]:
     """Drive the hover env open loop; returns times, true Delta, estimates, variances."""
-    env = gym.make("auv_gym/BlueROV2-v0", disturbance=disturbance, trajectory="hover",
-                   trajectory_kwargs={"duration": 30.0}, max_position_error=1e6)
+    env = gym.make(
+        "auv_gym/BlueROV2-v0",
+        disturbance=disturbance,
+        trajectory="hover",
+        trajectory_kwargs={"duration": 30.0},
+        max_position_error=1e6,
+    )
     base = env.unwrapped
     estimator.reset(base.params, base.control_period)
     env.reset(seed=0)
@@ -133,10 +144,18 @@ def test_gaps_restart_the_window_and_keep_the_estimate():
 
 @pytest.mark.parametrize(
     ("kwargs", "name"),
-    [({"horizon": 0}, "horizon"), ({"horizon": 2.5}, "horizon"), ({"horizon": True}, "horizon"),
-     ({"weights": "authors"}, "weights"), ({"delta_bound": 0.0}, "delta_bound"),
-     ({"delta_bound": math.nan}, "delta_bound"), ({"axes": ()}, "axes"),
-     ({"axes": (0, 4)}, "axes"), ({"axes": (1, 1)}, "axes"), ({"axes": 2}, "axes")],
+    [
+        ({"horizon": 0}, "horizon"),
+        ({"horizon": 2.5}, "horizon"),
+        ({"horizon": True}, "horizon"),
+        ({"weights": "authors"}, "weights"),
+        ({"delta_bound": 0.0}, "delta_bound"),
+        ({"delta_bound": math.nan}, "delta_bound"),
+        ({"axes": ()}, "axes"),
+        ({"axes": (0, 4)}, "axes"),
+        ({"axes": (1, 1)}, "axes"),
+        ({"axes": 2}, "axes"),
+    ],
 )
 def test_bad_constructor_arguments(kwargs, name):
     with pytest.raises(ValueError, match=name):

@@ -48,8 +48,11 @@ def _wrapped(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-@pytest.mark.parametrize("trajectory", [Lemniscate(), Circle(heading="tangent", cycles=1)],
-                         ids=["lemniscate", "circle-tangent-heading"])
+@pytest.mark.parametrize(
+    "trajectory",
+    [Lemniscate(), Circle(heading="tangent", cycles=1)],
+    ids=["lemniscate", "circle-tangent-heading"],
+)
 def test_closed_loop_tracking_without_disturbance(trajectory):
     env = gym.make("auv_gym/BlueROV2-v0", trajectory=trajectory)
     log = run_episode(env, make_method("ideal"), seed=0)
@@ -69,8 +72,7 @@ def test_oracle_matches_ideal_and_no_gp_is_worse():
     constant = Sine(amplitude=(0, 0, 0, 0), period=1.0, offset=(15.0, -10.0, 0.0, 0.0))
     errors = {}
     for name, dist in (("ideal", "zero"), ("oracle", constant), ("no-gp", constant)):
-        env = gym.make("auv_gym/BlueROV2-v0", disturbance=dist,
-                       trajectory_kwargs={"cycles": 0.5})
+        env = gym.make("auv_gym/BlueROV2-v0", disturbance=dist, trajectory_kwargs={"cycles": 0.5})
         log = run_episode(env, make_method(name), seed=0)
         errors[name] = log.position_error[log.time > 2.0].mean()
         env.close()
@@ -91,8 +93,9 @@ def test_nan_measurement_falls_back_to_shifted_plan():
     bad = dict(info, measured_state=np.full(8, np.nan))
     action = controller.act(obs, bad)
     assert np.all(np.isfinite(action))
-    np.testing.assert_allclose(action, np.clip(planned, controller.mpc.u_low,
-                                               controller.mpc.u_high))
+    np.testing.assert_allclose(
+        action, np.clip(planned, controller.mpc.u_low, controller.mpc.u_high)
+    )
     assert controller.stats.failed and controller.failures == 1
     assert "non-finite" in controller.stats.status
     # It recovers at the next valid measurement.
@@ -118,8 +121,9 @@ def test_measurement_delay_is_compensated():
     the wrenches applied since; tracking stays as good as without delay (within 20%)."""
     errors = {}
     for delay in (0, 3):
-        env = gym.make("auv_gym/BlueROV2-v0", measurement_delay=delay,
-                       trajectory_kwargs={"cycles": 0.5})
+        env = gym.make(
+            "auv_gym/BlueROV2-v0", measurement_delay=delay, trajectory_kwargs={"cycles": 0.5}
+        )
         log = run_episode(env, make_method("ideal"), seed=0)
         errors[delay] = log.position_error[log.time > 2.0].mean()
         env.close()

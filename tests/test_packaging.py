@@ -12,8 +12,21 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_wheel_contains_assets_and_loads_them(tmp_path):
-    subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q",
-                    "-w", str(tmp_path / "dist")], check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            str(ROOT),
+            "--no-deps",
+            "-q",
+            "-w",
+            str(tmp_path / "dist"),
+        ],
+        check=True,
+        capture_output=True,
+    )
     wheel = next((tmp_path / "dist").glob("auv_gym-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     for asset in ("bluerov2_heavy.xml", "open_water.xml", "pool.xml"):
@@ -21,6 +34,9 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     # The real pool recording travels with its attribution.
     for data in ("real_nogp1.txt", "README.md"):
         assert f"benchmarks/data/pool-recording/{data}" in names
+    for algo in ("sac", "ppo"):  # the RL policies are package data, not in results/
+        for name in ("policy.zip", "vecnormalize.pkl"):
+            assert f"controllers/policies/{algo}/{name}" in names
     for package in ("auv_gym", "controllers", "benchmarks"):  # typed packages (PEP 561)
         assert f"{package}/py.typed" in names
     # one version, written once in auv_gym/__init__.py; the MIT licence travels along
@@ -32,16 +48,35 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     assert wheel.name.startswith(f"auv_gym-{version}-")
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     target = tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
-                    str(target), str(wheel)], check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "-q",
+            "--target",
+            str(target),
+            str(wheel),
+        ],
+        check=True,
+        capture_output=True,
+    )
     probe = (
         "import auv_gym, gymnasium as gym\n"
         "from auv_gym.plant import asset_path\n"
         "env = gym.make('auv_gym/BlueROV2Pool-v0'); env.reset(seed=0)\n"
         "print(auv_gym.__file__); print(asset_path('pool.xml'))\n"
     )
-    out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, check=True,
-                         capture_output=True, text=True, env={"PYTHONPATH": str(target)})
+    out = subprocess.run(
+        [sys.executable, "-c", probe],
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(target)},
+    )
     module_file, pool = out.stdout.split()
     assert module_file.startswith(str(target))
     assert pool.startswith(str(target))
@@ -50,10 +85,13 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
 def test_core_imports_do_not_need_torch():
     """The rl extra is optional: nothing outside controllers.rl / benchmarks.train_rl imports
     torch or stable-baselines3."""
-    probe = ("import sys\n"
-             "import auv_gym, controllers.methods, benchmarks.cli, benchmarks.sweep, "
-             "benchmarks.tables, benchmarks.figures, benchmarks.perf\n"
-             "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))\n")
-    out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, check=True,
-                         capture_output=True, text=True)
+    probe = (
+        "import sys\n"
+        "import auv_gym, controllers.methods, benchmarks.cli, benchmarks.sweep, "
+        "benchmarks.tables, benchmarks.figures, benchmarks.perf\n"
+        "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, check=True, capture_output=True, text=True
+    )
     assert out.stdout.strip() == "[]"

@@ -25,18 +25,20 @@ NET_WEIGHT = M * G - 1026.0 * 0.0115 * G  # weight minus buoyancy, N (negative: 
 
 def reference_rhs(s: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Fossen's 4-DOF model in (eta, nu) coordinates, energy-consistent Coriolis."""
-    x, y, z, u, v, w, psi, r = s
+    _x, _y, _z, u, v, w, psi, r = s
     c, sn = math.cos(psi), math.sin(psi)
-    return np.array([
-        c * u - sn * v,
-        sn * u + c * v,
-        w,
-        (tau[0] + (M - YVD) * v * r + (XU + XUC * abs(u)) * u) / (M - XUD),
-        (tau[1] - (M - XUD) * u * r + (YV + YVC * abs(v)) * v) / (M - YVD),
-        (tau[2] + (ZW + ZWC * abs(w)) * w + NET_WEIGHT) / (M - ZWD),
-        r,
-        (tau[3] + (YVD - XUD) * u * v + (NR + NRC * abs(r)) * r) / (IZZ - NRD),
-    ])
+    return np.array(
+        [
+            c * u - sn * v,
+            sn * u + c * v,
+            w,
+            (tau[0] + (M - YVD) * v * r + (XU + XUC * abs(u)) * u) / (M - XUD),
+            (tau[1] - (M - XUD) * u * r + (YV + YVC * abs(v)) * v) / (M - YVD),
+            (tau[2] + (ZW + ZWC * abs(w)) * w + NET_WEIGHT) / (M - ZWD),
+            r,
+            (tau[3] + (YVD - XUD) * u * v + (NR + NRC * abs(r)) * r) / (IZZ - NRD),
+        ]
+    )
 
 
 def reference_rk4(s: np.ndarray, tau: np.ndarray, h: float, n: int) -> np.ndarray:
@@ -80,8 +82,10 @@ def test_dofs4_matches_independent_rk4():
 
 def _frictionless(params):
     """No damping, neutral buoyancy, CB at the CG: a conservative vehicle."""
-    zeros = dict.fromkeys(["X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
-                           "X_uc", "Y_vc", "Z_wc", "K_pc", "M_qc", "N_rc"], 0.0)
+    zeros = dict.fromkeys(
+        ["X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r", "X_uc", "Y_vc", "Z_wc", "K_pc", "M_qc", "N_rc"],
+        0.0,
+    )
     return params.replace(V_sub=params.m / params.rho, z_b=0.0, **zeros)
 
 
@@ -164,11 +168,21 @@ def test_passivity_six_dof_and_fourth_order_convergence():
 
 
 def _rotation_zyx(phi, theta, psi):
-    cf, sf, ct, st, cp, sp = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta),
-                              np.cos(psi), np.sin(psi))
-    return np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-                     [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-                     [-st, ct * sf, ct * cf]])
+    cf, sf, ct, st, cp, sp = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(theta),
+        np.sin(theta),
+        np.cos(psi),
+        np.sin(psi),
+    )
+    return np.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -18,7 +18,7 @@ def _gl_available() -> str | None:
         ctx = mujoco.GLContext(64, 64)
         ctx.make_current()
         ctx.free()
-    except Exception as exc:  # noqa: BLE001  # no EGL / OSMesa on this machine
+    except Exception as exc:  # no EGL / OSMesa on this machine
         return f"no OpenGL backend for MuJoCo ({os.environ.get('MUJOCO_GL')}): {exc}"
     return None
 

@@ -3,6 +3,8 @@ log, faithful reading of the real recording, and clear errors on bad logs."""
 
 from __future__ import annotations
 
+import itertools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -26,8 +28,12 @@ def closed_loop(request, tmp_path_factory):
     delay = request.param
     out = {}
     for method in ("df-gp", "last-delta", "gp-mpc"):
-        env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper", measurement_delay=delay,
-                       sensor_noise=bool(delay))
+        env = gym.make(
+            "auv_gym/BlueROV2-v0",
+            disturbance="paper",
+            measurement_delay=delay,
+            sensor_noise=bool(delay),
+        )
         steps = run_episode(env, make_method(method), seed=3, max_steps=300)
         env.close()
         path = tmp_path_factory.mktemp("logs") / f"{method}.csv"
@@ -59,8 +65,9 @@ def test_recording_is_read_as_documented():
     # first 700 rows is 0.0593 m (the paper's "No-GP (Mean: 0.0593)").
     d = log.data.iloc[:700]
     ref = log.data[["ref_x", "ref_y"]].to_numpy()
-    dense = np.concatenate([np.linspace(a, b, 20, endpoint=False) for a, b in
-                            zip(ref[:-1], ref[1:], strict=True)])
+    dense = np.concatenate(
+        [np.linspace(a, b, 20, endpoint=False) for a, b in itertools.pairwise(ref)]
+    )
     dist, _ = cKDTree(dense).query(d[["x", "y"]].to_numpy())
     assert float(np.mean(dist)) == pytest.approx(0.0593, abs=5e-4)
     # Measured Delta / m: a smooth oscillation of about +-1 m/s^2.
@@ -69,21 +76,32 @@ def test_recording_is_read_as_documented():
 
 
 def test_replay_cli_on_the_recording(tmp_path):
-    assert main(["replay", RECORDING, "--methods", "last-delta", "df-gp",
-                 "--out", str(tmp_path)]) == 0
+    assert (
+        main(["replay", RECORDING, "--methods", "last-delta", "df-gp", "--out", str(tmp_path)]) == 0
+    )
     table = (tmp_path / "table.md").read_text()
     assert "last-delta" in table and "zero (nominal MPC)" in table
     assert (tmp_path / "replay.png").is_file() and (tmp_path / "predictions.csv").is_file()
 
 
-@pytest.mark.parametrize("content, fmt, message", [
-    ("time,x,y\n0,1,2\n", "csv", "line 1, column 'z': missing"),
-    ("time,x,y,z,u,v,w,psi,r,delta_x,delta_y\n0,0,0,0,0,0,0,0,0,0,0\n"
-     "0.05,0,0,0,abc,0,0,0,0,0,0\n", "csv", "line 3, column 'u': not a number"),
-    ("1,2,3\n", "recdata", "line 1, column 3: missing"),
-    (("0," * 29 + "0\n") + ("0," * 12 + "x," + "0," * 16 + "0\n"), "recdata",
-     "line 2, column '12': not a number"),
-])
+@pytest.mark.parametrize(
+    "content, fmt, message",
+    [
+        ("time,x,y\n0,1,2\n", "csv", "line 1, column 'z': missing"),
+        (
+            "time,x,y,z,u,v,w,psi,r,delta_x,delta_y\n0,0,0,0,0,0,0,0,0,0,0\n"
+            "0.05,0,0,0,abc,0,0,0,0,0,0\n",
+            "csv",
+            "line 3, column 'u': not a number",
+        ),
+        ("1,2,3\n", "recdata", "line 1, column 3: missing"),
+        (
+            ("0," * 29 + "0\n") + ("0," * 12 + "x," + "0," * 16 + "0\n"),
+            "recdata",
+            "line 2, column '12': not a number",
+        ),
+    ],
+)
 def test_bad_logs_name_file_line_and_column(tmp_path, capsys, content, fmt, message):
     path = tmp_path / "bad.log"
     path.write_text(content)

@@ -6,13 +6,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-pytest.importorskip("stable_baselines3", reason="the rl extra (torch, stable-baselines3) "
-                    "is not installed")
+pytest.importorskip(
+    "stable_baselines3", reason="the rl extra (torch, stable-baselines3) is not installed"
+)
 
-import auv_gym  # noqa: E402, F401
-from benchmarks.runner import run_episode  # noqa: E402
-from benchmarks.train_rl import make_training_env, train  # noqa: E402
-from controllers.rl import RLController  # noqa: E402
+import auv_gym  # noqa: F401
+from benchmarks.runner import run_episode
+from benchmarks.train_rl import make_training_env, train
+from controllers.rl import RLController
 
 
 def test_sb3_env_checker_passes():

@@ -13,28 +13,43 @@ import auv_gym  # noqa: F401
 from auv_gym.params import TABLE_I
 from auv_gym.sensors import DvlSpec, ImuSpec, SensorSpec, SensorSuite
 
-QUIET_IMU = ImuSpec(accel_noise_density=0.0, gyro_noise_density=0.0, accel_bias_walk=0.0,
-                    gyro_bias_walk=0.0)
+QUIET_IMU = ImuSpec(
+    accel_noise_density=0.0, gyro_noise_density=0.0, accel_bias_walk=0.0, gyro_bias_walk=0.0
+)
 
 
 def exact_spec(**changes) -> SensorSpec:
-    base = dict(kind="physical", imu=QUIET_IMU, dvl=DvlSpec(rate=5.0, noise_std=0.0),
-                depth_std=0.0, heading_std=0.0)
+    base = dict(
+        kind="physical",
+        imu=QUIET_IMU,
+        dvl=DvlSpec(rate=5.0, noise_std=0.0),
+        depth_std=0.0,
+        heading_std=0.0,
+    )
     return SensorSpec(**{**base, **changes})
 
 
 def test_tilted_imu_at_rest_reads_gravity_components():
     # Neutrally buoyant, CB at the CG: a tilted vehicle at rest stays at rest.
     p = TABLE_I.replace(V_sub=TABLE_I.m / TABLE_I.rho, z_b=0.0)
-    env = gym.make("auv_gym/BlueROV2-v0", dofs=6, params=p, attitude_hold=False,
-                   trajectory="hover", sensors=exact_spec()).unwrapped
+    env = gym.make(
+        "auv_gym/BlueROV2-v0",
+        dofs=6,
+        params=p,
+        attitude_hold=False,
+        trajectory="hover",
+        sensors=exact_spec(),
+    ).unwrapped
     phi, theta = 0.3, -0.2
     env.reset(seed=0, options={"state": [0, 0, 1, phi, theta, 0.7, 0, 0, 0, 0, 0, 0]})
     for _ in range(3):
         _, _, _, _, info = env.step(np.zeros(4))
     g = p.g
-    expected = [g * math.sin(theta), -g * math.cos(theta) * math.sin(phi),
-                -g * math.cos(theta) * math.cos(phi)]
+    expected = [
+        g * math.sin(theta),
+        -g * math.cos(theta) * math.sin(phi),
+        -g * math.cos(theta) * math.cos(phi),
+    ]
     np.testing.assert_allclose(info["sensors"]["imu_specific_force"], expected, atol=1e-9)
     # The navigation removes gravity again: the vehicle is not accelerating.
     np.testing.assert_allclose(info["measured_acceleration"], 0.0, atol=1e-9)
@@ -42,8 +57,11 @@ def test_tilted_imu_at_rest_reads_gravity_components():
 
 
 def test_dvl_is_piecewise_constant_at_its_rate():
-    env = gym.make("auv_gym/BlueROV2-v0", trajectory="hover",
-                   sensors=exact_spec(dvl=DvlSpec(rate=5.0, noise_std=0.004))).unwrapped
+    env = gym.make(
+        "auv_gym/BlueROV2-v0",
+        trajectory="hover",
+        sensors=exact_spec(dvl=DvlSpec(rate=5.0, noise_std=0.004)),
+    ).unwrapped
     env.reset(seed=1)
     values, valid = [], []
     for _ in range(40):  # 2 s at 20 Hz; the vehicle accelerates, so the velocity changes
@@ -98,15 +116,18 @@ def test_dead_reckoning_drift_grows_as_a_random_walk():
     assert np.var(e40) / np.var(e20) == pytest.approx(2.0, rel=0.3)
 
 
-@pytest.mark.parametrize("make, name", [
-    (lambda: DvlSpec(rate=0.0), "DvlSpec.rate"),
-    (lambda: DvlSpec(dropout=1.5), "DvlSpec.dropout"),
-    (lambda: DvlSpec(noise_std=-0.1), "DvlSpec.noise_std"),
-    (lambda: ImuSpec(accel_noise_density=float("nan")), "ImuSpec.accel_noise_density"),
-    (lambda: SensorSpec("physical", depth_std=-1.0), "SensorSpec.depth_std"),
-    (lambda: SensorSpec("physical", fix_rate=0.0), "SensorSpec.fix_rate"),
-    (lambda: SensorSpec("sonar"), "SensorSpec.kind"),
-])
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda: DvlSpec(rate=0.0), "DvlSpec.rate"),
+        (lambda: DvlSpec(dropout=1.5), "DvlSpec.dropout"),
+        (lambda: DvlSpec(noise_std=-0.1), "DvlSpec.noise_std"),
+        (lambda: ImuSpec(accel_noise_density=float("nan")), "ImuSpec.accel_noise_density"),
+        (lambda: SensorSpec("physical", depth_std=-1.0), "SensorSpec.depth_std"),
+        (lambda: SensorSpec("physical", fix_rate=0.0), "SensorSpec.fix_rate"),
+        (lambda: SensorSpec("sonar"), "SensorSpec.kind"),
+    ],
+)
 def test_unphysical_sensor_parameters_raise_naming_them(make, name):
     with pytest.raises(ValueError, match=name.replace(".", r"\.")):
         make()

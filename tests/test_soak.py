@@ -25,8 +25,14 @@ def soak(env_id: str, steps: int, **kwargs) -> dict[str, float]:
     actions = rng.uniform(space.low, space.high, size=(steps, 4)).astype(np.float32)
     obs, info = env.reset(seed=0)
     position = info["eta"][:3]
-    out = {"jumps": 0, "terminated": 0, "max_obs": 0.0, "max_pitch": 0.0, "max_roll": 0.0,
-           "saturated": 0}
+    out = {
+        "jumps": 0,
+        "terminated": 0,
+        "max_obs": 0.0,
+        "max_pitch": 0.0,
+        "max_roll": 0.0,
+        "saturated": 0,
+    }
     for action in actions:
         obs, _, terminated, truncated, info = env.step(action)
         new = info["eta"][:3]
@@ -47,10 +53,14 @@ def soak(env_id: str, steps: int, **kwargs) -> dict[str, float]:
     return out
 
 
-@pytest.mark.parametrize("env_id, kwargs", [
-    ("auv_gym/BlueROV2-v0", {"dofs": 6, "trajectory": "hover"}),
-    ("auv_gym/BlueROV2Pool-v0", {}),
-], ids=["open-water", "pool"])
+@pytest.mark.parametrize(
+    "env_id, kwargs",
+    [
+        ("auv_gym/BlueROV2-v0", {"dofs": 6, "trajectory": "hover"}),
+        ("auv_gym/BlueROV2Pool-v0", {}),
+    ],
+    ids=["open-water", "pool"],
+)
 def test_soak_with_attitude_hold(env_id, kwargs):
     out = soak(env_id, 100_000, **kwargs)
     assert out["jumps"] == 0

@@ -177,14 +177,26 @@ class ForgettingSparseGP:
     :meth:`add` raises ``RuntimeError``. Inputs must be finite with ``|a / l| < 1e150``.
     """
 
-    def __init__(self, hyper: SEHyper, lambdas: Sequence[float] = (1.0,), sigma: float = 0.1,
-                 window: int = 10, inducing: str = "fixed", num_inducing: int = 30,
-                 novelty: float = 1e-3) -> None:
+    def __init__(
+        self,
+        hyper: SEHyper,
+        lambdas: Sequence[float] = (1.0,),
+        sigma: float = 0.1,
+        window: int = 10,
+        inducing: str = "fixed",
+        num_inducing: int = 30,
+        novelty: float = 1e-3,
+    ) -> None:
         lengthscales = np.asarray(hyper.lengthscales, dtype=float)
-        if lengthscales.ndim != 1 or lengthscales.size == 0 or not (
-                np.all(np.isfinite(lengthscales)) and np.all(lengthscales > 0.0)):
-            raise ValueError("hyper.lengthscales must be a non-empty 1-D array of finite "
-                             f"positive numbers, got {hyper.lengthscales!r}")
+        if (
+            lengthscales.ndim != 1
+            or lengthscales.size == 0
+            or not (np.all(np.isfinite(lengthscales)) and np.all(lengthscales > 0.0))
+        ):
+            raise ValueError(
+                "hyper.lengthscales must be a non-empty 1-D array of finite "
+                f"positive numbers, got {hyper.lengthscales!r}"
+            )
         if not (math.isfinite(hyper.signal_std) and hyper.signal_std > 0.0):
             raise ValueError(f"hyper.signal_std must be finite and > 0, got {hyper.signal_std}")
         try:
@@ -201,8 +213,11 @@ class ForgettingSparseGP:
             raise ValueError(f"window must be an integer >= 1, got {window!r}")
         if inducing not in INDUCING_MODES:
             raise ValueError(f"inducing must be one of {INDUCING_MODES}, got {inducing!r}")
-        if (isinstance(num_inducing, bool) or not isinstance(num_inducing, Integral)
-                or num_inducing < 1):
+        if (
+            isinstance(num_inducing, bool)
+            or not isinstance(num_inducing, Integral)
+            or num_inducing < 1
+        ):
             raise ValueError(f"num_inducing must be an integer >= 1, got {num_inducing!r}")
         if not (_is_real(novelty) and 0.0 < novelty < 1.0):
             raise ValueError(f"novelty must be a number in (0, 1), got {novelty!r}")
@@ -338,8 +353,13 @@ class ForgettingSparseGP:
         return self._log_sf2 - 0.5 * np.einsum("ij,ij->i", scaled, scaled)
 
     @staticmethod
-    def _kvec(points_scaled: np.ndarray, consts: np.ndarray, a_scaled: np.ndarray,
-              half_sq: float, out: np.ndarray | None = None) -> np.ndarray:
+    def _kvec(
+        points_scaled: np.ndarray,
+        consts: np.ndarray,
+        a_scaled: np.ndarray,
+        half_sq: float,
+        out: np.ndarray | None = None,
+    ) -> np.ndarray:
         """``k(p_i, a)`` (eq. 16) for scaled points (m, d) with constants (m,) -> (m,)."""
         e = np.dot(points_scaled, a_scaled, out=out)
         e += consts
@@ -402,7 +422,7 @@ class ForgettingSparseGP:
 
     def _lam_n2(self) -> np.ndarray:
         """``lambda^(n2)``: common factor of the ``D^1`` weights (K,)."""
-        return self._lam ** self.n2
+        return self._lam**self.n2
 
     def _d1_weights(self) -> np.ndarray:
         """``lambda^(n1-1-i)``, the ``D^1`` weights without the ``lambda^(n2)`` factor (K, n1)."""
@@ -422,8 +442,7 @@ class ForgettingSparseGP:
         except (TypeError, ValueError) as exc:
             raise ValueError(f"a must be a real array: {exc}") from exc
         if a_arr.ndim != 2 or a_arr.shape[1] != self._dim or a_arr.shape[0] < 1:
-            raise ValueError(f"a must have shape (n1, {self._dim}) with n1 >= 1, "
-                             f"got {np.shape(a)}")
+            raise ValueError(f"a must have shape (n1, {self._dim}) with n1 >= 1, got {np.shape(a)}")
         if not np.all(np.isfinite(a_arr)):
             raise ValueError("a must be finite (no NaN/inf)")
         try:
@@ -478,8 +497,9 @@ class ForgettingSparseGP:
         self._lss_inv = _lower_inverse(_positive_definite_factor(kss))
         # Augmented accumulators (K, M+1, M): rows :M hold S, row M holds w.
         # D^1 block with weights lambda^(n1-1-i) (the factor lambda^(n2) is applied later).
-        self._aug_k1 = np.concatenate([se_ard(self._x1, self._s, self._hyper),
-                                       self._y1[:, None]], axis=1)  # (n1, M+1): [k_i, y_i]
+        self._aug_k1 = np.concatenate(
+            [se_ard(self._x1, self._s, self._hyper), self._y1[:, None]], axis=1
+        )  # (n1, M+1): [k_i, y_i]
         self._aug1 = (self._aug_k1.T[None, :, :] * self._e1[:, None, :]) @ self._aug_k1[:, :m]
         # D^2 ring: k_r and the outer products [k_r; y_r] k_r^T per slot.
         self._kbuf = np.zeros(m + 1)
@@ -498,8 +518,9 @@ class ForgettingSparseGP:
         self._const: np.ndarray | None = None
         self._dirty = True
 
-    def _replace_inducing(self, idx: int, a_arr: np.ndarray, a_s: np.ndarray,
-                          half_sq: float) -> None:
+    def _replace_inducing(
+        self, idx: int, a_arr: np.ndarray, a_s: np.ndarray, half_sq: float
+    ) -> None:
         """``"dynamic"``: inducing point ``idx`` becomes ``a``; rebuild the affected row and
         column of ``K_ss``, ``S1, w1`` and the ring (O(n M)), then ``S2, w2`` in batch."""
         m = self._css.size
@@ -590,8 +611,9 @@ class ForgettingSparseGP:
         elif self._since_rebuild >= REBUILD_EVERY:
             self._rebuild_ring()
 
-    def _add_inputs(self, a_s: np.ndarray, half_sq: float, y_val: float, slot: int,
-                    full: bool) -> None:
+    def _add_inputs(
+        self, a_s: np.ndarray, half_sq: float, y_val: float, slot: int, full: bool
+    ) -> None:
         """``"inputs"`` mode: store the sample in its slot and its kernel row/column."""
         idx = self._n1 + slot
         self._xs_all[idx] = a_s
@@ -639,8 +661,9 @@ class ForgettingSparseGP:
         k_lam = self._lam.size
         n = self.n
         kmat = self._kfull[:n, :n]
-        weights = np.concatenate([self._lam_n2()[:, None] * self._d1_weights(),
-                                  self._ring_weights()], axis=1)  # (K, n), storage order
+        weights = np.concatenate(
+            [self._lam_n2()[:, None] * self._d1_weights(), self._ring_weights()], axis=1
+        )  # (K, n), storage order
         root = np.sqrt(weights)
         yv = self._y_all[:n]
         rows = np.empty((k_lam, n, n))

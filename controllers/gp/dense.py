@@ -41,8 +41,9 @@ JITTER = 1e-10
 """Diagonal jitter added to ``K_aa + sn^2 I`` (same as :mod:`controllers.gp.kernels`)."""
 
 
-def chol_update(lower: np.ndarray, x: np.ndarray, z: np.ndarray | None = None,
-                zeta: float = 0.0) -> None:
+def chol_update(
+    lower: np.ndarray, x: np.ndarray, z: np.ndarray | None = None, zeta: float = 0.0
+) -> None:
     """In-place rank-1 update of a lower Cholesky factor: ``L' L'^T = L L^T + x x^T``.
 
     Givens form of the classical ``cholupdate`` recursion: for k = 0..m-1 the pair
@@ -70,8 +71,8 @@ def chol_update(lower: np.ndarray, x: np.ndarray, z: np.ndarray | None = None,
             z[k] = c * zk + s * zeta
             zeta = c * zeta - s * zk
         if k + 1 < m:
-            col = lower[k + 1:, k]
-            tail = x[k + 1:]
+            col = lower[k + 1 :, k]
+            tail = x[k + 1 :]
             # col' = c col + s tail; tail' = c tail - s col = (tail - s col') / c
             col *= c
             col += s * tail
@@ -82,8 +83,9 @@ def chol_update(lower: np.ndarray, x: np.ndarray, z: np.ndarray | None = None,
 def _check_hyper(hyper: SEHyper) -> int:
     lengthscales = np.asarray(hyper.lengthscales, dtype=float)
     if lengthscales.ndim != 1 or lengthscales.size == 0:
-        raise ValueError(f"hyper.lengthscales must be a non-empty 1-D array, got shape "
-                         f"{lengthscales.shape}")
+        raise ValueError(
+            f"hyper.lengthscales must be a non-empty 1-D array, got shape {lengthscales.shape}"
+        )
     if not (np.all(np.isfinite(lengthscales)) and np.all(lengthscales > 0.0)):
         raise ValueError("hyper.lengthscales must be finite and positive")
     if not (math.isfinite(hyper.signal_std) and hyper.signal_std > 0.0):
@@ -180,22 +182,22 @@ class DenseGP:
     @property
     def inputs(self) -> np.ndarray:
         """Training inputs (n, d), ordered ``[D^1, D^2 oldest .. newest]`` (copy)."""
-        return self._a[:self._n].copy()
+        return self._a[: self._n].copy()
 
     @property
     def targets(self) -> np.ndarray:
         """Training targets (n,), same order as :attr:`inputs` (copy)."""
-        return self._y[:self._n].copy()
+        return self._y[: self._n].copy()
 
     @property
     def cholesky(self) -> np.ndarray:
         """Lower factor ``L`` with ``L L^T = K_aa + (sn^2 + jitter) I`` (copy)."""
-        return self._l[:self._n, :self._n].copy()
+        return self._l[: self._n, : self._n].copy()
 
     @property
     def alpha(self) -> np.ndarray:
         """``alpha = (K_aa + sn^2 I)^-1 y`` (eq. 18 weights, copy)."""
-        return self._alpha[:self._n].copy()
+        return self._alpha[: self._n].copy()
 
     # ------------------------------------------------------------------ data
     def fit(self, a: np.ndarray, y: np.ndarray) -> None:
@@ -228,8 +230,7 @@ class DenseGP:
         """
         a = _as_inputs("a", a, self._dim, allow_1d=True)
         if a.shape[0] != 1:
-            raise ValueError(f"a must be a single input of shape ({self._dim},), "
-                             f"got {np.shape(a)}")
+            raise ValueError(f"a must be a single input of shape ({self._dim},), got {np.shape(a)}")
         if np.ndim(y) != 0:
             raise ValueError(f"y must be a scalar, got shape {np.shape(y)}")
         try:
@@ -286,22 +287,24 @@ class DenseGP:
         """
         n = self._n
         lo = self._l
-        x = lo[p + 1:n, p].copy()  # l32
-        l33 = lo[p + 1:n, p + 1:n]  # view, updated in place
-        z3 = self._z[p + 1:n]  # view, rotated in place
+        x = lo[p + 1 : n, p].copy()  # l32
+        l33 = lo[p + 1 : n, p + 1 : n]  # view, updated in place
+        z3 = self._z[p + 1 : n]  # view, rotated in place
         chol_update(l33, x, z3, float(self._z[p]))
-        lo[p:n - 1, :p] = lo[p + 1:n, :p]  # L31 moves up one row
-        lo[p:n - 1, p:n - 1] = l33  # L33' moves up-left (overlap: numpy buffers it)
+        lo[p : n - 1, :p] = lo[p + 1 : n, :p]  # L31 moves up one row
+        lo[p : n - 1, p : n - 1] = l33  # L33' moves up-left (overlap: numpy buffers it)
         lo[n - 1, :n] = 0.0
         lo[:n, n - 1] = 0.0
         lo[n - 1, n - 1] = 1.0  # identity padding
-        self._z[p:n - 1] = self._z[p + 1:n]
+        self._z[p : n - 1] = self._z[p + 1 : n]
         self._z[n - 1] = 0.0
-        self._a[p:n - 1] = self._a[p + 1:n]
-        self._y[p:n - 1] = self._y[p + 1:n]
+        self._a[p : n - 1] = self._a[p + 1 : n]
+        self._y[p : n - 1] = self._y[p + 1 : n]
         self._n = n - 1
-        return bool(np.all(np.isfinite(lo.diagonal()[p:n - 1]))
-                    and np.all(np.isfinite(self._z[p:n - 1])))
+        return bool(
+            np.all(np.isfinite(lo.diagonal()[p : n - 1]))
+            and np.all(np.isfinite(self._z[p : n - 1]))
+        )
 
     def _refactorise(self, count: bool) -> None:
         """Rebuild ``L``, ``z``, ``alpha`` from the stored data; jitter x10 until PD."""

@@ -30,8 +30,9 @@ class SEHyper:
     @property
     def theta(self) -> np.ndarray:
         """Log-scale vector ``[log l, log sf, log sn]``."""
-        return np.concatenate([np.log(self.lengthscales),
-                               [math.log(self.signal_std), math.log(self.noise_std)]])
+        return np.concatenate(
+            [np.log(self.lengthscales), [math.log(self.signal_std), math.log(self.noise_std)]]
+        )
 
     @classmethod
     def from_theta(cls, theta: np.ndarray) -> SEHyper:
@@ -48,13 +49,13 @@ def se_ard(a: np.ndarray, b: np.ndarray, hyper: SEHyper) -> np.ndarray:
     """Kernel matrix ``K[i, j] = k(a_i, b_j)`` (eq. 16) for ``a`` (n, d) and ``b`` (m, d)."""
     a_s = np.atleast_2d(a) / hyper.lengthscales
     b_s = np.atleast_2d(b) / hyper.lengthscales
-    sq = (np.sum(a_s * a_s, axis=1)[:, None] + np.sum(b_s * b_s, axis=1)[None, :]
-          - 2.0 * a_s @ b_s.T)
+    sq = np.sum(a_s * a_s, axis=1)[:, None] + np.sum(b_s * b_s, axis=1)[None, :] - 2.0 * a_s @ b_s.T
     return hyper.signal_std**2 * np.exp(-0.5 * np.maximum(sq, 0.0))
 
 
-def neg_log_marginal_likelihood(theta: np.ndarray, a: np.ndarray, y: np.ndarray
-                                ) -> tuple[float, np.ndarray]:
+def neg_log_marginal_likelihood(
+    theta: np.ndarray, a: np.ndarray, y: np.ndarray
+) -> tuple[float, np.ndarray]:
     """Negative log marginal likelihood (eq. 17) and its gradient w.r.t. ``theta``.
 
     ``-log p(y | a) = 0.5 y^T K_y^-1 y + 0.5 log|K_y| + 0.5 n log(2 pi)``, ``K_y = K + sn^2 I``.
@@ -78,8 +79,13 @@ def neg_log_marginal_likelihood(theta: np.ndarray, a: np.ndarray, y: np.ndarray
     return value, grad
 
 
-def fit_hyperparameters(a: np.ndarray, y: np.ndarray, initial: SEHyper | None = None,
-                        maxiter: int = 50, min_noise_std: float = 0.0) -> SEHyper:
+def fit_hyperparameters(
+    a: np.ndarray,
+    y: np.ndarray,
+    initial: SEHyper | None = None,
+    maxiter: int = 50,
+    min_noise_std: float = 0.0,
+) -> SEHyper:
     """Minimise eq. (17) with conjugate gradients (``scipy.optimize.minimize(method="CG")``,
     ``maxiter`` iterations, as the authors' 50), from ``initial`` (default
     :meth:`SEHyper.default`). Log parameters are clipped to [-7, 7] for numerical safety, and

@@ -36,8 +36,10 @@ def _check(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> tuple[np.nda
     delta = np.asarray(delta, dtype=float)
     alpha = np.asarray(alpha, dtype=float)
     if mu.ndim != 2 or delta.shape != (mu.shape[0],) or alpha.shape != (mu.shape[0],):
-        raise ValueError(f"mu must be (N, K) with delta and alpha (N,); got {mu.shape}, "
-                         f"{delta.shape}, {alpha.shape}")
+        raise ValueError(
+            f"mu must be (N, K) with delta and alpha (N,); got {mu.shape}, "
+            f"{delta.shape}, {alpha.shape}"
+        )
     if not (math.isfinite(mu.sum() + delta.sum()) and alpha.min(initial=0.0) >= 0):
         raise ValueError("mu, delta must be finite and alpha >= 0")
     return mu, delta, alpha
