@@ -15,8 +15,8 @@ Frames and units
 
 * Some effects are realised by the MuJoCo plant itself rather than by a force we
   compute: a :class:`Tether` is a chain of bodies built into the model.  Such
-  disturbances set :attr:`Disturbance.physical` and describe themselves through
-  :meth:`Disturbance.tether`; their ``sample`` is zero.
+  disturbances describe themselves through :meth:`Disturbance.tether` (None for all
+  others); their ``sample`` is zero.
 
 Timing: zero-order hold
 -----------------------
@@ -346,9 +346,6 @@ class Disturbance(ABC):
     Subclasses implement :meth:`sample`; stochastic ones draw from ``self._rng``, the
     generator stored by :meth:`reset`.
     """
-
-    #: True for effects realised by the MuJoCo plant itself (the tether).
-    physical: ClassVar[bool] = False
 
     _rng: np.random.Generator | None = None
 
@@ -703,8 +700,6 @@ class Tether(Disturbance):
     mass_per_length kg/m, drag N s/m per vertex, stiffness N/m per link).
     """
 
-    physical: ClassVar[bool] = True
-
     def __init__(
         self,
         anchor: ArrayLike = (0.0, -2.5, 1.0),
@@ -734,8 +729,6 @@ class Tether(Disturbance):
 class Cable(Disturbance):
     """A real ROV tether (see :class:`CableSpec`), realised by the MuJoCo plant; arguments are
     those of :class:`CableSpec`. :meth:`sample` is zero."""
-
-    physical: ClassVar[bool] = True
 
     def __init__(self, **kwargs: object) -> None:
         self.spec = CableSpec(**kwargs)  # type: ignore[arg-type]  # validated there

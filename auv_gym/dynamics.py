@@ -1,9 +1,10 @@
 """The paper's 4-DOF BlueROV2 model, eqs. (1)-(8), written once for numpy and CasADi.
 
-State (eq. 10) ``x = [x, y, z, u, v, w, psi, r]``: NED position (m), body FRD velocity (m/s),
-heading (rad) and yaw rate (rad/s). Control (eq. 11) ``u = [X, Y, Z, Mz]``: body wrench (N, N,
-N, Nm) at the CG. ``Delta = [Delta_x, Delta_y, Delta_z, Delta_M]``: body-frame disturbance
-wrench (N, N, N, Nm), the lumped effect of currents, tether and anything unmodelled.
+State, eq. (10), ``x = [x, y, z, u, v, w, psi, r]``: NED position (m), body FRD velocity
+(m/s), heading (rad) and yaw rate (rad/s). Control, eq. (11), ``u = [X, Y, Z, Mz]``: body
+wrench (N, N, N, Nm) at the CG. ``Delta = [Delta_x, Delta_y, Delta_z, Delta_M]``: body-frame
+disturbance wrench (N, N, N, Nm), the lumped effect of currents, tether and anything
+unmodelled.
 
 Deviation from the printed paper: eqs. (4)-(5) print the Coriolis terms as
 ``(m v + Y_vdot v) r`` and ``-(m u + X_udot u) r``, which inject energy (the model diverges
@@ -64,13 +65,14 @@ def rhs(
         c * uu - s * vv,  # eq. (1)
         s * uu + c * vv,  # eq. (2)
         ww,  # eq. (3)
+        # eq. (4), energy-consistent Coriolis (see the module docstring)
         (u[0] + (m - p.Y_vdot) * vv * r + (p.X_u + p.X_uc * abs_(uu)) * uu + delta[0]) / mu,
-        # eq. (4), energy-consistent Coriolis
+        # eq. (5), energy-consistent Coriolis (see the module docstring)
         (u[1] - (m - p.X_udot) * uu * r + (p.Y_v + p.Y_vc * abs_(vv)) * vv + delta[1]) / mv,
-        # eq. (5), energy-consistent Coriolis
-        (u[2] + (p.Z_w + p.Z_wc * abs_(ww)) * ww + p.weight - p.buoyancy + delta[2]) / mw,
         # eq. (6): weight down (+z), buoyancy up
+        (u[2] + (p.Z_w + p.Z_wc * abs_(ww)) * ww + p.weight - p.buoyancy + delta[2]) / mw,
         r,  # eq. (7)
+        # eq. (8), as printed
         (
             u[3]
             - (m - p.Y_vdot) * uu * vv
@@ -78,24 +80,25 @@ def rhs(
             + (p.N_r + p.N_rc * abs_(r)) * r
             + delta[3]
         )
-        / mr,  # eq. (8)
+        / mr,
     ]
 
 
 def f(x: np.ndarray, u: np.ndarray, delta: np.ndarray | None, p: VehicleParams) -> np.ndarray:
-    """Numeric state derivative (eq. 9): ``x (8,)``, ``u (4,)``, ``delta (4,)`` or None -> (8,).
+    """Numeric state derivative, eq. (9): ``x (8,)``, ``u (4,)``, ``delta (4,)`` or None -> (8,).
 
     Batches are supported with the component on the *first* axis (``x`` of shape (8, n)).
     """
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
     delta = np.zeros(4) if delta is None else np.asarray(delta, dtype=float)
-    return np.array(rhs(x, u, delta, p))
+    return np.array(rhs(x, u, delta, p))  # eq. (9)
 
 
 def rk4(fun: Callable, x: Any, u: Any, delta: Any, dt: float) -> Any:
     """One classical Runge-Kutta-4 step of ``x' = fun(x, u, delta)`` with zero-order-hold
-    ``u`` and ``delta`` (the discretisation ``f_d`` of eq. 12b). Backend-agnostic."""
+    ``u`` and ``delta``: the discretisation ``f_d`` of eq. (12b). Backend-agnostic."""
+    # eq. (12b): x_{k+1} = f_d(x_k, u_k, Delta), classical RK4 of eq. (9)
     k1 = fun(x, u, delta)
     k2 = fun(x + 0.5 * dt * k1, u, delta)
     k3 = fun(x + 0.5 * dt * k2, u, delta)
@@ -116,7 +119,7 @@ def casadi_dynamics(p: VehicleParams, *, abs_eps: float = 1e-5) -> ca.Function:
     def smooth_abs(a: ca.SX) -> ca.SX:
         return ca.sqrt(a * a + abs_eps) if abs_eps > 0 else ca.fabs(a)
 
-    xdot = ca.vertcat(*rhs(x, u, delta, p, sin=ca.sin, cos=ca.cos, abs_=smooth_abs))
+    xdot = ca.vertcat(*rhs(x, u, delta, p, sin=ca.sin, cos=ca.cos, abs_=smooth_abs))  # eq. (9)
     return ca.Function("f", [x, u, delta], [xdot], ["x", "u", "Delta"], ["xdot"])
 
 
@@ -134,7 +137,8 @@ def accel_to_delta(accel: np.ndarray, p: VehicleParams) -> np.ndarray:
 def measured_delta(
     x: np.ndarray, nu_dot: np.ndarray, u: np.ndarray, p: VehicleParams
 ) -> np.ndarray:
-    """Disturbance implied by a measured body acceleration: ``Delta = M (nu_dot - f(x, u, 0))``.
+    """Disturbance implied by a measured body acceleration: ``Delta = M (nu_dot - f(x, u, 0))``,
+    i.e. eq. (9) solved for ``Delta`` (the target ``y`` of eq. (25)).
 
     Args:
         x: state (8,) of eq. (10).
@@ -145,4 +149,5 @@ def measured_delta(
         ``Delta`` (4,) in N, N, N, Nm -- the target the disturbance learners regress.
     """
     nominal = f(x, u, None, p)[[3, 4, 5, 7]]
+    # eq. (9) solved for Delta: eqs. (4)-(6) and (8) are linear in Delta (gain 1 / mass_4dof)
     return p.mass_4dof * (np.asarray(nu_dot, dtype=float) - nominal)

@@ -450,18 +450,8 @@ class BlueROV2Env(gym.Env):
         self._measured_actions.append(applied)
         info = self._info(applied, clipped, kin, refs[0], sample)
         self._sample = self.disturbance.sample(self.time, self.control_period)
-        x0, x1, x2, *_, psi, _ = kin[0].tolist()
-        r0, r1, r2, *_, rpsi, _ = refs[0].tolist()
-        e_pos = math.sqrt((r0 - x0) ** 2 + (r1 - x1) ** 2 + (r2 - x2) ** 2)
-        e_psi = (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi
-        effort = sum((v / hi) ** 2 for v, hi in zip(applied_list, self._bounds[1], strict=True))
-        w = self.reward_weights
-        terms = {
-            "position": -w["position"] * e_pos**2,
-            "heading": -w["heading"] * e_psi**2,
-            "effort": -w["effort"] * effort,
-        }
-        reward = terms["position"] + terms["heading"] + terms["effort"]
+        reward, terms, e_pos = self._reward(kin[0], refs[0], applied_list)
+        psi = float(kin[0][6])
         info["reward_terms"] = terms
         info["position_error"] = e_pos
         reason = self._termination_reason(e_pos + psi, e_pos)
@@ -472,6 +462,24 @@ class BlueROV2Env(gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._observation(refs[1:]), reward, terminated, truncated, info
+
+    def _reward(
+        self, state: np.ndarray, ref: np.ndarray, applied: list[float]
+    ) -> tuple[float, dict[str, float], float]:
+        """``(reward, its terms, position error in m)`` after a step (see *Rewards*): the true
+        position and heading errors to the reference and the applied action's effort."""
+        x0, x1, x2, *_, psi, _ = state.tolist()
+        r0, r1, r2, *_, rpsi, _ = ref.tolist()
+        e_pos = math.sqrt((r0 - x0) ** 2 + (r1 - x1) ** 2 + (r2 - x2) ** 2)
+        e_psi = (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi
+        effort = sum((v / hi) ** 2 for v, hi in zip(applied, self._bounds[1], strict=True))
+        w = self.reward_weights
+        terms = {
+            "position": -w["position"] * e_pos**2,
+            "heading": -w["heading"] * e_psi**2,
+            "effort": -w["effort"] * effort,
+        }
+        return terms["position"] + terms["heading"] + terms["effort"], terms, e_pos
 
     def _termination_reason(self, state_sum: float, e_pos: float) -> str | None:
         """Why the episode must end after this step, or None."""

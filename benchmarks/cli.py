@@ -35,13 +35,6 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _jobs(value: str) -> int:
-    jobs = int(value)
-    if jobs < 1:
-        raise argparse.ArgumentTypeError("must be >= 1")
-    return jobs
-
-
 def _positive(value: str) -> int:
     n = int(value)
     if n < 1:
@@ -116,7 +109,7 @@ def _parser() -> argparse.ArgumentParser:
         help="N (seeds 0..N-1), a list A,B or a range A-B; default: the scenario's",
     )
     run.add_argument(
-        "--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)), help="parallel processes"
+        "--jobs", type=_positive, default=max(1, (os.cpu_count() or 1)), help="parallel processes"
     )
     run.add_argument("--out", type=Path, help="sweep directory (default runs/SCENARIO)")
     run.add_argument(
@@ -146,7 +139,7 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="remove runs of another scenario version from DIR instead of refusing",
     )
-    rep.add_argument("--jobs", type=_jobs, default=max(1, (os.cpu_count() or 1)))
+    rep.add_argument("--jobs", type=_positive, default=max(1, (os.cpu_count() or 1)))
     rep.add_argument(
         "--out",
         type=Path,
@@ -226,7 +219,7 @@ def _plot(folder: Path) -> None:
 
 def _cmd_list(_args: argparse.Namespace, _invoked: str) -> None:
     from benchmarks.scenarios import list_scenarios, load_scenario
-    from controllers.methods import METHODS
+    from controllers.registry import METHODS
 
     names = list_scenarios()
     width = max(len(n) for n in [*names, *METHODS])

@@ -57,6 +57,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from controllers.registry import AXES, DFGP_LAMBDAS, METHODS
+
 __all__ = ["FIGURE_FILES", "METHOD_ORDER", "load_runs", "main", "make_figures", "model_mass"]
 
 #: Figure file names, in the order they are written.
@@ -69,57 +71,13 @@ FIGURE_FILES = (
     "computation.png",
 )
 
-#: Canonical method order (the registry of :mod:`controllers.methods`); others follow, sorted.
-METHOD_ORDER = (
-    "ideal",
-    "no-gp",
-    "oracle",
-    "last-delta",
-    "mhe-mpc",
-    "gp-mpc",
-    "fast-agp",
-    "lambda-1.0",
-    "lambda-0.8",
-    "lambda-0.6",
-    "df-gp",
-    "df-gp-qp",
-)
-
-_LABELS = {
-    "ideal": "Ideal",
-    "no-gp": "No GP",
-    "oracle": "Oracle",
-    "last-delta": "Last Δ",
-    "mhe-mpc": "MHE-MPC",
-    "gp-mpc": "GP-MPC",
-    "fast-agp": "Fast-AGP",
-    "lambda-1.0": "λ = 1.0",
-    "lambda-0.8": "λ = 0.8",
-    "lambda-0.6": "λ = 0.6",
-    "df-gp": "DF-GP",
-    "df-gp-qp": "DF-GP (QP)",
-}
-_COLORS = {
-    "ideal": "#7f7f7f",
-    "no-gp": "#d62728",
-    "oracle": "#17becf",
-    "last-delta": "#bcbd22",
-    "mhe-mpc": "#8c564b",
-    "gp-mpc": "#ff7f0e",
-    "fast-agp": "#2ca02c",
-    "lambda-1.0": "#9467bd",
-    "lambda-0.8": "#e377c2",
-    "lambda-0.6": "#8c6d31",
-    "df-gp": "#1f77b4",
-    "df-gp-qp": "#393b79",
-    "rl-sac": "#6b6ecf",
-    "rl-ppo": "#b5cf6b",
-}
+#: Canonical method order: the registry's (:mod:`controllers.registry`); others follow, sorted.
+METHOD_ORDER = tuple(METHODS)
+_LABELS = {name: spec.label for name, spec in METHODS.items()}
+_COLORS = {name: spec.colour for name, spec in METHODS.items()}
 # Further methods: colours far from the named ones (no second red, orange or blue).
 _EXTRA_COLORS = ("#637939", "#7b4173", "#636363", "#e7ba52", "#843c39", "#5254a3")
-_FIG4_METHODS = ("lambda-1.0", "lambda-0.8", "lambda-0.6", "df-gp", "df-gp-qp")
-_DFGP_LAMBDAS = (1.0, 0.8, 0.6)
-_AXES = ("x", "y", "z", "mz")
+_FIG4_METHODS = tuple(name for name, spec in METHODS.items() if spec.group == "dfgp")
 _AXIS_NAMES = {"x": "surge x", "y": "sway y", "z": "heave z", "mz": "yaw"}
 _DPI = 150
 _SEED_DIR = re.compile(r"^seed(-?\d+)$")
@@ -403,7 +361,7 @@ def _weights(logs, axis, out_dir, title, written) -> None:
         return
     fig, axes = _new_figure(10.0, 2.6 * len(panels) + 0.6, len(panels), 1, sharex=True)
     for ax, (m, (t, cols, w)) in zip(axes, panels.items(), strict=True):
-        lam = _DFGP_LAMBDAS if len(cols) == len(_DFGP_LAMBDAS) else None
+        lam = DFGP_LAMBDAS if len(cols) == len(DFGP_LAMBDAS) else None
         labels = [f"λ = {lam[j]:.1f}" if lam else f"GP {j}" for j in range(len(cols))]
         ax.stackplot(
             t,
@@ -509,8 +467,8 @@ def make_figures(
         mean_after: Fig. 4's legend means use the steps after this time (s): the D^1
             training window (10 s), as the Table II prediction error.
     """
-    if axis not in _AXES:
-        raise ValueError(f"axis must be one of {_AXES}, got {axis!r}")
+    if axis not in AXES:
+        raise ValueError(f"axis must be one of {AXES}, got {axis!r}")
     sweep_dir = Path(sweep_dir)
     if mass is not None and (len(mass) != 4 or not all(math.isfinite(m) and m > 0 for m in mass)):
         raise ValueError(f"mass must be 4 positive numbers, got {mass!r}")
@@ -526,7 +484,7 @@ def make_figures(
         title = (f"{title}, " if title else "") + (
             f"seed {used[0]}" if len(used) == 1 else f"seeds {', '.join(map(str, used))}"
         )
-    scale = float(mass[_AXES.index(axis)])
+    scale = float(mass[AXES.index(axis)])
     unit = "rad/s²" if axis == "mz" else "m/s²"
     style = _Style(list(logs))
     written: list[Path] = []
@@ -544,7 +502,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("sweep_dir", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="default SWEEP_DIR/figures")
     parser.add_argument("--seed", type=int, default=None, help="default: smallest per method")
-    parser.add_argument("--axis", choices=_AXES, default="x")
+    parser.add_argument("--axis", choices=AXES, default="x")
     parser.add_argument("--title", default="")
     parser.add_argument("--pred-shift", type=int, default=0)
     args = parser.parse_args(argv)

@@ -30,10 +30,10 @@ import pandas as pd
 from scipy.spatial import cKDTree
 
 from auv_gym.trajectories import Trajectory
+from controllers.registry import AXES
 
 __all__ = ["AXES", "TILT_LIMIT_DEG", "attitude", "path_error", "prediction_error", "summarise"]
 
-AXES = ("x", "y", "z", "mz")
 TILT_LIMIT_DEG = 10.0
 
 

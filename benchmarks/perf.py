@@ -319,12 +319,12 @@ def run_estimators(
     for name, spec in METHODS.items():
         if spec.unavailable():
             continue
-        probe = getattr(spec.factory(), "estimator", None)
+        probe = getattr(spec.build(), "estimator", None)
         if probe is None or isinstance(probe, NoDisturbance):  # nothing to time
             continue
         times[name] = {}
         for mode in ("isolated", "in loop"):
-            controller = spec.factory()
+            controller = spec.build()
             controller.reset(context)
             ms = np.empty(len(records))
             for k, (_, info) in enumerate(records):

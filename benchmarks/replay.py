@@ -49,6 +49,7 @@ from benchmarks.sweep import save_figure_atomic, write_atomic
 from controllers.estimators import NoDisturbance, measured_disturbance
 from controllers.measurement import Measurement
 from controllers.methods import make_method
+from controllers.registry import AXES
 
 __all__ = [
     "ESTIMATOR_METHODS",
@@ -77,7 +78,6 @@ ESTIMATOR_METHODS = (
     "df-gp-qp",
     "last-delta",
 )
-AXES = ("x", "y", "z", "mz")
 RECDATA_MASS = 13.4  # kg: the mass the authors' logger divided Delta by
 _RECDATA_COLUMNS = 30
 _D1_RATE = 10.0  # Hz: the D^1 sampling rate of the online estimators (authors: ~9 Hz)

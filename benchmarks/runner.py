@@ -8,10 +8,9 @@ import pandas as pd
 from auv_gym.dynamics import CONTROL_NAMES, STATE_NAMES
 from controllers.base import ControlContext, Controller
 from controllers.measurement import Truth
+from controllers.registry import AXES
 
 __all__ = ["run_episode"]
-
-_AXES = ("x", "y", "z", "mz")
 
 
 def run_episode(
@@ -63,21 +62,19 @@ def run_episode(
         row.update(zip((f"ref_{n}" for n in STATE_NAMES), info["reference"].tolist(), strict=True))
         row.update(zip(CONTROL_NAMES, info["action"].tolist(), strict=True))
         row["position_error"] = info["position_error"]
-        row.update(zip((f"delta_{a}" for a in _AXES), info["delta"].tolist(), strict=True))
+        row.update(zip((f"delta_{a}" for a in AXES), info["delta"].tolist(), strict=True))
         # the same truth with respect to the controller's model (differs under model mismatch)
         truth = Truth.from_info(info, context.params).disturbance
-        row.update(zip((f"delta_model_{a}" for a in _AXES), truth.tolist(), strict=True))
+        row.update(zip((f"delta_model_{a}" for a in AXES), truth.tolist(), strict=True))
         row.update(
             zip(
-                (f"delta_pred_{a}" for a in _AXES),
+                (f"delta_pred_{a}" for a in AXES),
                 np.asarray(stats.delta_pred).tolist(),
                 strict=True,
             )
         )
         row.update(
-            zip(
-                (f"delta_var_{a}" for a in _AXES), np.asarray(stats.delta_var).tolist(), strict=True
-            )
+            zip((f"delta_var_{a}" for a in AXES), np.asarray(stats.delta_var).tolist(), strict=True)
         )
         row.update(
             mpc_ms=stats.mpc_ms,

@@ -34,7 +34,7 @@ import gymnasium as gym
 import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.disturbances import Randomized, from_spec
 from auv_gym.params import PARAMETER_SETS
-from controllers.methods import METHODS
+from controllers.registry import AXES, METHODS
 
 __all__ = [
     "SCENARIO_DIR",
@@ -76,7 +76,6 @@ _ENV = {
 _CONTROLLER = {"params": str}
 _RUN = {"methods": list, "seeds": int, "disturbed_axes": list}
 _PAPER = {"prediction": float, "trajectory": float, "comp_ms": float}
-AXES = ("x", "y", "z", "mz")
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*(\.[A-Za-z0-9_-]+)*")
 
 

@@ -36,7 +36,7 @@ from benchmarks.provenance import provenance, scenario_hash
 from benchmarks.runner import run_episode
 from benchmarks.scenarios import Scenario, load_scenario
 from controllers.base import ControlContext
-from controllers.methods import METHODS, make_method
+from controllers.registry import METHODS, make_method
 
 __all__ = [
     "RunFailed",

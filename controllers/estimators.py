@@ -2,11 +2,11 @@
 
 Timing (paper Sec. V-C). At control step k the controller has the measured state ``x_k``, the
 IMU's body acceleration ``nu_dot_k`` at the end of the last interval and the wrench
-``u_{k-1}`` applied over it. The *measured disturbance* is the model residual (eq. 9)::
+``u_{k-1}`` applied over it. The *measured disturbance* is the residual of the model, eq. (9)::
 
     Delta_k = M (nu_dot_k - f(x_k, u_{k-1}, 0))          (auv_gym.dynamics.measured_delta)
 
-Each GP axis j in (x, y, z) uses the features (eq. 24, H = 1)::
+Each GP axis j in (x, y, z) uses the features of eq. (24) (default H = 1)::
 
     f_k = [Delta_k_j, nu_k_j, u_{k-1}_j]       a_k = [f_k, ..., f_{k-H+1}]
 
@@ -17,7 +17,7 @@ the D^1 training range and the posterior reverts to the prior mean (paper scenar
 noise-free, seed 0: DF-GP 0.134 m / 0.68 m/s^2 with differences against 0.031 m /
 0.078 m/s^2 without; no-gp 0.170 m).
 
-trained on pairs ``(a_{k-1}, Delta_k_j)`` (eq. 25, one step between input and target) and
+trained on pairs ``(a_{k-1}, Delta_k_j)`` (target of eq. (25), one step after the input) and
 queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors, ``authors-implementation.md``):
 ``D^1`` = the pairs of the first ``d1_duration = 10 s``, every ``d1_stride = 2``-th control step
 (10 Hz; the authors logged 88 samples at 9 Hz), used once to standardise inputs and targets
@@ -57,8 +57,8 @@ AXIS_NAMES = ("x", "y", "z", "mz")
 def measured_disturbance(
     x: np.ndarray, nu_dot: np.ndarray, u_prev: np.ndarray, params: VehicleParams
 ) -> np.ndarray:
-    """``Delta`` (N, N, N, Nm) implied by the measured acceleration (eq. 9); see module doc."""
-    return measured_delta(x, nu_dot, u_prev, params)
+    """``Delta`` (N, N, N, Nm) implied by the measured acceleration, eq. (9); see module doc."""
+    return measured_delta(x, nu_dot, u_prev, params)  # eq. (9) solved for Delta
 
 
 class DisturbanceEstimator(ABC):
@@ -168,7 +168,7 @@ class _Axis:
         self.model: Regressor | None = None
 
     def features(self) -> np.ndarray | None:
-        """``a_k`` from the raw history, or None until enough samples."""
+        """``a_k`` of eq. (24) from the raw history, or None until enough samples."""
         need = self.history + (1 if self.differences else 0)
         if len(self.raw) < need:
             return None
@@ -176,7 +176,7 @@ class _Axis:
         parts = [recent[h] for h in range(self.history)]
         if self.differences:
             parts += [recent[h] - recent[h + 1] for h in range(self.history)]
-        return np.concatenate(parts)
+        return np.concatenate(parts)  # eq. (24)
 
 
 class GPEstimator(DisturbanceEstimator):
@@ -232,7 +232,7 @@ class GPEstimator(DisturbanceEstimator):
         self._prediction = np.zeros(4)
         self._variance = np.full(4, math.nan)
 
-    # velocity component of each axis in the 8-state: u, v, w, r
+    # velocity component of each axis in the state x of eq. (10): u, v, w, r
     _VEL = (3, 4, 5, 7)
 
     def update(self, m: Measurement) -> None:
@@ -240,18 +240,19 @@ class GPEstimator(DisturbanceEstimator):
         self._steps += 1
         collecting = m.time <= self.d1_duration + 1e-9
         for j, ax in self._axes.items():
+            # eq. (24): one history entry [Delta, velocity, wrench] of this axis
             ax.raw.append(np.array([delta_meas[j], x[self._VEL[j]], u_prev[j]]))
             a_now = ax.features()
             ax.current = a_now
             a_prev, ax.prev_features = ax.prev_features, a_now
             if a_prev is None:
                 continue
-            target = float(delta_meas[j])
+            target = float(delta_meas[j])  # eq. (25): y = Delta_tau for the input a_{tau-1}
             if not self._ready:
-                if collecting and self._steps % self.d1_stride == 0:
+                if collecting and self._steps % self.d1_stride == 0:  # D^1 of eq. (13)
                     ax.d1_a.append(a_prev)
                     ax.d1_y.append(target)
-            else:
+            else:  # the pair of eqs. (24)-(25) joins D^2 (Algorithm 1, line 6)
                 self._add(ax, a_prev, target)
         if not self._ready and not collecting:
             self._fit_all()
@@ -269,7 +270,7 @@ class GPEstimator(DisturbanceEstimator):
             ax.std_y = float(y.std()) if y.std() > 1e-9 else 1.0
             a_s = (a - ax.mean_a) / ax.std_a
             y_s = (y - ax.mean_y) / ax.std_y
-            hyper = fit_hyperparameters(
+            hyper = fit_hyperparameters(  # eq. (17) on D^1 (Algorithm 1, line 3)
                 a_s, y_s, maxiter=self.fit_iterations, min_noise_std=self.min_noise_std
             )
             ax.model = self.make_regressor(hyper)
@@ -305,9 +306,10 @@ class DFGPEstimator(GPEstimator):
 
     Args:
         make_regressor: builds a multi-lambda regressor whose ``predict`` returns K means.
-        weights: ``"lp"`` (eq. 26, the paper: picks one GP) or ``"qp"`` (convex combination).
+        weights: ``"lp"`` (the paper's eq. (26): picks one GP) or ``"qp"`` (a convex
+            combination, not in the paper).
         horizon: ``N`` past one-step predictions in the weight problem (default 20).
-        alpha_rate: ``alpha_i = exp(alpha_rate (N - i))`` (paper: 0.05).
+        alpha_rate: ``alpha_i = exp(alpha_rate (N - i))`` of eq. (26a) (paper: 0.05).
     """
 
     def __init__(
@@ -356,8 +358,8 @@ class DFGPEstimator(GPEstimator):
             target = np.array(self._target_hist[j])
             n = target.size
             if n not in self._alpha:
-                self._alpha[n] = horizon_weights(n, self.alpha_rate)
-            eta = solve(mu, target, self._alpha[n])  # eq. (26)
+                self._alpha[n] = horizon_weights(n, self.alpha_rate)  # alpha_i of eq. (26a)
+            eta = solve(mu, target, self._alpha[n])  # eq. (26) ("lp"; "qp" is the variant)
             self._eta[j] = eta
             self._prediction[j] = float(eta @ means)  # eq. (28)
             self._variance[j] = float(eta @ variances)  # eq. (29)

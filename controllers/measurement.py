@@ -6,10 +6,10 @@ built from it once per step (:meth:`Measurement.from_info`), and the truth separ
 (:meth:`Truth.from_info`), so a learner cannot see the truth by accident and the metrics use the
 same truth as the oracle.
 
-Frames and units: states are eq. (10)'s ``[x, y, z, u, v, w, psi, r]`` (NED position in m,
-body FRD velocities in m/s, heading and yaw rate in rad, rad/s); accelerations
-``[u_dot, v_dot, w_dot, r_dot]`` (m/s^2, rad/s^2, body); wrenches ``[X, Y, Z, Mz]`` (N, Nm,
-body).
+Frames and units: states are the ``[x, y, z, u, v, w, psi, r]`` of eq. (10) (NED position in
+m, body FRD velocities in m/s, heading and yaw rate in rad, rad/s); accelerations
+``[u_dot, v_dot, w_dot, r_dot]`` (m/s^2, rad/s^2, body); wrenches ``[X, Y, Z, Mz]`` of
+eq. (11) (N, Nm, body).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ class Measurement:
         time: s, the control time at which the controller receives it.
         age: control steps between taking the reading and ``time`` (the measurement delay; 0
             for a fresh reading).
-        state: (8,) measured state (eq. 10) when the reading was taken.
+        state: (8,) measured state of eq. (10) when the reading was taken.
         acceleration: (4,) measured body acceleration at that time.
         applied: (4,) the wrench applied over the control interval that ended when the reading
             was taken (the one ``acceleration`` responds to); zeros for the reset reading.
@@ -73,7 +73,7 @@ class Measurement:
         state = _vector("measured_state", info["measured_state"], 8)
         acceleration = _vector("measured_acceleration", info["measured_acceleration"], 4)
         applied = _vector("measured_action", info["measured_action"], 4)
-        disturbance = _vector(
+        disturbance = _vector(  # eq. (9) solved for Delta
             "disturbance", measured_delta(state, acceleration, applied, params), 4
         )
         return cls(
@@ -113,13 +113,13 @@ class Truth:
     """The simulator's ground truth at the end of a step (never available on a vehicle).
 
     Attributes:
-        state: (8,) true state (eq. 10).
+        state: (8,) true state of eq. (10).
         acceleration: (4,) true body acceleration.
         applied: (4,) the wrench applied over the step.
-        disturbance: (4,) the true lumped disturbance *with respect to the controller's model*
-            (eq. 9 with the true state and acceleration): equal to the env's ``info["delta"]``
-            when plant and model agree, and including the model error when they do not -- what
-            a perfect estimator would return.
+        disturbance: (4,) the true lumped disturbance *with respect to the controller's model*,
+            eq. (9) solved for ``Delta`` with the true state and acceleration: equal to the
+            env's ``info["delta"]`` when plant and model agree, and including the model error
+            when they do not -- what a perfect estimator would return.
     """
 
     state: np.ndarray
@@ -136,7 +136,7 @@ class Truth:
             state=state,
             acceleration=acceleration,
             applied=applied,
-            disturbance=_vector(
+            disturbance=_vector(  # eq. (9) solved for Delta
                 "disturbance", measured_delta(state, acceleration, applied, params), 4
             ),
         )

@@ -1,4 +1,6 @@
-"""MPC-based methods and the method registry (one source of truth for method names).
+"""The MPC-based methods: the MPC controller and the builders the registry points to.
+
+The registry itself (names, labels, colours, descriptions) is :mod:`controllers.registry`.
 
 A method composes a disturbance estimator (:mod:`controllers.estimators`, fed one
 :class:`~controllers.measurement.Measurement` per step) with the NMPC of
@@ -33,7 +35,6 @@ from __future__ import annotations
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -53,8 +54,9 @@ from controllers.gp.kernels import SEHyper
 from controllers.measurement import Measurement
 from controllers.mhe import MHEEstimator
 from controllers.mpc import NMPC, MPCConfig
+from controllers.registry import DFGP_LAMBDAS, METHODS, MethodSpec, make_method
 
-__all__ = ["METHODS", "MPCController", "MethodSpec", "make_method"]
+__all__ = ["ASGP_SETTINGS", "METHODS", "MPCController", "MethodSpec", "make_method"]
 
 
 class MPCController(Controller):
@@ -148,55 +150,6 @@ class MPCController(Controller):
         return result.u
 
 
-@dataclass(frozen=True)
-class MethodSpec:
-    """A registered method.
-
-    Attributes:
-        name: registry name (CLI, tables, tests).
-        description: one line for tables and ``--help``.
-        factory: builds a fresh controller.
-        disturbance_free: run the scenario without its disturbance (the ``ideal`` row).
-        unavailable: returns why the method cannot run here (e.g. no trained policy), or
-            None when it can.
-    """
-
-    name: str
-    description: str
-    factory: Callable[[], Controller]
-    disturbance_free: bool = False
-    unavailable: Callable[[], str | None] = lambda: None
-
-
-def _rl_unavailable(algo: str) -> str | None:
-    from importlib.util import find_spec
-
-    from controllers.rl import policy_dir
-
-    if find_spec("stable_baselines3") is None:
-        return f"rl-{algo} needs the rl extra (pip install '.[rl]')"
-    if not (policy_dir(algo) / "policy.zip").is_file():
-        return (
-            f"rl-{algo}: no policy at {policy_dir(algo) / 'policy.zip'}; train one with: "
-            f"auv-bench train-rl --algo {algo} (then AUV_GYM_RL_DIR=results/rl)"
-        )
-    return None
-
-
-def _rl(algo: str) -> MethodSpec:
-    def build() -> Controller:
-        from controllers.rl import RLController
-
-        return RLController(algo)
-
-    return MethodSpec(
-        f"rl-{algo}",
-        f"stable-baselines3 {algo.upper()} policy (model-free)",
-        build,
-        unavailable=lambda: _rl_unavailable(algo),
-    )
-
-
 #: ASGP settings shared by the lambda-* and DF-GP methods. The authors' code used the current
 #: training inputs as inducing points (``inducing="inputs"``: exact but O(n^3) per step).
 #: The default selects up to 30 inducing points dynamically (novelty rule of
@@ -204,7 +157,6 @@ def _rl(algo: str) -> MethodSpec:
 #: disturbance regimes get inducing points (a set fixed on D^1 cannot extrapolate to them:
 #: paper scenario, DF-GP 0.094 m with ``"fixed"`` against 0.031 m with ``"dynamic"``).
 ASGP_SETTINGS = {"sigma": 0.1, "window": 10, "inducing": "dynamic", "num_inducing": 30}
-DFGP_LAMBDAS = (1.0, 0.8, 0.6)
 
 
 def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], Any]:
@@ -214,82 +166,39 @@ def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], A
     return build
 
 
-def _mpc(name: str, estimator: Callable[[], DisturbanceEstimator]) -> Callable[[], Controller]:
-    return lambda: MPCController(estimator=estimator(), name=name)
+# ---------------------------------------------------------------- builders (the registry's
+# entry points, controllers.registry): each returns a fresh controller named ``name``.
+def nominal(name: str) -> MPCController:
+    """The nominal MPC, ``Delta = 0`` (``ideal``, ``no-gp``)."""
+    return MPCController(name=name)
 
 
-def _fixed_lambda(lam: float) -> MethodSpec:
-    name = f"lambda-{lam:.1f}"
-    return MethodSpec(
-        name,
-        f"ASGP, fixed forgetting factor {lam}",
-        _mpc(name, lambda: GPEstimator(_asgp((lam,)), name)),
+def oracle(name: str) -> MPCController:
+    return MPCController(name=name, estimator=Oracle())
+
+
+def hold_last(name: str) -> MPCController:
+    return MPCController(name=name, estimator=HoldLast())
+
+
+def mhe(name: str) -> MPCController:
+    return MPCController(name=name, estimator=MHEEstimator())
+
+
+def gp_mpc(name: str) -> MPCController:
+    return MPCController(name=name, estimator=GPEstimator(lambda h: DenseGP(h, window=10), name))
+
+
+def fast_agp(name: str) -> MPCController:
+    return MPCController(name=name, estimator=GPEstimator(_asgp((0.97,)), name))
+
+
+def fixed_lambda(name: str, lam: float) -> MPCController:
+    return MPCController(name=name, estimator=GPEstimator(_asgp((lam,)), name))
+
+
+def df_gp(name: str, weights: str) -> MPCController:
+    estimator = DFGPEstimator(
+        _asgp(DFGP_LAMBDAS), name, num_models=len(DFGP_LAMBDAS), weights=weights
     )
-
-
-METHODS: dict[str, MethodSpec] = {
-    spec.name: spec
-    for spec in (
-        MethodSpec(
-            "ideal",
-            "nominal MPC on the undisturbed scenario",
-            lambda: MPCController(name="ideal"),
-            disturbance_free=True,
-        ),
-        MethodSpec(
-            "no-gp",
-            "nominal MPC, Delta = 0, disturbance present",
-            lambda: MPCController(name="no-gp"),
-        ),
-        MethodSpec(
-            "oracle", "MPC given the true current Delta (lower bound)", _mpc("oracle", Oracle)
-        ),
-        MethodSpec(
-            "last-delta", "last measured Delta held (naive baseline)", _mpc("last-delta", HoldLast)
-        ),
-        MethodSpec(
-            "mhe-mpc", "moving-horizon estimate of Delta [30]", _mpc("mhe-mpc", MHEEstimator)
-        ),
-        MethodSpec(
-            "gp-mpc",
-            "dense GP on D1 + D2 [14]",
-            _mpc("gp-mpc", lambda: GPEstimator(lambda h: DenseGP(h, window=10), "gp-mpc")),
-        ),
-        MethodSpec(
-            "fast-agp",
-            "forgetting sparse GP, lambda 0.97, dynamic inducing [19]",
-            _mpc("fast-agp", lambda: GPEstimator(_asgp((0.97,)), "fast-agp")),
-        ),
-        *(_fixed_lambda(lam) for lam in DFGP_LAMBDAS),
-        MethodSpec(
-            "df-gp",
-            "DF-GP: LP weights (26) over lambdas 1, 0.8, 0.6",
-            _mpc(
-                "df-gp",
-                lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp", num_models=3, weights="lp"),
-            ),
-        ),
-        MethodSpec(
-            "df-gp-qp",
-            "DF-GP with convex (QP) weights (not in the paper)",
-            _mpc(
-                "df-gp-qp",
-                lambda: DFGPEstimator(_asgp(DFGP_LAMBDAS), "df-gp-qp", num_models=3, weights="qp"),
-            ),
-        ),
-        _rl("sac"),
-        _rl("ppo"),
-    )
-}
-
-
-def make_method(name: str) -> Controller:
-    """A fresh controller for the registered method ``name``."""
-    try:
-        spec = METHODS[name]
-    except KeyError:
-        raise ValueError(f"unknown method {name!r}; valid: {', '.join(METHODS)}") from None
-    reason = spec.unavailable()
-    if reason:
-        raise FileNotFoundError(reason)
-    return spec.factory()
+    return MPCController(name=name, estimator=estimator)

@@ -13,11 +13,12 @@ Estimator state and model (authors' structure)
     estimated axes ``a`` (default x, y, z; N). With ``3`` in ``axes`` the yaw rate ``r``
     (rad/s) and the yaw moment ``Mz`` (Nm) are estimated too (our extension; the authors'
     MHE has no yaw). Non-estimated disturbance axes are 0 in the model. The velocity
-    dynamics are the project's model, :func:`auv_gym.dynamics.casadi_dynamics` (eqs. 4-6,
-    8), not re-typed: the applied wrench ``u_prev`` is a known input, and without yaw
-    estimation the measured yaw rate is a known input too, interpolated linearly over the
-    interval between its two measurements (it enters the surge/sway Coriolis terms). The
-    heading and the position do not enter the body-velocity dynamics and are not used.
+    dynamics are the project's model, :func:`auv_gym.dynamics.casadi_dynamics`, i.e. the
+    rows eqs. (4)-(6) and (8) of eq. (9), not re-typed: the applied wrench ``u_prev`` is a
+    known input, and without yaw estimation the measured yaw rate is a known input too,
+    interpolated linearly over the interval between its two measurements (it enters the
+    surge/sway Coriolis terms). The heading and the position do not enter the body-velocity
+    dynamics and are not used.
     ``dF/dt = 0``. Discretisation: one RK4 step of the control period ``dt``
     (:func:`auv_gym.dynamics.rk4`), ``|.|`` smoothed as ``sqrt(.^2 + 1e-5)`` as the authors
     (and our MPC) do. ``F`` is held over each interval (zero-order hold).
@@ -279,7 +280,7 @@ class MHEEstimator(DisturbanceEstimator):
     def _build_model(self, p: VehicleParams, dt: float) -> None:
         w = self.weights
         n_nu, ns = self.n_nu, self.ns
-        f = casadi_dynamics(p, abs_eps=_ABS_EPS)
+        f = casadi_dynamics(p, abs_eps=_ABS_EPS)  # eq. (9)
         s = ca.SX.sym("s", ns)
         uu = ca.SX.sym("u", 4)
         r01 = ca.SX.sym("r01", 2)  # measured yaw rate at the interval's start and end
@@ -291,8 +292,8 @@ class MHEEstimator(DisturbanceEstimator):
 
         def nu_rhs(z: ca.SX, u: ca.SX, d: ca.SX) -> ca.SX:
             # z = [u, v, w, r]; without yaw estimation r follows the measured ramp.
-            x8 = ca.vertcat(0.0, 0.0, 0.0, z[0], z[1], z[2], 0.0, z[3])
-            xdot = f(x8, u, d)
+            x8 = ca.vertcat(0.0, 0.0, 0.0, z[0], z[1], z[2], 0.0, z[3])  # x of eq. (10)
+            xdot = f(x8, u, d)  # rows 3, 4, 5, 7: eqs. (4), (5), (6), (8)
             return ca.vertcat(xdot[3], xdot[4], xdot[5], xdot[7] if self.yaw else slope)
 
         z0 = s[:4] if self.yaw else ca.vertcat(s[:3], r01[0])
@@ -417,7 +418,7 @@ class MHEEstimator(DisturbanceEstimator):
     # ------------------------------------------------------------------ public API
     def update(self, m: Measurement) -> None:
         """Ingest the measurement at the end of a control interval: its time (s), the
-        measured ``u, v, w, r`` of its state (eq. 10; body FRD, m/s and rad/s) and the wrench
+        measured ``u, v, w, r`` of its state, eq. (10) (body FRD, m/s and rad/s), and the wrench
         ``[X, Y, Z, Mz]`` (N, Nm) applied over the interval just ended. The measured
         acceleration and disturbance are not used (a velocity-based, classical MHE).
 
@@ -428,7 +429,7 @@ class MHEEstimator(DisturbanceEstimator):
         t, x, u_prev = m.time, m.state, m.applied
         start = time.perf_counter()
         self._updates += 1
-        y = x[[3, 4, 5, 7]] if self.yaw else x[3:6].copy()  # measured [u, v, w(, r)]
+        y = x[[3, 4, 5, 7]] if self.yaw else x[3:6].copy()  # measured [u, v, w(, r)] of eq. (10)
         r = float(x[7])
         if not (
             math.isfinite(t)

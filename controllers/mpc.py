@@ -1,24 +1,26 @@
 """Nonlinear MPC of eq. (12) with Gauss-Newton real-time iteration (RTI).
 
-The optimal control problem (eq. 12)::
+The optimal control problem, eq. (12)::
 
-    min  sum_k ||x_k - x_k^ref||_Q^2 + ||u_k - u^ref||_R^2 + ||x_N - x_N^ref||_{Q_T}^2   (12a)
-    s.t. x_{k+1} = f_d(x_k, u_k, Delta_k),  k = 0..N-1                                 (12b)
-         u_low <= u_k <= u_high                                                          (12c)
-         x_0 = measured state
+    min  sum_k ||x_k - x_k^ref||_Q^2 + ||u_k - u^ref||_R^2
+         + ||x_N - x_N^ref||_{Q_T}^2                          # eq. (12a)
+    s.t. x_{k+1} = f_d(x_k, u_k, Delta_k),  k = 0..N-1        # eq. (12b)
+         u_low <= u_k <= u_high                               # eq. (12c)
+         x_0 = measured state                                 # initial condition (not numbered)
 
 is discretised by multiple shooting; ``f_d`` is RK4 (one or more steps per interval) of the
 project's CasADi model :func:`auv_gym.dynamics.casadi_dynamics`. Each control step performs
 one Gauss-Newton SQP iteration (the cost is a linear least-squares, so its Hessian is the
 constant ``blkdiag(Q, R, ..., Q_T)``): the dynamics are linearised at the shifted previous
 solution and the resulting QP, in the OCP structure, is solved by HPIPM through CasADi.
-Control reference ``u^ref``. The authors penalise the wrench's deviation from the hover wrench
-``(0, 0, B - W, 0)`` (their ``Z = 3.95 N``): the equilibrium input for the one disturbance they
-know, the net buoyancy. We extend that to the disturbance the MPC is given: by default
-(``u_ref_mode="equilibrium"``) stage k penalises ``u_k - (u_hover - Delta_k)``, so a known
-disturbance is compensated without an effort penalty; otherwise a perfectly predicted
-``Delta`` would still leave the steady offset the ``R`` weight buys (with Table I weights a
-15 N force costs 4 mm of tracking). ``u_ref_mode="hover"`` gives the authors' cost exactly.
+Control reference ``u^ref`` (the printed eq. (12a) penalises ``u_k`` itself). The authors
+penalise the wrench's deviation from the hover wrench ``(0, 0, B - W, 0)`` (their
+``Z = 3.95 N``): the equilibrium input for the one disturbance they know, the net buoyancy.
+We extend that to the disturbance the MPC is given: by default (``u_ref_mode="equilibrium"``)
+stage k penalises ``u_k - (u_hover - Delta_k)``, so a known disturbance is compensated
+without an effort penalty; otherwise a perfectly predicted ``Delta`` would still leave the
+steady offset the ``R`` weight buys (with Table I weights a 15 N force costs 4 mm of
+tracking). ``u_ref_mode="hover"`` gives the authors' cost exactly.
 
 :meth:`NMPC.reference_solve` solves the same OCP to convergence with IPOPT.
 """
@@ -43,7 +45,7 @@ from auv_gym.params import VehicleParams
 
 __all__ = ["NMPC", "MPCConfig", "SolveResult"]
 
-NX, NU = 8, 4
+NX, NU = 8, 4  # sizes of the state x, eq. (10), and of the control u, eq. (11)
 _PSI = 6  # index of the heading in the state
 
 
@@ -191,7 +193,7 @@ def _compile(fun: ca.Function, tag: str) -> ca.Function:
 
 
 class NMPC:
-    """RTI solver of the OCP (12) for the 4-DOF model.
+    """RTI solver of the OCP, eq. (12), for the 4-DOF model.
 
     Args:
         params: model parameters.
@@ -213,6 +215,7 @@ class NMPC:
         self.dt = float(dt)
         self.N = N = cfg.N
         bound = np.asarray(cfg.u_bounds, dtype=float)
+        # eq. (12c): control bounds u_{k,l}, u_{k,u}
         self.u_low = np.maximum(np.asarray(action_low, dtype=float), -bound)
         self.u_high = np.minimum(np.asarray(action_high, dtype=float), bound)
         self.u_ref = (
@@ -220,20 +223,23 @@ class NMPC:
             if cfg.u_ref is None
             else np.asarray(cfg.u_ref, dtype=float)
         )
+        # eq. (12a): weights Q, R and Q_T
         self.Q = np.asarray(cfg.Q, dtype=float)
         self.R = np.asarray(cfg.R, dtype=float)
         self.Q_T = cfg.terminal_factor * self.Q
 
-        # Discrete dynamics f_d and its Jacobians, mapped over the horizon.
+        # Discrete dynamics f_d of eq. (12b) (RK4 of eq. (9)) and its Jacobians, mapped over
+        # the horizon.
         f = casadi_dynamics(params, abs_eps=cfg.abs_eps)
         x, u, d = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("d", NU)
         h = self.dt / cfg.rk4_steps
         xn = x
         for _ in range(cfg.rk4_steps):
             xn = rk4(lambda a, b, c: f(a, b, c), xn, u, d, h)
-        self.f_d = ca.Function("f_d", [x, u, d], [xn])
+        self.f_d = ca.Function("f_d", [x, u, d], [xn])  # eq. (12b)
         # Per stage: f_d and the constraint-matrix entries of its linearisation, row by row
         # [A_k[i, :], B_k[i, :], -1] (the -1 multiplies dx_{k+1, i}).
+        # eq. (12b), linearised: A_k = df_d/dx, B_k = df_d/du
         rows_k = ca.horzcat(ca.jacobian(xn, x), ca.jacobian(xn, u), -ca.DM.ones(NX, 1))
         stage = ca.Function("stage", [x, u, d], [xn, ca.vec(rows_k.T)])
 
@@ -256,17 +262,21 @@ class NMPC:
         Xs, Us = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
         Ds, x0s, refs = ca.MX.sym("D", NU, N), ca.MX.sym("x0", NX), ca.MX.sym("ref", NX, N + 1)
         urefs = ca.MX.sym("uref", NU, N)
-        F, trip = stage.map(N)(Xs[:, :N], Us, Ds)
+        F, trip = stage.map(N)(Xs[:, :N], Us, Ds)  # eq. (12b) with the estimated Delta_k
         a = ca.MX(a_sparsity, ca.vec(trip)[a_perm])
         two_pi = 2.0 * math.pi
         psi_ref = refs[_PSI, :] + two_pi * ca.floor((Xs[_PSI, :] - refs[_PSI, :]) / two_pi + 0.5)
         refs_unwrapped = ca.vertcat(refs[:_PSI, :], psi_ref, refs[_PSI + 1 :, :])
         ex = Xs - refs_unwrapped
+        # eq. (12a): gradient of 0.5 * cost, stage terms Q (x_k - x_k^ref), R (u_k - u_k^ref)
+        # and terminal term Q_T (x_N - x_N^ref)
         gx = ca.diag(ca.DM(self.Q)) @ ex[:, :N]
         gu = ca.diag(ca.DM(self.R)) @ (Us - urefs)
         g = ca.vertcat(ca.vec(ca.vertcat(gx, gu)), self.Q_T * ex[:, N])
-        gap = -ca.vec(F - Xs[:, 1:])  # A_k dx_k + B_k du_k - dx_{k+1} = -(f_d - x_{k+1})
+        # eq. (12b): A_k dx_k + B_k du_k - dx_{k+1} = -(f_d - x_{k+1})
+        gap = -ca.vec(F - Xs[:, 1:])
         inf = ca.DM.inf(NX, N)
+        # eq. (12c): u_low <= u_k + du_k <= u_high
         lo = ca.vertcat(-inf, ca.repmat(ca.DM(self.u_low), 1, N) - Us)
         hi = ca.vertcat(inf, ca.repmat(ca.DM(self.u_high), 1, N) - Us)
         dx0 = x0s - Xs[:, 0]
@@ -279,6 +289,7 @@ class NMPC:
             self.codegen_used = compiled is not prep
             prep = compiled
         self._prep = prep
+        # eq. (12a): its (Gauss-Newton = exact) Hessian blkdiag(Q, R, ..., Q, R, Q_T)
         hdiag = np.concatenate([*(np.r_[self.Q, self.R] for _ in range(N)), self.Q_T])
         self._H = ca.DM(ca.Sparsity.diag(nv), hdiag)
 
@@ -438,14 +449,14 @@ class NMPC:
             for k in range(N):
                 ex = Xs[k] - p_ref[:, k]
                 eu = Us[k] - p_uref[:, k]
-                J += ca.dot(self.Q * ex, ex) + ca.dot(self.R * eu, eu)
-                g.append(self.f_d(Xs[k], Us[k], p_d[:, k]) - Xs[k + 1])
+                J += ca.dot(self.Q * ex, ex) + ca.dot(self.R * eu, eu)  # eq. (12a), stage k
+                g.append(self.f_d(Xs[k], Us[k], p_d[:, k]) - Xs[k + 1])  # eq. (12b)
             eN = Xs[N] - p_ref[:, N]
-            J += ca.dot(self.Q_T * eN, eN)
+            J += ca.dot(self.Q_T * eN, eN)  # eq. (12a), terminal cost
             nlp = {
                 "x": w,
                 "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_d), ca.vec(p_uref)),
-                "f": 0.5 * J,
+                "f": 0.5 * J,  # eq. (12a), halved like the QP's cost
                 "g": ca.vertcat(*g),
             }
             self._nlp = ca.nlpsol(
@@ -463,6 +474,7 @@ class NMPC:
         deltas = self._deltas(delta)
         lbx = np.full(self.nv, -np.inf)
         ubx = np.full(self.nv, np.inf)
+        # eq. (12c)
         lbx[self._iu] = np.tile(self.u_low, (N, 1))
         ubx[self._iu] = np.tile(self.u_high, (N, 1))
         w0 = np.zeros(self.nv)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.base import ControlContext, Controller, StepStats
+from controllers.base import Controller, StepStats
 
 __all__ = ["ALGORITHMS", "POLICIES", "RLController", "policy_dir"]
 
@@ -63,9 +63,6 @@ class RLController(Controller):
                 vec = pickle.load(fh)
             self._obs_rms, self._clip, self._eps = vec.obs_rms, vec.clip_obs, vec.epsilon
 
-    def reset(self, context: ControlContext) -> None:
-        super().reset(context)
-
     def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:  # noqa: ARG002
         """The policy reads only ``obs`` (the interface passes ``info`` too)."""
         start = time.perf_counter()
@@ -82,3 +79,10 @@ class RLController(Controller):
         ms = (time.perf_counter() - start) * 1e3
         self.stats = StepStats(estimator_ms=ms, delta_pred=np.zeros(4))
         return action.astype(np.float64)
+
+
+def build(name: str, algo: str) -> RLController:
+    """The registry's entry point for ``rl-<algo>``."""
+    controller = RLController(algo)
+    controller.name = name
+    return controller

@@ -15,7 +15,7 @@ from benchmarks.runner import run_episode
 from controllers.estimators import DFGPEstimator, GPEstimator
 from controllers.gp.weights import horizon_weights
 from controllers.measurement import Measurement
-from controllers.methods import DFGP_LAMBDAS, METHODS, _asgp, make_method
+from controllers.methods import DFGP_LAMBDAS, _asgp, make_method
 
 DT = 0.05
 LEARNERS = [
@@ -87,26 +87,44 @@ def test_dfgp_lp_follows_the_gp_with_least_weighted_past_error(synthetic):
     assert checked > 1000
 
 
-def test_dfgp_against_fixed_lambdas_on_a_switching_signal(synthetic):
-    """The paper's central claim, measured honestly on this signal. It does NOT hold for the
-    paper's LP weights here: mean one-step errors (N) after D^1 are lambda = 1.0: 0.279,
-    0.8: 0.252, 0.6: 0.316, DF-GP (LP): 0.292, DF-GP (QP): 0.260 -- the LP lands between the
-    fixed factors (it switches to a GP only after that GP has been best over the horizon),
-    the convex combination is within a few percent of the best fixed factor and is the best
-    of all after the switch to the square wave. Asserted: what does hold."""
+def test_dfgp_qp_weights_are_optimal_over_the_simplex(synthetic):
+    """The convex combination (df-gp-qp) minimises the alpha-weighted squared past error over
+    the simplex, so at every step it is at least as good as each vertex (each single GP, run
+    independently here) and as a grid of other convex combinations, and its prediction is
+    eta @ mu (eq. (28))."""
     t, sig, single, combined = synthetic
-    active = t[:-1] > 11.0
-    err = {k: np.mean(np.abs(p[:-1] - sig[1:])[active]) for k, p in {**single, **combined}.items()}
-    best = min(err[lam] for lam in DFGP_LAMBDAS)
-    worst = max(err[lam] for lam in DFGP_LAMBDAS)
-    assert err["lp"] < worst
-    assert err["qp"] < err["lp"]
-    assert err["qp"] <= 1.1 * best
-    square = t[:-1] > 40.0
-    err_square = {
-        k: np.mean(np.abs(p[:-1] - sig[1:])[square]) for k, p in {**single, **combined}.items()
-    }
-    assert err_square["qp"] < min(err_square[lam] for lam in DFGP_LAMBDAS)
+    est = DFGPEstimator(_asgp(DFGP_LAMBDAS), "qp", num_models=3, weights="qp", axes=(0,))
+    est.reset(TABLE_I, DT)
+    etas = []
+    for tk, d in zip(t, sig, strict=True):
+        est.update(Measurement.of(tk, np.zeros(8), np.zeros(4), [d, 0, 0, 0]))
+        etas.append([est.diagnostics()[f"eta_x_{i}"] for i in range(3)])
+    mus = np.stack([single[lam] for lam in DFGP_LAMBDAS], axis=1)  # (T, K)
+    etas, preds = np.array(etas), combined["qp"]
+    start = int(np.argmax(~np.isclose(mus[:, 0], 0.0)))  # GPs active after D^1
+    n = 20
+    grid = [
+        np.array([a, b, 1 - a - b])
+        for a in np.linspace(0, 1, 11)
+        for b in np.linspace(0, 1, 11)
+        if a + b <= 1 + 1e-12
+    ]
+    checked = 0
+    for k in range(start + n + 1, len(t)):
+        past = mus[k - n : k][::-1]  # made at k-1-i for step k-i, newest first
+        truth = sig[k - n + 1 : k + 1][::-1]
+        w = horizon_weights(n)
+
+        def cost(eta, past=past, truth=truth, w=w):
+            return float(w @ (past @ eta - truth) ** 2)
+
+        eta = etas[k]
+        assert eta.min() >= -1e-12 and eta.sum() == pytest.approx(1.0, abs=1e-9)
+        best = min(cost(e) for e in [*np.eye(3), *grid])
+        assert cost(eta) <= best + 1e-9 * max(1.0, best)
+        assert preds[k] == pytest.approx(float(eta @ mus[k]), abs=1e-9)
+        checked += 1
+    assert checked > 1000
 
 
 @pytest.fixture(scope="module")
@@ -124,7 +142,6 @@ def closed_loop_logs():
 @pytest.mark.parametrize("name", LEARNERS)
 def test_learning_methods_finish_with_finite_bounded_actions(closed_loop_logs, name):
     log = closed_loop_logs[name]
-    assert METHODS[name].name == name
     steps = math.ceil(Lemniscate(cycles=0.85).duration / DT - 1e-9)
     assert len(log) == steps and not log.terminated.any()
     actions = log[["X", "Y", "Z", "Mz"]].to_numpy()

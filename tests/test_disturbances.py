@@ -70,7 +70,7 @@ def test_zero():
     s = d.sample(12.3, DT)
     np.testing.assert_array_equal(s.wrench, np.zeros(4))
     np.testing.assert_array_equal(s.current, np.zeros(3))
-    assert d.tether() is None and not d.physical
+    assert d.tether() is None
 
 
 # ---------------------------------------------------------------------------- sine
@@ -396,7 +396,7 @@ def test_gauss_markov_exact_discretisation_invariant_to_dt():
 # ---------------------------------------------------------------------------- tether
 def test_tether():
     t = Tether()
-    assert t.physical and Tether.physical and not Disturbance.physical
+    assert t.tether() is not None and Zero().tether() is None
     spec = t.tether()
     assert isinstance(spec, TetherSpec)
     np.testing.assert_array_equal(spec.anchor, [0.0, -2.5, 1.0])
@@ -500,7 +500,7 @@ def test_registry_names():
     assert isinstance(make_disturbance("sine", amplitude=1.0, period=2.0), Sine)
     assert isinstance(make_disturbance("paper", noise_std=0.0), PaperDisturbance)
     assert isinstance(make_disturbance("current", velocity=(0.1, 0, 0)), OceanCurrent)
-    assert make_disturbance("tether").physical
+    assert make_disturbance("tether").tether() is not None
     with pytest.raises(ValueError, match="valid names") as info:
         make_disturbance("hurricane")
     for name in required:

@@ -53,18 +53,6 @@ def test_coriolis_terms_do_no_work(x):
     assert abs(np.sum(p.mass_4dof * nu * nu_dot)) < 1e-12
 
 
-def test_printed_eqs_4_5_would_inject_energy():
-    """Documented deviation: the printed (m v + Y_vdot v) r and -(m u + X_udot u) r terms."""
-    p = TABLE_I
-    u, v, r = 0.3, 0.2, 0.5
-    printed = (
-        u * (p.m * v + p.Y_vdot * v) * r
-        - v * (p.m * u + p.X_udot * u) * r
-        + r * (p.Y_vdot - p.X_udot) * u * v
-    )
-    assert abs(printed) > 0.1  # power (W) of the printed Coriolis terms: not zero
-
-
 def test_smoothed_abs_is_close_to_exact_away_from_zero():
     smooth = casadi_dynamics(TABLE_I)
     x = np.array([0, 0, 0, 0.5, -0.4, 0.3, 0.2, 0.6])

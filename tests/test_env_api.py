@@ -161,11 +161,13 @@ def test_measurement_delay_shifts_observations():
     states = []
     for k in range(10):
         action = np.array([10.0, 5.0 * np.cos(k), 3.9, 1.0])
-        base.step(action)
+        *_, info = base.step(action)
         obs, *_ = late.step(action)
-        states.append(base._observation(np.zeros((4, 8)))[:8])  # undelayed state part
-        if k >= 3:
-            np.testing.assert_array_equal(obs[:8], states[k - 3])
+        truth = info["state"].copy()  # no sensor noise: the measurement is the true state
+        truth[6] = (truth[6] + np.pi) % (2 * np.pi) - np.pi  # heading wrapped, as observed
+        states.append(truth)
+        if k >= 3:  # three steps late: the true state of three steps ago
+            np.testing.assert_allclose(obs[:8], states[k - 3], atol=1e-12)
 
 
 def test_reward_terms_sum_to_reward():

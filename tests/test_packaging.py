@@ -95,3 +95,25 @@ def test_core_imports_do_not_need_torch():
         [sys.executable, "-c", probe], cwd=ROOT, check=True, capture_output=True, text=True
     )
     assert out.stdout.strip() == "[]"
+
+
+def test_method_registry_is_light_and_complete():
+    """Tables, figures and the CLI read method metadata without importing CasADi or the MPC;
+    each method has its own label and colour, and its builder names the controller after it."""
+    probe = (
+        "import sys\n"
+        "import controllers.registry, benchmarks.figures, benchmarks.cli\n"
+        "print(sorted(m for m in ('casadi', 'controllers.mpc', 'torch') if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, check=True, capture_output=True, text=True
+    )
+    assert out.stdout.strip() == "[]"
+    from controllers.registry import METHODS
+
+    colours = [spec.colour for spec in METHODS.values()]
+    labels = [spec.label for spec in METHODS.values()]
+    assert len(set(colours)) == len(colours) and len(set(labels)) == len(labels)
+    for name, spec in METHODS.items():
+        if spec.unavailable() is None:
+            assert spec.build().name == name

@@ -1,4 +1,4 @@
-"""Adaptive sparse GP with forgetting (ASGP, paper Section V-B, eqs. 20-23), K factors at once.
+"""Adaptive sparse GP with forgetting (ASGP, Section V-B), eqs. (20)-(23), K factors at once.
 
 DF-GP (Algorithm 1) runs K ASGPs that share the data set ``D = D^1 ∪ D^2`` and the
 hyperparameters and differ only in the forgetting factor ``lambda_j``. :class:`ForgettingSparseGP`
@@ -10,14 +10,15 @@ Data window (Section V-C). ``D^1`` is the static set given to :meth:`~Forgetting
 :meth:`~ForgettingSparseGP.add` (10 in the authors' runs). The ``n = n1 + n2`` points are
 ordered oldest first, ``D^1`` (in the given order) then ``D^2`` by arrival.
 
-Forgetting (eq. 22). ``Lambda = diag(lambda^(n-1), ..., lambda^0)``: point ``i`` (0-based,
+Forgetting, eq. (22): ``Lambda = diag(lambda^(n-1), ..., lambda^0)``: point ``i`` (0-based,
 oldest first) has weight ``lambda^(n-1-i)``, the newest weight 1. Because ``D^1`` is always the
 oldest block, ``D^1`` point ``i`` has weight ``lambda^(n2) * lambda^(n1-1-i)``: these weights
 shrink only while ``D^2`` fills up; once ``D^2`` holds ``window`` samples they are fixed at
 ``lambda^window * lambda^(n1-1-i)``. ``D^2`` sample of age ``r`` (0 = newest) has weight
 ``lambda^r``.
 
-Posterior (eqs. 20, 21, 23) with inducing inputs ``s`` (M of them) and training inputs ``a``::
+Posterior, eqs. (20), (21) and (23), with inducing inputs ``s`` (M of them) and training
+inputs ``a``::
 
     B_lambda        = (K_ss + sigma^-2 K_sa Lambda K_as)^-1                  # eq. (23)
     mu_*(lambda)    = sigma^-2 k_*s B_lambda K_sa Lambda y                   # eq. (20)
@@ -55,8 +56,8 @@ Solving (lazily, at the first :meth:`~ForgettingSparseGP.predict` after a change
 (``jitter = 1e-8 sf^2``, LAPACK ``dpotrf``) and ``u = L^-1 sigma^-2 w`` (``dtrtrs``). Once
 ``D^2`` is full, ``K_ss + jitter I + sigma^-2 lambda^window S1`` is a constant and is cached.
 ``L_ss^-1`` (``L_ss L_ss^T = K_ss + jitter I``) is computed once per inducing set. A
-prediction with ``k = k_s(a_*)`` and ``v = L^-1 k`` is then (eqs. 20, 21, using
-``k^T B k = |L^-1 k|^2``)::
+prediction with ``k = k_s(a_*)`` and ``v = L^-1 k`` then follows from eqs. (20) and (21),
+using ``k^T B k = |L^-1 k|^2``::
 
     mu    = sigma^-2 k^T A^-1 w = v . u
     Sigma = sf^2 - |L_ss^-1 k|^2 + |v|^2        (clipped at 0)
@@ -86,8 +87,8 @@ Inducing points (``inducing=``):
   (``K + sigma^-2 K Lambda K = K (K^-1 + sigma^-2 Lambda) K``). That form is what is computed,
   as ``(Lambda^1/2 K Lambda^1/2 + sigma^2 I)`` with one Cholesky per ``lambda`` and no
   jitter: it avoids ``K_ss^-1`` of the ill-conditioned n x n kernel matrix, whose explicit use
-  in eq. (21) cancels catastrophically. With ``lambda = 1`` it is the dense GP posterior
-  (eqs. 18, 19) with noise ``sigma``. The kernel matrix of the window is cached (``D^1``
+  in eq. (21) cancels catastrophically. With ``lambda = 1`` it is the dense GP posterior of
+  eqs. (18) and (19) with noise ``sigma``. The kernel matrix of the window is cached (``D^1``
   block once; one row/column per ``add``).
 * ``"dynamic"``: a Fast-AGP style online selection (the paper's ref. [19]; the paper does
   not spell the rule out, so this is the documented variant used here), by *approximate
@@ -160,12 +161,12 @@ def _lower_inverse(factor: np.ndarray) -> np.ndarray:
 
 
 class ForgettingSparseGP:
-    """ASGP (eqs. 20-23) with one shared data window and K forgetting factors.
+    """ASGP, eqs. (20)-(23), with one shared data window and K forgetting factors.
 
     Args:
-        hyper: SE-ARD hyperparameters (eq. 16); ``hyper.lengthscales`` fixes the input size d.
-            ``hyper.noise_std`` is not used (eqs. 20-23 use ``sigma``).
-        lambdas: forgetting factors ``lambda_j`` in (0, 1] (eq. 22), K >= 1 of them.
+        hyper: SE-ARD hyperparameters of eq. (16); ``hyper.lengthscales`` fixes the input size
+            d. ``hyper.noise_std`` is not used: eqs. (20)-(23) use ``sigma``.
+        lambdas: forgetting factors ``lambda_j`` in (0, 1] of eq. (22), K >= 1 of them.
         sigma: noise standard deviation ``sigma_eps`` of eqs. (20), (21), (23), > 0.
         window: capacity of the FIFO ``D^2`` (>= 1).
         inducing: ``"fixed"``, ``"inputs"`` or ``"dynamic"`` (see the module docstring).
@@ -244,7 +245,7 @@ class ForgettingSparseGP:
     # ------------------------------------------------------------------ properties
     @property
     def hyper(self) -> SEHyper:
-        """Kernel hyperparameters (eq. 16)."""
+        """Kernel hyperparameters of eq. (16)."""
         return self._hyper
 
     @property
@@ -307,12 +308,14 @@ class ForgettingSparseGP:
 
     @property
     def weights(self) -> np.ndarray:
-        """Diagonal of ``Lambda`` (eq. 22) per factor, (K, n), oldest first: ``lambda^(n-1-i)``."""
-        return self._lam[:, None] ** np.arange(self.n - 1, -1, -1, dtype=float)[None, :]
+        """Diagonal of ``Lambda``, eq. (22), per factor, (K, n), oldest first:
+        ``lambda^(n-1-i)``."""
+        return self._lam[:, None] ** np.arange(self.n - 1, -1, -1, dtype=float)[None, :]  # eq. (22)
 
     @property
     def S(self) -> np.ndarray:
-        """``S_j = K_sa Lambda_j K_as`` (K, M, M), in the order of :attr:`inducing_points`."""
+        """``S_j = K_sa Lambda_j K_as`` of eq. (23), (K, M, M), in the order of
+        :attr:`inducing_points`."""
         self._require_fit()
         if self._mode == "inputs":
             kmat = self._window_kernel()
@@ -322,7 +325,8 @@ class ForgettingSparseGP:
 
     @property
     def w(self) -> np.ndarray:
-        """``w_j = K_sa Lambda_j y`` (K, M), in the order of :attr:`inducing_points`."""
+        """``w_j = K_sa Lambda_j y`` of eq. (20), (K, M), in the order of
+        :attr:`inducing_points`."""
         self._require_fit()
         if self._mode == "inputs":
             return (self.weights * self.training_targets) @ self._window_kernel()
@@ -360,11 +364,11 @@ class ForgettingSparseGP:
         half_sq: float,
         out: np.ndarray | None = None,
     ) -> np.ndarray:
-        """``k(p_i, a)`` (eq. 16) for scaled points (m, d) with constants (m,) -> (m,)."""
+        """``k(p_i, a)``, eq. (16), for scaled points (m, d) with constants (m,) -> (m,)."""
         e = np.dot(points_scaled, a_scaled, out=out)
         e += consts
         e -= half_sq
-        return np.exp(e, out=e)
+        return np.exp(e, out=e)  # eq. (16), log form
 
     def _select(self, x_scaled: np.ndarray, max_points: int, stop_corr: float) -> np.ndarray:
         """Greedy farthest-point (max-min kernel distance) subset of rows -> indices."""
@@ -418,14 +422,15 @@ class ForgettingSparseGP:
         """Weights ``lambda^age`` of ring slots ``0 .. n2-1`` (K, n2), age 0 = newest."""
         newest = (self._count - 1) % self._window
         ages = (newest - np.arange(self.n2)) % self._window
-        return self._lam[:, None] ** ages[None, :].astype(float)
+        return self._lam[:, None] ** ages[None, :].astype(float)  # eq. (22), D^2 block
 
     def _lam_n2(self) -> np.ndarray:
         """``lambda^(n2)``: common factor of the ``D^1`` weights (K,)."""
-        return self._lam**self.n2
+        return self._lam**self.n2  # eq. (22)
 
     def _d1_weights(self) -> np.ndarray:
         """``lambda^(n1-1-i)``, the ``D^1`` weights without the ``lambda^(n2)`` factor (K, n1)."""
+        # eq. (22), D^1 block (times lambda^(n2))
         return self._lam[:, None] ** np.arange(self._n1 - 1, -1, -1, dtype=float)[None, :]
 
     def _window_kernel(self) -> np.ndarray:
@@ -458,7 +463,7 @@ class ForgettingSparseGP:
         self._n1 = n1
         self._count = 0
         self._since_rebuild = 0
-        self._x1 = a_arr.copy()
+        self._x1 = a_arr.copy()  # D^1 part of the data set, eq. (13)
         self._y1 = y_arr.copy()
         self._x2 = np.zeros((win, dim))
         self._y2 = np.zeros(win)
@@ -491,15 +496,17 @@ class ForgettingSparseGP:
         self._s = np.array(s, dtype=float)
         self._ss = self._s * self._inv_ell
         self._css = self._consts(self._ss)
-        kss = se_ard(self._s, self._s, self._hyper)
+        kss = se_ard(self._s, self._s, self._hyper)  # K_ss of eqs. (21) and (23)
         kss[np.diag_indices(m)] += _JITTER * self._sf2
         self._kss_jit = kss
-        self._lss_inv = _lower_inverse(_positive_definite_factor(kss))
-        # Augmented accumulators (K, M+1, M): rows :M hold S, row M holds w.
+        self._lss_inv = _lower_inverse(_positive_definite_factor(kss))  # for K_ss^-1, eq. (21)
+        # Augmented accumulators (K, M+1, M): rows :M hold S = K_sa Lambda K_as of eq. (23),
+        # row M holds w = K_sa Lambda y of eq. (20).
         # D^1 block with weights lambda^(n1-1-i) (the factor lambda^(n2) is applied later).
         self._aug_k1 = np.concatenate(
             [se_ard(self._x1, self._s, self._hyper), self._y1[:, None]], axis=1
         )  # (n1, M+1): [k_i, y_i]
+        # eqs. (20) and (23): D^1 terms of K_sa Lambda [K_as, y]
         self._aug1 = (self._aug_k1.T[None, :, :] * self._e1[:, None, :]) @ self._aug_k1[:, :m]
         # D^2 ring: k_r and the outer products [k_r; y_r] k_r^T per slot.
         self._kbuf = np.zeros(m + 1)
@@ -557,7 +564,7 @@ class ForgettingSparseGP:
     def _rebuild_ring(self) -> None:
         """Batch ``S2 = sum_r lambda^r k_r k_r^T`` and ``w2 = sum_r lambda^r k_r y_r``."""
         n2 = self.n2
-        if n2:
+        if n2:  # eqs. (20) and (23): D^2 terms of K_sa Lambda [K_as, y]
             np.dot(self._ring_weights(), self._ring_kkf[:n2], out=self._aug2f)
         else:
             self._aug2f[...] = 0.0
@@ -592,6 +599,8 @@ class ForgettingSparseGP:
         k = self._kvec(self._ss, self._css, a_s, half_sq, out=kaug[:m])
         kaug[m] = y_val
         aug2f = self._aug2f
+        # Recursive update of the D^2 terms of S, eq. (23), and of w, eq. (20); each D^2
+        # weight of eq. (22) gains one power of lambda per add:
         aug2f *= self._lam_col  # every D^2 sample ages by one
         if full:  # the oldest sample (age window-1, now weight lambda^window) leaves
             aug2f -= self._lam_w_col * self._ring_kkf[slot]
@@ -634,6 +643,8 @@ class ForgettingSparseGP:
             self._factorise_inputs()
             return
         m = self._css.size
+        # eq. (23): A = B_lambda^-1 = K_ss + sigma^-2 K_sa Lambda K_as (plus jitter); row m
+        # carries sigma^-2 K_sa Lambda y of eq. (20).
         if self._count >= self._window:  # steady state: D^1 weights fixed at lambda^window
             if self._const is None:
                 const = self._aug1 * (self._lam_w * self._inv_sigma2)[:, None, None]
@@ -649,21 +660,22 @@ class ForgettingSparseGP:
         chol = []
         u = np.empty((k_lam, m))
         for j in range(k_lam):
-            factor = _positive_definite_factor(tot[j, :m])  # A = K_ss + sigma^-2 S
+            factor = _positive_definite_factor(tot[j, :m])  # eq. (23): L L^T = B_lambda^-1
             chol.append(factor)
-            u[j] = lapack.dtrtrs(factor, tot[j, m], lower=1)[0]  # L^-1 sigma^-2 w
+            u[j] = lapack.dtrtrs(factor, tot[j, m], lower=1)[0]  # eq. (20): L^-1 sigma^-2 w
         self._chol = chol
         self._u = u
         self._dirty = False
 
     def _factorise_inputs(self) -> None:
-        """``"inputs"`` mode: ``(Lambda^1/2 K Lambda^1/2 + sigma^2 I)`` per lambda."""
+        """``"inputs"`` mode: ``(Lambda^1/2 K Lambda^1/2 + sigma^2 I)`` per lambda, i.e.
+        eqs. (20)-(23) with ``s = a`` (see the module docstring)."""
         k_lam = self._lam.size
         n = self.n
         kmat = self._kfull[:n, :n]
         weights = np.concatenate(
             [self._lam_n2()[:, None] * self._d1_weights(), self._ring_weights()], axis=1
-        )  # (K, n), storage order
+        )  # (K, n), storage order: the diagonal of Lambda, eq. (22)
         root = np.sqrt(weights)
         yv = self._y_all[:n]
         rows = np.empty((k_lam, n, n))
@@ -680,7 +692,7 @@ class ForgettingSparseGP:
         self._dirty = False
 
     def predict(self, a_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Posterior mean (eq. 20) and latent variance (eq. 21) at ``a_star`` (d,), one per
+        """Posterior mean, eq. (20), and latent variance, eq. (21), at ``a_star`` (d,), one per
         forgetting factor: two arrays of shape (K,)."""
         _, a_s, half_sq = self._scaled_point("a_star", a_star)
         k_lam = self._lam.size
@@ -691,18 +703,18 @@ class ForgettingSparseGP:
         if self._mode == "inputs":
             n = self.n
             k = self._kvec(self._xs_all[:n], self._c_all[:n], a_s, half_sq)
-            mean = self._beta @ k
+            mean = self._beta @ k  # eq. (20) with s = a
             proj = (self._rows @ k).reshape(k_lam, n)
-            var = self._sf2 - np.einsum("ij,ij->i", proj, proj)
+            var = self._sf2 - np.einsum("ij,ij->i", proj, proj)  # eq. (21) with s = a
             return mean, np.maximum(var, 0.0)
         k = self._kvec(self._ss, self._css, a_s, half_sq)
         v_ss = self._lss_inv.dot(k)
-        prior = self._sf2 - float(v_ss.dot(v_ss))  # k_** - k K_ss^-1 k
+        prior = self._sf2 - float(v_ss.dot(v_ss))  # eq. (21): k_** - k K_ss^-1 k
         mean = np.empty(k_lam)
         var = np.empty(k_lam)
         u = self._u
         for j, factor in enumerate(self._chol):
             v = lapack.dtrtrs(factor, k, lower=1)[0]  # L^-1 k
             mean[j] = v.dot(u[j])  # eq. (20)
-            var[j] = prior + v.dot(v)  # eq. (21): + k B k
+            var[j] = prior + v.dot(v)  # eq. (21): + k B_lambda k
         return mean, np.maximum(var, 0.0, out=var)

@@ -1,10 +1,10 @@
 """Dense (exact) GP of GP-MPC (paper ref. [14], Section V-A), one output.
 
-The training set is ``D = D^1 ∪ D^2`` (eq. 13): a static block ``D^1`` set by
+The training set is ``D = D^1 ∪ D^2``, the data set of eq. (13): a static block ``D^1`` set by
 :meth:`DenseGP.fit` and a FIFO ``D^2`` of at most ``window`` recent samples fed by
 :meth:`DenseGP.add`. Points are stored in the order ``[D^1, D^2 oldest .. newest]``.
 
-The posterior at a test input ``a_*`` is (eqs. 18, 19)::
+The posterior at a test input ``a_*`` is that of eqs. (18) and (19)::
 
     mu_*    = k_*a (K_aa + sn^2 I)^-1 y                 # eq. (18)
     Sigma_* = k_** - k_*a (K_aa + sn^2 I)^-1 k_a*        # eq. (19), latent f (noise-free)
@@ -112,12 +112,13 @@ def _as_inputs(name: str, value: np.ndarray, dim: int, allow_1d: bool) -> np.nda
 
 
 class DenseGP:
-    """Exact GP posterior (eqs. 18, 19) on ``D^1 ∪ D^2`` with incremental Cholesky updates.
+    """Exact GP posterior, eqs. (18) and (19), on ``D^1 ∪ D^2`` with incremental Cholesky
+    updates.
 
     ``D^1`` is the static set given to :meth:`fit`; ``D^2`` is a FIFO of at most ``window``
     samples fed by :meth:`add` (when full, its oldest sample leaves; ``D^1`` stays).
-    Hyperparameters ``hyper`` (eq. 16) are fixed; obtain them with
-    :func:`controllers.gp.kernels.fit_hyperparameters` (eq. 17). Before :meth:`fit` the GP
+    Hyperparameters ``hyper`` of eq. (16) are fixed; obtain them with
+    :func:`controllers.gp.kernels.fit_hyperparameters`, eq. (17). Before :meth:`fit` the GP
     has an empty ``D^1`` and works as a pure sliding-window GP; with no data at all
     :meth:`predict` returns the prior (mean 0, variance ``sf^2``).
     """
@@ -139,8 +140,8 @@ class DenseGP:
         cap = n1 + self._window
         self._n1 = n1
         self._n = 0
-        self._a = np.zeros((cap, self._dim))
-        self._y = np.zeros(cap)
+        self._a = np.zeros((cap, self._dim))  # inputs a_i of the data set, eq. (13)
+        self._y = np.zeros(cap)  # targets y_i of eq. (13)
         # Lower Cholesky factor of K_y in [:n, :n]; the unused part is the identity, so the
         # whole (contiguous) buffer is non-singular and a forward/back substitution with a
         # zero-padded right-hand side returns the exact [:n] solution (no slice copies).
@@ -151,7 +152,7 @@ class DenseGP:
 
     @property
     def hyper(self) -> SEHyper:
-        """Kernel hyperparameters (eq. 16)."""
+        """Kernel hyperparameters of eq. (16)."""
         return self._hyper
 
     @property
@@ -196,7 +197,7 @@ class DenseGP:
 
     @property
     def alpha(self) -> np.ndarray:
-        """``alpha = (K_aa + sn^2 I)^-1 y`` (eq. 18 weights, copy)."""
+        """``alpha = (K_aa + sn^2 I)^-1 y``, the weights of eq. (18) (copy)."""
         return self._alpha[: self._n].copy()
 
     # ------------------------------------------------------------------ data
@@ -259,13 +260,13 @@ class DenseGP:
         self._a[n] = a
         self._y[n] = y
         self._n = n + 1
-        diag = self._sf2 + self._noise + self._jitter  # k(a, a) + sn^2 + jitter
+        diag = self._sf2 + self._noise + self._jitter  # k(a, a) + sn^2 + jitter, eq. (15)
         if n == 0:
             d2 = diag
             v = np.zeros(0)
         else:
             k = np.zeros(self._y.shape[0])
-            k[:n] = se_ard(self._a[:n], a[None, :], self._hyper)[:, 0]  # k_a,a_new
+            k[:n] = se_ard(self._a[:n], a[None, :], self._hyper)[:, 0]  # k_a,a_new, eq. (16)
             v = self._solve(k)[:n]  # L^-1 k (rows >= n of the buffer are the identity)
             d2 = diag - float(v @ v)
         if not (math.isfinite(d2) and d2 > 0.0):
@@ -316,6 +317,7 @@ class DenseGP:
         eye = np.eye(n)
         for _ in range(12):
             try:
+                # K_aa + sn^2 I, the y-block of eq. (15), factorised for eqs. (18)-(19)
                 factor = np.linalg.cholesky(k + (self._noise + self._jitter) * eye)
             except np.linalg.LinAlgError:
                 factor = None
@@ -340,7 +342,7 @@ class DenseGP:
 
     # ------------------------------------------------------------------ posterior
     def predict(self, a_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Posterior mean (eq. 18) and latent variance of ``f`` (eq. 19, noise-free).
+        """Posterior mean, eq. (18), and latent (noise-free) variance of ``f``, eq. (19).
 
         ``a_star`` of shape (m, d) or (d,) -> ``(mean (m,), var (m,))``; the variance is
         clipped at 0 against round-off.
@@ -351,7 +353,7 @@ class DenseGP:
         if n == 0:
             return np.zeros(m), np.full(m, self._sf2)
         cap = self._y.shape[0]
-        k_star = se_ard(self._a[:n], a_star, self._hyper)  # k_a* (n, m)
+        k_star = se_ard(self._a[:n], a_star, self._hyper)  # k_a* (n, m) of eq. (15)
         if n < cap:
             k_star = np.concatenate([k_star, np.zeros((cap - n, m))])
         mean = k_star.T @ self._alpha  # eq. (18)

@@ -1,10 +1,12 @@
-"""Squared-exponential ARD kernel (eq. 16), its hyperparameters and the marginal likelihood.
+"""Squared-exponential ARD kernel, eq. (16), its hyperparameters and the marginal likelihood.
 
-``k(a, a') = sf^2 exp(-0.5 sum_d (a_d - a'_d)^2 / l_d^2)`` with length scales ``l`` (one per
-input dimension, in the units of the standardised inputs), signal std ``sf`` and Gaussian
-noise std ``sn`` (eq. 16). Hyperparameters are optimised on the log scale,
-``theta = [log l_1 .. log l_d, log sf, log sn]``, by minimising the negative log marginal
-likelihood (eq. 17) with conjugate gradients and its analytic gradient.
+``k(a, a') = sf^2 exp(-0.5 sum_d (a_d - a'_d)^2 / l_d^2)``, eq. (16) with ``L_a = diag(l)``,
+has length scales ``l`` (one per input dimension, in the units of the standardised inputs)
+and signal std ``sf``. The Gaussian noise std ``sn`` is that of the observation model,
+eq. (14). Hyperparameters are optimised on the log scale, ``theta = [log l_1 .. log l_d,
+log sf, log sn]``, by minimising the negative log marginal likelihood, eq. (17), with
+conjugate gradients and its analytic gradient. As usual (and unlike the printed eq. (17))
+the likelihood uses the noisy covariance ``K_y = K_aa + sn^2 I`` of eq. (15).
 """
 
 from __future__ import annotations
@@ -21,11 +23,12 @@ __all__ = ["SEHyper", "fit_hyperparameters", "neg_log_marginal_likelihood", "se_
 
 @dataclass(frozen=True)
 class SEHyper:
-    """SE-ARD hyperparameters: ``lengthscales`` (d,), ``signal_std`` sf, ``noise_std`` sn."""
+    """SE-ARD hyperparameters: ``lengthscales`` (d,) and ``signal_std`` sf of eq. (16),
+    ``noise_std`` sn (``sigma_eps`` of eq. (14))."""
 
-    lengthscales: np.ndarray
-    signal_std: float
-    noise_std: float
+    lengthscales: np.ndarray  # diagonal of L_a, eq. (16)
+    signal_std: float  # sigma_f, eq. (16)
+    noise_std: float  # sigma_eps, eq. (14)
 
     @property
     def theta(self) -> np.ndarray:
@@ -46,28 +49,28 @@ class SEHyper:
 
 
 def se_ard(a: np.ndarray, b: np.ndarray, hyper: SEHyper) -> np.ndarray:
-    """Kernel matrix ``K[i, j] = k(a_i, b_j)`` (eq. 16) for ``a`` (n, d) and ``b`` (m, d)."""
+    """Kernel matrix ``K[i, j] = k(a_i, b_j)``, eq. (16), for ``a`` (n, d) and ``b`` (m, d)."""
     a_s = np.atleast_2d(a) / hyper.lengthscales
     b_s = np.atleast_2d(b) / hyper.lengthscales
     sq = np.sum(a_s * a_s, axis=1)[:, None] + np.sum(b_s * b_s, axis=1)[None, :] - 2.0 * a_s @ b_s.T
-    return hyper.signal_std**2 * np.exp(-0.5 * np.maximum(sq, 0.0))
+    return hyper.signal_std**2 * np.exp(-0.5 * np.maximum(sq, 0.0))  # eq. (16)
 
 
 def neg_log_marginal_likelihood(
     theta: np.ndarray, a: np.ndarray, y: np.ndarray
 ) -> tuple[float, np.ndarray]:
-    """Negative log marginal likelihood (eq. 17) and its gradient w.r.t. ``theta``.
+    """Negative log marginal likelihood, eq. (17), and its gradient w.r.t. ``theta``.
 
     ``-log p(y | a) = 0.5 y^T K_y^-1 y + 0.5 log|K_y| + 0.5 n log(2 pi)``, ``K_y = K + sn^2 I``.
     """
     hyper = SEHyper.from_theta(theta)
     n, dim = a.shape
     k = se_ard(a, a, hyper)
-    k_y = k + (hyper.noise_std**2 + 1e-10) * np.eye(n)
+    k_y = k + (hyper.noise_std**2 + 1e-10) * np.eye(n)  # K_aa + sn^2 I, the y-block of eq. (15)
     factor = cho_factor(k_y, lower=True)
     alpha = cho_solve(factor, y)
     log_det = 2.0 * np.sum(np.log(np.diag(factor[0])))
-    value = 0.5 * float(y @ alpha) + 0.5 * log_det + 0.5 * n * math.log(2.0 * math.pi)
+    value = 0.5 * float(y @ alpha) + 0.5 * log_det + 0.5 * n * math.log(2.0 * math.pi)  # eq. (17)
     # dNLL/dtheta_j = 0.5 tr((K_y^-1 - alpha alpha^T) dK_y/dtheta_j)
     w = cho_solve(factor, np.eye(n)) - np.outer(alpha, alpha)
     grad = np.empty(dim + 2)
@@ -114,6 +117,7 @@ def fit_hyperparameters(
             grad[-1] = 0.0  # pinned at the floor
         return value, grad
 
+    # eq. (17): theta_opt = argmin NLL
     result = minimize(bounded, start, jac=True, method="CG", options={"maxiter": maxiter})
     best = result.x.copy() if result.fun <= bounded(start)[0] else start
     best[-1] = max(best[-1], floor)

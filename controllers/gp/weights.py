@@ -1,14 +1,18 @@
-"""DF-GP combination weights over a past horizon (eqs. 26-29).
+"""DF-GP combination weights over a past horizon, eqs. (26)-(27).
+
+The weighted prediction with these weights, eqs. (28)-(29), is formed in
+:class:`controllers.estimators.DFGPEstimator`.
 
 Given, for K GPs, their one-step-ahead predictions ``mu[i, j]`` made at ``t-i-1`` for the
 disturbance later measured as ``Delta[i]`` (i = 1..N, most recent first) and the horizon
-weights ``alpha_i = exp(0.05 (N - i))`` (recent errors count more):
+weights ``alpha_i = exp(0.05 (N - i))`` of eq. (26a) (recent errors count more):
 
-* :func:`lp_weights` -- the paper's problem (26)/(27): ``min_eta c^T eta`` over the simplex
-  with ``c_j = sum_i alpha_i (mu[i, j] - Delta[i])^2``. A linear objective on the simplex is
-  minimised at a vertex: ``eta = e_j*`` with ``j* = argmin_j c_j`` (the GP with the smallest
-  weighted past error). Ties (equal ``c_j``): the lowest index, i.e. the first forgetting
-  factor listed (the longest memory by default).
+* :func:`lp_weights` -- the paper's problem, eq. (26) in the LP form of eq. (27):
+  ``min_eta c^T eta`` over the simplex with ``c_j = sum_i alpha_i (mu[i, j] - Delta[i])^2``.
+  A linear objective on the simplex is minimised at a vertex: ``eta = e_j*`` with
+  ``j* = argmin_j c_j`` (the GP with the smallest weighted past error). Ties (equal
+  ``c_j``): the lowest index, i.e. the first forgetting factor listed (the longest memory by
+  default).
 * :func:`qp_weights` -- the true convex combination (``df-gp-qp``, not in the paper):
   ``min_eta sum_i alpha_i (sum_j eta_j mu[i, j] - Delta[i])^2`` over the simplex, solved
   exactly by enumerating the supports (2^K - 1 equality-constrained least squares; K is
@@ -26,9 +30,9 @@ __all__ = ["horizon_weights", "lp_cost", "lp_weights", "qp_weights"]
 
 
 def horizon_weights(n: int, rate: float = 0.05) -> np.ndarray:
-    """``alpha_i = exp(rate (N - i))`` for i = 1..n (index 0 = most recent), as in Sec. V-D."""
+    """``alpha_i = exp(rate (N - i))`` of eq. (26a) for i = 1..n (index 0 = most recent)."""
     i = np.arange(1, n + 1)
-    return np.exp(rate * (n - i))
+    return np.exp(rate * (n - i))  # alpha_i of eq. (26a)
 
 
 def _check(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -46,26 +50,31 @@ def _check(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> tuple[np.nda
 
 
 def lp_cost(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """The cost vector ``c`` of eq. (27a), shape (K,)."""
+    """The cost vector ``c`` of eq. (27a), shape (K,) (the objective of eq. (26a) is
+    ``c^T eta``)."""
     mu, delta, alpha = _check(mu, delta, alpha)
-    return alpha @ (mu - delta[:, None]) ** 2
+    return alpha @ (mu - delta[:, None]) ** 2  # eq. (27a): c_j = sum_i alpha_i (mu - Delta)^2
 
 
 def lp_weights(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """Optimal ``eta`` of the LP (26)/(27) in closed form (a simplex vertex). With no history
-    (N = 0) the weights are uniform."""
+    """Optimal ``eta`` of the LP, eq. (26) or equivalently eq. (27), in closed form (a simplex
+    vertex). With no history (N = 0) the weights are uniform."""
     mu = np.asarray(mu, dtype=float)
     k = mu.shape[1] if mu.ndim == 2 else 0
     if mu.ndim == 2 and mu.shape[0] == 0:
         return np.full(k, 1.0 / k)
     c = lp_cost(mu, delta, alpha)
+    # eq. (26b) / eq. (27b) (sum eta = 1) and eq. (26c) / eq. (27c) (eta >= 0): the
+    # minimiser of c^T eta on this simplex is a vertex
     eta = np.zeros(c.size)
     eta[int(np.argmin(c))] = 1.0  # argmin returns the first of equal minima: the tie rule
     return eta
 
 
 def qp_weights(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """Simplex-constrained weighted least squares (exact, by support enumeration)."""
+    """Simplex-constrained weighted least squares (exact, by support enumeration): the
+    constraints of eqs. (26b)-(26c), but the error of the *combined* prediction as the
+    objective (not the paper's)."""
     mu = np.asarray(mu, dtype=float)
     if mu.ndim == 2 and mu.shape[0] == 0:
         return np.full(mu.shape[1], 1.0 / mu.shape[1])
