@@ -6,7 +6,8 @@ A scenario file has the tables::
     description = "..."                # optional, str
     [env]                              # keyword arguments of auv_gym/BlueROV2-v0 (see below)
     [controller]                       # optional: params = name of the controllers' model
-    [run]                              # methods (list of registry names), seeds (int >= 1),
+    [run]                              # methods (registry names; omitted: all of them, in
+                                       # the registry's order), seeds (int >= 1),
                                        # disturbed_axes (subset of x, y, z, mz)
     [paper]                            # optional: the paper's values per method
                                        # { prediction, trajectory, comp_ms }
