@@ -1,12 +1,24 @@
-"""Argument checks shared by the disturbance and trajectory constructors: each returns the
-value as a float or raises ValueError naming the argument."""
+"""Argument checks shared by the project (env, disturbances, trajectories, sensors, GPs): each
+returns the checked value or raises ValueError naming the argument."""
 
 from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Iterable
 
-__all__ = ["bounded", "finite", "integer", "nonnegative", "positive"]
+import numpy as np
+
+__all__ = [
+    "bounded",
+    "choice",
+    "finite",
+    "finite_array",
+    "integer",
+    "nonnegative",
+    "positive",
+    "unit_interval",
+]
 
 
 def finite(name: str, value: object) -> float:
@@ -52,3 +64,41 @@ def integer(name: str, value: object, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
         raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     return int(value)
+
+
+def choice(name: str, value: object, allowed: Iterable[object]) -> object:
+    """``value`` if it is one of ``allowed``, else ValueError listing them."""
+    options = tuple(allowed)
+    if value not in options:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, options))}, got {value!r}")
+    return value
+
+
+def unit_interval(name: str, value: object, closed_right: bool = False) -> float:
+    """``value`` as a float in (0, 1) (or (0, 1] with ``closed_right``), else ValueError."""
+    out = finite(name, value)
+    if not (0.0 < out < 1.0 or (closed_right and out == 1.0)):
+        raise ValueError(f"{name} must be in (0, 1{']' if closed_right else ')'}, got {value!r}")
+    return out
+
+
+def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarray:
+    """``value`` as a float array of ``shape`` (``None``: any size >= 1 on that axis) with no
+    NaN/inf, else ValueError naming ``name``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a real array: {exc}") from exc
+    if arr.ndim != len(shape) or any(
+        (want is None and got < 1) or (want is not None and got != want)
+        for got, want in zip(arr.shape, shape, strict=True)
+    ):
+        want = (
+            "("
+            + ", ".join("n" if s is None else str(s) for s in shape)
+            + (",)" if len(shape) == 1 else ")")
+        )
+        raise ValueError(f"{name} must have shape {want}, got {np.shape(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite (no NaN/inf)")
+    return arr

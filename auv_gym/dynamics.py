@@ -29,13 +29,11 @@ from auv_gym.params import VehicleParams
 __all__ = [
     "CONTROL_NAMES",
     "STATE_NAMES",
-    "accel_to_delta",
     "casadi_dynamics",
-    "delta_to_accel",
-    "f",
     "measured_delta",
     "rhs",
     "rk4",
+    "state_derivative",
 ]
 
 STATE_NAMES = ("x", "y", "z", "u", "v", "w", "psi", "r")  # eq. (10)
@@ -84,7 +82,9 @@ def rhs(
     ]
 
 
-def f(x: np.ndarray, u: np.ndarray, delta: np.ndarray | None, p: VehicleParams) -> np.ndarray:
+def state_derivative(
+    x: np.ndarray, u: np.ndarray, delta: np.ndarray | None, p: VehicleParams
+) -> np.ndarray:
     """Numeric state derivative, eq. (9): ``x (8,)``, ``u (4,)``, ``delta (4,)`` or None -> (8,).
 
     Batches are supported with the component on the *first* axis (``x`` of shape (8, n)).
@@ -123,17 +123,6 @@ def casadi_dynamics(p: VehicleParams, *, abs_eps: float = 1e-5) -> ca.Function:
     return ca.Function("f", [x, u, delta], [xdot], ["x", "u", "Delta"], ["xdot"])
 
 
-def delta_to_accel(delta: np.ndarray, p: VehicleParams) -> np.ndarray:
-    """Disturbance wrench (N, N, N, Nm) -> acceleration (m/s^2, rad/s^2): divide each axis by
-    its total inertia ``m - X_udot, m - Y_vdot, m - Z_wdot, Izz - N_rdot``."""
-    return np.asarray(delta, dtype=float) / p.mass_4dof
-
-
-def accel_to_delta(accel: np.ndarray, p: VehicleParams) -> np.ndarray:
-    """Inverse of :func:`delta_to_accel`."""
-    return np.asarray(accel, dtype=float) * p.mass_4dof
-
-
 def measured_delta(
     x: np.ndarray, nu_dot: np.ndarray, u: np.ndarray, p: VehicleParams
 ) -> np.ndarray:
@@ -148,6 +137,6 @@ def measured_delta(
     Returns:
         ``Delta`` (4,) in N, N, N, Nm -- the target the disturbance learners regress.
     """
-    nominal = f(x, u, None, p)[[3, 4, 5, 7]]
+    nominal = state_derivative(x, u, None, p)[[3, 4, 5, 7]]
     # eq. (9) solved for Delta: eqs. (4)-(6) and (8) are linear in Delta (gain 1 / mass_4dof)
     return p.mass_4dof * (np.asarray(nu_dot, dtype=float) - nominal)

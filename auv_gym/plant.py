@@ -811,7 +811,7 @@ class Plant:
         xmat, qvel, passive, applied, bias = self._views if d is self.data else self._data_views(d)
         c, s = xmat[0], xmat[3]  # cos psi, sin psi
         xd, yd, zd, r = qvel.tolist()
-        g0, g1, g2, g3 = (passive + applied - bias).tolist()
+        gen0, gen1, gen2, gen3 = (passive + applied - bias).tolist()
         u, v, w = c * xd + s * yd, c * yd - s * xd, zd
         cx, cy, cz = self._current
         uc, vc, wc = c * cx + s * cy, c * cy - s * cx, cz
@@ -823,21 +823,21 @@ class Plant:
         e2 = tq[2] + (dl[2] + dq[2] * abs(wr)) * wr - self._buoyancy
         e5 = tq[5] + (dl[5] + dq[5] * abs(r)) * r
         m = self._mass
-        # Rigid-body effective wrench G (M_RB nu_dot = G).
-        h0 = c * g0 + s * g1 + e0 + m * r * v
-        h1 = c * g1 - s * g0 + e1 - m * r * u
-        h2 = g2 + e2
-        h5 = g3 + e5
+        # Rigid-body effective wrench G (M_RB nu_dot = G); gen*: MuJoCo's generalised forces.
+        G0 = c * gen0 + s * gen1 + e0 + m * r * v
+        G1 = c * gen1 - s * gen0 + e1 - m * r * u
+        G2 = gen2 + e2
+        G5 = gen3 + e5
         # Added-mass Coriolis + apparent current acceleration (h of the module docstring).
         ma, k = self._m_a, self._k
         a0, a1 = ma[0] * ur, ma[1] * vr
-        c0 = -r * a1 - ma[0] * r * vc
-        c1 = r * a0 + ma[1] * r * uc
-        c5 = ur * a1 - vr * a0
-        t0 = e0 - c0 - k[0] * (h0 - c0)
-        t1 = e1 - c1 - k[1] * (h1 - c1)
-        t2 = e2 - k[2] * h2
-        t5 = e5 - c5 - k[5] * (h5 - c5)
+        h0 = -r * a1 - ma[0] * r * vc
+        h1 = r * a0 + ma[1] * r * uc
+        h5 = ur * a1 - vr * a0
+        t0 = e0 - h0 - k[0] * (G0 - h0)
+        t1 = e1 - h1 - k[1] * (G1 - h1)
+        t2 = e2 - k[2] * G2
+        t5 = e5 - h5 - k[5] * (G5 - h5)
         passive += [c * t0 - s * t1, s * t0 + c * t1, t2, t5]
 
     def _thrust(self, r20: float, r21: float, r22: float, p: float, q: float) -> list[float]:
@@ -883,12 +883,12 @@ class Plant:
         # the CG and body torque. qfrc_bias is not used: MuJoCo computes it *after* the
         # passive callback, so at an RK4 stage it still holds the previous stage's value (that
         # made the integration 1st order). Gravity and -omega x (I omega) are added here.
-        g0, g1, g2, g3, g4, g5 = (passive + applied).tolist()
-        g2 += self._weight
+        gen0, gen1, gen2, gen3, gen4, gen5 = (passive + applied).tolist()
+        gen2 += self._weight
         ix, iy, iz = self._inertia
-        g3 -= (iz - iy) * q * r
-        g4 -= (ix - iz) * r * p
-        g5 -= (iy - ix) * p * q
+        gen3 -= (iz - iy) * q * r
+        gen4 -= (ix - iz) * r * p
+        gen5 -= (iy - ix) * p * q
         # Body velocity (R^T v_world) and current in the body frame.
         u = r00 * vx + r10 * vy + r20 * vz
         v = r01 * vx + r11 * vy + r21 * vz
@@ -914,13 +914,13 @@ class Plant:
 
         # Rigid-body effective wrench G (M_RB nu_dot = G): R^T gen_lin - m omega x v, gen_ang.
         m = self._mass
-        g = (
-            ext[0] + r00 * g0 + r10 * g1 + r20 * g2 - m * (q * w - r * v),
-            ext[1] + r01 * g0 + r11 * g1 + r21 * g2 - m * (r * u - p * w),
-            ext[2] + r02 * g0 + r12 * g1 + r22 * g2 - m * (p * v - q * u),
-            ext[3] + g3,
-            ext[4] + g4,
-            ext[5] + g5,
+        G = (
+            ext[0] + r00 * gen0 + r10 * gen1 + r20 * gen2 - m * (q * w - r * v),
+            ext[1] + r01 * gen0 + r11 * gen1 + r21 * gen2 - m * (r * u - p * w),
+            ext[2] + r02 * gen0 + r12 * gen1 + r22 * gen2 - m * (p * v - q * u),
+            ext[3] + gen3,
+            ext[4] + gen4,
+            ext[5] + gen5,
         )
 
         # h = C_A(nu_r) nu_r + M_A [omega x v_c; 0]  (Fossen's added-mass Coriolis, a = M_A nu_r)
@@ -937,12 +937,12 @@ class Plant:
         )
         k0, k1, k2, k3, k4, k5 = self._k
         h0, h1, h2, h3, h4, h5 = h
-        t0 = ext[0] - h0 - k0 * (g[0] - h0)
-        t1 = ext[1] - h1 - k1 * (g[1] - h1)
-        t2 = ext[2] - h2 - k2 * (g[2] - h2)
-        t3 = ext[3] - h3 - k3 * (g[3] - h3)
-        t4 = ext[4] - h4 - k4 * (g[4] - h4)
-        t5 = ext[5] - h5 - k5 * (g[5] - h5)
+        t0 = ext[0] - h0 - k0 * (G[0] - h0)
+        t1 = ext[1] - h1 - k1 * (G[1] - h1)
+        t2 = ext[2] - h2 - k2 * (G[2] - h2)
+        t3 = ext[3] - h3 - k3 * (G[3] - h3)
+        t4 = ext[4] - h4 - k4 * (G[4] - h4)
+        t5 = ext[5] - h5 - k5 * (G[5] - h5)
         passive += (
             r00 * t0 + r01 * t1 + r02 * t2,  # world force
             r10 * t0 + r11 * t1 + r12 * t2,

@@ -9,12 +9,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from auv_gym.dynamics import (
-    accel_to_delta,
     casadi_dynamics,
-    delta_to_accel,
-    f,
     measured_delta,
     rk4,
+    state_derivative,
 )
 from auv_gym.params import PARAMETER_SETS, TABLE_I, get_params
 
@@ -28,7 +26,10 @@ def test_casadi_matches_numpy(x, u, delta):
     x, u, delta = np.array(x), 20 * np.array(u), 5 * np.array(delta)
     exact = casadi_dynamics(TABLE_I, abs_eps=0.0)
     np.testing.assert_allclose(
-        np.array(exact(x, u, delta)).ravel(), f(x, u, delta, TABLE_I), rtol=1e-12, atol=1e-12
+        np.array(exact(x, u, delta)).ravel(),
+        state_derivative(x, u, delta, TABLE_I),
+        rtol=1e-12,
+        atol=1e-12,
     )
 
 
@@ -49,7 +50,7 @@ def test_coriolis_terms_do_no_work(x):
     )
     x = np.array(x)
     nu = x[[3, 4, 5, 7]]
-    nu_dot = f(x, np.zeros(4), None, p)[[3, 4, 5, 7]]
+    nu_dot = state_derivative(x, np.zeros(4), None, p)[[3, 4, 5, 7]]
     assert abs(np.sum(p.mass_4dof * nu * nu_dot)) < 1e-12
 
 
@@ -58,7 +59,10 @@ def test_smoothed_abs_is_close_to_exact_away_from_zero():
     x = np.array([0, 0, 0, 0.5, -0.4, 0.3, 0.2, 0.6])
     u = np.array([10.0, -5.0, 2.0, 1.0])
     np.testing.assert_allclose(
-        np.array(smooth(x, u, np.zeros(4))).ravel(), f(x, u, None, TABLE_I), rtol=1e-3, atol=1e-4
+        np.array(smooth(x, u, np.zeros(4))).ravel(),
+        state_derivative(x, u, None, TABLE_I),
+        rtol=1e-3,
+        atol=1e-4,
     )
 
 
@@ -69,17 +73,11 @@ def test_rk4_is_fourth_order_on_linear_decay():
     assert out[0] == pytest.approx(1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24, abs=1e-15)
 
 
-def test_delta_helpers_invert_and_use_total_mass():
-    delta = np.array([14.0, 29.9, 24.7, 0.525])
-    np.testing.assert_allclose(delta_to_accel(delta, TABLE_I), np.ones(4))
-    np.testing.assert_allclose(accel_to_delta(np.ones(4), TABLE_I), delta)
-
-
 def test_measured_delta_recovers_the_disturbance():
     x = np.array([1.0, -0.5, 0.3, 0.2, -0.1, 0.05, 0.7, 0.3])
     u = np.array([5.0, 3.0, -2.0, 0.4])
     delta = np.array([6.0, -3.0, 1.0, 0.2])
-    nu_dot = f(x, u, delta, TABLE_I)[[3, 4, 5, 7]]
+    nu_dot = state_derivative(x, u, delta, TABLE_I)[[3, 4, 5, 7]]
     np.testing.assert_allclose(measured_delta(x, nu_dot, u, TABLE_I), delta, atol=1e-12)
 
 

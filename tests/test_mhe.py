@@ -11,7 +11,7 @@ import pytest
 
 import auv_gym  # noqa: F401
 from auv_gym.disturbances import Sequence, Sine
-from auv_gym.dynamics import f, rk4
+from auv_gym.dynamics import rk4, state_derivative
 from auv_gym.params import TABLE_I
 from controllers.measurement import Measurement
 from controllers.mhe import MHEEstimator, MHEWeights
@@ -122,7 +122,7 @@ def test_gaps_restart_the_window_and_keep_the_estimate():
     u = np.array([0.0, 0.0, TABLE_I.buoyancy - TABLE_I.weight, 0.0])  # hover wrench
 
     def model(x, u, d):
-        return f(x, u, d, TABLE_I)
+        return state_derivative(x, u, d, TABLE_I)
 
     x = np.zeros(8)
     for k in range(200):

@@ -117,11 +117,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from numbers import Integral, Real
 
 import numpy as np
 from scipy.linalg import lapack
 
+from auv_gym._validation import choice, finite_array, integer, positive, unit_interval
 from controllers.gp.kernels import SEHyper, se_ard
 
 __all__ = ["INDUCING_MODES", "REBUILD_EVERY", "ForgettingSparseGP"]
@@ -137,11 +137,6 @@ _JITTER = 1e-8
 
 _DUPLICATE_CORR = 1.0 - 1e-6
 """Farthest-point selection stops when every remaining input is this correlated with the set."""
-
-
-def _is_real(value: object) -> bool:
-    """True for a real scalar (int, float, numpy number), False for bool and the rest."""
-    return isinstance(value, Real) and not isinstance(value, bool)
 
 
 def _positive_definite_factor(matrix: np.ndarray) -> np.ndarray:
@@ -188,40 +183,15 @@ class ForgettingSparseGP:
         num_inducing: int = 30,
         novelty: float = 1e-3,
     ) -> None:
-        lengthscales = np.asarray(hyper.lengthscales, dtype=float)
-        if (
-            lengthscales.ndim != 1
-            or lengthscales.size == 0
-            or not (np.all(np.isfinite(lengthscales)) and np.all(lengthscales > 0.0))
-        ):
-            raise ValueError(
-                "hyper.lengthscales must be a non-empty 1-D array of finite "
-                f"positive numbers, got {hyper.lengthscales!r}"
-            )
-        if not (math.isfinite(hyper.signal_std) and hyper.signal_std > 0.0):
-            raise ValueError(f"hyper.signal_std must be finite and > 0, got {hyper.signal_std}")
-        try:
-            lam = np.asarray(lambdas, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"lambdas must be a sequence of numbers: {exc}") from exc
-        if lam.ndim != 1 or lam.size == 0:
-            raise ValueError(f"lambdas must be a non-empty 1-D sequence, got {lambdas!r}")
-        if not (np.all(np.isfinite(lam)) and np.all(lam > 0.0) and np.all(lam <= 1.0)):
-            raise ValueError(f"lambdas must lie in (0, 1], got {lambdas!r}")
-        if not (_is_real(sigma) and math.isfinite(sigma) and sigma > 0.0):
-            raise ValueError(f"sigma must be a finite number > 0, got {sigma!r}")
-        if isinstance(window, bool) or not isinstance(window, Integral) or window < 1:
-            raise ValueError(f"window must be an integer >= 1, got {window!r}")
-        if inducing not in INDUCING_MODES:
-            raise ValueError(f"inducing must be one of {INDUCING_MODES}, got {inducing!r}")
-        if (
-            isinstance(num_inducing, bool)
-            or not isinstance(num_inducing, Integral)
-            or num_inducing < 1
-        ):
-            raise ValueError(f"num_inducing must be an integer >= 1, got {num_inducing!r}")
-        if not (_is_real(novelty) and 0.0 < novelty < 1.0):
-            raise ValueError(f"novelty must be a number in (0, 1), got {novelty!r}")
+        lengthscales = hyper.checked_lengthscales()
+        lam = finite_array("lambdas", lambdas, (None,))
+        for value in lam:
+            unit_interval("lambdas", float(value), closed_right=True)
+        sigma = positive("sigma", sigma)
+        window = integer("window", window, 1)
+        choice("inducing", inducing, INDUCING_MODES)
+        num_inducing = integer("num_inducing", num_inducing, 1)
+        novelty = unit_interval("novelty", novelty)
 
         self._hyper = hyper
         self._dim = lengthscales.size
@@ -407,12 +377,6 @@ class ForgettingSparseGP:
             resid[chosen] = 0.0
         return np.asarray(chosen, dtype=int)
 
-    def residual(self, a: np.ndarray) -> float:
-        """Nystrom residual ``k(a, a) - k_s^T K_ss^-1 k_s`` of input ``a`` (d,)."""
-        k = se_ard(np.atleast_2d(np.asarray(a, dtype=float)), self._s, self._hyper)[0]
-        v = self._lss_inv @ k
-        return float(self._sf2 - v @ v)
-
     def _ring_order(self) -> np.ndarray:
         """Ring slots of ``D^2``, oldest .. newest."""
         oldest = self._count % self._window if self._count >= self._window else 0
@@ -442,22 +406,8 @@ class ForgettingSparseGP:
     def fit(self, a: np.ndarray, y: np.ndarray) -> None:
         """Set the static set ``D^1`` = (a (n1, d), y (n1,)), choose the inducing points and
         empty ``D^2``."""
-        try:
-            a_arr = np.asarray(a, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"a must be a real array: {exc}") from exc
-        if a_arr.ndim != 2 or a_arr.shape[1] != self._dim or a_arr.shape[0] < 1:
-            raise ValueError(f"a must have shape (n1, {self._dim}) with n1 >= 1, got {np.shape(a)}")
-        if not np.all(np.isfinite(a_arr)):
-            raise ValueError("a must be finite (no NaN/inf)")
-        try:
-            y_arr = np.asarray(y, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"y must be a real array: {exc}") from exc
-        if y_arr.shape != (a_arr.shape[0],):
-            raise ValueError(f"y must have shape ({a_arr.shape[0]},), got {np.shape(y)}")
-        if not np.all(np.isfinite(y_arr)):
-            raise ValueError("y must be finite (no NaN/inf)")
+        a_arr = finite_array("a", a, (None, self._dim))
+        y_arr = finite_array("y", y, (a_arr.shape[0],))
 
         n1, win, dim = a_arr.shape[0], self._window, self._dim
         self._n1 = n1

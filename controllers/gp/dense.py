@@ -28,11 +28,11 @@ fails).
 from __future__ import annotations
 
 import math
-from numbers import Integral
 
 import numpy as np
 from scipy.linalg import solve_triangular
 
+from auv_gym._validation import finite_array, integer
 from controllers.gp.kernels import SEHyper, se_ard
 
 __all__ = ["DenseGP", "chol_update"]
@@ -80,21 +80,6 @@ def chol_update(
             tail *= 1.0 / c
 
 
-def _check_hyper(hyper: SEHyper) -> int:
-    lengthscales = np.asarray(hyper.lengthscales, dtype=float)
-    if lengthscales.ndim != 1 or lengthscales.size == 0:
-        raise ValueError(
-            f"hyper.lengthscales must be a non-empty 1-D array, got shape {lengthscales.shape}"
-        )
-    if not (np.all(np.isfinite(lengthscales)) and np.all(lengthscales > 0.0)):
-        raise ValueError("hyper.lengthscales must be finite and positive")
-    if not (math.isfinite(hyper.signal_std) and hyper.signal_std > 0.0):
-        raise ValueError(f"hyper.signal_std must be finite and positive, got {hyper.signal_std}")
-    if not (math.isfinite(hyper.noise_std) and hyper.noise_std >= 0.0):
-        raise ValueError(f"hyper.noise_std must be finite and >= 0, got {hyper.noise_std}")
-    return lengthscales.size
-
-
 def _as_inputs(name: str, value: np.ndarray, dim: int, allow_1d: bool) -> np.ndarray:
     """Validate inputs of shape (n, dim) (or (dim,) if ``allow_1d``) -> float (n, dim)."""
     try:
@@ -124,9 +109,8 @@ class DenseGP:
     """
 
     def __init__(self, hyper: SEHyper, window: int = 10) -> None:
-        self._dim = _check_hyper(hyper)
-        if isinstance(window, bool) or not isinstance(window, Integral) or window < 1:
-            raise ValueError(f"window must be an integer >= 1, got {window!r}")
+        self._dim = hyper.checked_lengthscales().size
+        window = integer("window", window, 1)
         self._hyper = hyper
         self._window = int(window)
         self._sf2 = float(hyper.signal_std) ** 2
@@ -207,14 +191,7 @@ class DenseGP:
         Factorises ``K_aa + sn^2 I`` from scratch (O(n1^3)).
         """
         a = _as_inputs("a", a, self._dim, allow_1d=False)
-        try:
-            y = np.asarray(y, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"y must be a real array: {exc}") from exc
-        if y.shape != (a.shape[0],):
-            raise ValueError(f"y must have shape ({a.shape[0]},) to match a, got {y.shape}")
-        if not np.all(np.isfinite(y)):
-            raise ValueError("y must be finite (no NaN/inf)")
+        y = finite_array("y", y, (a.shape[0],))
         n1 = a.shape[0]
         self._allocate(n1)
         self._a[:n1] = a

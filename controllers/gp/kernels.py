@@ -18,6 +18,8 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 from scipy.optimize import minimize
 
+from auv_gym._validation import finite_array, nonnegative, positive
+
 __all__ = ["SEHyper", "fit_hyperparameters", "neg_log_marginal_likelihood", "se_ard"]
 
 
@@ -46,6 +48,16 @@ class SEHyper:
     def default(cls, dim: int) -> SEHyper:
         """Unit length scales and signal, noise 0.1 (standardised data)."""
         return cls(np.ones(dim), 1.0, 0.1)
+
+    def checked_lengthscales(self) -> np.ndarray:
+        """The length scales as a float array after checking every field (ValueError naming
+        ``hyper.<field>``): a non-empty 1-D array of positive numbers, sf > 0, sn >= 0."""
+        ell = finite_array("hyper.lengthscales", self.lengthscales, (None,))
+        if not np.all(ell > 0.0):
+            raise ValueError(f"hyper.lengthscales must be positive, got {self.lengthscales!r}")
+        positive("hyper.signal_std", self.signal_std)
+        nonnegative("hyper.noise_std", self.noise_std)
+        return ell
 
 
 def se_ard(a: np.ndarray, b: np.ndarray, hyper: SEHyper) -> np.ndarray:
