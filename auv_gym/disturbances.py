@@ -42,7 +42,7 @@ Per-axis amplitudes are 4-vectors ``(aX, aY, aZ, aMz)`` (N, N, N, N m); a scalar
 broadcast onto the mask ``axes`` (default ``(1, 1, 0, 0)``: surge and sway force only).
 :func:`make_disturbance` builds any of them by name from :data:`DISTURBANCES`.
 :class:`PaperDisturbance` is the authors' simulated profile (sine / combined sine /
-square wave switching at 30 s and 60 s, see ``/work/shared/paper/authors-implementation.md``)
+square wave switching at 30 s and 60 s, see ``docs/authors-implementation.md``)
 and ``"sine_combined_square"`` its noise-free analogue built from the generic profiles.
 """
 
@@ -745,7 +745,7 @@ class PaperDisturbance(Disturbance):
     """The authors' simulated disturbance, case 4 of ``src/wind_generation.cpp``.
 
     Source: the final simulation branch of the authors' code (``mobula_ros1@figure8``),
-    as documented in ``/work/shared/paper/authors-implementation.md``, scenario
+    as documented in ``docs/authors-implementation.md``, scenario
     ``paper-sim``.  A force in N on body x and y (component vector (1, 1, 0), the same
     value on both), with ``M = max_force``, ``T = period`` and ``t`` from the start::
 
@@ -759,7 +759,9 @@ class PaperDisturbance(Disturbance):
     otherwise ``Z = 0``.  ``Mz = 0``.  Defaults: M = 3 N, T = 10 s, noise_std = 0.1 N,
     giving +-6 N, about -19.6..35.4 N, and +16 / -14 N in the three phases.  Unlike the
     authors' code (which adds it as an acceleration after dividing by the total mass),
-    this is a force.  ``sign(0) = 0`` as in the original.
+    this is a force.  ``sign(0) = 0`` (numpy's; the notes do not say how the original
+    treats 0, which only matters exactly on an edge).  ``noise_std`` is read as a standard
+    deviation (the authors write N(0, 0.1)), drawn once per control step and shared by x, y.
 
     ``phase`` (rad, default 0 = the authors' profile) shifts the periodic content in time by
     ``phase T / (2 pi)`` s, i.e. every ``t`` inside a sine above becomes ``t + phase T/(2 pi)``

@@ -7,7 +7,7 @@ force is ``(X_u + X_uc |u|) u`` and the added mass in surge is ``-X_udot``. Fram
 Two published parameter sets are provided:
 
 * :data:`TABLE_I` -- the paper's Table I, with the unrounded values the authors ran where the
-  table rounds (see ``shared/paper/authors-implementation.md``): buoyancy
+  table rounds (see ``docs/authors-implementation.md``): buoyancy
   ``1026 * 0.0115 * g = 115.87 N`` against the weight ``m g`` (so ``V_sub = 0.0115 m^3`` of sea
   water and the vehicle is about 3.9 N positively buoyant), ``Izz = 0.245``,
   ``X_uc = -34.96``, ``Z_wc = -74.23`` and ``g = 9.82``. Table I has no roll/pitch data; the

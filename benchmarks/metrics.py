@@ -1,6 +1,6 @@
 """The benchmark's metrics, defined once (used by the sweep summaries and the tables).
 
-* **Prediction error** [m/s^2] (the paper's, ``authors-implementation.md``): the mean over
+* **Prediction error** [m/s^2] (the paper's, ``docs/authors-implementation.md``): the mean over
   the control steps after the D^1 window (``t > d1_duration``) of
   ``|predicted Delta_k - true Delta_k| / M_axis`` on the disturbed axes (averaged over
   them), with ``M_axis`` the axis' total inertia ``m - X_udot`` etc. of the *plant* (the

@@ -18,7 +18,7 @@ noise-free, seed 0: DF-GP 0.134 m / 0.68 m/s^2 with differences against 0.031 m 
 0.078 m/s^2 without; no-gp 0.170 m).
 
 trained on pairs ``(a_{k-1}, Delta_k_j)`` (target of eq. (25), one step after the input) and
-queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors, ``authors-implementation.md``):
+queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors, ``docs/authors-implementation.md``):
 ``D^1`` = the pairs of the first ``d1_duration = 10 s``, every ``d1_stride = 2``-th control step
 (10 Hz; the authors logged 88 samples at 9 Hz), used once to standardise inputs and targets
 and to fit the hyperparameters by 50 CG iterations of eq. (17); ``D^2`` = a FIFO of the latest

@@ -1,11 +1,12 @@
 """Moving-horizon estimation (MHE) of the body-frame disturbance: the "MHE-MPC" baseline [30].
 
 The paper's MHE-MPC row combines the NMPC with a disturbance observer by moving-horizon
-estimation (ref. [30]; the authors' ``MHE_ACADO_ROS2``, see ``shared/paper/
-authors-implementation.md``, section "MHE baseline"). Their estimator: states
+estimation (ref. [30]; the authors' ``MHE_ACADO_ROS2``, see
+``docs/authors-implementation.md``, section "MHE baseline"). Their estimator: states
 ``[u, v, w, Fx, Fy, Fz]``, disturbance model ``dF/dt = 0`` (a random walk through process
 noise), velocity measurements, horizon 40 steps of 0.01 s, ``|F| <= 6``, weights
-``W = diag(1e3, 1e2, 1e4, 1e5, 1e4, 1e4)``, arrival cost on, ACADO Gauss-Newton RTI. This module
+``W = diag(1e3, 1e2, 1e4, 1e5, 1e4, 1e4)``, arrival cost on (an ACADO MHE, judging by the
+repository's name; its solver settings are not in our notes). This module
 follows that structure at our 20 Hz control rate. Every choice and its source:
 
 Estimator state and model (authors' structure)
@@ -20,8 +21,9 @@ Estimator state and model (authors' structure)
     surge/sway Coriolis terms). The heading and the position do not enter the body-velocity
     dynamics and are not used.
     ``dF/dt = 0``. Discretisation: one RK4 step of the control period ``dt``
-    (:func:`auv_gym.dynamics.rk4`), ``|.|`` smoothed as ``sqrt(.^2 + 1e-5)`` as the authors
-    (and our MPC) do. ``F`` is held over each interval (zero-order hold).
+    (:func:`auv_gym.dynamics.rk4`), ``|.|`` smoothed as ``sqrt(.^2 + 1e-5)`` as in our MPC
+    (the authors' MPC model smooths it so; whether their MHE did is not recorded). ``F`` is
+    held over each interval (zero-order hold).
 
 Least-squares problem over the window of the last ``N_e = horizon`` intervals (nodes
 ``j..k``, ``k`` = now)::
@@ -67,7 +69,7 @@ Weights (:class:`MHEWeights`) -- mapping the authors' ``W`` (given per 0.01 s sa
       0.05 / 0.1 N. Larger ``force_walk`` variances make it faster and noisier, e.g.
       ``force_walk=(1e2, 1e1, 1e1, 1e2)``: 12 / 32 / 4 steps, 0.2 / 0.3 / 1.3 N.
 
-Arrival cost (authors: "arrival cost on"; ACADO's MHE arrival-cost update is EKF-like)
+Arrival cost (authors: "arrival cost on"; the EKF-like update below is our choice)
     The prior of the first node is the *filtering* prior: the one-step prediction
     ``s_j^- = f_d(s_{j-1|j-1}, ...)`` made when node ``j`` was the newest one, and its
     covariance ``P_j^-`` from an extended-Kalman covariance recursion run along the MHE's

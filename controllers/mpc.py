@@ -20,7 +20,8 @@ We extend that to the disturbance the MPC is given: by default (``u_ref_mode="eq
 stage k penalises ``u_k - (u_hover - Delta_k)``, so a known disturbance is compensated
 without an effort penalty; otherwise a perfectly predicted ``Delta`` would still leave the
 steady offset the ``R`` weight buys (with Table I weights a 15 N force costs 4 mm of
-tracking). ``u_ref_mode="hover"`` gives the authors' cost exactly.
+tracking). ``u_ref_mode="hover"`` gives the authors' cost, with our model's ``B - W``
+(3.92 N with Table I) instead of their literal 3.95 N.
 
 :meth:`NMPC.reference_solve` solves the same OCP to convergence with IPOPT.
 """
@@ -51,7 +52,7 @@ _PSI = 6  # index of the heading in the state
 
 @dataclass(frozen=True)
 class MPCConfig:
-    """Settings of the NMPC; defaults are the authors' (``authors-implementation.md``).
+    """Settings of the NMPC; defaults are the authors' (``docs/authors-implementation.md``).
 
     Attributes:
         N: horizon length (stages).  rk4_steps: RK4 steps per stage.

@@ -259,7 +259,7 @@ def test_paper_phase_two_noise_free():
     # at t = 32.5: sin(6.5 pi) = 1, cos(3.25 pi)^3, sin(3.25 pi)^2 = 1/2
     expected = 15.0 * (0.5 + (-math.sqrt(0.5)) ** 3 + 0.5 + 1.0)
     assert wrench(d, 32.5)[0] == pytest.approx(expected)
-    # range quoted in authors-implementation.md: about -19.6 to 35.4 N
+    # range quoted in docs/authors-implementation.md: about -19.6 to 35.4 N
     vals = [wrench(d, t)[0] for t in np.arange(30.0, 60.0, 0.001)]
     assert min(vals) == pytest.approx(-19.6, abs=0.1)
     assert max(vals) == pytest.approx(35.4, abs=0.1)
