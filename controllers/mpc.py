@@ -211,41 +211,41 @@ class NMPC:
         action_high: np.ndarray,
         config: MPCConfig | None = None,
     ) -> None:
-        self.config = cfg = config or MPCConfig()
+        self.config = config or MPCConfig()
         self.params = params
         self.dt = float(dt)
-        self.N = N = cfg.N
-        bound = np.asarray(cfg.u_bounds, dtype=float)
-        # eq. (12c): control bounds u_{k,l}, u_{k,u}
-        self.u_low = np.maximum(np.asarray(action_low, dtype=float), -bound)
-        self.u_high = np.minimum(np.asarray(action_high, dtype=float), bound)
-        self.u_ref = (
-            np.array([0.0, 0.0, params.buoyancy - params.weight, 0.0])
-            if cfg.u_ref is None
-            else np.asarray(cfg.u_ref, dtype=float)
-        )
-        # eq. (12a): weights Q, R and Q_T
-        self.Q = np.asarray(cfg.Q, dtype=float)
-        self.R = np.asarray(cfg.R, dtype=float)
-        self.Q_T = cfg.terminal_factor * self.Q
+        self.N = self.config.N
+        # In acados' order: model -> dims -> cost -> constraints -> solver.
+        stage = self._model()
+        a_sparsity, a_perm = self._dims()
+        self._cost_weights()
+        self._constraints(action_low, action_high)
+        self._solver(stage, a_sparsity, a_perm)
+        self._nlp = None
+        self.reset()
 
-        # Discrete dynamics f_d of eq. (12b) (RK4 of eq. (9)) and its Jacobians, mapped over
-        # the horizon.
-        f = casadi_dynamics(params, abs_eps=cfg.abs_eps)
+    # ------------------------------------------------------------------ set-up steps
+    def _model(self) -> ca.Function:
+        """The discrete dynamics ``f_d`` of eq. (12b) (RK4 of eq. (9)) and, per stage, ``f_d``
+        with the constraint-matrix entries of its linearisation, row by row ``[A_k[i, :],
+        B_k[i, :], -1]`` (the -1 multiplies ``dx_{k+1, i}``)."""
+        cfg = self.config
+        f = casadi_dynamics(self.params, abs_eps=cfg.abs_eps)
         x, u, d = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("d", NU)
         h = self.dt / cfg.rk4_steps
         xn = x
         for _ in range(cfg.rk4_steps):
             xn = rk4(lambda a, b, c: f(a, b, c), xn, u, d, h)
         self.f_d = ca.Function("f_d", [x, u, d], [xn])  # eq. (12b)
-        # Per stage: f_d and the constraint-matrix entries of its linearisation, row by row
-        # [A_k[i, :], B_k[i, :], -1] (the -1 multiplies dx_{k+1, i}).
         # eq. (12b), linearised: A_k = df_d/dx, B_k = df_d/du
         rows_k = ca.horzcat(ca.jacobian(xn, x), ca.jacobian(xn, u), -ca.DM.ones(NX, 1))
-        stage = ca.Function("stage", [x, u, d], [xn, ca.vec(rows_k.T)])
+        return ca.Function("stage", [x, u, d], [xn, ca.vec(rows_k.T)])
 
-        # QP structure: w = [x0, u0, x1, u1, ..., x_{N-1}, u_{N-1}, x_N].
-        self.nv = nv = (N + 1) * NX + N * NU
+    def _dims(self) -> tuple[ca.Sparsity, list[int]]:
+        """QP structure: ``w = [x0, u0, x1, u1, ..., x_{N-1}, u_{N-1}, x_N]``; the dynamics
+        constraints' sparsity and the map from its CCS entries to the stage rows."""
+        N = self.N
+        self.nv = (N + 1) * NX + N * NU
         step = NX + NU
         self._ix = np.array([k * step + np.arange(NX) for k in range(N + 1)])  # (N+1, 8)
         self._iu = np.array([k * step + NX + np.arange(NU) for k in range(N)])  # (N, 4)
@@ -254,26 +254,61 @@ class NMPC:
             for i in range(NX):
                 rows += [k * NX + i] * (NX + NU + 1)
                 cols += [*self._ix[k], *self._iu[k], self._ix[k + 1][i]]
-        order = ca.DM.triplet(rows, cols, ca.DM(np.arange(len(rows), dtype=float)), N * NX, nv)
-        a_sparsity = order.sparsity()
-        a_perm = np.array(order.nonzeros(), dtype=int).tolist()  # CCS position -> triplet
+        order = ca.DM.triplet(rows, cols, ca.DM(np.arange(len(rows), dtype=float)), N * NX, self.nv)
+        return order.sparsity(), np.array(order.nonzeros(), dtype=int).tolist()
 
-        # One function assembles the whole QP at the current iterate: linearisation (mapped
-        # over the horizon), gradient of the least-squares cost, gaps and bounds.
+    def _cost_weights(self) -> None:
+        """eq. (12a): the weights Q, R, Q_T, the control reference and the cost itself,
+        defined once here for both the RTI (its gradient and Hessian) and IPOPT."""
+        cfg, N = self.config, self.N
+        self.Q = np.asarray(cfg.Q, dtype=float)
+        self.R = np.asarray(cfg.R, dtype=float)
+        self.Q_T = cfg.terminal_factor * self.Q
+        self.u_ref = (
+            np.array([0.0, 0.0, self.params.buoyancy - self.params.weight, 0.0])
+            if cfg.u_ref is None
+            else np.asarray(cfg.u_ref, dtype=float)
+        )
+        X, U = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
+        refs, urefs = ca.MX.sym("ref", NX, N + 1), ca.MX.sym("uref", NU, N)
+        two_pi = 2.0 * math.pi
+        # heading references unwrapped per stage to within pi of that stage's heading
+        psi_ref = refs[_PSI, :] + two_pi * ca.floor((X[_PSI, :] - refs[_PSI, :]) / two_pi + 0.5)
+        ex = X - ca.vertcat(refs[:_PSI, :], psi_ref, refs[_PSI + 1 :, :])
+        eu = U - urefs
+        # eq. (12a), halved: stage terms x^T Q x + u^T R u, terminal term x_N^T Q_T x_N
+        cost = 0.5 * (
+            ca.sum2(ca.sum1(ca.diag(ca.DM(self.Q)) @ ex[:, :N] * ex[:, :N]))
+            + ca.sum2(ca.sum1(ca.diag(ca.DM(self.R)) @ eu * eu))
+            + ca.dot(self.Q_T * ex[:, N], ex[:, N])
+        )
+        self._cost = ca.Function("cost", [X, U, refs, urefs], [cost])
+        # eq. (12a): its (Gauss-Newton = exact) Hessian blkdiag(Q, R, ..., Q, R, Q_T)
+        hdiag = np.concatenate([*(np.r_[self.Q, self.R] for _ in range(N)), self.Q_T])
+        self._H = ca.DM(ca.Sparsity.diag(self.nv), hdiag)
+
+    def _constraints(self, action_low: np.ndarray, action_high: np.ndarray) -> None:
+        """eq. (12c): control bounds u_{k,l}, u_{k,u} (the env's, intersected with the
+        config's)."""
+        bound = np.asarray(self.config.u_bounds, dtype=float)
+        self.u_low = np.maximum(np.asarray(action_low, dtype=float), -bound)
+        self.u_high = np.minimum(np.asarray(action_high, dtype=float), bound)
+
+    def _solver(self, stage: ca.Function, a_sparsity: ca.Sparsity, a_perm: list[int]) -> None:
+        """One function assembles the whole QP at the current iterate (linearisation mapped
+        over the horizon, cost gradient, gaps, bounds; C-compiled when possible), and
+        HPIPM solves it in OCP form."""
+        cfg, N = self.config, self.N
         Xs, Us = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
         Ds, x0s, refs = ca.MX.sym("D", NU, N), ca.MX.sym("x0", NX), ca.MX.sym("ref", NX, N + 1)
         urefs = ca.MX.sym("uref", NU, N)
         F, trip = stage.map(N)(Xs[:, :N], Us, Ds)  # eq. (12b) with the estimated Delta_k
         a = ca.MX(a_sparsity, ca.vec(trip)[a_perm])
-        two_pi = 2.0 * math.pi
-        psi_ref = refs[_PSI, :] + two_pi * ca.floor((Xs[_PSI, :] - refs[_PSI, :]) / two_pi + 0.5)
-        refs_unwrapped = ca.vertcat(refs[:_PSI, :], psi_ref, refs[_PSI + 1 :, :])
-        ex = Xs - refs_unwrapped
-        # eq. (12a): gradient of 0.5 * cost, stage terms Q (x_k - x_k^ref), R (u_k - u_k^ref)
-        # and terminal term Q_T (x_N - x_N^ref)
-        gx = ca.diag(ca.DM(self.Q)) @ ex[:, :N]
-        gu = ca.diag(ca.DM(self.R)) @ (Us - urefs)
-        g = ca.vertcat(ca.vec(ca.vertcat(gx, gu)), self.Q_T * ex[:, N])
+        # eq. (12a): gradient of the (halved) cost at the iterate, in the order of w
+        cost = self._cost(Xs, Us, refs, urefs)
+        gx = ca.reshape(ca.gradient(cost, Xs), NX, N + 1)
+        gu = ca.reshape(ca.gradient(cost, Us), NU, N)
+        g = ca.vertcat(ca.vec(ca.vertcat(gx[:, :N], gu)), gx[:, N])
         # eq. (12b): A_k dx_k + B_k du_k - dx_{k+1} = -(f_d - x_{k+1})
         gap = -ca.vec(F - Xs[:, 1:])
         inf = ca.DM.inf(NX, N)
@@ -290,26 +325,17 @@ class NMPC:
             self.codegen_used = compiled is not prep
             prep = compiled
         self._prep = prep
-        # eq. (12a): its (Gauss-Newton = exact) Hessian blkdiag(Q, R, ..., Q, R, Q_T)
-        hdiag = np.concatenate([*(np.r_[self.Q, self.R] for _ in range(N)), self.Q_T])
-        self._H = ca.DM(ca.Sparsity.diag(nv), hdiag)
-
-        def hpipm(mode: str, **extra: float) -> ca.Function:
-            opts = {
-                "N": N,
-                "nx": [NX] * (N + 1),
-                "nu": [NU] * N + [0],
-                "ng": [0] * (N + 1),
-                "error_on_fail": False,
-                "hpipm": {"mode": mode, **extra},
-            }
-            return ca.conic(
-                f"rti_qp_{mode}", "hpipm", {"h": self._H.sparsity(), "a": a_sparsity}, opts
-            )
-
-        self._qp = hpipm(cfg.hpipm_mode, iter_max=30)
-        self._nlp = None
-        self.reset()
+        opts = {
+            "N": N,
+            "nx": [NX] * (N + 1),
+            "nu": [NU] * N + [0],
+            "ng": [0] * (N + 1),
+            "error_on_fail": False,
+            "hpipm": {"mode": cfg.hpipm_mode, "iter_max": 30},
+        }
+        self._qp = ca.conic(
+            f"rti_qp_{cfg.hpipm_mode}", "hpipm", {"h": self._H.sparsity(), "a": a_sparsity}, opts
+        )
 
     # ------------------------------------------------------------------ iterate handling
     def reset(self) -> None:
@@ -445,19 +471,14 @@ class NMPC:
             p_uref = ca.MX.sym("uref", NU, N)
             Xs = [w[self._ix[k].tolist()] for k in range(N + 1)]
             Us = [w[self._iu[k].tolist()] for k in range(N)]
-            J = 0
             g = [Xs[0] - p_x0]
             for k in range(N):
-                ex = Xs[k] - p_ref[:, k]
-                eu = Us[k] - p_uref[:, k]
-                J += ca.dot(self.Q * ex, ex) + ca.dot(self.R * eu, eu)  # eq. (12a), stage k
                 g.append(self.f_d(Xs[k], Us[k], p_d[:, k]) - Xs[k + 1])  # eq. (12b)
-            eN = Xs[N] - p_ref[:, N]
-            J += ca.dot(self.Q_T * eN, eN)  # eq. (12a), terminal cost
             nlp = {
                 "x": w,
                 "p": ca.vertcat(p_x0, ca.vec(p_ref), ca.vec(p_d), ca.vec(p_uref)),
-                "f": 0.5 * J,  # eq. (12a), halved like the QP's cost
+                # eq. (12a): the RTI's cost, the same function
+                "f": self._cost(ca.horzcat(*Xs), ca.horzcat(*Us), p_ref, p_uref),
                 "g": ca.vertcat(*g),
             }
             self._nlp = ca.nlpsol(
