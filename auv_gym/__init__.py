@@ -9,7 +9,13 @@
 
 from gymnasium.envs.registration import register
 
-from auv_gym.disturbances import DISTURBANCES, Disturbance, DisturbanceSample, make_disturbance
+from auv_gym.disturbances import (
+    DISTURBANCES,
+    POOL_WALL_ANCHOR,
+    Disturbance,
+    DisturbanceSample,
+    make_disturbance,
+)
 from auv_gym.env import DEFAULT_SENSOR_NOISE, BlueROV2Env
 from auv_gym.params import PARAMETER_SETS, TABLE_I, VON_BENZON_2022, VehicleParams, get_params
 from auv_gym.trajectories import TRAJECTORIES, Trajectory, make_trajectory
@@ -42,7 +48,7 @@ POOL_KWARGS = {
     "trajectory": "circle",
     "trajectory_kwargs": {"depth": 1.0},
     "disturbance": "tether",
-    "disturbance_kwargs": {"anchor": (0.0, -2.5, 1.0), "length": 2.5},
+    "disturbance_kwargs": {"anchor": POOL_WALL_ANCHOR, "length": 2.5},
     "sensor_noise": True,
 }
 

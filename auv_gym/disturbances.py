@@ -66,6 +66,7 @@ from auv_gym._validation import positive as _positive
 __all__ = [
     "DEFAULT_AXES",
     "DISTURBANCES",
+    "POOL_WALL_ANCHOR",
     "RANGE_KEY",
     "Cable",
     "CableSpec",
@@ -88,6 +89,10 @@ __all__ = [
 ]
 
 _TWO_PI = 2.0 * math.pi
+
+#: Where the pool scenes tie a tether (world NED, m): on the y = -2.5 m wall, 1 m deep. The
+#: one definition of the default anchor of TetherSpec, CableSpec and auv_gym/BlueROV2Pool-v0.
+POOL_WALL_ANCHOR: tuple[float, float, float] = (0.0, -2.5, 1.0)
 
 #: Default axis mask for scalar amplitudes: force on body x and y only.
 DEFAULT_AXES: tuple[float, float, float, float] = (1.0, 1.0, 0.0, 0.0)
@@ -231,7 +236,7 @@ class TetherSpec(_KeyedSpec):
     well inside the stability region of RK4 at the pool's 5 ms physics step.
     """
 
-    anchor: np.ndarray = field(default_factory=lambda: np.array([0.0, -2.5, 1.0]))
+    anchor: np.ndarray = field(default_factory=lambda: np.array(POOL_WALL_ANCHOR))
     length: float = 3.0
     segments: int = 6
     mass_per_length: float = 0.05
@@ -297,7 +302,7 @@ class CableSpec(_KeyedSpec):
     length and ``v_n``, ``v_t`` the velocity through the water across and along the cable.
     """
 
-    anchor: np.ndarray = field(default_factory=lambda: np.array([0.0, -2.5, 1.0]))
+    anchor: np.ndarray = field(default_factory=lambda: np.array(POOL_WALL_ANCHOR))
     length: float = 3.0
     segments: int = 10
     diameter: float = 0.0076
@@ -702,7 +707,7 @@ class Tether(Disturbance):
 
     def __init__(
         self,
-        anchor: ArrayLike = (0.0, -2.5, 1.0),
+        anchor: ArrayLike = POOL_WALL_ANCHOR,
         length: float = 3.0,
         segments: int = 6,
         mass_per_length: float = 0.05,

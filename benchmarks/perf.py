@@ -42,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 import auv_gym  # noqa: F401  (registers the environments)
+from auv_gym.disturbances import POOL_WALL_ANCHOR
 from benchmarks.provenance import code_version, git_commit, package_versions
 from benchmarks.sweep import write_atomic
 
@@ -60,7 +61,7 @@ ENV_CASES: dict[str, tuple[str, dict]] = {
         "auv_gym/BlueROV2Pool-v0",
         {
             "disturbance": "cable",
-            "disturbance_kwargs": {"anchor": (0.0, -2.5, 1.0), "length": 3.1},
+            "disturbance_kwargs": {"anchor": POOL_WALL_ANCHOR, "length": 3.1},
             "sensor_noise": False,
             "sensors": "bluerov2",
         },
@@ -105,18 +106,19 @@ def measure(
     return {name: statistics.median(values) for name, values in rates.items()}
 
 
-def _finish(
+def write_report(
     title: str,
     command_note: str,
     header: list[str],
     rows: list[str],
     out: Path | None,
     echo: Callable[[str], None],
+    command: str | None = None,
 ) -> None:
-    """Print a Markdown report (command, machine, table) and write it atomically to ``out``."""
-    command = f"python -m benchmarks.perf {sys.argv[1] if len(sys.argv) > 1 else ''} " + " ".join(
-        sys.argv[2:]
-    )
+    """Print a Markdown report (command, machine, code, table) and write it atomically to
+    ``out``; ``command`` defaults to this process' ``python -m benchmarks.perf ...``."""
+    if command is None:
+        command = "python -m benchmarks.perf " + " ".join(sys.argv[1:])
     versions = ", ".join(f"{name} {version}" for name, version in package_versions().items())
     lines = [
         f"# {title}",
@@ -148,7 +150,7 @@ def run_env(
         f"| {case} | {rate:,.0f} | {rate / base:.2f} | {rate / four:.2f} |"
         for case, rate in rates.items()
     ]
-    _finish(
+    write_report(
         "Environment speed",
         f" ({steps} steps x {repeats} repeats, median; HalfCheetah "
         "first, then the BlueROV2 cases interleaved; random actions at 20% of the bounds; "
@@ -263,7 +265,7 @@ def run_mpc(
         for label, ms in times.items()
     ]
     n = len(next(iter(times.values())))
-    _finish(
+    write_report(
         "NMPC speed",
         f": {n} closed-loop steps of scenario `{scenario}` (seed 0, the "
         f"nominal MPC), N = {mpc.N}, Ts = {mpc.dt} s, HPIPM mode {mpc.config.hpipm_mode}; "
@@ -345,7 +347,7 @@ def run_estimators(
         f"| {_against_sweep(float(np.mean(t['in loop'])), swept.get(name))} |"
         for name, t in times.items()
     ]
-    _finish(
+    write_report(
         "Disturbance estimator speed",
         f": {len(records)} steps (the whole episode, D^1 "
         f"phase included, as a sweep times them) of measurements recorded in a nominal-MPC "

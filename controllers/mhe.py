@@ -120,7 +120,6 @@ Speed (development machine, 2 shared CPU cores, CasADi VM without code generatio
 from __future__ import annotations
 
 import math
-import numbers
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -128,6 +127,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from auv_gym._validation import finite_array, integer, positive
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
 from controllers.estimators import DisturbanceEstimator
@@ -139,8 +139,8 @@ _ABS_EPS = 1e-5  # smoothing of |.| (the authors' value, as in the MPC)
 
 
 def _weights4(name: str, value: tuple[float, ...]) -> tuple[float, ...]:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (4,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+    arr = finite_array(f"MHEWeights.{name}", value, (4,))
+    if np.any(arr <= 0):
         raise ValueError(f"MHEWeights.{name} must be 4 finite numbers > 0, got {value!r}")
     return tuple(float(v) for v in arr)
 
@@ -174,14 +174,7 @@ class MHEWeights:
         for name in ("measurement", "force_walk", "velocity_process"):
             object.__setattr__(self, name, _weights4(name, getattr(self, name)))
         for name in ("initial_force", "reference_dt"):
-            value = getattr(self, name)
-            if not (
-                isinstance(value, numbers.Real)
-                and not isinstance(value, bool)
-                and math.isfinite(value)
-                and value > 0
-            ):
-                raise ValueError(f"MHEWeights.{name} must be a finite number > 0, got {value!r}")
+            positive(f"MHEWeights.{name}", getattr(self, name))
 
 
 @dataclass
@@ -217,19 +210,12 @@ class MHEEstimator(DisturbanceEstimator):
         delta_bound: float = 60.0,
         axes: tuple[int, ...] = (0, 1, 2),
     ) -> None:
-        if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
-            raise ValueError(f"horizon must be an integer >= 1, got {horizon!r}")
+        horizon = integer("horizon", horizon, 1)
         if weights is None:
             weights = MHEWeights()
         if not isinstance(weights, MHEWeights):
             raise ValueError(f"weights must be an MHEWeights, got {type(weights).__name__}")
-        if not (
-            isinstance(delta_bound, numbers.Real)
-            and not isinstance(delta_bound, bool)
-            and math.isfinite(delta_bound)
-            and delta_bound > 0
-        ):
-            raise ValueError(f"delta_bound must be a finite number > 0 (N), got {delta_bound!r}")
+        delta_bound = positive("delta_bound", delta_bound)
         try:
             axes_t = tuple(sorted(axes))
         except TypeError:
@@ -260,13 +246,7 @@ class MHEEstimator(DisturbanceEstimator):
         period ``dt`` (s) (cached while both are unchanged)."""
         if not isinstance(params, VehicleParams):
             raise ValueError(f"params must be a VehicleParams, got {type(params).__name__}")
-        if not (
-            isinstance(dt, numbers.Real)
-            and not isinstance(dt, bool)
-            and math.isfinite(dt)
-            and dt > 0
-        ):
-            raise ValueError(f"dt must be a finite number > 0 (s), got {dt!r}")
+        dt = positive("dt", dt)
         super().reset(params, float(dt))
         key = (params, float(dt))
         if key != self._model_key:

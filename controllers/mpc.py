@@ -41,6 +41,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from auv_gym._validation import choice, finite_array, integer
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
 
@@ -81,21 +82,15 @@ class MPCConfig:
     abs_eps: float = 1e-5
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.N, int) and self.N >= 1):
-            raise ValueError(f"MPCConfig.N must be an integer >= 1, got {self.N!r}")
-        if not (isinstance(self.rk4_steps, int) and self.rk4_steps >= 1):
-            raise ValueError(f"MPCConfig.rk4_steps must be an integer >= 1, got {self.rk4_steps!r}")
+        integer("MPCConfig.N", self.N, 1)
+        integer("MPCConfig.rk4_steps", self.rk4_steps, 1)
         for name, size in (("Q", NX), ("R", NU), ("u_bounds", NU)):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (size,) or not np.all(np.isfinite(value)) or np.any(value < 0):
+            if np.any(finite_array(f"MPCConfig.{name}", getattr(self, name), (size,)) < 0):
                 raise ValueError(f"MPCConfig.{name} must be {size} finite numbers >= 0")
         if np.any(np.asarray(self.R) <= 0):
             raise ValueError("MPCConfig.R must be positive definite (all entries > 0)")
-        if self.u_ref_mode not in ("equilibrium", "hover"):
-            raise ValueError("MPCConfig.u_ref_mode must be 'equilibrium' or 'hover'")
-        modes = ("speed_abs", "speed", "balance", "robust")
-        if self.hpipm_mode not in modes:
-            raise ValueError(f"MPCConfig.hpipm_mode must be one of {', '.join(modes)}")
+        choice("MPCConfig.u_ref_mode", self.u_ref_mode, ("equilibrium", "hover"))
+        choice("MPCConfig.hpipm_mode", self.hpipm_mode, ("speed_abs", "speed", "balance", "robust"))
 
 
 @dataclass
