@@ -70,7 +70,13 @@ def run(scenario_name: str, seed: int) -> list[dict[str, float | str]]:
     rows = []
     for label, build in VARIANTS:
         env = gym.make("auv_gym/BlueROV2-v0", **scenario.env_kwargs())
-        log = run_episode(env, build(), seed=seed, context=ControlContext.from_env(env))
+        try:
+            log = run_episode(env, build(), seed=seed, context=ControlContext.from_env(env))
+        except (ArithmeticError, ValueError) as exc:  # report it: a variant that breaks
+            t = env.unwrapped.time
+            rows.append({"variant": label, "failed": f"{type(exc).__name__} at t = {t:.2f} s"})
+            env.close()
+            continue
         base = env.unwrapped
         metrics, _ = summarise(log, base.trajectory, base.params.mass_4dof, scenario.disturbed_axes)
         env.close()
@@ -91,7 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     rows = run(args.scenario, args.seed)
     lines = [
-        f"| {r['variant']} | {r['trajectory_error']:.4f} | "
+        f"| {r['variant']} | failed: {r['failed']} | - | - | - |"
+        if "failed" in r
+        else f"| {r['variant']} | {r['trajectory_error']:.4f} | "
         + ("-" if math.isnan(r["prediction_error"]) else f"{r['prediction_error']:.3f}")
         + f" | {r['peak_prediction_N']:.0f} | {'yes' if r['terminated'] else 'no'} |"
         for r in rows
