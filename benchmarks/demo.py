@@ -1,5 +1,6 @@
 """A short demonstration: the paper's lemniscate under the paper's disturbance, flown by the
-PD baseline and by the first MPC methods; prints the mean tracking error of each.
+PD baseline and by every registered method that can run here; prints the mean tracking
+error of each.
 
     python -m benchmarks.demo [--dofs 4] [--seed 0]
 """

@@ -32,9 +32,9 @@ Prediction alignment: the runner writes the Delta the controller used for a step
 ``act`` at the step's start) and the disturbance measured over that same step (``info`` after
 ``env.step``) into the same row, so ``pred_shift=0`` compares ``delta_pred`` and ``delta`` of
 the same row (the ``oracle``/``last-delta`` prediction of row k is then exactly ``delta`` of
-row k-1: their one-step lag). ``pred_shift=1`` compares row k with row k+1 instead (the
-pairing of :func:`benchmarks.metrics.prediction_error`), for logs whose prediction is written
-one row before the step it is for.
+row k-1: their one-step lag); this is the pairing of
+:func:`benchmarks.metrics.prediction_error` too. ``pred_shift=1`` compares row k with row k+1
+instead, for logs whose prediction is written one row before the step it is for.
 
 A figure whose data is absent (no predicting method, no DF-GP weights, ...) is silently not
 written; the paths written are returned. The pool figures (paper Figs. 7, 8) are fig5/fig6 of

@@ -11,16 +11,16 @@ Each GP axis j in (x, y, z) uses the features of eq. (24) (default H = 1)::
     f_k = [Delta_k_j, nu_k_j, u_{k-1}_j]       a_k = [f_k, ..., f_{k-H+1}]
 
 The authors also appended the first differences ``f_k - f_{k-1}`` (6-D inputs);
-``differences=True`` does that. It is off by default because it makes every GP far worse
-here: the differences of the MPC's wrench are large and fast, so later inputs fall outside
-the D^1 training range and the posterior reverts to the prior mean (paper scenario,
-noise-free, seed 0: DF-GP 0.134 m / 0.68 m/s^2 with differences against 0.031 m /
-0.078 m/s^2 without; no-gp 0.170 m).
+``differences=True`` does that. It is off by default: an early version of this pipeline was
+far worse with them; with the current one they cost little (``python -m
+benchmarks.ablations``, ``paper-sim-nominal`` seed 0: DF-GP 0.0087 m / 0.020 m/s^2 with
+differences against 0.0084 m / 0.015 m/s^2 without; no-gp 0.1054 m).
 
-trained on pairs ``(a_{k-1}, Delta_k_j)`` (target of eq. (25), one step after the input) and
-queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors, ``docs/authors-implementation.md``):
-``D^1`` = the pairs of the first ``d1_duration = 10 s``, every ``d1_stride = 2``-th control step
-(10 Hz; the authors logged 88 samples at 9 Hz), used once to standardise inputs and targets
+Each axis is trained on pairs ``(a_{k-1}, Delta_k_j)`` (target of eq. (25), one step after
+the input) and queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors,
+``docs/authors-implementation.md``): ``D^1`` = the pairs of the first ``d1_duration = 10 s``,
+every ``d1_stride = 2``-th control step (10 Hz; the authors logged 88 samples at 9 Hz), used
+once to standardise inputs and targets
 and to fit the hyperparameters by 50 CG iterations of eq. (17); ``D^2`` = a FIFO of the latest
 ``window = 10`` pairs. Until ``D^1`` is complete the estimate is zero (the nominal MPC).
 """
