@@ -154,9 +154,9 @@ class MPCController(Controller):
 #: training inputs as inducing points (``inducing="inputs"``: exact but O(n^3) per step).
 #: The default selects up to 30 inducing points dynamically (novelty rule of
 #: :mod:`controllers.gp.asgp`): recursive updates between changes of the set, and new
-#: disturbance regimes get inducing points (a set fixed on D^1 cannot extrapolate to them).
-#: ``"fixed"`` currently fails: the factorisation of eq. (23) is not positive definite at the
-#: first update after D^1 (``python -m benchmarks.ablations``, ``results/ablations.md``).
+#: disturbance regimes get inducing points. On ``paper-sim-nominal`` a set fixed on D^1 does
+#: about as well (DF-GP 0.0086 against 0.0084 m, ``python -m benchmarks.ablations``,
+#: ``results/ablations.md``); it needed the jittered Cholesky of eq. (23) to run at all.
 ASGP_SETTINGS = {"sigma": 0.1, "window": 10, "inducing": "dynamic", "num_inducing": 30}
 
 

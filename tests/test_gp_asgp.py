@@ -354,3 +354,23 @@ def test_fixed_inducing_selection(hyper: SEHyper) -> None:
     small = np.vstack([x1[:5], x1[:2]])
     gp.fit(small, target(small))
     assert len(gp.inducing_points) == 5
+
+
+def test_cholesky_falls_back_to_jitter_only_when_needed():
+    """A positive semi-definite but singular matrix (a rank-1 Gram matrix, which dpotrf
+    rejects) is factored with the smallest diagonal jitter that works, and the factor
+    reproduces the matrix to that jitter; a well-conditioned matrix is factored exactly; an
+    indefinite one still raises."""
+    from scipy.linalg import cholesky
+
+    from controllers.gp.asgp import _positive_definite_factor
+
+    v = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    gram = np.outer(v, v)
+    factor = _positive_definite_factor(gram)
+    residual = np.abs(factor @ factor.T - gram).max()
+    assert 0.0 < residual <= 1e-5 * np.mean(np.diag(gram)) * 1.01
+    spd = np.array([[4.0, 1.0], [1.0, 3.0]])
+    np.testing.assert_array_equal(_positive_definite_factor(spd), cholesky(spd, lower=True))
+    with pytest.raises(np.linalg.LinAlgError):
+        _positive_definite_factor(np.diag([1.0, -1.0]))

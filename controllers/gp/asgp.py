@@ -140,11 +140,23 @@ _DUPLICATE_CORR = 1.0 - 1e-6
 
 
 def _positive_definite_factor(matrix: np.ndarray) -> np.ndarray:
-    """Lower Cholesky factor (upper triangle zeroed) via LAPACK ``dpotrf``."""
+    """Lower Cholesky factor (upper triangle zeroed) via LAPACK ``dpotrf``.
+
+    A matrix that is positive definite in exact arithmetic can fail in floating point when
+    it is badly conditioned (nearly collinear inducing points, large ``sigma^-2`` terms).
+    Then, as GPyTorch's ``psd_safe_cholesky`` does, a diagonal jitter of 1e-10, 1e-9, ...,
+    1e-5 times the mean diagonal is added until the factorisation succeeds. Matrices that
+    factor at once are untouched."""
     factor, info = lapack.dpotrf(matrix, lower=1, clean=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"matrix is not positive definite (dpotrf info={info})")
-    return factor
+    if info == 0:
+        return factor
+    scale = float(np.mean(np.diag(matrix)))
+    for exponent in range(-10, -4):
+        jittered = matrix + (scale * 10.0**exponent) * np.eye(matrix.shape[0])
+        factor, retry = lapack.dpotrf(jittered, lower=1, clean=1)
+        if retry == 0:
+            return factor
+    raise np.linalg.LinAlgError(f"matrix is not positive definite (dpotrf info={info})")
 
 
 def _lower_inverse(factor: np.ndarray) -> np.ndarray:
