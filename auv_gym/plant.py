@@ -58,6 +58,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from auv_gym._validation import choice, finite_array, positive
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.disturbances import CableSpec, TetherSpec
 from auv_gym.params import VehicleParams
@@ -148,8 +149,7 @@ class Plant:
         thrusters: bool | None = None,
         attitude_hold: AttitudeHold | None = None,
     ) -> None:
-        if dofs not in _DOFS:
-            raise ValueError(f"dofs must be one of {_DOFS}, got {dofs!r}")
+        choice("dofs", dofs, _DOFS)
         thrusters = dofs == 6 if thrusters is None else bool(thrusters)
         if thrusters and dofs != 6:
             raise ValueError(
@@ -162,10 +162,8 @@ class Plant:
             raise ValueError(
                 f"attitude_hold must be an AttitudeHold or None, got {attitude_hold!r}"
             )
-        if scene not in SCENES:
-            raise ValueError(f"scene must be one of {', '.join(SCENES)}; got {scene!r}")
-        if not (np.isfinite(timestep) and timestep > 0):
-            raise ValueError(f"timestep must be a positive number of seconds, got {timestep!r}")
+        choice("scene", scene, SCENES)
+        positive("timestep", timestep)
         self.params = params
         self.dofs = dofs
         self.scene = scene
@@ -622,9 +620,7 @@ class Plant:
         wr = _wrench6("wrench", wrench)
         dist = [0.0] * 6 if disturbance is None else _wrench6("disturbance", disturbance)
         if current is not None:
-            cur = np.asarray(current, dtype=float).ravel()
-            if cur.shape != (3,) or not np.all(np.isfinite(cur)):
-                raise ValueError(f"current must be 3 finite numbers (m/s), got {current!r}")
+            cur = finite_array("current (m/s)", np.ravel(current), (3,))
             self._current = cur.tolist()
         self._hold6(wr, dist)
 

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auv_gym._validation import nonnegative, positive
+from auv_gym._validation import choice, nonnegative, positive
 from auv_gym.plant import rotation_matrix
 
 __all__ = ["PRESETS", "DvlSpec", "ImuSpec", "SensorSpec", "SensorSuite", "make_sensor_spec"]
@@ -108,8 +108,7 @@ class SensorSpec:
     fix_std: float = 0.02
 
     def __post_init__(self) -> None:
-        if self.kind not in ("ideal", "white", "physical"):
-            raise ValueError(f"SensorSpec.kind must be ideal, white or physical, got {self.kind!r}")
+        choice("SensorSpec.kind", self.kind, ("ideal", "white", "physical"))
         if self.position not in ("dead_reckoning", "fix"):
             raise ValueError(
                 f"SensorSpec.position must be dead_reckoning or fix, got {self.position!r}"

@@ -41,12 +41,12 @@ Heading modes
 from __future__ import annotations
 
 import math
-import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
 import numpy as np
 
+from auv_gym._validation import choice, finite_array, integer
 from auv_gym._validation import finite as _finite
 from auv_gym._validation import positive as _positive
 
@@ -72,15 +72,7 @@ _TWO_PI = 2.0 * math.pi
 
 def _vector(name: str, value: Sequence[float], size: int) -> np.ndarray:
     """Return ``value`` as a finite float array of shape (size,), else ValueError."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a sequence of {size} finite numbers") from exc
-    if arr.shape != (size,):
-        raise ValueError(f"{name} must have {size} elements, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return arr
+    return finite_array(name, value, (size,))
 
 
 def _empty3(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -114,8 +106,7 @@ class Trajectory(ABC):
     duration: float
 
     def __init__(self, *, heading: str = "constant", psi0: float = 0.0) -> None:
-        if heading not in HEADING_MODES:
-            raise ValueError(f"heading must be one of {', '.join(HEADING_MODES)}; got {heading!r}")
+        choice("heading", heading, HEADING_MODES)
         self.heading: str = heading
         self.psi0: float = _finite("psi0", psi0)
 
@@ -195,8 +186,7 @@ class Trajectory(ABC):
             Array of shape ``(N + 1, 8)``.
         """
         t0 = _finite("t", t)
-        if isinstance(N, bool) or not isinstance(N, numbers.Integral) or N < 1:
-            raise ValueError(f"N must be an integer >= 1, got {N!r}")
+        N = integer("N", N, 1)
         step = _positive("dt", dt)
         times = t0 + step * np.arange(int(N) + 1, dtype=float)
         return self.reference(times)
