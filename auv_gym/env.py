@@ -6,7 +6,7 @@ import copy
 import itertools
 import math
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -14,13 +14,14 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from auv_gym._validation import bounded, integer
+from auv_gym._validation import bounded, choice, integer
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.disturbances import (
     Disturbance,
     DisturbanceSample,
     from_spec,
 )
+from auv_gym.dynamics import measured_delta
 from auv_gym.dynamics import rhs as model_rhs
 from auv_gym.params import VehicleParams, get_params
 from auv_gym.plant import SCENES, Plant
@@ -28,7 +29,7 @@ from auv_gym.sensors import WHITE_NOISE, SensorSpec, SensorSuite, make_sensor_sp
 from auv_gym.thrusters import wrench_limits
 from auv_gym.trajectories import Trajectory, make_trajectory
 
-__all__ = ["DEFAULT_SENSOR_NOISE", "BlueROV2Env"]
+__all__ = ["DEFAULT_SENSOR_NOISE", "OBSERVATION_EXTRAS", "BlueROV2Env"]
 
 #: Standard deviations of ``sensor_noise=True`` (the ``"white"`` sensors): position (m),
 #: DVL velocity (m/s), IMU acceleration (m/s^2), heading (rad), yaw rate (rad/s).
@@ -36,6 +37,8 @@ DEFAULT_SENSOR_NOISE: dict[str, float] = dict(WHITE_NOISE)
 _SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.005}  # default physics steps (s)
 _ZERO6 = np.zeros(6)
 _REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
+#: Optional observation entries (``observation_extras``), 4 numbers each.
+OBSERVATION_EXTRAS = ("acceleration", "disturbance", "action")
 
 
 class BlueROV2Env(gym.Env):
@@ -66,7 +69,8 @@ class BlueROV2Env(gym.Env):
     (``info["thrusters_saturated"]``, ``info["thrust_wrench"]`` = what was produced).
 
     ## Observation Space
-    ``Box(-inf, inf, (8 + 4 P,), float64)``, measured (noise, delay) quantities:
+    ``Box(-inf, inf, (8 + 4 P + 4 E,), float64)``, measured (noise, delay) quantities, with
+    ``P = len(preview_times)`` and ``E = len(observation_extras)``:
 
     | index | quantity | unit |
     |---|---|---|
@@ -76,6 +80,10 @@ class BlueROV2Env(gym.Env):
     | 7 | yaw rate ``r`` | rad/s |
     | 8+4k .. 10+4k | reference minus position at ``t + preview_times[k]``, body frame | m |
     | 11+4k | reference heading minus heading there, wrapped | rad |
+    | then, per ``observation_extras`` entry in its order: | | |
+    | ``"acceleration"`` | measured body ``u_dot, v_dot, w_dot, r_dot`` (IMU) | m/s^2, rad/s^2 |
+    | ``"disturbance"`` | measured ``Delta``: eq. (9), Table I model (the learners') | N, Nm |
+    | ``"action"`` | the wrench applied over the last step (clipped) | N, Nm |
 
     ## Info
     What the vehicle's sensors report (all a real controller could use): ``measured_state``
@@ -129,6 +137,7 @@ class BlueROV2Env(gym.Env):
     | ``reward_weights`` | see Rewards | dict with keys position, heading, effort |
     | ``max_position_error`` | 2.0 | m |
     | ``reset_noise_scale`` | 0.0 | see Starting State |
+    | ``observation_extras`` | () | any of ``"acceleration"``, ``"disturbance"``, ``"action"`` |
     | ``render_mode`` | None | ``"rgb_array"`` or ``"human"`` |
     | ``width``, ``height`` | 640, 480 | image size (px) |
 
@@ -159,6 +168,7 @@ class BlueROV2Env(gym.Env):
         reward_weights: Mapping[str, float] | None = None,
         max_position_error: float = 2.0,
         reset_noise_scale: float = 0.0,
+        observation_extras: Sequence[str] = (),
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -195,6 +205,12 @@ class BlueROV2Env(gym.Env):
             )
         self.sensor_spec = make_sensor_spec(sensors)
         self.reward_weights = self._reward_weights(reward_weights)
+        self.observation_extras = tuple(observation_extras)
+        for extra in self.observation_extras:
+            choice("observation_extras entry", extra, OBSERVATION_EXTRAS)
+        if len(set(self.observation_extras)) != len(self.observation_extras):
+            raise ValueError(f"observation_extras repeats an entry: {observation_extras!r}")
+        self._nominal = get_params("table_i")  # the model of the 'disturbance' extra
         self.preview_times = np.asarray(preview_times, dtype=float)
         if self.preview_times.ndim != 1 or not np.all(np.isfinite(self.preview_times)):
             raise ValueError("preview_times must be a 1-D sequence of finite times (s)")
@@ -226,7 +242,7 @@ class BlueROV2Env(gym.Env):
         self._bounds = (self._a_low.tolist(), self._a_high.tolist())
         self._ref_offsets = np.concatenate([[0.0], self.preview_times])
         self._ref_table, self._ref_index = self._reference_table()
-        n_obs = 8 + 4 * self.preview_times.size
+        n_obs = 8 + 4 * self.preview_times.size + 4 * len(self.observation_extras)
         self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float64)
 
         # One frame per control step (instance attribute: the class default is 20 fps).
@@ -410,6 +426,7 @@ class BlueROV2Env(gym.Env):
         refs = self._references()
         self._measurements.clear()
         self._measured_actions.clear()
+        self._last_action = np.zeros(4)
         meas = self._sensors.reset(noise_rng, kin[1], kin[2], self.plant.velocity_world)
         for _ in range(self.measurement_delay + 1):
             self._measurements.append(meas)
@@ -448,6 +465,7 @@ class BlueROV2Env(gym.Env):
             )
         )
         self._measured_actions.append(applied)
+        self._last_action = applied
         info = self._info(applied, clipped, kin, refs[0], sample)
         self._sample = self.disturbance.sample(self.time, self.control_period)
         reward, terms, e_pos = self._reward(kin[0], refs[0], applied_list)
@@ -529,6 +547,14 @@ class BlueROV2Env(gym.Env):
                 rz - x2,
                 (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi,
             )
+        for extra in self.observation_extras:
+            if extra == "acceleration":
+                out += meas[8:12].tolist()
+            elif extra == "disturbance":  # eq. (9) solved for Delta, with Table I
+                applied = self._measured_actions[0]
+                out += measured_delta(meas[:8], meas[8:12], applied, self._nominal).tolist()
+            else:  # "action": the wrench applied over the last step
+                out += self._last_action.tolist()
         return np.array(out)
 
     def _info(

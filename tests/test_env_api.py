@@ -358,3 +358,39 @@ def test_hydrodynamics_callback_is_installed_only_while_a_plant_steps():
         _, _, _, _, info = env.step(np.zeros(4))
     assert info["nu"][2] < -0.1
     env.close()
+
+
+@pytest.mark.parametrize(
+    "extras",
+    [
+        (),
+        ("acceleration",),
+        ("disturbance",),
+        ("action",),
+        ("disturbance", "acceleration", "action"),
+    ],
+)
+def test_observation_extras_pass_sb3_check_and_carry_what_they_say(extras):
+    """Each option passes stable-baselines3's env checker; without sensor noise the
+    acceleration extra is the true body acceleration, the disturbance extra the true lumped
+    disturbance (Table I plant = Table I model) and the action extra the clipped wrench."""
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper", observation_extras=extras)
+    sb3_checker.check_env(env.unwrapped, warn=False)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == env.observation_space.shape == (24 + 4 * len(extras),)
+    action = np.array([500.0, -20.0, 3.9, 1.0])  # X beyond its bound: clipped
+    for _ in range(40):
+        obs, _, _, _, info = env.step(action)
+    for i, extra in enumerate(extras):
+        part = obs[24 + 4 * i : 28 + 4 * i]
+        if extra == "acceleration":
+            np.testing.assert_allclose(part, info["nu_dot"][[0, 1, 2, 5]], atol=1e-9)
+        elif extra == "disturbance":
+            mass = env.unwrapped.params.mass_4dof
+            assert np.max(np.abs((part - info["delta"]) / mass)) < 1e-3  # m/s^2
+        else:
+            np.testing.assert_array_equal(part, info["action"])
+            assert part[0] < 500.0 and info["action_clipped"]
+    with pytest.raises(ValueError, match="observation_extras"):
+        gym.make("auv_gym/BlueROV2-v0", observation_extras=("jerk",))
