@@ -155,6 +155,13 @@ def _parser() -> argparse.ArgumentParser:
     rl.add_argument("--seed", type=int, default=0)
     rl.add_argument("--envs", type=_positive, default=1)
     rl.add_argument("--out", type=Path, help="default results/rl/ALGO")
+    rl.add_argument(
+        "--extras",
+        nargs="*",
+        default=[],
+        choices=("acceleration", "disturbance", "action"),
+        help="observation_extras of the training env (the policy remembers them)",
+    )
     replay = command("replay", help="step the estimators offline through a recorded log")
     replay.add_argument(
         "log", help="log file (benchmarks/data/pool-recording/real_nogp1.txt is the real pool run)"
@@ -280,6 +287,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             args.seed,
             args.envs,
             args.out or DEFAULT_OUT / "rl" / args.algo,
+            extras=tuple(args.extras),
         )
     )
 

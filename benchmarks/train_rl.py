@@ -73,9 +73,13 @@ class RandomTask(gym.Wrapper):
         return obs, info
 
 
-def make_training_env(seed: int = 0) -> gym.Env:
+def make_training_env(seed: int = 0, extras: tuple[str, ...] = ()) -> gym.Env:
+    """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation."""
     env = gym.make(
-        "auv_gym/BlueROV2-v0", reset_noise_scale=0.05, max_episode_steps=round(EPISODE_S / 0.05)
+        "auv_gym/BlueROV2-v0",
+        reset_noise_scale=0.05,
+        max_episode_steps=round(EPISODE_S / 0.05),
+        observation_extras=extras,
     )
     env = RandomTask(env)
     env = gym.wrappers.RescaleAction(env, -1.0, 1.0)
@@ -84,7 +88,13 @@ def make_training_env(seed: int = 0) -> gym.Env:
 
 
 def train(
-    algo: str, timesteps: int, seed: int, envs: int, out: Path, eval_every: int = 10_000
+    algo: str,
+    timesteps: int,
+    seed: int,
+    envs: int,
+    out: Path,
+    eval_every: int = 10_000,
+    extras: tuple[str, ...] = (),
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts."""
     from importlib.util import find_spec
@@ -96,7 +106,7 @@ def train(
 
     torch.set_num_threads(1)  # small networks: threads only contend with the simulator
     out.mkdir(parents=True, exist_ok=True)
-    factories = [lambda i=i: make_training_env(seed + i) for i in range(envs)]
+    factories = [lambda i=i: make_training_env(seed + i, extras) for i in range(envs)]
     vec = SubprocVecEnv(factories) if envs > 1 else DummyVecEnv(factories)
     vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=10.0)
     tensorboard = str(out / "tensorboard") if find_spec("tensorboard") else None
@@ -144,7 +154,11 @@ def train(
             if self.num_timesteps >= self.next_eval:
                 self.next_eval += eval_every
                 history.append(
-                    (self.num_timesteps, evaluate(model, vec), time.perf_counter() - start)
+                    (
+                        self.num_timesteps,
+                        evaluate(model, vec, extras=extras),
+                        time.perf_counter() - start,
+                    )
                 )
                 model.save(str(out / "checkpoint.zip"))
             return True
@@ -168,6 +182,7 @@ def train(
         "timesteps": timesteps,
         "seed": seed,
         "envs": envs,
+        "observation_extras": list(extras),
         "wall_s": wall,
         "final_eval_return": history[-1][1] if history else None,
     }
@@ -176,11 +191,11 @@ def train(
     return facts
 
 
-def evaluate(model, vec, episodes: int = 3) -> float:
+def evaluate(model, vec, episodes: int = 3, extras: tuple[str, ...] = ()) -> float:
     """Mean return of the deterministic policy on ``episodes`` fixed random tasks."""
     returns = []
     for k in range(episodes):
-        env = make_training_env(seed=10_000 + k)
+        env = make_training_env(seed=10_000 + k, extras=extras)
         obs, _ = env.reset(seed=10_000 + k)
         total, done = 0.0, False
         while not done:

@@ -10,6 +10,7 @@ back to the wrench bounds (N, Nm). Torch and stable-baselines3 are imported lazi
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import time
@@ -19,11 +20,14 @@ from typing import Any
 
 import numpy as np
 
+from auv_gym.params import get_params
 from controllers.base import Controller, StepStats
+from controllers.measurement import Measurement
 
-__all__ = ["ALGORITHMS", "POLICIES", "RLController", "policy_dir"]
+__all__ = ["ALGORITHMS", "POLICIES", "RLController", "policy_dir", "with_extras"]
 
 ALGORITHMS = ("sac", "ppo")
+_TABLE_I = get_params("table_i")
 #: The shipped policies (package data, so a wheel install finds them too).
 POLICIES = Path(__file__).resolve().parent / "policies"
 
@@ -34,6 +38,25 @@ def policy_dir(algo: str) -> Path:
     shipped in ``controllers/policies/<algo>`` (trained as ``results/rl/README.md`` says)."""
     base = os.environ.get("AUV_GYM_RL_DIR")
     return (Path(base) if base else POLICIES) / algo
+
+
+def with_extras(obs: np.ndarray, info: Mapping[str, Any], extras: tuple[str, ...]) -> np.ndarray:
+    """``obs`` of an env made without ``observation_extras`` extended by ``extras`` as the env
+    would have built them (see ``auv_gym.env.OBSERVATION_EXTRAS``) from the same step's
+    ``info``: what a policy trained with extras needs in a scenario that does not set them."""
+    if not extras:
+        return np.asarray(obs, dtype=np.float64)
+    parts = [np.asarray(obs, dtype=np.float64)]
+    for extra in extras:
+        if extra == "acceleration":
+            parts.append(np.asarray(info["measured_acceleration"], dtype=np.float64))
+        elif extra == "disturbance":  # eq. (9) with Table I, as the env computes it
+            parts.append(Measurement.from_info(info, _TABLE_I).disturbance)
+        elif extra == "action":
+            parts.append(np.asarray(info["action"], dtype=np.float64))
+        else:
+            raise ValueError(f"unknown observation extra {extra!r}")
+    return np.concatenate(parts)
 
 
 class RLController(Controller):
@@ -56,6 +79,10 @@ class RLController(Controller):
 
         cls = {"sac": sb3.SAC, "ppo": sb3.PPO}[algo]
         self.model = cls.load(str(model_path), device="cpu")
+        facts = self.folder / "train.json"
+        self.extras: tuple[str, ...] = tuple(
+            json.loads(facts.read_text()).get("observation_extras", ()) if facts.is_file() else ()
+        )
         norm = self.folder / "vecnormalize.pkl"
         self._obs_rms = None
         if norm.is_file():
@@ -63,10 +90,13 @@ class RLController(Controller):
                 vec = pickle.load(fh)
             self._obs_rms, self._clip, self._eps = vec.obs_rms, vec.clip_obs, vec.epsilon
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:  # noqa: ARG002
-        """The policy reads only ``obs`` (the interface passes ``info`` too)."""
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        """The policy's action for ``obs``; a policy trained with ``observation_extras`` gets
+        them built from ``info`` when the scenario's env does not provide them."""
         start = time.perf_counter()
         o = np.asarray(obs, dtype=np.float64)
+        if self.extras and o.size + 4 * len(self.extras) == self.model.observation_space.shape[0]:
+            o = with_extras(o, info, self.extras)  # the scenario's env does not add them
         if self._obs_rms is not None:
             o = np.clip(
                 (o - self._obs_rms.mean) / np.sqrt(self._obs_rms.var + self._eps),

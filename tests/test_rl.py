@@ -40,3 +40,23 @@ def test_sac_smoke_training_and_adapter(tmp_path):
 def test_missing_policy_says_how_to_train(tmp_path):
     with pytest.raises(FileNotFoundError, match="auv-bench train-rl --algo sac"):
         RLController("sac", folder=tmp_path)
+
+
+def test_adapter_builds_the_observation_extras_like_the_env():
+    """A policy trained with observation_extras, benchmarked in a scenario whose env does not
+    set them, gets the same vector the training env would have given (same seed, actions)."""
+    from controllers.rl import with_extras
+
+    extras = ("disturbance", "acceleration", "action")
+    kwargs = {"disturbance": "paper", "measurement_delay": 1, "sensor_noise": True}
+    plain = gym.make("auv_gym/BlueROV2-v0", **kwargs)
+    rich = gym.make("auv_gym/BlueROV2-v0", observation_extras=extras, **kwargs)
+    obs, info = plain.reset(seed=3)
+    expected, _ = rich.reset(seed=3)
+    np.testing.assert_array_equal(with_extras(obs, info, extras), expected)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        action = rng.uniform(-60, 60, 4)
+        obs, *_, info = plain.step(action)
+        expected, *_ = rich.step(action)
+        np.testing.assert_array_equal(with_extras(obs, info, extras), expected)
