@@ -205,11 +205,7 @@ class BlueROV2Env(gym.Env):
             )
         self.sensor_spec = make_sensor_spec(sensors)
         self.reward_weights = self._reward_weights(reward_weights)
-        self.observation_extras = tuple(observation_extras)
-        for extra in self.observation_extras:
-            choice("observation_extras entry", extra, OBSERVATION_EXTRAS)
-        if len(set(self.observation_extras)) != len(self.observation_extras):
-            raise ValueError(f"observation_extras repeats an entry: {observation_extras!r}")
+        self.observation_extras = self._extras(observation_extras)
         self._nominal = get_params("table_i")  # the model of the 'disturbance' extra
         self.preview_times = np.asarray(preview_times, dtype=float)
         if self.preview_times.ndim != 1 or not np.all(np.isfinite(self.preview_times)):
@@ -232,29 +228,8 @@ class BlueROV2Env(gym.Env):
             attitude_hold=hold if dofs == 6 else None,
         )
 
-        low, high = wrench_limits()
-        self.action_space = spaces.Box(
-            low.astype(np.float32), high.astype(np.float32), dtype=np.float32
-        )
-        # Bounds as the float32 values the space holds, so an action at the bound is not clipped.
-        self._a_low = self.action_space.low.astype(np.float64)
-        self._a_high = self.action_space.high.astype(np.float64)
-        self._bounds = (self._a_low.tolist(), self._a_high.tolist())
-        self._ref_offsets = np.concatenate([[0.0], self.preview_times])
-        self._ref_table, self._ref_index = self._reference_table()
-        n_obs = 8 + 4 * self.preview_times.size + 4 * len(self.observation_extras)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float64)
-
-        # One frame per control step (instance attribute: the class default is 20 fps).
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.control_period)}
-        self.render_mode = render_mode
-        self.width, self.height = int(width), int(height)
-        self._renderer: mujoco.Renderer | None = None
-        self._viewer: Any = None
-        self._path = self.trajectory.reference(np.linspace(0.0, self.trajectory.duration, 300))[
-            :, :3
-        ]
-
+        self._spaces()
+        self._rendering(render_mode, width, height)
         self.time = 0.0
         self._step_count = 0
         self._closed = False
@@ -288,6 +263,41 @@ class BlueROV2Env(gym.Env):
                 f"physics_timestep {timestep} must divide control_period {control_period}"
             )
         return timestep, n_sub
+
+    def _spaces(self) -> None:
+        """Action space (the thrusters' wrench limits), observation space, reference table."""
+        low, high = wrench_limits()
+        self.action_space = spaces.Box(
+            low.astype(np.float32), high.astype(np.float32), dtype=np.float32
+        )
+        # Bounds as the float32 values the space holds, so an action at the bound is not clipped.
+        self._a_low = self.action_space.low.astype(np.float64)
+        self._a_high = self.action_space.high.astype(np.float64)
+        self._bounds = (self._a_low.tolist(), self._a_high.tolist())
+        self._ref_offsets = np.concatenate([[0.0], self.preview_times])
+        self._ref_table, self._ref_index = self._reference_table()
+        n_obs = 8 + 4 * self.preview_times.size + 4 * len(self.observation_extras)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float64)
+
+    def _rendering(self, render_mode: str | None, width: int, height: int) -> None:
+        # One frame per control step (instance attribute: the class default is 20 fps).
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.control_period)}
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer: Any = None
+        self._path = self.trajectory.reference(np.linspace(0.0, self.trajectory.duration, 300))[
+            :, :3
+        ]
+
+    @staticmethod
+    def _extras(extras: Sequence[str]) -> tuple[str, ...]:
+        out = tuple(extras)
+        for extra in out:
+            choice("observation_extras entry", extra, OBSERVATION_EXTRAS)
+        if len(set(out)) != len(out):
+            raise ValueError(f"observation_extras repeats an entry: {extras!r}")
+        return out
 
     @staticmethod
     def _reward_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
