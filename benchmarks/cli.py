@@ -156,6 +156,12 @@ def _parser() -> argparse.ArgumentParser:
     rl.add_argument("--envs", type=_positive, default=1)
     rl.add_argument("--out", type=Path, help="default results/rl/ALGO")
     rl.add_argument(
+        "--alive-bonus",
+        type=float,
+        default=0.0,
+        help="reward per step added in training only (keeps on-policy learners in the episode)",
+    )
+    rl.add_argument(
         "--extras",
         nargs="*",
         default=[],
@@ -288,6 +294,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             args.envs,
             args.out or DEFAULT_OUT / "rl" / args.algo,
             extras=tuple(args.extras),
+            alive_bonus=args.alive_bonus,
         )
     )
 

@@ -34,7 +34,21 @@ EPISODE_S = 30.0
 
 
 class RandomTask(gym.Wrapper):
-    """Draws a new trajectory and disturbance at every reset (from the env's ``np_random``)."""
+    """Draws a new trajectory and disturbance at every reset (from the env's ``np_random``).
+
+    ``alive_bonus`` (per step, added to the env's reward during training only) makes staying
+    in the episode worth more than ending it: the env's reward is always negative, so without
+    it an on-policy learner can maximise its return by losing the vehicle early (the episode
+    terminates at a 2 m error) -- what the first PPO policy did. MuJoCo's locomotion tasks
+    use the same device (``healthy_reward``)."""
+
+    def __init__(self, env: gym.Env, alive_bonus: float = 0.0) -> None:
+        super().__init__(env)
+        self.alive_bonus = float(alive_bonus)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward + self.alive_bonus, terminated, truncated, info
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         base = self.env.unwrapped
@@ -73,7 +87,9 @@ class RandomTask(gym.Wrapper):
         return obs, info
 
 
-def make_training_env(seed: int = 0, extras: tuple[str, ...] = ()) -> gym.Env:
+def make_training_env(
+    seed: int = 0, extras: tuple[str, ...] = (), alive_bonus: float = 0.0
+) -> gym.Env:
     """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation."""
     env = gym.make(
         "auv_gym/BlueROV2-v0",
@@ -81,7 +97,7 @@ def make_training_env(seed: int = 0, extras: tuple[str, ...] = ()) -> gym.Env:
         max_episode_steps=round(EPISODE_S / 0.05),
         observation_extras=extras,
     )
-    env = RandomTask(env)
+    env = RandomTask(env, alive_bonus)
     env = gym.wrappers.RescaleAction(env, -1.0, 1.0)
     env.reset(seed=seed)
     return env
@@ -93,8 +109,9 @@ def train(
     seed: int,
     envs: int,
     out: Path,
-    eval_every: int = 10_000,
+    eval_every: int | None = None,
     extras: tuple[str, ...] = (),
+    alive_bonus: float = 0.0,
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts."""
     from importlib.util import find_spec
@@ -106,7 +123,9 @@ def train(
 
     torch.set_num_threads(1)  # small networks: threads only contend with the simulator
     out.mkdir(parents=True, exist_ok=True)
-    factories = [lambda i=i: make_training_env(seed + i, extras) for i in range(envs)]
+    if eval_every is None:  # about 50 evaluations per run, at least 10,000 steps apart
+        eval_every = max(10_000, timesteps // 50)
+    factories = [lambda i=i: make_training_env(seed + i, extras, alive_bonus) for i in range(envs)]
     vec = SubprocVecEnv(factories) if envs > 1 else DummyVecEnv(factories)
     vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=10.0)
     tensorboard = str(out / "tensorboard") if find_spec("tensorboard") else None
@@ -183,6 +202,7 @@ def train(
         "seed": seed,
         "envs": envs,
         "observation_extras": list(extras),
+        "alive_bonus": alive_bonus,
         "wall_s": wall,
         "final_eval_return": history[-1][1] if history else None,
     }
