@@ -119,14 +119,16 @@ def train(
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     torch.set_num_threads(1)  # small networks: threads only contend with the simulator
     out.mkdir(parents=True, exist_ok=True)
     if eval_every is None:  # about 50 evaluations per run, at least 10,000 steps apart
         eval_every = max(10_000, timesteps // 50)
     factories = [lambda i=i: make_training_env(seed + i, extras, alive_bonus) for i in range(envs)]
-    vec = SubprocVecEnv(factories) if envs > 1 else DummyVecEnv(factories)
+    # One process for all envs: the env steps at ~8,000/s, so subprocesses only add IPC
+    # (PPO with 2 envs: 1,150 steps/s in subprocesses, 1,970 in one; benchmarks.perf_rl).
+    vec = DummyVecEnv(factories)
     vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=10.0)
     tensorboard = str(out / "tensorboard") if find_spec("tensorboard") else None
     if algo == "sac":
