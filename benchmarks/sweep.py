@@ -208,6 +208,12 @@ def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
         **metrics,
         "disturbance_realisation": realisation,
         "model_mass_4dof": [float(v) for v in model_mass],
+        # an RL method: which policy file acted
+        **(
+            {"policy_sha256": controller.policy_sha256}
+            if hasattr(controller, "policy_sha256")
+            else {}
+        ),
         "provenance": provenance(),
     }
     buf = log.to_csv(index=False, float_format="%.9g").encode()

@@ -10,6 +10,7 @@ back to the wrench bounds (N, Nm). Torch and stable-baselines3 are imported lazi
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import pickle
@@ -77,6 +78,8 @@ class RLController(Controller):
             )
         import stable_baselines3 as sb3
 
+        #: which policy file acted (recorded in every run summary): its SHA-256, 16 hex digits
+        self.policy_sha256 = hashlib.sha256(model_path.read_bytes()).hexdigest()[:16]
         cls = {"sac": sb3.SAC, "ppo": sb3.PPO}[algo]
         self.model = cls.load(str(model_path), device="cpu")
         facts = self.folder / "train.json"

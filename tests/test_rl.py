@@ -60,3 +60,23 @@ def test_adapter_builds_the_observation_extras_like_the_env():
         obs, *_, info = plain.step(action)
         expected, *_ = rich.step(action)
         np.testing.assert_array_equal(with_extras(obs, info, extras), expected)
+
+
+def test_rl_summaries_record_which_policy_acted(tmp_path):
+    """A run of an RL method names its policy by the SHA-256 of the policy file, so a table
+    built from runs of two different policies can be told apart."""
+    import hashlib
+    import json
+
+    from benchmarks.sweep import run_one
+    from controllers.rl import policy_dir
+
+    path = tmp_path / "short.toml"
+    path.write_text(
+        'name = "short"\n[env]\ntrajectory_kwargs = { cycles = 0.05 }\n'
+        'disturbance = "paper"\n[run]\nmethods = ["rl-sac"]\n'
+    )
+    run_one(str(path), "rl-sac", 0, str(tmp_path / "out"))
+    summary = json.loads((tmp_path / "out/runs/rl-sac/seed0/summary.json").read_text())
+    digest = hashlib.sha256((policy_dir("sac") / "policy.zip").read_bytes()).hexdigest()
+    assert summary["policy_sha256"] == digest[:16]
