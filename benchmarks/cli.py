@@ -156,6 +156,12 @@ def _parser() -> argparse.ArgumentParser:
     rl.add_argument("--envs", type=_positive, default=1)
     rl.add_argument("--out", type=Path, help="default results/rl/ALGO")
     rl.add_argument(
+        "--train-freq",
+        type=_positive,
+        default=1,
+        help="SAC: one gradient step every N env steps (1 = SB3's and rl-zoo3's default)",
+    )
+    rl.add_argument(
         "--alive-bonus",
         type=float,
         default=0.0,
@@ -295,6 +301,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             args.out or DEFAULT_OUT / "rl" / args.algo,
             extras=tuple(args.extras),
             alive_bonus=args.alive_bonus,
+            train_freq=args.train_freq,
         )
     )
 

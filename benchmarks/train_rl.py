@@ -112,6 +112,7 @@ def train(
     eval_every: int | None = None,
     extras: tuple[str, ...] = (),
     alive_bonus: float = 0.0,
+    train_freq: int = 1,
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts."""
     from importlib.util import find_spec
@@ -140,7 +141,7 @@ def train(
             device="cpu",
             learning_starts=min(2_000, timesteps // 2),
             batch_size=256,
-            train_freq=1,
+            train_freq=train_freq,
             gradient_steps=1,
             tensorboard_log=tensorboard,
         )
@@ -205,6 +206,7 @@ def train(
         "envs": envs,
         "observation_extras": list(extras),
         "alive_bonus": alive_bonus,
+        "train_freq": train_freq,
         "wall_s": wall,
         "final_eval_return": history[-1][1] if history else None,
     }
