@@ -233,17 +233,21 @@ def evaluate(model, vec, episodes: int = 3, extras: tuple[str, ...] = ()) -> flo
 
 
 def _plot_curve(history, path: Path, algo: str) -> None:
+    """Evaluation return against environment steps and against wall time (symlog y: the
+    early returns are orders of magnitude below the late ones)."""
     if not history:
         return
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6, 3.5))
-    ax = fig.add_subplot()
-    steps, returns, _ = zip(*history, strict=True)
-    ax.plot(steps, returns, marker="o")
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("evaluation return (3 tasks)")
-    ax.set_title(f"{algo.upper()} on auv_gym/BlueROV2-v0 (domain randomised)")
-    ax.grid(alpha=0.3)
+    fig = Figure(figsize=(9, 3.5))
+    steps, returns, wall = zip(*history, strict=True)
+    for i, (x, label) in enumerate(((steps, "environment steps"), (wall, "wall time [s]"))):
+        ax = fig.add_subplot(1, 2, i + 1)
+        ax.plot(x, returns, marker="o", ms=3)
+        ax.set_xlabel(label)
+        ax.set_ylabel("evaluation return (3 tasks)")
+        ax.set_yscale("symlog", linthresh=0.1)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{algo.upper()} on auv_gym/BlueROV2-v0 (domain randomised)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
