@@ -144,7 +144,10 @@ class BlueROV2Env(gym.Env):
     ## Version History
     * v0: initial release. Since 2026-12-15 the 6-DOF mode is flown through the thrusters with
       the attitude hold (``attitude_hold=False`` for the former passive vehicle, now with a
-      quaternion attitude and saturated thrusters); the 4-DOF mode is unchanged.
+      quaternion attitude and saturated thrusters); the 4-DOF mode is unchanged. Since
+      2026-12-15 also: ``observation_extras`` (off by default: the observation is unchanged),
+      info ``measured_action``/``measurement_age``/``disturbance_realisation``, and
+      disturbance specs with declared ranges.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
