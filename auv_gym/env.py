@@ -439,7 +439,6 @@ class BlueROV2Env(gym.Env):
         refs = self._references()
         self._measurements.clear()
         self._measured_actions.clear()
-        self._last_action = np.zeros(4)
         meas = self._sensors.reset(noise_rng, kin[1], kin[2], self.plant.velocity_world)
         for _ in range(self.measurement_delay + 1):
             self._measurements.append(meas)
@@ -478,7 +477,6 @@ class BlueROV2Env(gym.Env):
             )
         )
         self._measured_actions.append(applied)
-        self._last_action = applied
         info = self._info(applied, clipped, kin, refs[0], sample)
         self._sample = self.disturbance.sample(self.time, self.control_period)
         reward, terms, e_pos = self._reward(kin[0], refs[0], applied_list)
@@ -567,7 +565,7 @@ class BlueROV2Env(gym.Env):
                 applied = self._measured_actions[0]
                 out += measured_delta(meas[:8], meas[8:12], applied, self._nominal).tolist()
             else:  # "action": the wrench applied over the last step
-                out += self._last_action.tolist()
+                out += self._measured_actions[-1].tolist()  # newest: the last step's
         return np.array(out)
 
     def _info(

@@ -36,7 +36,6 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -163,11 +162,10 @@ def run_env(
     return rates
 
 
-def _scenario_env(scenario: str) -> tuple[gym.Env, Any]:
+def _scenario_env(scenario: str) -> gym.Env:
     from benchmarks.scenarios import load_scenario
 
-    sc = load_scenario(scenario)
-    return gym.make("auv_gym/BlueROV2-v0", **sc.env_kwargs()), sc
+    return gym.make("auv_gym/BlueROV2-v0", **load_scenario(scenario).env_kwargs())
 
 
 def sweep_means(sweep: Path | None, key: str) -> dict[str, float]:
@@ -226,7 +224,7 @@ def run_mpc(
         ("RTI, C-compiled linearisation", True),
         ("RTI, CasADi virtual machine", False),
     ):
-        env, _ = _scenario_env(scenario)
+        env = _scenario_env(scenario)
         controller = MPCController(MPCConfig(codegen=codegen))
         controller.reset(ControlContext.from_env(env))
         if codegen and not controller.mpc.codegen_used:
@@ -304,7 +302,7 @@ def run_estimators(
 
     # Record the (obs, info) a nominal-MPC closed loop hands its controller (the estimators
     # only read them), then replay them through each method's estimator half of a step.
-    env, _ = _scenario_env(scenario)
+    env = _scenario_env(scenario)
     nominal = MPCController()
     context = ControlContext.from_env(env)
     nominal.reset(context)

@@ -49,7 +49,7 @@ from benchmarks.sweep import save_figure_atomic, write_atomic
 from controllers.estimators import NoDisturbance, measured_disturbance
 from controllers.measurement import Measurement
 from controllers.methods import make_method
-from controllers.registry import AXES
+from controllers.registry import AXES, METHODS
 
 __all__ = [
     "ESTIMATOR_METHODS",
@@ -67,15 +67,10 @@ __all__ = [
 FORMATS = ("recdata", "csv")
 #: The authors' real nominal-MPC pool run, shipped with the package (recdata format).
 POOL_RECORDING = Path(__file__).resolve().parent / "data" / "pool-recording" / "real_nogp1.txt"
+#: The methods whose estimator learns from measurements (the registry's learners, then the
+#: hold-last baseline): what a log can be replayed through.
 ESTIMATOR_METHODS = (
-    "mhe-mpc",
-    "gp-mpc",
-    "fast-agp",
-    "lambda-1.0",
-    "lambda-0.8",
-    "lambda-0.6",
-    "df-gp",
-    "df-gp-qp",
+    *(name for name, spec in METHODS.items() if spec.group in ("learner", "dfgp")),
     "last-delta",
 )
 RECDATA_MASS = 13.4  # kg: the mass the authors' logger divided Delta by
