@@ -256,9 +256,10 @@ def _check_folder(out: Path, current_hash: str, force: bool) -> None:
 def _check_writable(out: Path) -> None:
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-probe"
-        probe.write_bytes(b"")
-        probe.unlink()
+        # a uniquely named file: concurrent sweeps into one folder must not remove each
+        # other's probe (a shared name made one of them fail with FileNotFoundError)
+        with tempfile.TemporaryFile(dir=out):
+            pass
     except OSError as exc:
         raise SweepError(f"cannot write into {out}: {exc.strerror or exc}") from None
 
