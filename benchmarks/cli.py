@@ -159,7 +159,30 @@ def _parser() -> argparse.ArgumentParser:
         "--train-freq",
         type=_positive,
         default=1,
-        help="SAC: one gradient step every N env steps (1 = SB3's and rl-zoo3's default)",
+        help="SAC: train every N env steps (per env; 1 = SB3's default)",
+    )
+    rl.add_argument(
+        "--gradient-steps",
+        type=_positive,
+        default=1,
+        help="SAC: gradient steps each time it trains (1 = SB3's default)",
+    )
+    rl.add_argument(
+        "--hyperparams",
+        choices=("sb3", "rl-zoo3"),
+        default="sb3",
+        help="SAC hyperparameter set (benchmarks.train_rl.SAC_HYPERPARAMS; PPO: SB3's)",
+    )
+    rl.add_argument(
+        "--norm-reward",
+        action="store_true",
+        help="normalise rewards by the running return std (VecNormalize norm_reward)",
+    )
+    rl.add_argument(
+        "--sensors",
+        nargs="+",
+        default=["ideal"],
+        help="measurement model of each parallel env, in turn: ideal or an auv_gym.sensors preset",
     )
     rl.add_argument(
         "--alive-bonus",
@@ -302,6 +325,10 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             extras=tuple(args.extras),
             alive_bonus=args.alive_bonus,
             train_freq=args.train_freq,
+            gradient_steps=args.gradient_steps,
+            sensors=tuple(args.sensors),
+            hyperparams=args.hyperparams,
+            norm_reward=args.norm_reward,
         )
     )
 

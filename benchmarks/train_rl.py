@@ -11,6 +11,22 @@ Actions are rescaled to [-1, 1] (``RescaleAction``), observations normalised by
 ``policy.zip``, ``vecnormalize.pkl``, ``training.csv`` (evaluation returns over time),
 ``training.png`` and ``train.json`` (command, budget, wall time), and TensorBoard logs in
 ``tensorboard/`` when tensorboard is installed.
+
+``sensors`` lists the measurement model of each parallel env (cycled): ``"ideal"`` (the
+true state, the benchmark's paper-sim) or a preset of :mod:`auv_gym.sensors` (``"bluerov2"``:
+IMU, DVL, depth, AHRS and dead reckoning, as in paper-sim-sensors and the pool runs), so one
+policy learns from both.
+
+Hyperparameters (``hyperparams``): PPO uses SB3's defaults (rl-zoo3's ``mujoco-defaults``
+for Ant-v3/Swimmer-v3 are SB3's defaults with ``VecNormalize``) with ``n_steps`` 1024 per env
+and ``batch_size`` 256. SAC has two sets: ``"sb3"`` (SB3's defaults, 2,000 warm-up steps:
+the first committed policy) and ``"rl-zoo3"``: rl-zoo3's tuned ``pybullet-defaults``
+(``hyperparams/sac.yml``, HalfCheetahBulletEnv-v0, shared by its Bullet locomotion tasks;
+DLR-RM/rl-baselines3-zoo commit 00128b5): learning rate 7.3e-4, buffer 300,000, batch 256,
+gamma 0.98, tau 0.02, 10,000 warm-up steps, gSDE exploration (Raffin et al., 2022, *Smooth
+exploration for robotic reinforcement learning*) with ``log_std_init`` -3; two deviations,
+both for the 2-core budget and both stated in ``train.json``: SB3's default network size
+[256, 256] instead of [400, 300], and ``gradient_steps`` per ``train_freq`` as given.
 """
 
 from __future__ import annotations
@@ -20,6 +36,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -31,6 +48,21 @@ from auv_gym.trajectories import Circle, Lemniscate
 __all__ = ["RandomTask", "make_training_env", "train"]
 
 EPISODE_S = 30.0
+
+#: SAC hyperparameter sets (see the module docstring for their sources).
+SAC_HYPERPARAMS: dict[str, dict[str, Any]] = {
+    "sb3": {"batch_size": 256},
+    "rl-zoo3": {
+        "learning_rate": 7.3e-4,
+        "buffer_size": 300_000,
+        "batch_size": 256,
+        "gamma": 0.98,
+        "tau": 0.02,
+        "learning_starts": 10_000,
+        "use_sde": True,
+        "policy_kwargs": {"log_std_init": -3.0, "net_arch": [256, 256]},
+    },
+}
 
 
 class RandomTask(gym.Wrapper):
@@ -88,14 +120,19 @@ class RandomTask(gym.Wrapper):
 
 
 def make_training_env(
-    seed: int = 0, extras: tuple[str, ...] = (), alive_bonus: float = 0.0
+    seed: int = 0,
+    extras: tuple[str, ...] = (),
+    alive_bonus: float = 0.0,
+    sensors: str = "ideal",
 ) -> gym.Env:
-    """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation."""
+    """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation,
+    the measurements of ``sensors`` (``"ideal"`` or a preset of :mod:`auv_gym.sensors`)."""
     env = gym.make(
         "auv_gym/BlueROV2-v0",
         reset_noise_scale=0.05,
         max_episode_steps=round(EPISODE_S / 0.05),
         observation_extras=extras,
+        sensors=None if sensors == "ideal" else sensors,
     )
     env = RandomTask(env, alive_bonus)
     env = gym.wrappers.RescaleAction(env, -1.0, 1.0)
@@ -113,8 +150,21 @@ def train(
     extras: tuple[str, ...] = (),
     alive_bonus: float = 0.0,
     train_freq: int = 1,
+    gradient_steps: int = 1,
+    sensors: tuple[str, ...] = ("ideal",),
+    hyperparams: str = "sb3",
+    norm_reward: bool = False,
 ) -> dict:
-    """Train and save the policy into ``out``; returns the run facts."""
+    """Train and save the policy into ``out``; returns the run facts. The ``envs`` parallel
+    envs use ``sensors`` in turn."""
+    if hyperparams not in SAC_HYPERPARAMS:
+        raise ValueError(
+            f"hyperparams must be one of {', '.join(SAC_HYPERPARAMS)}, got {hyperparams!r}"
+        )
+    if algo == "ppo" and hyperparams != "sb3":
+        raise ValueError(f"hyperparams {hyperparams!r} is a SAC set; PPO uses SB3's (sb3)")
+    if not sensors:
+        raise ValueError("sensors must name at least one measurement model")
     from importlib.util import find_spec
 
     import stable_baselines3 as sb3
@@ -126,24 +176,32 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     if eval_every is None:  # about 50 evaluations per run, at least 10,000 steps apart
         eval_every = max(10_000, timesteps // 50)
-    factories = [lambda i=i: make_training_env(seed + i, extras, alive_bonus) for i in range(envs)]
+    kinds = [sensors[i % len(sensors)] for i in range(envs)]
+    factories = [
+        lambda i=i: make_training_env(seed + i, extras, alive_bonus, kinds[i]) for i in range(envs)
+    ]
     # One process for all envs: the env steps at ~8,000/s, so subprocesses only add IPC
     # (PPO with 2 envs: 1,150 steps/s in subprocesses, 1,970 in one; benchmarks.perf_rl).
     vec = DummyVecEnv(factories)
-    vec = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=10.0)
+    # norm_reward: rewards divided by the running std of the discounted return (SB3's
+    # VecNormalize; rl-zoo3's ``normalize: true``): the tracking terms are ~1e-4 per step
+    # against an alive bonus of 1, a scale that matters to SAC's entropy trade-off.
+    gamma = SAC_HYPERPARAMS[hyperparams].get("gamma", 0.99) if algo == "sac" else 0.99
+    vec = VecNormalize(vec, norm_obs=True, norm_reward=norm_reward, clip_obs=10.0, gamma=gamma)
     tensorboard = str(out / "tensorboard") if find_spec("tensorboard") else None
     if algo == "sac":
+        settings = {"learning_starts": 2_000, **SAC_HYPERPARAMS[hyperparams]}
+        settings["learning_starts"] = min(settings["learning_starts"], timesteps // 2)
         model = sb3.SAC(
             "MlpPolicy",
             vec,
             seed=seed,
             verbose=0,
             device="cpu",
-            learning_starts=min(2_000, timesteps // 2),
-            batch_size=256,
             train_freq=train_freq,
-            gradient_steps=1,
+            gradient_steps=gradient_steps,
             tensorboard_log=tensorboard,
+            **settings,
         )
     elif algo == "ppo":
         model = sb3.PPO(
@@ -207,6 +265,10 @@ def train(
         "observation_extras": list(extras),
         "alive_bonus": alive_bonus,
         "train_freq": train_freq,
+        "gradient_steps": gradient_steps,
+        "sensors": kinds,
+        "hyperparams": hyperparams,
+        "norm_reward": norm_reward,
         "wall_s": wall,
         "final_eval_return": history[-1][1] if history else None,
     }
