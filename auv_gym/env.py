@@ -85,6 +85,10 @@ class BlueROV2Env(gym.Env):
     | ``"disturbance"`` | measured ``Delta``: eq. (9), Table I model (the learners') | N, Nm |
     | ``"action"`` | the wrench applied over the last step (clipped) | N, Nm |
 
+    A history of observations is Gymnasium's ``FrameStackObservation`` (+
+    ``FlattenObservation``), not an env keyword: ``auv-bench train-rl --frame-stack N``
+    trains with the last N, and the RL adapter (``controllers.rl``) stacks them alike.
+
     ## Info
     What the vehicle's sensors report (all a real controller could use): ``measured_state``
     (8, the observation's first 8 entries), ``measured_acceleration`` (4, body ``u_dot, v_dot,

@@ -174,6 +174,12 @@ def _parser() -> argparse.ArgumentParser:
         help="SAC hyperparameter set (benchmarks.train_rl.SAC_HYPERPARAMS; PPO: SB3's)",
     )
     rl.add_argument(
+        "--frame-stack",
+        type=_positive,
+        default=1,
+        help="observe the last N observations (Gymnasium's FrameStackObservation)",
+    )
+    rl.add_argument(
         "--norm-reward",
         action="store_true",
         help="normalise rewards by the running return std (VecNormalize norm_reward)",
@@ -329,6 +335,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             sensors=tuple(args.sensors),
             hyperparams=args.hyperparams,
             norm_reward=args.norm_reward,
+            frame_stack=args.frame_stack,
         )
     )
 

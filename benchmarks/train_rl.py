@@ -124,9 +124,14 @@ def make_training_env(
     extras: tuple[str, ...] = (),
     alive_bonus: float = 0.0,
     sensors: str = "ideal",
+    frame_stack: int = 1,
 ) -> gym.Env:
     """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation,
-    the measurements of ``sensors`` (``"ideal"`` or a preset of :mod:`auv_gym.sensors`)."""
+    the measurements of ``sensors`` (``"ideal"`` or a preset of :mod:`auv_gym.sensors`) and,
+    for ``frame_stack`` > 1, the last ``frame_stack`` observations oldest first (Gymnasium's
+    ``FrameStackObservation``, padded with the reset observation, flattened)."""
+    if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
+        raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
     env = gym.make(
         "auv_gym/BlueROV2-v0",
         reset_noise_scale=0.05,
@@ -135,6 +140,9 @@ def make_training_env(
         sensors=None if sensors == "ideal" else sensors,
     )
     env = RandomTask(env, alive_bonus)
+    if frame_stack > 1:
+        env = gym.wrappers.FrameStackObservation(env, frame_stack)
+        env = gym.wrappers.FlattenObservation(env)
     env = gym.wrappers.RescaleAction(env, -1.0, 1.0)
     env.reset(seed=seed)
     return env
@@ -154,6 +162,7 @@ def train(
     sensors: tuple[str, ...] = ("ideal",),
     hyperparams: str = "sb3",
     norm_reward: bool = False,
+    frame_stack: int = 1,
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts. The ``envs`` parallel
     envs use ``sensors`` in turn."""
@@ -178,7 +187,8 @@ def train(
         eval_every = max(10_000, timesteps // 50)
     kinds = [sensors[i % len(sensors)] for i in range(envs)]
     factories = [
-        lambda i=i: make_training_env(seed + i, extras, alive_bonus, kinds[i]) for i in range(envs)
+        lambda i=i: make_training_env(seed + i, extras, alive_bonus, kinds[i], frame_stack)
+        for i in range(envs)
     ]
     # One process for all envs: the env steps at ~8,000/s, so subprocesses only add IPC
     # (PPO with 2 envs: 1,150 steps/s in subprocesses, 1,970 in one; benchmarks.perf_rl).
@@ -236,7 +246,7 @@ def train(
                 history.append(
                     (
                         self.num_timesteps,
-                        evaluate(model, vec, extras=extras),
+                        evaluate(model, vec, extras=extras, frame_stack=frame_stack),
                         time.perf_counter() - start,
                     )
                 )
@@ -263,6 +273,7 @@ def train(
         "seed": seed,
         "envs": envs,
         "observation_extras": list(extras),
+        "frame_stack": frame_stack,
         "alive_bonus": alive_bonus,
         "train_freq": train_freq,
         "gradient_steps": gradient_steps,
@@ -277,11 +288,13 @@ def train(
     return facts
 
 
-def evaluate(model, vec, episodes: int = 3, extras: tuple[str, ...] = ()) -> float:
+def evaluate(
+    model, vec, episodes: int = 3, extras: tuple[str, ...] = (), frame_stack: int = 1
+) -> float:
     """Mean return of the deterministic policy on ``episodes`` fixed random tasks."""
     returns = []
     for k in range(episodes):
-        env = make_training_env(seed=10_000 + k, extras=extras)
+        env = make_training_env(seed=10_000 + k, extras=extras, frame_stack=frame_stack)
         obs, _ = env.reset(seed=10_000 + k)
         total, done = 0.0, False
         while not done:

@@ -15,6 +15,7 @@ import json
 import os
 import pickle
 import time
+from collections import deque
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from auv_gym.params import get_params
-from controllers.base import Controller, StepStats
+from controllers.base import ControlContext, Controller, StepStats
 from controllers.measurement import Measurement
 
 __all__ = ["ALGORITHMS", "POLICIES", "RLController", "policy_dir", "with_extras"]
@@ -82,10 +83,12 @@ class RLController(Controller):
         self.policy_sha256 = hashlib.sha256(model_path.read_bytes()).hexdigest()[:16]
         cls = {"sac": sb3.SAC, "ppo": sb3.PPO}[algo]
         self.model = cls.load(str(model_path), device="cpu")
-        facts = self.folder / "train.json"
-        self.extras: tuple[str, ...] = tuple(
-            json.loads(facts.read_text()).get("observation_extras", ()) if facts.is_file() else ()
-        )
+        facts_path = self.folder / "train.json"
+        facts = json.loads(facts_path.read_text()) if facts_path.is_file() else {}
+        self.extras: tuple[str, ...] = tuple(facts.get("observation_extras", ()))
+        #: observations the policy sees at once (train-rl --frame-stack), oldest first
+        self.frame_stack = int(facts.get("frame_stack", 1))
+        self._history: deque[np.ndarray] = deque(maxlen=self.frame_stack)
         norm = self.folder / "vecnormalize.pkl"
         self._obs_rms = None
         if norm.is_file():
@@ -93,13 +96,30 @@ class RLController(Controller):
                 vec = pickle.load(fh)
             self._obs_rms, self._clip, self._eps = vec.obs_rms, vec.clip_obs, vec.epsilon
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
-        """The policy's action for ``obs``; a policy trained with ``observation_extras`` gets
-        them built from ``info`` when the scenario's env does not provide them."""
-        start = time.perf_counter()
+    def reset(self, context: ControlContext) -> None:
+        super().reset(context)
+        self._history.clear()
+
+    def policy_input(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        """The observation the policy was trained on, before normalisation: ``obs`` with the
+        ``observation_extras`` built from ``info`` when the scenario's env does not provide
+        them, and the last ``frame_stack`` of them, oldest first, padded at the episode's
+        start with the first (as Gymnasium's ``FrameStackObservation``). Call once per step."""
         o = np.asarray(obs, dtype=np.float64)
-        if self.extras and o.size + 4 * len(self.extras) == self.model.observation_space.shape[0]:
+        size = self.model.observation_space.shape[0] // self.frame_stack
+        if self.extras and o.size + 4 * len(self.extras) == size:
             o = with_extras(o, info, self.extras)  # the scenario's env does not add them
+        if self.frame_stack == 1:
+            return o
+        if not self._history:
+            self._history.extend([o] * (self.frame_stack - 1))
+        self._history.append(o)
+        return np.concatenate(self._history)
+
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        """The policy's deterministic action (N, Nm) for this step's ``obs`` and ``info``."""
+        start = time.perf_counter()
+        o = self.policy_input(obs, info)
         if self._obs_rms is not None:
             o = np.clip(
                 (o - self._obs_rms.mean) / np.sqrt(self._obs_rms.var + self._eps),

@@ -12,7 +12,10 @@ pytest.importorskip(
 
 import auv_gym  # noqa: F401
 from benchmarks.runner import run_episode
+from auv_gym.params import get_params
 from benchmarks.train_rl import make_training_env, train
+from controllers.base import ControlContext
+from controllers.pd import PDController
 from controllers.rl import RLController
 
 
@@ -80,3 +83,79 @@ def test_rl_summaries_record_which_policy_acted(tmp_path):
     summary = json.loads((tmp_path / "out/runs/rl-sac/seed0/summary.json").read_text())
     digest = hashlib.sha256((policy_dir("sac") / "policy.zip").read_bytes()).hexdigest()
     assert summary["policy_sha256"] == digest[:16]
+
+
+
+@pytest.mark.parametrize("sensors", ["ideal", "bluerov2"])
+def test_training_env_steps_like_the_benchmark_env(sensors):
+    """The training env (random task, rescaled actions, alive bonus) is the benchmark env:
+    a plain ``gym.make`` env -- what a scenario's run builds -- given the task the training
+    env drew, its random generator at the episode's reset (initial offset, sensor noise) and
+    the same actions in N / Nm gives the same observations, rewards (less the bonus),
+    terminations and truncation, step for step, over a whole 30 s episode."""
+    import copy
+
+    extras, bonus = ("disturbance", "acceleration", "action"), 1.0
+    train_env = make_training_env(7, extras, bonus, sensors)
+    base = train_env.unwrapped
+    captured = {}
+    inner_reset = base.reset
+
+    def spy(*, seed=None, options=None):  # the episode's reset, after the task draw
+        if seed is None:
+            captured["rng"] = copy.deepcopy(base.np_random)
+        return inner_reset(seed=seed, options=options)
+
+    base.reset = spy
+    obs, info = train_env.reset(seed=7)
+    bench = gym.make(
+        "auv_gym/BlueROV2-v0",
+        trajectory=base.trajectory,
+        disturbance=base.disturbance,
+        observation_extras=extras,
+        sensors=None if sensors == "ideal" else sensors,
+        reset_noise_scale=0.05,
+        max_episode_steps=600,
+    )
+    bench.reset(seed=0)
+    bench.unwrapped.np_random = captured["rng"]
+    expected, _ = bench.reset()
+    np.testing.assert_array_equal(obs, expected)
+    low, high = bench.action_space.low, bench.action_space.high
+    pilot = PDController(get_params("table_i"))  # keeps the vehicle on the path all episode
+    for step in range(1, 1000):
+        w = pilot(obs, info["reference"])
+        a = np.clip(2.0 * (w - low) / (high - low) - 1.0, -1.0, 1.0).astype(np.float32)
+        wrench = train_env.action(a)  # Gymnasium's RescaleAction
+        np.testing.assert_allclose(wrench, low + (a + 1.0) * 0.5 * (high - low), atol=1e-4)
+        obs, reward, terminated, truncated, info = train_env.step(a)
+        b_obs, b_reward, b_terminated, b_truncated, _ = bench.step(wrench)
+        np.testing.assert_array_equal(obs, b_obs, err_msg=f"step {step}")
+        assert reward - bonus == pytest.approx(b_reward, abs=1e-12)
+        assert (terminated, truncated) == (b_terminated, b_truncated)
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and step == 600  # the whole 30 s episode
+
+
+def test_frame_stacked_policy_sees_what_it_was_trained_on(tmp_path):
+    """A policy trained with --frame-stack 3 gets, from the adapter, the vector Gymnasium's
+    FrameStackObservation gave it in training (reset observation repeated at the start,
+    oldest first), and a benchmark episode with it is deterministic."""
+    facts = train("sac", 300, seed=0, envs=1, out=tmp_path, eval_every=10_000, frame_stack=3)
+    assert facts["frame_stack"] == 3
+    controller = RLController("sac", folder=tmp_path)
+    assert controller.model.observation_space.shape == (3 * 24,)
+    env = make_training_env(5, frame_stack=3)
+    bench = gym.make("auv_gym/BlueROV2-v0", trajectory_kwargs={"cycles": 0.2})
+    controller.reset(ControlContext.from_env(bench))
+    stacked, info = env.reset(seed=5)
+    np.testing.assert_array_equal(stacked, np.tile(stacked[-24:], 3))  # padded with reset obs
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        np.testing.assert_array_equal(controller.policy_input(stacked[-24:], info), stacked)
+        stacked, _, _, _, info = env.step(rng.uniform(-0.2, 0.2, 4).astype(np.float32))
+    logs = [run_episode(bench, RLController("sac", folder=tmp_path), seed=3) for _ in range(2)]
+    actions = [log[["X", "Y", "Z", "Mz"]].to_numpy() for log in logs]
+    assert np.all(np.isfinite(actions[0]))
+    np.testing.assert_array_equal(actions[0], actions[1])
