@@ -11,8 +11,8 @@ pytest.importorskip(
 )
 
 import auv_gym  # noqa: F401
-from benchmarks.runner import run_episode
 from auv_gym.params import get_params
+from benchmarks.runner import run_episode
 from benchmarks.train_rl import make_training_env, train
 from controllers.base import ControlContext
 from controllers.pd import PDController
@@ -83,7 +83,6 @@ def test_rl_summaries_record_which_policy_acted(tmp_path):
     summary = json.loads((tmp_path / "out/runs/rl-sac/seed0/summary.json").read_text())
     digest = hashlib.sha256((policy_dir("sac") / "policy.zip").read_bytes()).hexdigest()
     assert summary["policy_sha256"] == digest[:16]
-
 
 
 @pytest.mark.parametrize("sensors", ["ideal", "bluerov2"])
