@@ -16,7 +16,7 @@ $(PY):
 # pinned: otherwise pip resolves stable-baselines3's torch to a multi-GB CUDA build).
 $(VENV)/.test-installed: $(PY) pyproject.toml
 	$(PIP) install --quiet "torch==$(TORCH_VERSION)"
-	$(PIP) install --quiet -e ".[rl,test,dev]"
+	$(PIP) install --quiet -e ".[rl,ray,test,dev]"
 	touch $@
 
 $(VENV)/.rl-installed: $(PY) pyproject.toml

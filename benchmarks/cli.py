@@ -2,7 +2,7 @@
 
     auv-bench list
     auv-bench run SCENARIO [--methods M ...] [--seeds N|A,B|A-B] [--jobs J] [--out DIR]
-                  [--force] [--keep-going]
+                  [--force] [--keep-going] [--executor local|ray [--address ADDR]]
     auv-bench check SCENARIO
     auv-bench table DIR
     auv-bench plot DIR
@@ -112,6 +112,16 @@ def _parser() -> argparse.ArgumentParser:
         "--jobs", type=_positive, default=max(1, (os.cpu_count() or 1)), help="parallel processes"
     )
     run.add_argument("--out", type=Path, help="sweep directory (default runs/SCENARIO)")
+    run.add_argument(
+        "--executor",
+        choices=("local", "ray"),
+        default="local",
+        help="local processes, or Ray tasks (the ray extra; see README 'Sweeps on a cluster')",
+    )
+    run.add_argument(
+        "--address",
+        help="--executor ray: the cluster (auto, ray://HOST:10001); default: start a local one",
+    )
     run.add_argument(
         "--force",
         action="store_true",
@@ -223,7 +233,17 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _run(scenario_name, methods, seeds, jobs, out, force=False, keep_going=False) -> Path:
+def _run(
+    scenario_name,
+    methods,
+    seeds,
+    jobs,
+    out,
+    force=False,
+    keep_going=False,
+    executor="local",
+    address=None,
+) -> Path:
     from benchmarks.scenarios import load_scenario
     from benchmarks.sweep import run_sweep
 
@@ -236,8 +256,18 @@ def _run(scenario_name, methods, seeds, jobs, out, force=False, keep_going=False
         )
     out = out or Path("runs") / scenario.name
     start = time.perf_counter()
+    if address and executor != "ray":
+        raise ValueError("--address is for --executor ray")
     ran = run_sweep(
-        scenario, out, methods=methods, seeds=seeds, jobs=jobs, force=force, keep_going=keep_going
+        scenario,
+        out,
+        methods=methods,
+        seeds=seeds,
+        jobs=jobs,
+        force=force,
+        keep_going=keep_going,
+        executor=executor,
+        address=address,
     )
     print(f"{scenario.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {out}")
     return out
@@ -280,7 +310,17 @@ def _cmd_list(_args: argparse.Namespace, _invoked: str) -> None:
 
 
 def _cmd_run(args: argparse.Namespace, _invoked: str) -> None:
-    _run(args.scenario, args.methods, args.seeds, args.jobs, args.out, args.force, args.keep_going)
+    _run(
+        args.scenario,
+        args.methods,
+        args.seeds,
+        args.jobs,
+        args.out,
+        args.force,
+        args.keep_going,
+        args.executor,
+        args.address,
+    )
 
 
 def _cmd_check(args: argparse.Namespace, _invoked: str) -> None:

@@ -39,16 +39,24 @@ from controllers.base import ControlContext
 from controllers.registry import METHODS, make_method
 
 __all__ = [
+    "EXECUTORS",
     "RunFailed",
     "SweepError",
+    "claim",
+    "compute_run",
     "pin_threads",
     "read_summary",
     "run_dir",
     "run_one",
     "run_sweep",
     "save_figure_atomic",
+    "store_run",
     "write_atomic",
 ]
+
+#: Where the runs of a sweep execute: ``local`` (this machine's processes) or ``ray`` (tasks
+#: on a Ray cluster, :mod:`benchmarks.ray_sweep`; the ``ray`` extra).
+EXECUTORS = ("local", "ray")
 
 
 def write_atomic(path: Path, data: bytes | str) -> None:
@@ -131,7 +139,7 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
-def _claim(folder: Path) -> bool:
+def claim(folder: Path) -> bool:
     """Take the run's lock (``.lock`` with our pid), or False if a live process holds it
     (another sweep into the same folder is running it). A dead holder's lock is taken over."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -162,7 +170,7 @@ def run_one(scenario_path: str, method: str, seed: int, out: str) -> dict | None
         RunFailed: the run raised; the traceback is saved to the run's ``error.txt``.
     """
     folder = run_dir(Path(out), method, seed)
-    if not _claim(folder):
+    if not claim(folder):
         return None
     try:
         if read_summary(folder / "summary.json") is not None:
@@ -180,6 +188,23 @@ def run_one(scenario_path: str, method: str, seed: int, out: str) -> dict | None
 
 
 def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
+    files = compute_run(scenario_path, method, seed)
+    store_run(folder, files)
+    return json.loads(files["summary.json"])
+
+
+def store_run(folder: Path, files: dict[str, bytes]) -> None:
+    """Write a run's files (from :func:`compute_run`) atomically, in their order: the
+    summary last, so that it marks the run finished."""
+    for name, data in files.items():
+        write_atomic(folder / name, data)
+
+
+def compute_run(scenario_path: str, method: str, seed: int) -> dict[str, bytes]:
+    """Run one (scenario, method, seed) episode and return the run folder's files by name
+    (``steps.csv.gz``, ``timing.json``, ``summary.json``, in the order they must be
+    written); writes nothing, so that it can run where the sweep folder is not (a Ray
+    worker on another machine)."""
     scenario = load_scenario(scenario_path)
     spec = METHODS[method]
     pin_threads()
@@ -217,10 +242,11 @@ def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
         "provenance": provenance(),
     }
     buf = log.to_csv(index=False, float_format="%.9g").encode()
-    write_atomic(folder / "steps.csv.gz", gzip.compress(buf, mtime=0))
-    write_atomic(folder / "timing.json", _json(timing))
-    write_atomic(folder / "summary.json", _json(summary))  # last: marks the run finished
-    return summary
+    return {
+        "steps.csv.gz": gzip.compress(buf, mtime=0),
+        "timing.json": _json(timing).encode(),
+        "summary.json": _json(summary).encode(),  # last: marks the run finished
+    }
 
 
 def pending_runs(out: Path, methods: Iterable[str], seeds: Iterable[int]) -> list[tuple[str, int]]:
@@ -273,9 +299,16 @@ def run_sweep(
     progress: bool = True,
     force: bool = False,
     keep_going: bool = False,
+    executor: str = "local",
+    address: str | None = None,
 ) -> list[tuple[str, int]]:
     """Run every missing (method, seed) of ``scenario`` into ``out``; returns what ran (runs
     that a concurrent sweep into the same folder took are skipped, each run executes once).
+
+    ``executor="local"`` runs them in ``jobs`` processes here; ``"ray"`` as tasks on a Ray
+    cluster (``address``: ``"auto"``, ``"ray://host:10001"``, or None to start a local one
+    with ``jobs`` CPUs), this process writing every returned run into ``out`` -- the folder,
+    resume, tables and figures are the same either way.
 
     A failing run stops the sweep at once (queued runs are cancelled) unless ``keep_going``;
     either way its traceback is in its folder's ``error.txt`` and a SweepError names it.
@@ -285,6 +318,7 @@ def run_sweep(
             scenario (its content hash differs) and ``force`` is off; with ``force`` those
             runs are removed first.
     """
+    _check_executor(executor)
     methods = _available(methods or scenario.methods)
     seeds = list(range(scenario.seeds) if seeds is None else seeds)
     _check_writable(out)
@@ -315,13 +349,29 @@ def run_sweep(
             raise SweepError(str(exc))
 
     try:
-        _execute(scenario.source, todo, out, jobs, finished, failure)
+        if executor == "ray":
+            from benchmarks.ray_sweep import execute_on_ray
+
+            execute_on_ray(scenario.source, todo, out, jobs, finished, failure, address)
+        else:
+            _execute(scenario.source, todo, out, jobs, finished, failure)
     finally:
         if bar:
             bar.close()
     if failed:
         raise SweepError(f"{len(failed)} of {len(todo)} runs failed; first: {failed[0]}")
     return ran
+
+
+def _check_executor(executor: str) -> None:
+    """Refuse an unknown executor, and ``ray`` without the extra (saying how to install it),
+    before any work."""
+    if executor not in EXECUTORS:
+        raise SweepError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    if executor == "ray":
+        from benchmarks.ray_sweep import require_ray
+
+        require_ray()
 
 
 def _available(methods: Iterable[str]) -> list[str]:

@@ -1,0 +1,129 @@
+"""The Ray executor of a sweep: each (scenario, method, seed) run is one Ray task.
+
+    auv-bench run paper-sim --executor ray                   # a local Ray instance, --jobs CPUs
+    auv-bench run paper-sim --executor ray --address auto    # the cluster `ray start` joined
+
+A task gets the scenario's text (not its path: a worker on another machine does not see this
+one's files), runs the episode with one thread (``num_cpus=1``, BLAS/torch pinned) and
+returns the run's files; this process -- the driver -- keeps the store: it claims each run's
+lock before submitting it, writes what comes back atomically into the sweep folder (the
+summary last) and releases the lock, so the folder, resuming a killed sweep, concurrent
+sweeps, tables and figures behave exactly as with the local executor. The nodes of a cluster
+need the same auv-gym installed (``pip install 'auv-gym[ray]'`` of the same commit; each
+summary's ``provenance`` names the commit and host that ran it).
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+
+from benchmarks.sweep import (
+    RunFailed,
+    claim,
+    compute_run,
+    read_summary,
+    run_dir,
+    store_run,
+    write_atomic,
+)
+
+__all__ = ["INSTALL_HINT", "execute_on_ray", "require_ray"]
+
+INSTALL_HINT = "--executor ray needs the ray extra: pip install -e '.[ray]'"
+#: The object store of a Ray instance this executor starts: runs return a few hundred kB.
+_LOCAL_OBJECT_STORE_BYTES = 128 * 1024**2
+
+
+def require_ray():
+    """The ``ray`` module, or a ValueError (exit 2 in the CLI) that says how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise ValueError(INSTALL_HINT) from None
+    return ray
+
+
+def _task(text: str, file_name: str, method: str, seed: int) -> tuple[str, object]:
+    """One run on a Ray worker: ``("ok", files)`` or ``("error", (message, traceback))``."""
+    try:
+        with tempfile.TemporaryDirectory(prefix="auv-bench-") as tmp:
+            path = Path(tmp) / file_name
+            path.write_text(text)
+            return "ok", compute_run(str(path), method, seed)
+    except Exception as exc:
+        return "error", (f"{type(exc).__name__}: {exc}", traceback.format_exc())
+
+
+def execute_on_ray(
+    source: str,
+    todo: list[tuple[str, int]],
+    out: Path,
+    jobs: int,
+    finished: Callable[[tuple[str, int], dict | None], None],
+    failure: Callable[[RunFailed], None],
+    address: str | None = None,
+) -> None:
+    """Run ``todo`` as Ray tasks, reporting each result to ``finished`` and each failure to
+    ``failure`` as it completes (``failure`` may raise to stop: the tasks still queued are
+    cancelled and their locks released). Connects to ``address`` or, when None and no Ray
+    instance is running in this process, starts a local one with ``jobs`` CPUs (and shuts it
+    down afterwards)."""
+    ray = require_ray()
+    started = not ray.is_initialized()
+    if started:
+        local = (
+            {} if address else {"num_cpus": jobs, "object_store_memory": _LOCAL_OBJECT_STORE_BYTES}
+        )
+        ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
+    task = ray.remote(num_cpus=1, max_retries=0)(_task)
+    text, file_name = Path(source).read_text(), Path(source).name
+    pending: dict[object, tuple[str, int]] = {}
+    try:
+        for job in todo:
+            folder = run_dir(out, *job)
+            if not claim(folder):  # another sweep into this folder is running it
+                finished(job, None)
+                continue
+            if read_summary(folder / "summary.json") is not None:  # finished meanwhile
+                (folder / ".lock").unlink(missing_ok=True)
+                finished(job, None)
+                continue
+            (folder / "error.txt").unlink(missing_ok=True)
+            pending[task.remote(text, file_name, *job)] = job
+        while pending:
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            job = pending.pop(ref)
+            folder = run_dir(out, *job)
+            try:
+                status, payload = ray.get(ref)
+            except ray.exceptions.RayError as exc:  # the worker died (OOM, node lost)
+                status, payload = "error", (f"{type(exc).__name__}: {exc}", str(exc))
+            try:
+                if status == "ok":
+                    store_run(folder, payload)
+                    summary = json.loads(payload["summary.json"])
+                else:
+                    message, trace = payload
+                    write_atomic(folder / "error.txt", trace)
+            finally:
+                (folder / ".lock").unlink(missing_ok=True)
+            if status == "ok":
+                finished(job, summary)
+            else:
+                method, seed = job
+                failure(
+                    RunFailed(
+                        f"run {method} seed {seed} failed: {message} "
+                        f"(traceback in {folder / 'error.txt'})"
+                    )
+                )
+    finally:
+        for ref, job in pending.items():
+            ray.cancel(ref, force=True)
+            (run_dir(out, *job) / ".lock").unlink(missing_ok=True)
+        if started:
+            ray.shutdown()
