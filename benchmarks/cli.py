@@ -3,6 +3,7 @@
     auv-bench list
     auv-bench run SCENARIO [--methods M ...] [--seeds N|A,B|A-B] [--jobs J] [--out DIR]
                   [--force] [--keep-going] [--executor local|ray [--address ADDR]]
+                  [--grid "KEY=[V,...];..."]
     auv-bench check SCENARIO
     auv-bench table DIR
     auv-bench plot DIR
@@ -112,6 +113,11 @@ def _parser() -> argparse.ArgumentParser:
         "--jobs", type=_positive, default=max(1, (os.cpu_count() or 1)), help="parallel processes"
     )
     run.add_argument("--out", type=Path, help="sweep directory (default runs/SCENARIO)")
+    run.add_argument(
+        "--grid",
+        help='variants: "KEY=[V,...];KEY=[...]" (replaces the scenario\'s [grid]; '
+        "benchmarks.grids), each swept into DIR/<variant>",
+    )
     run.add_argument(
         "--executor",
         choices=("local", "ray"),
@@ -243,7 +249,9 @@ def _run(
     keep_going=False,
     executor="local",
     address=None,
+    grid=None,
 ) -> Path:
+    from benchmarks.grids import parse_grid, write_variants
     from benchmarks.scenarios import load_scenario
     from benchmarks.sweep import run_sweep
 
@@ -255,28 +263,39 @@ def _run(
             f"(its methods: {', '.join(scenario.methods)})"
         )
     out = out or Path("runs") / scenario.name
-    start = time.perf_counter()
     if address and executor != "ray":
         raise ValueError("--address is for --executor ray")
-    ran = run_sweep(
-        scenario,
-        out,
-        methods=methods,
-        seeds=seeds,
-        jobs=jobs,
-        force=force,
-        keep_going=keep_going,
-        executor=executor,
-        address=address,
+    grid = parse_grid(grid) if grid else None
+    sweeps = (
+        [(v.scenario, out / v.name) for v in write_variants(scenario, out, grid)]
+        if grid or scenario.grid
+        else [(scenario, out)]
     )
-    print(f"{scenario.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {out}")
+    for one, folder in sweeps:
+        start = time.perf_counter()
+        ran = run_sweep(
+            one,
+            folder,
+            methods=methods,
+            seeds=seeds,
+            jobs=jobs,
+            force=force,
+            keep_going=keep_going,
+            executor=executor,
+            address=address,
+        )
+        print(f"{one.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {folder}")
     return out
 
 
 def _table(folder: Path, command: str) -> None:
+    from benchmarks.grids import GRID_FILE, grid_table
     from benchmarks.tables import build_table
 
-    build_table(folder, command=command)
+    if (folder / GRID_FILE).is_file():  # a grid: each variant's table and one across them
+        grid_table(folder, command)
+    else:
+        build_table(folder, command=command)
     print((folder / "table.md").read_text())
 
 
@@ -320,6 +339,7 @@ def _cmd_run(args: argparse.Namespace, _invoked: str) -> None:
         args.keep_going,
         args.executor,
         args.address,
+        args.grid,
     )
 
 

@@ -11,6 +11,10 @@ A scenario file has the tables::
                                        # disturbed_axes (subset of x, y, z, mz)
     [paper]                            # optional: the paper's values per method
                                        # { prediction, trajectory, comp_ms }
+    [method.df-gp]                     # optional, per method: options of its builder
+                                       # (e.g. lambdas = [1.0, 0.9]; controllers.methods)
+    [grid]                             # optional: "env.sensors" = ["ideal", "bluerov2"], ...
+                                       # expands into variants (benchmarks.grids)
 
 ``[env]`` disturbances may be nested specs ``{ type = "current", velocity = [...] }``; a
 ``sequence`` takes ``segments = [[start_s, spec], ...]`` and a ``sum`` takes ``parts = [spec,
@@ -55,6 +59,8 @@ _TOP = {
     "controller": dict,
     "run": dict,
     "paper": dict,
+    "method": dict,
+    "grid": dict,
 }
 _ENV = {
     "trajectory": str,
@@ -97,6 +103,10 @@ class Scenario:
     disturbed_axes: tuple[str, ...]
     paper: dict[str, dict[str, float]] = field(default_factory=dict)
     source: str = ""
+    #: per method, keyword options of its builder (``[method.<name>]``)
+    method_options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: dotted key -> values (``[grid]``; expanded by :func:`benchmarks.grids.expand`)
+    grid: dict[str, list] = field(default_factory=dict)
 
     def env_kwargs(self, disturbance_free: bool = False) -> dict[str, Any]:
         """Keyword arguments for ``gym.make`` (fresh objects each call)."""
@@ -169,6 +179,41 @@ def _parse_run(run: dict, source: str) -> tuple[tuple[str, ...], int, tuple[str,
     return methods, int(seeds), axes
 
 
+def _parse_method_options(tables: dict, source: str) -> dict[str, dict[str, Any]]:
+    """``[method.<name>]``: each a registered method, its options accepted by its builder;
+    the method is built once, so that a bad value fails here too (building is cheap: no
+    episode, no solver call)."""
+    from controllers.registry import make_method
+
+    out = {}
+    for name, options in tables.items():
+        _choice(name, METHODS, f"{source} [method]", "method")
+        if not isinstance(options, dict):
+            raise ScenarioError(f"{source} [method.{name}]: must be a table of options")
+        try:
+            METHODS[name].check_options(options)
+            if not METHODS[name].unavailable():
+                make_method(name, **options)
+        except (ValueError, TypeError) as exc:
+            raise ScenarioError(f"{source} [method.{name}]: {exc}") from None
+        out[name] = dict(options)
+    return out
+
+
+def _parse_grid(grid: dict, source: str) -> dict[str, list]:
+    """``[grid]``: dotted keys (``env.X``, ``controller.params``, ``method.<name>.<option>``)
+    to non-empty lists of values; the variants themselves are validated when expanded."""
+    for key, values in grid.items():
+        if not re.fullmatch(r"(env|controller|method)\.[^.\s]+(\.[^.\s]+)*", key):
+            raise ScenarioError(
+                f"{source} [grid]: key {key!r} must be env.<key>[.<sub-key>...], "
+                "controller.params or method.<name>.<option>"
+            )
+        if not isinstance(values, list) or not values:
+            raise ScenarioError(f"{source} [grid]: {key!r} must be a non-empty list of values")
+    return dict(grid)
+
+
 def _parse_paper(paper: dict, source: str) -> dict[str, dict[str, float]]:
     """``[paper]``: the paper's values per method."""
     out = {}
@@ -208,6 +253,8 @@ def _parse(data: dict, source: str) -> Scenario:
         disturbed_axes=axes,
         paper=_parse_paper(data.get("paper", {}), source),
         source=source,
+        method_options=_parse_method_options(data.get("method", {}), source),
+        grid=_parse_grid(data.get("grid", {}), source),
     )
     try:  # build the env once, so that every bad [env] value fails here, not in a run
         gym.make("auv_gym/BlueROV2-v0", **scenario.env_kwargs()).close()

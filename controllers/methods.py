@@ -34,11 +34,12 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from auv_gym._validation import unit_interval
 from controllers.base import ControlContext, Controller, StepStats
 from controllers.estimators import (
     DFGPEstimator,
@@ -186,20 +187,32 @@ def mhe(name: str) -> MPCController:
     return MPCController(name=name, estimator=MHEEstimator())
 
 
-def gp_mpc(name: str) -> MPCController:
-    return MPCController(name=name, estimator=GPEstimator(lambda h: DenseGP(h, window=10), name))
+def gp_mpc(name: str, window: int = 10) -> MPCController:
+    """Dense GP over the last ``window`` samples (option ``window``)."""
+    return MPCController(
+        name=name, estimator=GPEstimator(lambda h: DenseGP(h, window=window), name)
+    )
 
 
-def fast_agp(name: str) -> MPCController:
-    return MPCController(name=name, estimator=GPEstimator(_asgp((0.97,)), name))
+def fast_agp(name: str, lam: float = 0.97) -> MPCController:
+    """One forgetting sparse GP; option ``lam``: its forgetting factor (eq. (20))."""
+    return MPCController(
+        name=name,
+        estimator=GPEstimator(_asgp((unit_interval("lam", lam, closed_right=True),)), name),
+    )
 
 
 def fixed_lambda(name: str, lam: float) -> MPCController:
-    return MPCController(name=name, estimator=GPEstimator(_asgp((lam,)), name))
-
-
-def df_gp(name: str, weights: str) -> MPCController:
-    estimator = DFGPEstimator(
-        _asgp(DFGP_LAMBDAS), name, num_models=len(DFGP_LAMBDAS), weights=weights
+    return MPCController(
+        name=name,
+        estimator=GPEstimator(_asgp((unit_interval("lam", lam, closed_right=True),)), name),
     )
+
+
+def df_gp(name: str, weights: str, lambdas: Sequence[float] = DFGP_LAMBDAS) -> MPCController:
+    """DF-GP over the forgetting factors ``lambdas`` (option; default 1, 0.8, 0.6)."""
+    lambdas = tuple(unit_interval("lambdas entry", lam, closed_right=True) for lam in lambdas)
+    if not lambdas:
+        raise ValueError("lambdas must name at least one forgetting factor")
+    estimator = DFGPEstimator(_asgp(lambdas), name, num_models=len(lambdas), weights=weights)
     return MPCController(name=name, estimator=estimator)

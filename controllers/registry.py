@@ -12,6 +12,7 @@ documented where they are built, :mod:`controllers.methods`.
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -58,10 +59,27 @@ class MethodSpec:
     disturbance_free: bool = False
     unavailable: Callable[[], str | None] = lambda: None
 
-    def build(self) -> Controller:
-        """A fresh controller of this method."""
+    def _builder(self) -> Callable[..., Controller]:
         module, _, function = self.entry_point.partition(":")
-        return getattr(importlib.import_module(module), function)(self.name, **self.kwargs)
+        return getattr(importlib.import_module(module), function)
+
+    def build(self, **options: Any) -> Controller:
+        """A fresh controller of this method; ``options`` (a scenario's ``[method.<name>]``
+        table) are keyword arguments of its builder beyond the registry's ``kwargs``."""
+        return self._builder()(self.name, **{**self.kwargs, **self.check_options(options)})
+
+    def check_options(self, options: Mapping[str, Any]) -> dict[str, Any]:
+        """``options`` if the builder accepts them, else a ValueError naming the bad one and
+        the options it takes (checked against its signature: nothing is built)."""
+        parameters = inspect.signature(self._builder()).parameters
+        allowed = [n for n in parameters if n != "name" and n not in self.kwargs]
+        for key in options:
+            if key not in allowed:
+                raise ValueError(
+                    f"method {self.name!r} has no option {key!r}; its options: "
+                    + (", ".join(allowed) or "none")
+                )
+        return dict(options)
 
 
 def _rl_unavailable(algo: str) -> str | None:
@@ -177,8 +195,9 @@ METHODS: dict[str, MethodSpec] = {
 }
 
 
-def make_method(name: str) -> Controller:
-    """A fresh controller for the registered method ``name``.
+def make_method(name: str, **options: Any) -> Controller:
+    """A fresh controller for the registered method ``name`` (``options``: keyword arguments
+    of its builder, e.g. ``lambdas`` of df-gp; see :meth:`MethodSpec.check_options`).
 
     Raises:
         ValueError: unknown name (the message lists the valid ones).
@@ -191,4 +210,4 @@ def make_method(name: str) -> Controller:
     reason = spec.unavailable()
     if reason:
         raise FileNotFoundError(reason)
-    return spec.build()
+    return spec.build(**options)
