@@ -23,6 +23,7 @@ import argparse
 import os
 import sys
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 __all__ = ["main"]
@@ -253,7 +254,6 @@ def _run(
 ) -> Path:
     from benchmarks.grids import parse_grid, write_variants
     from benchmarks.scenarios import load_scenario
-    from benchmarks.sweep import run_sweep
 
     scenario = load_scenario(scenario_name)
     unknown = [m for m in methods or [] if m not in scenario.methods]
@@ -271,6 +271,18 @@ def _run(
         if grid or scenario.grid
         else [(scenario, out)]
     )
+    with ExitStack() as stack:
+        if executor == "ray" and len(sweeps) > 1:  # one cluster connection for all variants
+            from benchmarks.ray_sweep import ray_session
+
+            stack.enter_context(ray_session(address, jobs))
+        _sweeps(sweeps, methods, seeds, jobs, force, keep_going, executor, address)
+    return out
+
+
+def _sweeps(sweeps, methods, seeds, jobs, force, keep_going, executor, address) -> None:
+    from benchmarks.sweep import run_sweep
+
     for one, folder in sweeps:
         start = time.perf_counter()
         ran = run_sweep(
@@ -285,7 +297,6 @@ def _run(
             address=address,
         )
         print(f"{one.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {folder}")
-    return out
 
 
 def _table(folder: Path, command: str) -> None:

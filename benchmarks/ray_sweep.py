@@ -18,7 +18,8 @@ from __future__ import annotations
 import json
 import tempfile
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from benchmarks.sweep import (
@@ -31,7 +32,7 @@ from benchmarks.sweep import (
     write_atomic,
 )
 
-__all__ = ["INSTALL_HINT", "execute_on_ray", "require_ray"]
+__all__ = ["INSTALL_HINT", "execute_on_ray", "ray_session", "require_ray"]
 
 INSTALL_HINT = "--executor ray needs the ray extra: pip install -e '.[ray]'"
 #: The object store of a Ray instance this executor starts: runs return a few hundred kB.
@@ -45,6 +46,23 @@ def require_ray():
     except ImportError:
         raise ValueError(INSTALL_HINT) from None
     return ray
+
+
+@contextmanager
+def ray_session(address: str | None = None, jobs: int = 1) -> Iterator[None]:
+    """Ray connected for the ``with`` block: to ``address`` (``"auto"``, ``"ray://..."``),
+    or a local instance with ``jobs`` CPUs when None; left as it was if already initialised
+    (so sweeps of several grid variants share one cluster connection)."""
+    ray = require_ray()
+    if ray.is_initialized():
+        yield
+        return
+    local = {} if address else {"num_cpus": jobs, "object_store_memory": _LOCAL_OBJECT_STORE_BYTES}
+    ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
+    try:
+        yield
+    finally:
+        ray.shutdown()
 
 
 def _task(text: str, file_name: str, method: str, seed: int) -> tuple[str, object]:
@@ -125,5 +143,3 @@ def execute_on_ray(
         for ref, job in pending.items():
             ray.cancel(ref, force=True)
             (run_dir(out, *job) / ".lock").unlink(missing_ok=True)
-        if started:
-            ray.shutdown()

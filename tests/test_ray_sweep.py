@@ -129,3 +129,17 @@ def test_failing_ray_run_is_reported_with_its_traceback(tmp_path, cluster, monke
     assert "Traceback" in trace and "policy.zip" in trace
     assert not (out / "runs/rl-sac/seed0/summary.json").exists()
     assert not list(out.glob("runs/*/seed*/.lock"))
+
+
+def test_a_grid_on_ray_fills_the_folders_a_local_grid_does(tmp_path, cluster):  # noqa: ARG001
+    scenario = _scenario(tmp_path, '["no-gp"]')
+    grid = ["--grid", "env.sensor_noise=[false,true]", "--seeds", "1"]
+    for name, extra in (("local", ["--jobs", "1"]), ("ray", ["--executor", "ray"])):
+        assert cli.main(["run", str(scenario), "--out", str(tmp_path / name), *grid, *extra]) == 0
+    variants = sorted(p.parent.name for p in (tmp_path / "ray").glob("*/scenario.toml"))
+    assert variants == ["sensor_noise-false", "sensor_noise-true"]
+    for variant in variants:
+        a, b = _runs(tmp_path / "local" / variant), _runs(tmp_path / "ray" / variant)
+        assert a.keys() == b.keys() and all(a[k][0] == b[k][0] for k in a)
+    assert cli.main(["table", str(tmp_path / "ray")]) == 0
+    assert len(pd.read_csv(tmp_path / "ray" / "table.csv")) == 2
