@@ -644,7 +644,7 @@ class BlueROV2Env(gym.Env):
             if self._renderer is None:
                 self._renderer = mujoco.Renderer(self.plant.model, self.height, self.width)
             self._renderer.update_scene(self.plant.data, camera="chase")
-            self._draw_reference(self._renderer.scene)
+            self.draw_reference(self._renderer.scene)
             return self._renderer.render().copy()
         if self.render_mode == "human":
             from mujoco import viewer
@@ -655,12 +655,14 @@ class BlueROV2Env(gym.Env):
                 self._viewer.cam.fixedcamid = self.plant.model.camera("chase").id
             with self._viewer.lock():
                 self._viewer.user_scn.ngeom = 0
-                self._draw_reference(self._viewer.user_scn)
+                self.draw_reference(self._viewer.user_scn)
             self._viewer.sync()
         return None
 
-    def _draw_reference(self, scene: mujoco.MjvScene) -> None:
-        """Draw the reference path (line strip) and the current reference point."""
+    def draw_reference(self, scene: mujoco.MjvScene) -> None:
+        """Draw the reference path (line strip) and the reference point at ``self.time`` into
+        ``scene`` (what :meth:`render` adds to MuJoCo's scene; public for custom renderers,
+        e.g. ``auv-bench video``)."""
         rgba = np.array([0.1, 0.9, 0.3, 0.9], dtype=np.float32)
         pts = self._path
         for a, b in itertools.pairwise(pts):

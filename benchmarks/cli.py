@@ -10,6 +10,7 @@
     auv-bench reproduce [--seeds N] [--jobs J] [--out DIR] [--force]
     auv-bench perf [--out DIR]
     auv-bench train-rl --algo {sac,ppo} [--timesteps N] [--seed S] [--envs J] [--out DIR]
+    auv-bench video RUN_DIR [--out FILE] [--stride N] [--start S] [--duration S]
     auv-bench replay LOG [--format recdata|csv] [--methods M ...] [--params P] [--out DIR]
     auv-bench calibrate [SCENARIO] [--seeds N] [--sensors PRESET] [--out DIR]
 
@@ -220,6 +221,15 @@ def _parser() -> argparse.ArgumentParser:
         choices=("acceleration", "disturbance", "action"),
         help="observation_extras of the training env (the policy remembers them)",
     )
+    video = command("video", help="render a run's step log into a GIF/MP4 clip")
+    video.add_argument("run_dir", type=Path, help="a sweep's runs/<method>/seed<k> folder")
+    video.add_argument("--out", type=Path, help="default RUN_DIR/episode.gif")
+    video.add_argument("--stride", type=_positive, default=2, help="every N-th logged step")
+    video.add_argument("--start", type=float, default=0.0, help="first second of the clip")
+    video.add_argument("--duration", type=float, help="seconds of the clip (default: to the end)")
+    video.add_argument("--width", type=_positive, default=480)
+    video.add_argument("--height", type=_positive, default=360)
+    video.add_argument("--arrow-scale", type=float, default=0.15, help="m per N of disturbance")
     replay = command("replay", help="step the estimators offline through a recorded log")
     replay.add_argument(
         "log", help="log file (benchmarks/data/pool-recording/real_nogp1.txt is the real pool run)"
@@ -411,6 +421,24 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
     )
 
 
+def _cmd_video(args: argparse.Namespace, _invoked: str) -> None:
+    # headless by default (read when mujoco is first imported, which happens below)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from benchmarks.video import render_run
+
+    path, frames = render_run(
+        args.run_dir,
+        args.out,
+        stride=args.stride,
+        start=args.start,
+        duration=args.duration,
+        width=args.width,
+        height=args.height,
+        arrow_scale=args.arrow_scale,
+    )
+    print(f"{frames} frames -> {path}")
+
+
 def _cmd_replay(args: argparse.Namespace, invoked: str) -> None:
     from benchmarks.replay import main_args
 
@@ -437,6 +465,7 @@ COMMANDS = {
     "reproduce": _cmd_reproduce,
     "perf": _cmd_perf,
     "train-rl": _cmd_train_rl,
+    "video": _cmd_video,
     "replay": _cmd_replay,
     "calibrate": _cmd_calibrate,
 }

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -11,23 +9,9 @@ import pytest
 import auv_gym  # noqa: F401  (MUJOCO_GL is set in conftest.py)
 
 
-def _gl_available() -> str | None:
-    import mujoco
-
-    try:
-        ctx = mujoco.GLContext(64, 64)
-        ctx.make_current()
-        ctx.free()
-    except Exception as exc:  # no EGL / OSMesa on this machine
-        return f"no OpenGL backend for MuJoCo ({os.environ.get('MUJOCO_GL')}): {exc}"
-    return None
-
-
+@pytest.mark.usefixtures("opengl")
 @pytest.mark.parametrize("env_id", ["auv_gym/BlueROV2-v0", "auv_gym/BlueROV2Pool-v0"])
 def test_rgb_array_render(env_id):
-    reason = _gl_available()
-    if reason:
-        pytest.skip(reason)
     env = gym.make(env_id, render_mode="rgb_array", width=160, height=120)
     env.reset(seed=0)
     first = env.render()
