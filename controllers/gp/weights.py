@@ -15,12 +15,13 @@ weights ``alpha_i = exp(0.05 (N - i))`` of eq. (26a) (recent errors count more):
   default).
 * :func:`qp_weights` -- the true convex combination (``df-gp-qp``, not in the paper):
   ``min_eta sum_i alpha_i (sum_j eta_j mu[i, j] - Delta[i])^2`` over the simplex, solved
-  exactly by enumerating the supports (2^K - 1 equality-constrained least squares; K is
-  small) and keeping the best feasible one.
+  exactly by enumerating the supports (2^K - 1 equality-constrained least squares, one
+  batched solve; K is small) and keeping the best feasible one.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -71,10 +72,34 @@ def lp_weights(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarr
     return eta
 
 
+@functools.lru_cache(maxsize=16)
+def _supports(k: int) -> np.ndarray:
+    """Every non-empty subset of K indices as a (2^K - 1, K) 0/1 matrix, by size then
+    lexicographically (the order that breaks ties between equal costs)."""
+    rows = [
+        [1.0 if j in support else 0.0 for j in range(k)]
+        for size in range(1, k + 1)
+        for support in itertools.combinations(range(k), size)
+    ]
+    return np.array(rows)
+
+
+def _solve_or_lstsq(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.solve(matrix, rhs)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+
+
 def qp_weights(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """Simplex-constrained weighted least squares (exact, by support enumeration): the
     constraints of eqs. (26b)-(26c), but the error of the *combined* prediction as the
-    objective (not the paper's)."""
+    objective (not the paper's).
+
+    The equality-constrained least squares of every support S are solved at once, as one
+    batch of KKT systems ``[2 G_S 1; 1^T 0] [e; nu] = [2 r_S; 1]`` padded to K + 1 (an
+    index outside S gets the row ``e_j = 0``); the feasible solution (``e >= 0``) of least
+    cost wins, ties to the first support (by size, then lexicographic)."""
     mu = np.asarray(mu, dtype=float)
     if mu.ndim == 2 and mu.shape[0] == 0:
         return np.full(mu.shape[1], 1.0 / mu.shape[1])
@@ -87,27 +112,25 @@ def qp_weights(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarr
     b = delta * sw
     gram = a.T @ a
     rhs = a.T @ b
+    s = _supports(k)  # (M, K)
+    m = s.shape[0]
+    kkt = np.zeros((m, k + 1, k + 1))
+    kkt[:, :k, :k] = 2.0 * gram * (s[:, :, None] * s[:, None, :])
+    kkt[:, :k, :k] += np.eye(k) * (1.0 - s)[:, None, :]  # e_j = 0 outside the support
+    kkt[:, :k, k] = s
+    kkt[:, k, :k] = s
+    b_kkt = np.concatenate([2.0 * rhs * s, np.ones((m, 1))], axis=1)
+    try:
+        sol = np.linalg.solve(kkt, b_kkt[:, :, None])[:, :k, 0]
+    except np.linalg.LinAlgError:  # collinear predictors: one by one, minimum-norm if singular
+        sol = np.stack([_solve_or_lstsq(kkt[i], b_kkt[i])[:k] for i in range(m)])
+    sol = sol * s
+    feasible = np.all(sol >= -1e-12, axis=1)
+    eta = np.clip(sol, 0.0, None)
+    eta /= eta.sum(axis=1, keepdims=True)
+    costs = np.sum((eta @ a.T - b) ** 2, axis=1)
     best, best_cost = None, math.inf
-    for size in range(1, k + 1):
-        for support in itertools.combinations(range(k), size):
-            idx = list(support)
-            # KKT of min ||A_S e - b||^2 s.t. 1^T e = 1: [2G 1; 1^T 0][e; nu] = [2 r; 1]
-            kkt = np.zeros((size + 1, size + 1))
-            kkt[:size, :size] = 2.0 * gram[np.ix_(idx, idx)]
-            kkt[:size, size] = 1.0
-            kkt[size, :size] = 1.0
-            b_kkt = np.r_[2.0 * rhs[idx], 1.0]
-            try:
-                sol = np.linalg.solve(kkt, b_kkt)
-            except np.linalg.LinAlgError:  # collinear predictors: minimum-norm solution
-                sol = np.linalg.lstsq(kkt, b_kkt, rcond=None)[0]
-            e = sol[:size]
-            if np.any(e < -1e-12):
-                continue
-            eta = np.zeros(k)
-            eta[idx] = np.clip(e, 0.0, None)
-            eta /= eta.sum()
-            cost = float(np.sum((a @ eta - b) ** 2))
-            if cost < best_cost - 1e-15:
-                best, best_cost = eta, cost
+    for i in np.flatnonzero(feasible):  # in support order: a later one must be strictly better
+        if costs[i] < best_cost - 1e-15:
+            best, best_cost = eta[i], float(costs[i])
     return best
