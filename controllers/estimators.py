@@ -38,7 +38,12 @@ import numpy as np
 from auv_gym.dynamics import measured_delta
 from auv_gym.params import VehicleParams
 from controllers.gp.kernels import SEHyper, fit_hyperparameters
-from controllers.gp.weights import horizon_weights, lp_weights, qp_weights
+from controllers.gp.weights import (
+    OSQPSimplexLeastSquares,
+    horizon_weights,
+    lp_weights,
+    qp_weights,
+)
 from controllers.measurement import Measurement
 
 __all__ = [
@@ -308,6 +313,9 @@ class DFGPEstimator(GPEstimator):
         make_regressor: builds a multi-lambda regressor whose ``predict`` returns K means.
         weights: ``"lp"`` (the paper's eq. (26): picks one GP) or ``"qp"`` (a convex
             combination, not in the paper).
+        qp_solver: for ``"qp"``: ``"exact"`` (every support's KKT system in one batched
+            solve, :func:`~controllers.gp.weights.qp_weights`) or ``"osqp"`` (OSQP,
+            warm-started, one workspace per axis).
         horizon: ``N`` past one-step predictions in the weight problem (default 20).
         alpha_rate: ``alpha_i = exp(alpha_rate (N - i))`` of eq. (26a) (paper: 0.05).
     """
@@ -320,10 +328,14 @@ class DFGPEstimator(GPEstimator):
         weights: str = "lp",
         horizon: int = 20,
         alpha_rate: float = 0.05,
+        qp_solver: str = "exact",
         **kwargs,
     ) -> None:
         if weights not in ("lp", "qp"):
             raise ValueError(f"weights must be 'lp' or 'qp', got {weights!r}")
+        if qp_solver not in ("exact", "osqp"):
+            raise ValueError(f"qp_solver must be 'exact' or 'osqp', got {qp_solver!r}")
+        self.qp_solver = qp_solver
         super().__init__(make_regressor, name, **kwargs)
         self.num_models = num_models
         self.weights = weights
@@ -338,6 +350,12 @@ class DFGPEstimator(GPEstimator):
         self._target_hist = {j: deque(maxlen=self.horizon) for j in self.axes}
         self._eta = {j: np.full(k, 1.0 / k) for j in self.axes}
         self._alpha: dict[int, np.ndarray] = {}
+        if self.weights == "lp":
+            self._solve = dict.fromkeys(self.axes, lp_weights)
+        elif self.qp_solver == "exact":
+            self._solve = dict.fromkeys(self.axes, qp_weights)
+        else:  # one warm-started OSQP workspace per axis
+            self._solve = {j: OSQPSimplexLeastSquares(k) for j in self.axes}
 
     def update(self, m: Measurement) -> None:
         for j in self.axes:
@@ -347,7 +365,6 @@ class DFGPEstimator(GPEstimator):
         super().update(m)
 
     def _predict_all(self) -> None:
-        solve = lp_weights if self.weights == "lp" else qp_weights
         for j, ax in self._axes.items():
             out = self._axis_predictions(ax)
             if out is None:
@@ -359,7 +376,7 @@ class DFGPEstimator(GPEstimator):
             n = target.size
             if n not in self._alpha:
                 self._alpha[n] = horizon_weights(n, self.alpha_rate)  # alpha_i of eq. (26a)
-            eta = solve(mu, target, self._alpha[n])  # eq. (26) ("lp"; "qp" is the variant)
+            eta = self._solve[j](mu, target, self._alpha[n])  # eq. (26) ("lp"; "qp" is the variant)
             self._eta[j] = eta
             self._prediction[j] = float(eta @ means)  # eq. (28)
             self._variance[j] = float(eta @ variances)  # eq. (29)

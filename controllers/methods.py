@@ -209,10 +209,15 @@ def fixed_lambda(name: str, lam: float) -> MPCController:
     )
 
 
-def df_gp(name: str, weights: str, lambdas: Sequence[float] = DFGP_LAMBDAS) -> MPCController:
-    """DF-GP over the forgetting factors ``lambdas`` (option; default 1, 0.8, 0.6)."""
+def df_gp(
+    name: str, weights: str, lambdas: Sequence[float] = DFGP_LAMBDAS, qp_solver: str = "exact"
+) -> MPCController:
+    """DF-GP over the forgetting factors ``lambdas`` (option; default 1, 0.8, 0.6); option
+    ``qp_solver`` (``"exact"`` or ``"osqp"``) for df-gp-qp's weights."""
     lambdas = tuple(unit_interval("lambdas entry", lam, closed_right=True) for lam in lambdas)
     if not lambdas:
         raise ValueError("lambdas must name at least one forgetting factor")
-    estimator = DFGPEstimator(_asgp(lambdas), name, num_models=len(lambdas), weights=weights)
+    estimator = DFGPEstimator(
+        _asgp(lambdas), name, num_models=len(lambdas), weights=weights, qp_solver=qp_solver
+    )
     return MPCController(name=name, estimator=estimator)

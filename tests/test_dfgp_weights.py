@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from controllers.gp.weights import horizon_weights, lp_cost, lp_weights, qp_weights
+from controllers.gp.weights import (
+    OSQPSimplexLeastSquares,
+    horizon_weights,
+    lp_cost,
+    lp_weights,
+    qp_weights,
+)
 
 
 def test_horizon_weights_favour_recent_errors():
@@ -38,8 +44,9 @@ def test_lp_tie_rule_picks_first_model():
     np.testing.assert_array_equal(eta, [1.0, 0.0, 0.0])
 
 
+@pytest.mark.parametrize("solver", ["exact", "osqp"])
 @pytest.mark.parametrize("seed", range(10))
-def test_qp_matches_fine_grid_on_the_simplex(seed):
+def test_qp_matches_fine_grid_on_the_simplex(seed, solver):
     rng = np.random.default_rng(100 + seed)
     truth = rng.standard_normal(20)
     # Three predictors with different biases/noise: the optimum is often interior.
@@ -49,7 +56,8 @@ def test_qp_matches_fine_grid_on_the_simplex(seed):
     def cost(eta):
         return alpha @ (mu @ eta - truth) ** 2
 
-    eta = qp_weights(mu, truth, alpha)
+    solve = qp_weights if solver == "exact" else OSQPSimplexLeastSquares(3)
+    eta = solve(mu, truth, alpha)
     assert eta.sum() == pytest.approx(1.0) and np.all(eta >= 0)
     grid = np.linspace(0.0, 1.0, 401)
     e1, e2 = np.meshgrid(grid, grid)

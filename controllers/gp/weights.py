@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-__all__ = ["horizon_weights", "lp_cost", "lp_weights", "qp_weights"]
+__all__ = ["OSQPSimplexLeastSquares", "horizon_weights", "lp_cost", "lp_weights", "qp_weights"]
 
 
 def horizon_weights(n: int, rate: float = 0.05) -> np.ndarray:
@@ -134,3 +134,51 @@ def qp_weights(mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarr
         if costs[i] < best_cost - 1e-15:
             best, best_cost = eta[i], float(costs[i])
     return best
+
+
+class OSQPSimplexLeastSquares:
+    """The problem of :func:`qp_weights` solved by OSQP, warm-started from the previous
+    call's solution (one instance per axis keeps its workspace). The KKT of a 3-variable QP
+    is tiny, so what OSQP saves over the exact batched solve is Python overhead per call;
+    solutions are exact to OSQP's polished tolerance (``eps``), not to machine precision."""
+
+    def __init__(self, k: int, eps: float = 1e-9) -> None:
+        import osqp
+        import scipy.sparse as sp
+
+        self.k = k
+        upper = np.triu(np.ones((k, k)))
+        self._rows, self._cols = np.nonzero(upper.T)  # CSC order of the upper triangle
+        self._p = sp.csc_matrix(upper)
+        a = sp.csc_matrix(np.vstack([np.ones(k), np.eye(k)]))  # sum eta = 1, eta >= 0
+        low = np.r_[1.0, np.zeros(k)]
+        high = np.r_[1.0, np.full(k, np.inf)]
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            P=self._p,
+            q=np.zeros(k),
+            A=a,
+            l=low,
+            u=high,
+            verbose=False,
+            eps_abs=eps,
+            eps_rel=eps,
+            polishing=True,
+            warm_starting=True,
+        )
+
+    def __call__(self, mu: np.ndarray, delta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        mu = np.asarray(mu, dtype=float)
+        if mu.ndim == 2 and mu.shape[0] == 0:
+            return np.full(self.k, 1.0 / self.k)
+        mu, delta, alpha = _check(mu, delta, alpha)
+        a = mu * np.sqrt(alpha)[:, None]
+        gram = a.T @ a
+        rhs = a.T @ (delta * np.sqrt(alpha))
+        # 1/2 e^T P e + q^T e with P = 2 G, q = -2 r: the objective ||A e - b||^2 + const
+        self._solver.update(Px=2.0 * gram[self._cols, self._rows], q=-2.0 * rhs)
+        result = self._solver.solve()
+        if result.info.status_val not in (1, 2):  # solved / solved inaccurately
+            return qp_weights(mu, delta, alpha)  # the exact solve as the fallback
+        eta = np.clip(result.x, 0.0, None)
+        return eta / eta.sum()
