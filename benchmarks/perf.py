@@ -316,15 +316,18 @@ def run_estimators(
     env.close()
     mpc, trajectory = nominal.mpc, context.trajectory
     times: dict[str, dict[str, np.ndarray]] = {}
-    for name, spec in METHODS.items():
+    # every registered estimator, and the options that change how one computes (not what)
+    runs = [(name, spec, {}) for name, spec in METHODS.items()]
+    runs.append(("df-gp-qp, qp_solver=osqp", METHODS["df-gp-qp"], {"qp_solver": "osqp"}))
+    for name, spec, options in runs:
         if spec.unavailable():
             continue
-        probe = getattr(spec.build(), "estimator", None)
+        probe = getattr(spec.build(**options), "estimator", None)
         if probe is None or isinstance(probe, NoDisturbance):  # nothing to time
             continue
         times[name] = {}
         for mode in ("isolated", "in loop"):
-            controller = spec.build()
+            controller = spec.build(**options)
             controller.reset(context)
             ms = np.empty(len(records))
             for k, (_, info) in enumerate(records):
