@@ -65,6 +65,10 @@ class MPCConfig:
         u_ref_mode: ``"equilibrium"`` (``u_ref - Delta_k`` per stage) or ``"hover"``
             (``u_ref``, the authors' cost); see the module docstring.
         hpipm_mode: HPIPM preset (``speed_abs``, ``speed``, ``balance``, ``robust``).
+        qp_solver: ``"hpipm"`` (structure-exploiting interior point, the default) or
+            ``"osqp"`` (ADMM, through CasADi's OSQP interface); with HPIPM, OSQP is also the
+            fallback when HPIPM reports failure, before the shifted previous plan.
+        hpipm_iter_max: HPIPM's iteration limit.
         codegen: compile the linearisation to C when a compiler exists (else CasADi's VM).
         abs_eps: smoothing of ``|.|`` in the model, ``sqrt(.^2 + abs_eps)``.
     """
@@ -78,6 +82,8 @@ class MPCConfig:
     u_ref: tuple[float, ...] | None = None
     u_ref_mode: str = "equilibrium"
     hpipm_mode: str = "speed_abs"
+    qp_solver: str = "hpipm"
+    hpipm_iter_max: int = 30
     codegen: bool = True
     abs_eps: float = 1e-5
 
@@ -91,6 +97,8 @@ class MPCConfig:
             raise ValueError("MPCConfig.R must be positive definite (all entries > 0)")
         choice("MPCConfig.u_ref_mode", self.u_ref_mode, ("equilibrium", "hover"))
         choice("MPCConfig.hpipm_mode", self.hpipm_mode, ("speed_abs", "speed", "balance", "robust"))
+        choice("MPCConfig.qp_solver", self.qp_solver, ("hpipm", "osqp"))
+        integer("MPCConfig.hpipm_iter_max", self.hpipm_iter_max, 1)
 
 
 @dataclass
@@ -320,16 +328,32 @@ class NMPC:
             self.codegen_used = compiled is not prep
             prep = compiled
         self._prep = prep
-        opts = {
+        structure = {"h": self._H.sparsity(), "a": a_sparsity}
+        hpipm = {
             "N": N,
             "nx": [NX] * (N + 1),
             "nu": [NU] * N + [0],
             "ng": [0] * (N + 1),
             "error_on_fail": False,
-            "hpipm": {"mode": cfg.hpipm_mode, "iter_max": 30},
+            "hpipm": {"mode": cfg.hpipm_mode, "iter_max": cfg.hpipm_iter_max},
         }
-        self._qp = ca.conic(
-            f"rti_qp_{cfg.hpipm_mode}", "hpipm", {"h": self._H.sparsity(), "a": a_sparsity}, opts
+        # OSQP: tolerances tight enough that its step agrees with HPIPM's to ~1e-6
+        osqp = {
+            "error_on_fail": False,
+            "warm_start_primal": True,
+            "osqp": {
+                "verbose": False,
+                "eps_abs": 1e-9,
+                "eps_rel": 1e-9,
+                "max_iter": 20000,
+                "polish": True,
+            },
+        }
+        self._osqp = ca.conic(f"rti_qp_osqp_N{N}", "osqp", structure, osqp)
+        self._qp = (
+            ca.conic(f"rti_qp_{cfg.hpipm_mode}", "hpipm", structure, hpipm)
+            if cfg.qp_solver == "hpipm"
+            else self._osqp
         )
 
     # ------------------------------------------------------------------ iterate handling
@@ -403,7 +427,7 @@ class NMPC:
         self.U += dw[self._iu]
         u0 = np.clip(self.U[0], self.u_low, self.u_high)
         self.shift()
-        return SolveResult(u0, True, "ok", iters, (time.perf_counter() - start) * 1e3)
+        return SolveResult(u0, True, status, iters, (time.perf_counter() - start) * 1e3)
 
     def _qp_step(
         self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
@@ -411,14 +435,17 @@ class NMPC:
         g, a, gap, lbx, ubx = self._prep(
             self.X.T, self.U.T, deltas.T, x0, refs.T, self._u_refs(deltas).T
         )
-        qp = self._qp
-        sol = qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)
-        stats = qp.stats()
-        iters = int(stats.get("iter_count", 0))
-        dw = np.asarray(sol["x"]).ravel()
-        if not stats.get("success", False) or not np.all(np.isfinite(dw)):
-            return None, f"qp: {stats.get('return_status', 'failed')}", iters
-        return dw, "ok", iters
+        failures = []
+        for qp in (self._qp, self._osqp) if self._qp is not self._osqp else (self._qp,):
+            sol = qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)
+            stats = qp.stats()
+            iters = int(stats.get("iter_count", 0))
+            dw = np.asarray(sol["x"]).ravel()
+            if stats.get("success", False) and np.all(np.isfinite(dw)):
+                status = "ok" if not failures else f"ok (osqp after {failures[0]})"
+                return dw, status, iters
+            failures.append(f"{qp.name()}: {stats.get('return_status', 'failed')}")
+        return None, "qp: " + "; ".join(failures), iters
 
     def _fallback(self, status: str, iters: int, start: float) -> SolveResult:
         u0 = np.clip(self.U[0], self.u_low, self.u_high)

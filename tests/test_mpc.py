@@ -128,3 +128,37 @@ def test_measurement_delay_is_compensated():
         errors[delay] = log.position_error[log.time > 2.0].mean()
         env.close()
     assert errors[3] <= 1.2 * errors[0]
+
+
+def _random_rti_qps(count: int, seed: int = 0):
+    """(x0, references, deltas) around a lemniscate: the data of random RTI QPs."""
+    rng = np.random.default_rng(seed)
+    trajectory = Lemniscate()
+    for _ in range(count):
+        refs = trajectory.preview(rng.uniform(0.0, 60.0), 100, 0.05)
+        yield refs[0] + rng.normal(0.0, 0.05, 8), refs, np.tile(rng.normal(0.0, 2.0, 4), (100, 1))
+
+
+def _qp_step(config: MPCConfig, x0, refs, deltas):
+    nmpc = NMPC(TABLE_I, 0.05, *wrench_limits(TABLE_I), config)
+    nmpc._init(x0, refs)
+    return nmpc._qp_step(x0, refs, deltas)
+
+
+def test_osqp_and_hpipm_solve_the_same_rti_qp():
+    """Two independent QP algorithms (interior point, ADMM) on the same random RTI QPs."""
+    for x0, refs, deltas in _random_rti_qps(4):
+        hpipm, status_h, _ = _qp_step(MPCConfig(), x0, refs, deltas)
+        osqp, status_o, _ = _qp_step(MPCConfig(qp_solver="osqp"), x0, refs, deltas)
+        assert status_h == status_o == "ok"
+        np.testing.assert_allclose(osqp, hpipm, atol=1e-6 * max(1.0, np.abs(hpipm).max()))
+
+
+def test_osqp_takes_over_when_hpipm_fails():
+    """HPIPM stopped after one iteration reports failure; the step is then OSQP's (equal to
+    the converged HPIPM step) and says so, instead of falling back to the shifted plan."""
+    x0, refs, deltas = next(_random_rti_qps(1, seed=3))
+    step, status, _ = _qp_step(MPCConfig(hpipm_iter_max=1), x0, refs, deltas)
+    assert status.startswith("ok (osqp after rti_qp_speed_abs")
+    converged, _, _ = _qp_step(MPCConfig(), x0, refs, deltas)
+    np.testing.assert_allclose(step, converged, atol=1e-6 * max(1.0, np.abs(converged).max()))
