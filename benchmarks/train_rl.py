@@ -44,6 +44,7 @@ import numpy as np
 import auv_gym  # noqa: F401
 from auv_gym.disturbances import CombinedSine, Sequence, Sine, SquareWave
 from auv_gym.trajectories import Circle, Lemniscate
+from benchmarks.provenance import provenance
 
 __all__ = ["RandomTask", "make_training_env", "train"]
 
@@ -282,6 +283,7 @@ def train(
         "norm_reward": norm_reward,
         "wall_s": wall,
         "final_eval_return": history[-1][1] if history else None,
+        "provenance": provenance(),  # commit, versions, command line
     }
     (out / "train.json").write_text(json.dumps(facts, indent=1) + "\n")
     vec.close()
