@@ -249,6 +249,16 @@ def run_mpc(
         mpc.reference_solve(x, traj.preview(t, mpc.N, mpc.dt), None)
         ipopt_ms.append((time.perf_counter() - start) * 1e3)
     times["IPOPT reference (same OCP, to convergence)"] = np.array(ipopt_ms)
+    # the RTI step with OSQP instead of HPIPM (qp_solver="osqp", also HPIPM's fallback)
+    env = _scenario_env(scenario)
+    osqp = MPCController(MPCConfig(qp_solver="osqp"))
+    osqp.reset(ControlContext.from_env(env))
+    env.close()
+    osqp_ms = []
+    for x, t in states[::ipopt_stride]:
+        result = osqp.mpc.solve(x, traj.preview(t, mpc.N, mpc.dt), None)
+        osqp_ms.append(result.solve_ms)
+    times["RTI, OSQP QP solver (same states as IPOPT)"] = np.array(osqp_ms)
     ref = float(np.median(ipopt_ms))
     swept = sweep_means(compare, "mpc_ms_mean").get("no-gp")
     rows = [
