@@ -19,10 +19,22 @@ from controllers.pd import PDController
 from controllers.rl import RLController
 
 
-def test_sb3_env_checker_passes():
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"extras": ("disturbance", "acceleration", "action")},
+        {"frame_stack": 4},
+        {"extras": ("disturbance",), "frame_stack": 2, "sensors": "bluerov2"},
+    ],
+)
+def test_sb3_env_checker_passes_on_every_observation_option(options):
     from stable_baselines3.common.env_checker import check_env
 
-    check_env(make_training_env(0), warn=False)
+    env = make_training_env(0, **options)
+    check_env(env, warn=False)
+    base = 24 + 4 * len(options.get("extras", ()))
+    assert env.observation_space.shape == (options.get("frame_stack", 1) * base,)
 
 
 def test_sac_smoke_training_and_adapter(tmp_path):
