@@ -198,6 +198,14 @@ def _parser() -> argparse.ArgumentParser:
         help="observe the last N observations (Gymnasium's FrameStackObservation)",
     )
     rl.add_argument(
+        "--dofs",
+        nargs="+",
+        type=int,
+        choices=(4, 6),
+        default=[4],
+        help="vehicle of each parallel env, in turn: 4 or 6 (thrusters + attitude hold)",
+    )
+    rl.add_argument(
         "--norm-reward",
         action="store_true",
         help="normalise rewards by the running return std (VecNormalize norm_reward)",
@@ -417,6 +425,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             hyperparams=args.hyperparams,
             norm_reward=args.norm_reward,
             frame_stack=args.frame_stack,
+            dofs=tuple(args.dofs),
         )
     )
 

@@ -126,11 +126,14 @@ def make_training_env(
     alive_bonus: float = 0.0,
     sensors: str = "ideal",
     frame_stack: int = 1,
+    dofs: int = 4,
 ) -> gym.Env:
     """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation,
     the measurements of ``sensors`` (``"ideal"`` or a preset of :mod:`auv_gym.sensors`) and,
     for ``frame_stack`` > 1, the last ``frame_stack`` observations oldest first (Gymnasium's
-    ``FrameStackObservation``, padded with the reset observation, flattened)."""
+    ``FrameStackObservation``, padded with the reset observation, flattened); ``dofs=6``:
+    the 6-DOF vehicle flown through its thrusters with the attitude hold (as in the pool
+    scenarios; the policy's action is the same body wrench)."""
     if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
         raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
     env = gym.make(
@@ -139,6 +142,7 @@ def make_training_env(
         max_episode_steps=round(EPISODE_S / 0.05),
         observation_extras=extras,
         sensors=None if sensors == "ideal" else sensors,
+        dofs=dofs,
     )
     env = RandomTask(env, alive_bonus)
     if frame_stack > 1:
@@ -164,9 +168,10 @@ def train(
     hyperparams: str = "sb3",
     norm_reward: bool = False,
     frame_stack: int = 1,
+    dofs: tuple[int, ...] = (4,),
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts. The ``envs`` parallel
-    envs use ``sensors`` in turn."""
+    envs use ``sensors`` and ``dofs`` in turn."""
     if hyperparams not in SAC_HYPERPARAMS:
         raise ValueError(
             f"hyperparams must be one of {', '.join(SAC_HYPERPARAMS)}, got {hyperparams!r}"
@@ -187,8 +192,11 @@ def train(
     if eval_every is None:  # about 50 evaluations per run, at least 10,000 steps apart
         eval_every = max(10_000, timesteps // 50)
     kinds = [sensors[i % len(sensors)] for i in range(envs)]
+    vehicles = [dofs[i % len(dofs)] for i in range(envs)]
     factories = [
-        lambda i=i: make_training_env(seed + i, extras, alive_bonus, kinds[i], frame_stack)
+        lambda i=i: make_training_env(
+            seed + i, extras, alive_bonus, kinds[i], frame_stack, vehicles[i]
+        )
         for i in range(envs)
     ]
     # One process for all envs: the env steps at ~8,000/s, so subprocesses only add IPC
@@ -279,6 +287,7 @@ def train(
         "train_freq": train_freq,
         "gradient_steps": gradient_steps,
         "sensors": kinds,
+        "dofs": vehicles,
         "hyperparams": hyperparams,
         "norm_reward": norm_reward,
         "wall_s": wall,
