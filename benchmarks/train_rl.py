@@ -300,12 +300,20 @@ def train(
 
 
 def evaluate(
-    model, vec, episodes: int = 3, extras: tuple[str, ...] = (), frame_stack: int = 1
+    model,
+    vec,
+    episodes: int = 3,
+    extras: tuple[str, ...] = (),
+    frame_stack: int = 1,
+    sensors: str = "ideal",
+    dofs: int = 4,
 ) -> float:
-    """Mean return of the deterministic policy on ``episodes`` fixed random tasks."""
+    """Mean return (the env's reward, no bonus) of the deterministic policy on ``episodes``
+    fixed random tasks (seeds 10,000, 10,001, ...), measured by ``sensors``, vehicle
+    ``dofs``; ``vec`` normalises the observations as in training."""
     returns = []
     for k in range(episodes):
-        env = make_training_env(seed=10_000 + k, extras=extras, frame_stack=frame_stack)
+        env = make_training_env(10_000 + k, extras, 0.0, sensors, frame_stack, dofs)
         obs, _ = env.reset(seed=10_000 + k)
         total, done = 0.0, False
         while not done:
