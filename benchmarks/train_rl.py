@@ -32,6 +32,7 @@ both for the 2-core budget and both stated in ``train.json``: SB3's default netw
 from __future__ import annotations
 
 import csv
+import io
 import json
 import sys
 import time
@@ -260,6 +261,7 @@ def train(
                     )
                 )
                 model.save(str(out / "checkpoint.zip"))
+                _write_curve(history, out / "training.csv")  # readable while training runs
             return True
 
         def _on_training_end(self) -> None:
@@ -270,10 +272,7 @@ def train(
     model.save(str(out / "policy.zip"))
     vec.save(str(out / "vecnormalize.pkl"))
     (out / "checkpoint.zip").unlink(missing_ok=True)
-    with (out / "training.csv").open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["timesteps", "eval_mean_return", "wall_s"])
-        writer.writerows(history)
+    _write_curve(history, out / "training.csv")
     _plot_curve(history, out / "training.png", algo)
     facts = {
         "command": "auv-bench train-rl " + " ".join(sys.argv[2:]),
@@ -324,6 +323,17 @@ def evaluate(
         returns.append(total)
         env.close()
     return float(np.mean(returns))
+
+
+def _write_curve(history: list[tuple[int, float, float]], path: Path) -> None:
+    """The evaluation history as CSV (timesteps, return, wall s), written atomically."""
+    from benchmarks.sweep import write_atomic
+
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["timesteps", "eval_mean_return", "wall_s"])
+    writer.writerows(history)
+    write_atomic(path, buf.getvalue())
 
 
 def _plot_curve(history, path: Path, algo: str) -> None:
