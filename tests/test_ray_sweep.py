@@ -41,13 +41,12 @@ def test_without_the_extra_the_ray_executor_says_how_to_install_it(tmp_path, mon
     assert not (tmp_path / "s" / "runs").exists()  # refused before any work
 
 
-ray = pytest.importorskip("ray", reason="the ray extra is not installed")
-
-
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
-    """A local 2-CPU Ray cluster for the module; its workers read RL policies from a folder
-    whose SAC policy file is corrupt (how the failing-run test makes a run fail remotely)."""
+    """A local 2-CPU Ray cluster for the module (skips without the ray extra); its workers
+    read RL policies from a folder whose SAC policy file is corrupt (how the failing-run
+    test makes a run fail remotely)."""
+    ray = pytest.importorskip("ray", reason="the ray extra is not installed")
     bad = tmp_path_factory.mktemp("bad-policies")
     (bad / "sac").mkdir()
     (bad / "sac" / "policy.zip").write_bytes(b"not a zip file")
@@ -119,6 +118,7 @@ def test_killed_ray_sweep_resumes(tmp_path, cluster):
 def test_failing_ray_run_is_reported_with_its_traceback(tmp_path, cluster, monkeypatch, capsys):
     """The workers' rl-sac policy file is corrupt: the run fails on the worker, the driver
     writes its traceback into the run folder and exits 2 naming the run."""
+    pytest.importorskip("stable_baselines3", reason="rl-sac needs the rl extra")
     monkeypatch.setenv("AUV_GYM_RL_DIR", str(cluster["bad_policies"]))
     scenario, out = _scenario(tmp_path, '["rl-sac"]'), tmp_path / "sweep"
     argv = ["run", str(scenario), "--out", str(out), "--executor", "ray", "--seeds", "1"]
