@@ -82,19 +82,28 @@ class MethodSpec:
         return dict(options)
 
 
-def _rl_unavailable(algo: str) -> str | None:
+def _rl_unavailable(policy: str, algo: str) -> str | None:
     from importlib.util import find_spec
 
     from controllers.rl import policy_dir
 
     if find_spec("stable_baselines3") is None:
-        return f"rl-{algo} needs the rl extra (pip install '.[rl]')"
-    if not (policy_dir(algo) / "policy.zip").is_file():
+        return f"rl-{policy} needs the rl extra (pip install '.[rl]')"
+    if not (policy_dir(policy) / "policy.zip").is_file():
         return (
-            f"rl-{algo}: no policy at {policy_dir(algo) / 'policy.zip'}; train one with: "
-            f"auv-bench train-rl --algo {algo} (then AUV_GYM_RL_DIR=results/rl)"
+            f"rl-{policy}: no policy at {policy_dir(policy) / 'policy.zip'}; train one with: "
+            f"auv-bench train-rl --algo {algo} --out DIR/{policy} (then AUV_GYM_RL_DIR=DIR)"
         )
     return None
+
+
+#: The shipped RL policies (folder under controllers/policies): name, algorithm, colour, what
+#: it observes (results/rl/README.md has how each was trained).
+RL_POLICIES = (
+    ("sac", "sac", "#6b6ecf", "SAC, observation extras, trained with real sensors too"),
+    ("ppo", "ppo", "#b5cf6b", "PPO, the last 4 observations (frame stack)"),
+    ("ppo-extras", "ppo", "#8ca252", "PPO, observation extras (disturbance, acceleration)"),
+)
 
 
 _M = "controllers.methods:"
@@ -180,16 +189,16 @@ METHODS: dict[str, MethodSpec] = {
         ),
         *(
             MethodSpec(
-                f"rl-{algo}",
-                f"RL ({algo.upper()})",
+                f"rl-{policy}",
+                f"RL ({policy.upper()})",
                 colour,
-                f"stable-baselines3 {algo.upper()} policy (model-free)",
+                f"stable-baselines3 policy (model-free): {description}",
                 "controllers.rl:build",
-                {"algo": algo},
+                {"algo": algo, "policy": policy},
                 group="rl",
-                unavailable=lambda algo=algo: _rl_unavailable(algo),
+                unavailable=lambda policy=policy, algo=algo: _rl_unavailable(policy, algo),
             )
-            for algo, colour in (("sac", "#6b6ecf"), ("ppo", "#b5cf6b"))
+            for policy, algo, colour, description in RL_POLICIES
         ),
     )
 }

@@ -34,12 +34,12 @@ _TABLE_I = get_params("table_i")
 POLICIES = Path(__file__).resolve().parent / "policies"
 
 
-def policy_dir(algo: str) -> Path:
-    """Where ``rl-<algo>``'s policy lives: ``$AUV_GYM_RL_DIR/<algo>`` when that variable is
-    set (e.g. ``AUV_GYM_RL_DIR=results/rl`` after ``auv-bench train-rl``), else the policy
-    shipped in ``controllers/policies/<algo>`` (trained as ``results/rl/README.md`` says)."""
+def policy_dir(policy: str) -> Path:
+    """Where ``rl-<policy>``'s policy lives: ``$AUV_GYM_RL_DIR/<policy>`` when that variable
+    is set (e.g. ``AUV_GYM_RL_DIR=results/rl`` after ``auv-bench train-rl``), else the policy
+    shipped in ``controllers/policies/<policy>`` (trained as ``results/rl/README.md`` says)."""
     base = os.environ.get("AUV_GYM_RL_DIR")
-    return (Path(base) if base else POLICIES) / algo
+    return (Path(base) if base else POLICIES) / policy
 
 
 def with_extras(obs: np.ndarray, info: Mapping[str, Any], extras: tuple[str, ...]) -> np.ndarray:
@@ -64,13 +64,16 @@ def with_extras(obs: np.ndarray, info: Mapping[str, Any], extras: tuple[str, ...
 class RLController(Controller):
     """Deterministic SB3 policy; ``stats.estimator_ms`` holds the inference time."""
 
-    def __init__(self, algo: str = "sac", folder: Path | None = None) -> None:
+    def __init__(
+        self, algo: str = "sac", folder: Path | None = None, policy: str | None = None
+    ) -> None:
         super().__init__()
         if algo not in ALGORITHMS:
             raise ValueError(f"algo must be one of {', '.join(ALGORITHMS)}, got {algo!r}")
         self.algo = algo
-        self.name = f"rl-{algo}"
-        self.folder = Path(folder) if folder is not None else policy_dir(algo)
+        policy = policy or algo
+        self.name = f"rl-{policy}"
+        self.folder = Path(folder) if folder is not None else policy_dir(policy)
         model_path = self.folder / "policy.zip"
         if not model_path.is_file():
             raise FileNotFoundError(
@@ -134,8 +137,8 @@ class RLController(Controller):
         return action.astype(np.float64)
 
 
-def build(name: str, algo: str) -> RLController:
-    """The registry's entry point for ``rl-<algo>``."""
-    controller = RLController(algo)
+def build(name: str, algo: str, policy: str) -> RLController:
+    """The registry's entry point for ``rl-<policy>``."""
+    controller = RLController(algo, policy=policy)
     controller.name = name
     return controller

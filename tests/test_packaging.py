@@ -34,7 +34,7 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     # The real pool recording travels with its attribution.
     for data in ("real_nogp1.txt", "README.md"):
         assert f"benchmarks/data/pool-recording/{data}" in names
-    for algo in ("sac", "ppo"):  # the RL policies are package data, not in results/
+    for algo in ("sac", "ppo", "ppo-extras"):  # the RL policies are package data
         for name in ("policy.zip", "vecnormalize.pkl"):
             assert f"controllers/policies/{algo}/{name}" in names
     for package in ("auv_gym", "controllers", "benchmarks"):  # typed packages (PEP 561)
