@@ -31,7 +31,10 @@ def run_episode(
     ``delta_model_*`` (they differ only under model mismatch), the controller's prediction for
     the same
     step ``delta_pred_*``/``delta_var_*`` (made at its start);
-    ``mpc_ms``, ``estimator_ms``, ``qp_iterations``, ``status``, ``failed``, ``clipped``,
+    ``mpc_ms`` (the RTI step after the measurement: only the feedback phase when the
+    preparation held), ``prepare_ms`` (the next step's preparation,
+    :meth:`Controller.prepare`, done after the action), ``estimator_ms``, ``qp_iterations``,
+    ``status``, ``failed``, ``clipped``,
     ``reward``, ``terminated``, true ``roll`` and ``pitch`` (rad, ZYX Euler), in 6-DOF
     ``thrusters_saturated``, on the last step of an episode that ended early its
     ``termination_reason``, and the controller's ``stats.extra`` (e.g. DF-GP ``eta_*``).
@@ -45,6 +48,7 @@ def run_episode(
         seen = info  # what the controller acts on: the measurement of the last step
         action = controller.act(obs, info)
         stats = controller.stats
+        prepare_ms = controller.prepare()  # the next step's preparation, while the plant moves
         obs, reward, terminated, truncated, info = env.step(action)
         done = terminated or truncated
         row = {"time": info["time"], "meas_time": seen["measurement_time"]}
@@ -78,6 +82,7 @@ def run_episode(
         )
         row.update(
             mpc_ms=stats.mpc_ms,
+            prepare_ms=prepare_ms,
             estimator_ms=stats.estimator_ms,
             qp_iterations=stats.qp_iterations,
             status=stats.status,

@@ -98,6 +98,12 @@ class Controller(ABC):
         self.stats = StepStats()
         self.failures = 0
 
+    def prepare(self) -> float:
+        """Work for the next step that does not need its measurement (an RTI MPC's
+        preparation phase), done after :meth:`act` while the plant moves; returns its wall
+        time (ms). Default: nothing to prepare."""
+        return 0.0
+
     @abstractmethod
     def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
         """Wrench ``[X, Y, Z, Mz]`` (N, Nm) for the measurement in ``obs``/``info`` (the env's

@@ -124,6 +124,20 @@ class MPCController(Controller):
         delta, var = self.estimator.predict()
         return np.where(np.isfinite(delta), delta, 0.0), var
 
+    def prepare(self) -> float:
+        """The RTI preparation phase for the next step (:meth:`NMPC.prepare`), with the
+        estimator's current Delta and the references one control period after this
+        measurement: exact whenever the next step's Delta and references turn out the same
+        (the nominal MPC), else the next step assembles its QP itself."""
+        if self.mpc is None or self._measurement is None or self.context is None:
+            return 0.0
+        delta, _ = self.estimator.predict()
+        delta = np.where(np.isfinite(delta), delta, 0.0)
+        dt = self.context.dt
+        t_next = (round(self._measurement.time / dt) + 1) * dt  # as the env counts time: k Ts
+        refs = self.context.trajectory.preview(t_next, self.mpc.N, self.context.dt)
+        return self.mpc.prepare(refs, delta)
+
     def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:  # noqa: ARG002
         # the Measurement is built from info (obs[:8] is its measured state, plus features)
         start = time.perf_counter()

@@ -361,6 +361,10 @@ class NMPC:
         """Forget the iterate (the next solve initialises from the reference)."""
         self.X: np.ndarray | None = None
         self.U: np.ndarray | None = None
+        self._prepared: tuple | None = None
+        #: whether the last RTI step used the data of :meth:`prepare` (its feedback phase
+        #: only embedded x0 and solved the QP)
+        self.used_preparation = False
 
     def _init(self, x0: np.ndarray, refs: np.ndarray) -> None:
         self.X = refs.copy()
@@ -429,12 +433,49 @@ class NMPC:
         self.shift()
         return SolveResult(u0, True, status, iters, (time.perf_counter() - start) * 1e3)
 
+    def prepare(self, refs: np.ndarray, delta: np.ndarray | None = None) -> float:
+        """RTI preparation phase (acados' split), before the next measurement: linearise and
+        assemble the QP at the shifted iterate for references ``refs`` (N+1, 8) and
+        disturbance ``delta``; the next :meth:`solve` with the same references and
+        disturbance then only embeds its x0 (the initial-state bound, the one place x0 enters
+        the QP) and solves -- the same QP, so the same step, bit for bit. A solve with other
+        data (the estimator's new Delta, other references) assembles as usual. Returns the
+        phase's wall time (ms); nothing is prepared before the first solve."""
+        start = time.perf_counter()
+        self._prepared = None
+        refs = np.array(refs, dtype=float)
+        deltas = self._deltas(delta)
+        if self.X is None or not (np.all(np.isfinite(refs)) and np.all(np.isfinite(deltas))):
+            return 0.0
+        g, a, gap, lbx, ubx = self._prep(
+            self.X.T, self.U.T, deltas.T, self.X[0], refs.T, self._u_refs(deltas).T
+        )
+        key = (self.X.copy(), self.U.copy(), refs, deltas.copy())
+        self._prepared = (key, g, a, gap, np.asarray(lbx).ravel(), np.asarray(ubx).ravel())
+        return (time.perf_counter() - start) * 1e3
+
+    def _assemble(self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray) -> tuple:
+        """The QP data at the current iterate: :meth:`prepare`'s if it was made for this
+        iterate, references and disturbance (then only x0 is embedded), else assembled."""
+        prepared, self._prepared = self._prepared, None
+        if prepared is not None:
+            (X, U, refs_p, deltas_p), g, a, gap, lbx, ubx = prepared
+            same = all(
+                np.array_equal(p, q)
+                for p, q in ((X, self.X), (U, self.U), (refs_p, refs), (deltas_p, deltas))
+            )
+            if same:
+                self.used_preparation = True
+                lbx, ubx = lbx.copy(), ubx.copy()
+                lbx[:NX] = ubx[:NX] = x0 - self.X[0]  # dx0: eq. (12) initial-state constraint
+                return g, a, gap, lbx, ubx
+        self.used_preparation = False
+        return self._prep(self.X.T, self.U.T, deltas.T, x0, refs.T, self._u_refs(deltas).T)
+
     def _qp_step(
         self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
     ) -> tuple[np.ndarray | None, str, int]:
-        g, a, gap, lbx, ubx = self._prep(
-            self.X.T, self.U.T, deltas.T, x0, refs.T, self._u_refs(deltas).T
-        )
+        g, a, gap, lbx, ubx = self._assemble(x0, refs, deltas)
         failures = []
         for qp in (self._qp, self._osqp) if self._qp is not self._osqp else (self._qp,):
             sol = qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)

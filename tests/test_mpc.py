@@ -12,6 +12,7 @@ from auv_gym.params import TABLE_I
 from auv_gym.thrusters import wrench_limits
 from auv_gym.trajectories import Circle, Lemniscate
 from benchmarks.runner import run_episode
+from controllers.base import ControlContext
 from controllers.methods import METHODS, MPCController, make_method
 from controllers.mpc import NMPC, MPCConfig
 
@@ -162,3 +163,36 @@ def test_osqp_takes_over_when_hpipm_fails():
     assert status.startswith("ok (osqp after rti_qp_speed_abs")
     converged, _, _ = _qp_step(MPCConfig(), x0, refs, deltas)
     np.testing.assert_allclose(step, converged, atol=1e-6 * max(1.0, np.abs(converged).max()))
+
+
+@pytest.mark.parametrize("method", ["no-gp", "df-gp"])
+def test_prepare_feedback_split_gives_todays_actions(method):
+    """acados' RTI split: preparing the next QP after each action (before the measurement)
+    and embedding only x0 in the feedback gives, bit for bit, the actions of the single-call
+    RTI. The nominal MPC's preparation holds at almost every step (not at the first, nor
+    where the next measurement's time differs from t + Ts in the last bit); a learner's
+    holds while its Delta is unchanged (the D^1 phase) and is redone in the feedback
+    after."""
+
+    def episode(split: bool) -> tuple[np.ndarray, list[bool]]:
+        env = gym.make(
+            "auv_gym/BlueROV2-v0", disturbance="paper", trajectory_kwargs={"cycles": 0.3}
+        )
+        controller = make_method(method)
+        controller.reset(ControlContext.from_env(env))
+        obs, info = env.reset(seed=4)
+        actions, used, done = [], [], False
+        while not done:
+            actions.append(controller.act(obs, info))
+            used.append(controller.mpc.used_preparation)
+            if split:
+                assert controller.prepare() > 0.0
+            obs, _, terminated, truncated, info = env.step(actions[-1])
+            done = terminated or truncated
+        return np.array(actions), used
+
+    split, used = episode(True)
+    single, unused = episode(False)
+    np.testing.assert_array_equal(split, single)
+    assert not any(unused)
+    assert not used[0] and sum(used) >= (0.9 if method == "no-gp" else 0.2) * len(used)

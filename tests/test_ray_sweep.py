@@ -28,7 +28,7 @@ methods = ["no-gp", "oracle"]
 seeds = 2
 """
 #: wall-clock columns of a step log (not deterministic, like a summary's provenance)
-TIMING_COLUMNS = ["mpc_ms", "estimator_ms"]
+TIMING_COLUMNS = ["mpc_ms", "prepare_ms", "estimator_ms"]
 
 
 def test_without_the_extra_the_ray_executor_says_how_to_install_it(tmp_path, monkeypatch, capsys):
