@@ -24,12 +24,12 @@ from pathlib import Path
 
 from benchmarks.sweep import (
     RunFailed,
-    claim,
+    begin_run,
     compute_run,
-    read_summary,
+    release_run,
     run_dir,
+    run_failed,
     store_run,
-    write_atomic,
 )
 
 __all__ = ["INSTALL_HINT", "execute_on_ray", "ray_session", "require_ray"]
@@ -102,15 +102,9 @@ def execute_on_ray(
     pending: dict[object, tuple[str, int]] = {}
     try:
         for job in todo:
-            folder = run_dir(out, *job)
-            if not claim(folder):  # another sweep into this folder is running it
+            if not begin_run(run_dir(out, *job)):  # another sweep runs it or has run it
                 finished(job, None)
                 continue
-            if read_summary(folder / "summary.json") is not None:  # finished meanwhile
-                (folder / ".lock").unlink(missing_ok=True)
-                finished(job, None)
-                continue
-            (folder / "error.txt").unlink(missing_ok=True)
             pending[task.remote(text, file_name, *job)] = job
         while pending:
             (ref,), _ = ray.wait(list(pending), num_returns=1)
@@ -125,21 +119,14 @@ def execute_on_ray(
                     store_run(folder, payload)
                     summary = json.loads(payload["summary.json"])
                 else:
-                    message, trace = payload
-                    write_atomic(folder / "error.txt", trace)
+                    error = run_failed(folder, *job, *payload)
             finally:
-                (folder / ".lock").unlink(missing_ok=True)
+                release_run(folder)
             if status == "ok":
                 finished(job, summary)
             else:
-                method, seed = job
-                failure(
-                    RunFailed(
-                        f"run {method} seed {seed} failed: {message} "
-                        f"(traceback in {folder / 'error.txt'})"
-                    )
-                )
+                failure(error)
     finally:
         for ref, job in pending.items():
             ray.cancel(ref, force=True)
-            (run_dir(out, *job) / ".lock").unlink(missing_ok=True)
+            release_run(run_dir(out, *job))

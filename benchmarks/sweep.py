@@ -42,11 +42,14 @@ __all__ = [
     "EXECUTORS",
     "RunFailed",
     "SweepError",
+    "begin_run",
     "claim",
     "compute_run",
     "pin_threads",
     "read_summary",
+    "release_run",
     "run_dir",
+    "run_failed",
     "run_one",
     "run_sweep",
     "save_figure_atomic",
@@ -162,6 +165,31 @@ def claim(folder: Path) -> bool:
     return False
 
 
+def begin_run(folder: Path) -> bool:
+    """Take the run's lock and clear a previous failure's ``error.txt``; False (and no lock
+    held) when another sweep into the folder is running it or has finished it."""
+    if not claim(folder):
+        return False
+    if read_summary(folder / "summary.json") is not None:  # finished by another sweep
+        release_run(folder)
+        return False
+    (folder / "error.txt").unlink(missing_ok=True)
+    return True
+
+
+def release_run(folder: Path) -> None:
+    """Give the run's lock back (after its files, or its error, are written)."""
+    (folder / ".lock").unlink(missing_ok=True)
+
+
+def run_failed(folder: Path, method: str, seed: int, message: str, trace: str) -> RunFailed:
+    """Save a failed run's traceback to its ``error.txt``; the error that names both."""
+    write_atomic(folder / "error.txt", trace)
+    return RunFailed(
+        f"run {method} seed {seed} failed: {message} (traceback in {folder / 'error.txt'})"
+    )
+
+
 def run_one(scenario_path: str, method: str, seed: int, out: str) -> dict | None:
     """Run one (scenario, method, seed) and write its files; returns the summary, or None if
     another sweep is running it (its lock is held) or has just finished it.
@@ -170,21 +198,15 @@ def run_one(scenario_path: str, method: str, seed: int, out: str) -> dict | None
         RunFailed: the run raised; the traceback is saved to the run's ``error.txt``.
     """
     folder = run_dir(Path(out), method, seed)
-    if not claim(folder):
+    if not begin_run(folder):
         return None
     try:
-        if read_summary(folder / "summary.json") is not None:
-            return None  # finished by another sweep meanwhile
-        (folder / "error.txt").unlink(missing_ok=True)
         return _run_one(scenario_path, method, seed, folder)
     except Exception as exc:
-        write_atomic(folder / "error.txt", traceback.format_exc())
-        raise RunFailed(
-            f"run {method} seed {seed} failed: {type(exc).__name__}: {exc} "
-            f"(traceback in {folder / 'error.txt'})"
-        ) from None
+        message = f"{type(exc).__name__}: {exc}"
+        raise run_failed(folder, method, seed, message, traceback.format_exc()) from None
     finally:
-        (folder / ".lock").unlink(missing_ok=True)
+        release_run(folder)
 
 
 def _run_one(scenario_path: str, method: str, seed: int, folder: Path) -> dict:
