@@ -137,6 +137,7 @@ class BlueROV2Env(gym.Env):
     | ``measurement_delay`` | 0 | observation delay in control steps |
     | ``control_period`` | 0.05 | s |
     | ``physics_timestep`` | None | s; None: 0.05 open water, 0.005 pool |
+    | ``physics_backend`` | ``"auto"`` | ``"native"`` (compiled), ``"python"`` (reference) |
     | ``preview_times`` | (0, 0.5, 1, 1.5) | s ahead for the tracking-error features |
     | ``reward_weights`` | see Rewards | dict with keys position, heading, effort |
     | ``max_position_error`` | 2.0 | m |
@@ -171,6 +172,7 @@ class BlueROV2Env(gym.Env):
         measurement_delay: int = 0,
         control_period: float = 0.05,
         physics_timestep: float | None = None,
+        physics_backend: str = "auto",
         preview_times: tuple[float, ...] = (0.0, 0.5, 1.0, 1.5),
         reward_weights: Mapping[str, float] | None = None,
         max_position_error: float = 2.0,
@@ -233,6 +235,7 @@ class BlueROV2Env(gym.Env):
             timestep=timestep,
             tether=self.disturbance.tether(),
             attitude_hold=hold if dofs == 6 else None,
+            backend=physics_backend,
         )
 
         self._spaces()
@@ -595,7 +598,7 @@ class BlueROV2Env(gym.Env):
             abs_=abs,
         )
         delta = self._mass_4dof * (nu_dot[[0, 1, 2, 5]] - np.array(nominal)[[3, 4, 5, 7]])
-        tether = p.tether_wrench() if p.tether_spec is not None else _ZERO6
+        tether, tension = p.tether_load() if p.tether_spec is not None else (_ZERO6, 0.0)
         return {
             "time": self.time,
             "state": x,
@@ -622,7 +625,7 @@ class BlueROV2Env(gym.Env):
             "pitch": float(eta[4]),
             **(self._thruster_info() if p.thrusters else {}),
             **(
-                {"tether_tension": p.tether_tension(), "tether_shape": p.tether_shape()}
+                {"tether_tension": tension, "tether_shape": p.tether_shape()}
                 if p.tether_spec is not None
                 else {}
             ),

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import weakref
 from dataclasses import dataclass
 from importlib import resources
@@ -61,6 +62,9 @@ import numpy as np
 from auv_gym._validation import choice, finite_array, positive
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.disturbances import CableSpec, TetherSpec
+from auv_gym.native_plant import NativeStepper
+from auv_gym.native_plant import library as native_library
+from auv_gym.native_plant import offsets as native_offsets
 from auv_gym.params import VehicleParams
 from auv_gym.thrusters import (
     ALLOCATION,
@@ -70,9 +74,19 @@ from auv_gym.thrusters import (
     prioritise,
 )
 
-__all__ = ["RK4_STABILITY", "SCENES", "Plant", "asset_path", "rotation_matrix", "stability_speeds"]
+__all__ = [
+    "BACKENDS",
+    "RK4_STABILITY",
+    "SCENES",
+    "Plant",
+    "asset_path",
+    "cross3",
+    "rotation_matrix",
+    "stability_speeds",
+]
 
 SCENES = ("open_water", "pool")
+BACKENDS = ("auto", "native", "python")
 _DOFS = (4, 6)
 _UNSTABLE = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -136,6 +150,12 @@ class Plant:
             instead of applying the commanded wrench at the CG.
         attitude_hold: roll/pitch PD of the onboard autopilot (needs ``thrusters``), or None
             for a passive vehicle.
+        backend: ``"native"``: the hydrodynamics and the stepping loop compiled to C
+            (:mod:`auv_gym.native_plant`, built at first use; the same arithmetic as the
+            Python code, tested to agree per step); ``"python"``: the Python reference;
+            ``"auto"`` (default): the environment variable ``AUV_GYM_PHYSICS_BACKEND``
+            (``native`` or ``python``) when set, else native when it can be built, else
+            Python with a warning.
     """
 
     def __init__(
@@ -148,8 +168,10 @@ class Plant:
         tether: TetherSpec | CableSpec | None = None,
         thrusters: bool | None = None,
         attitude_hold: AttitudeHold | None = None,
+        backend: str = "auto",
     ) -> None:
         choice("dofs", dofs, _DOFS)
+        choice("backend", backend, BACKENDS)
         thrusters = dofs == 6 if thrusters is None else bool(thrusters)
         if thrusters and dofs != 6:
             raise ValueError(
@@ -224,7 +246,100 @@ class Plant:
         self._cable = isinstance(tether, CableSpec)
         if self._cable:
             self._drag_every = max(1, round(CABLE_DRAG_HOLD / timestep))
+        self._backend_request = backend
+        self._native = self._native_stepper(backend)
+        self.backend = "python" if self._native is None else "native"
         _PLANTS[id(self.model)] = self
+
+    def _native_stepper(self, backend: str) -> NativeStepper | None:
+        """The compiled stepper with this plant's constants (see :data:`native_plant.LAYOUT`),
+        or None for the Python path."""
+        if backend == "auto":
+            backend = os.environ.get("AUV_GYM_PHYSICS_BACKEND", "auto") or "auto"
+            choice("AUV_GYM_PHYSICS_BACKEND", backend, BACKENDS)
+        if backend == "python":
+            return None
+        lib = native_library()
+        if lib is None:
+            if backend == "native":
+                raise RuntimeError(
+                    "backend='native' needs a C compiler and a writable build cache "
+                    "(see the warning above); use backend='python' or 'auto'"
+                )
+            return None
+        t = self._tether
+        n_vertices = len(t.vertex_bodies) if t is not None and self._cable else 0
+        stepper = NativeStepper(lib, self.model, self.data, n_vertices)
+        hold = self.attitude_hold
+        fields = {
+            "DOFS": self.dofs,
+            "THRUSTERS": self.thrusters,
+            "HAS_GAINS": self._gains is not None,
+            "INTEGRAL": self._integral,
+            "CABLE": self._cable,
+            "BODY": self._rov,
+            "QPOS_ADR": self._qpos_adr,
+            "DOF_ADR": self._dof_adr,
+            "MASS": self._mass,
+            "BUOYANCY": self._buoyancy,
+            "Z_B": self._z_b,
+            "WEIGHT": self._weight,
+            "INERTIA": self._inertia,
+            "M_A": self._m_a,
+            "K": self._k,
+            "D_LIN": self._d_lin,
+            "D_QUAD": self._d_quad,
+            "F_MIN": self._f_min,
+            "F_MAX": self._f_max,
+            "ALLOCATION": ALLOCATION.ravel(),  # row-major (6, 8)
+            "PINV_ROLL": _B_PINV_ROLL,
+            "PINV_PITCH": _B_PINV_PITCH,
+        }
+        if self._gains is not None:
+            fields["GAINS"] = self._gains
+        if hold is not None:
+            fields["INTEGRATOR"] = (
+                hold.ki_roll,
+                hold.ki_pitch,
+                hold.angle_p,
+                hold.i_max_roll,
+                hold.i_max_pitch,
+            )
+        if n_vertices:
+            fields |= {
+                "DRAG_EVERY": self._drag_every,
+                "DRAG": t.drag,
+                "ANCHOR": t.spec.anchor,
+                "ATTACH_SITE": t.attach_site,
+                "VERTEX_DOF0": t.vertex_dofs.start,
+                "N_VERTICES": n_vertices,
+                "VERTEX_BODIES": t.vertex_bodies,
+            }
+        at = native_offsets()
+        for name, value in fields.items():
+            stepper.par[at[name]] = value
+        return stepper
+
+    def _native_call(self, n_substeps: int | None) -> None:
+        """Hand the held inputs to the compiled stepper, run ``n_substeps`` physics steps and
+        ``mj_forward`` (None: only ``mj_forward``), and read its outputs back."""
+        par, at = self._native.par, native_offsets()
+        par[at["WRENCH"]] = self._wrench
+        par[at["CURRENT"]] = self._current
+        par[at["COMMAND"]] = self._command
+        par[at["F_COMMAND"]] = self._f_command
+        par[at["ATT_INT"]] = self.attitude_integral
+        par[at["SATURATED"]] = self.saturated_stages
+        if n_substeps is None:
+            self._native.forward()
+        else:
+            self._native.step(n_substeps)
+        if self.thrusters:
+            self.thrust = par[at["THRUST"]].tolist()
+            self.thrust_wrench = par[at["THRUST_WRENCH"]].tolist()
+            self.saturated_stages = int(par[at["SATURATED"].start])
+        if self._integral:
+            self.attitude_integral = par[at["ATT_INT"]].tolist()
 
     # ------------------------------------------------------------------ model building
     @staticmethod
@@ -572,24 +687,29 @@ class Plant:
         for tendon, far in t.pulls:
             stretch = d.ten_length[tendon] - m.tendon_lengthspring[tendon, 1]
             vec = d.site_xpos[far] - start
-            dist = float(np.linalg.norm(vec))
+            dist = math.sqrt(vec.dot(vec))  # = np.linalg.norm, without its overhead
             if stretch > 0.0 and dist > 0.0:
                 force += m.tendon_stiffness[tendon] * stretch * vec / dist
         return force
 
+    def tether_load(self) -> tuple[np.ndarray, float]:
+        """:meth:`tether_wrench` and :meth:`tether_tension` from one evaluation of the pull."""
+        if self._tether is None:
+            return np.zeros(6), 0.0
+        rot = self.rotation
+        pull = self._tether_pull_world()
+        force = rot.T @ pull
+        arm = rot.T @ (self.data.site_xpos[self._tether.attach_site] - self.data.xpos[self._rov])
+        return np.concatenate([force, cross3(arm, force)]), math.sqrt(pull.dot(pull))
+
     def tether_wrench(self) -> np.ndarray:
         """Ground-truth pull of the tether on the vehicle as a body wrench ``[X, Y, Z, K, M, N]``
         (N, Nm) about the CG; zeros without a tether."""
-        if self._tether is None:
-            return np.zeros(6)
-        rot = self.rotation
-        force = rot.T @ self._tether_pull_world()
-        arm = rot.T @ (self.data.site_xpos[self._tether.attach_site] - self.data.xpos[self._rov])
-        return np.concatenate([force, np.cross(arm, force)])
+        return self.tether_load()[0]
 
     def tether_tension(self) -> float:
         """Tension of the tether at the vehicle (N); 0 without a tether."""
-        return 0.0 if self._tether is None else float(np.linalg.norm(self._tether_pull_world()))
+        return self.tether_load()[1]
 
     def tether_shape(self) -> np.ndarray:
         """Points (segments + 1, 3) of the tether from the anchor to the attachment (m, NED);
@@ -656,6 +776,25 @@ class Plant:
         for w in _UNSTABLE:  # mj_resetData zeroes them too, then counts the new warning
             warnings[w].number = 0
         self.saturated_stages = 0
+        if self._native is not None:
+            self._native_call(n_substeps)
+        else:
+            self._step_python(n_substeps)
+        bad = [
+            mujoco.mjtWarning(w).name.removeprefix("mjWARN_")
+            for w in _UNSTABLE
+            if warnings[w].number
+        ]
+        if bad:
+            self.failure = (
+                f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
+                "state to the initial pose"
+            )
+        else:
+            self.failure = self.divergence(self._current)
+
+    def _step_python(self, n_substeps: int) -> None:
+        """The reference stepping loop: the Python callback at every integrator stage."""
         mujoco.set_mjcb_passive(_passive_callback)
         try:
             if self._integral or self._cable:  # once per physics step: integrator, drag
@@ -670,18 +809,6 @@ class Plant:
             mujoco.mj_forward(self.model, self.data)
         finally:
             mujoco.set_mjcb_passive(None)
-        bad = [
-            mujoco.mjtWarning(w).name.removeprefix("mjWARN_")
-            for w in _UNSTABLE
-            if warnings[w].number
-        ]
-        if bad:
-            self.failure = (
-                f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
-                "state to the initial pose"
-            )
-        else:
-            self.failure = self.divergence(self._current)
 
     def _advance_integral(self) -> None:
         """Explicit Euler step of the attitude hold's integrator (ArduSub's rate-loop I term,
@@ -733,6 +860,9 @@ class Plant:
         hydrodynamics). Use this, not ``mujoco.mj_forward``: the plant's MuJoCo callback is
         installed only during its own calls, so other models in the process run at full
         speed and never see it."""
+        if self._native is not None:
+            self._native_call(None)
+            return
         mujoco.set_mjcb_passive(_passive_callback)
         try:
             mujoco.mj_forward(self.model, self.data)
@@ -766,6 +896,7 @@ class Plant:
                 tether=self.tether_spec,
                 thrusters=self.thrusters,
                 attitude_hold=self.attitude_hold,
+                backend=self._backend_request,
             ),
             "data": {
                 name: getattr(d, name).copy()
@@ -971,6 +1102,13 @@ def _wrench6(name: str, value: np.ndarray) -> list[float]:
     if wr.shape != (6,) or not np.all(np.isfinite(wr)):
         raise ValueError(f"{name} must be 4 or 6 finite numbers (N, Nm), got {value!r}")
     return wr.tolist()
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors (the same floats), without its generic-axis overhead."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:

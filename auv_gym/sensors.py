@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auv_gym._validation import choice, nonnegative, positive
-from auv_gym.plant import rotation_matrix
+from auv_gym.plant import cross3, rotation_matrix
 
 __all__ = ["PRESETS", "DvlSpec", "ImuSpec", "SensorSpec", "SensorSuite", "make_sensor_spec"]
 
@@ -267,7 +267,7 @@ class SensorSuite:
         self._position[2] = depth
         # Body acceleration d(nu)/dt from the specific force: f + R^T g - omega x v.
         v_hat = self._dvl
-        accel = f + rot_hat.T @ gravity - np.cross(gyro, v_hat)
+        accel = f + rot_hat.T @ gravity - cross3(gyro, v_hat)
         r_dot = 0.0 if (self._r_prev is None or dt == 0) else (gyro[2] - self._r_prev) / dt
         self._r_prev = float(gyro[2])
         self.readings = {

@@ -1,24 +1,36 @@
 """Time-step convergence of the plant: the default physics step against a fine reference.
 
     python -m benchmarks.convergence [--reference-step 0.0005] [--out results/convergence.md]
+    python -m benchmarks.convergence --scenario pool-real [--steps 0.001 0.0025 ...]
+                                     [--reference-step 0.0005] [--out results/physics_step.md]
 
 For each mode (4-DOF; 6-DOF through the thrusters with the attitude hold) the nominal MPC
 flies the paper's lemniscate with the paper's disturbance once at the default physics step
 (0.05 s in open water); its action sequence is then replayed open loop with the physics step
 ``--reference-step``. The table gives the largest position and attitude differences between
 the two over the 83.8 s run: the discretisation error of the default step.
+
+``--scenario`` (a pool scenario: 6-DOF, thrusters, attitude hold, tether) is the accuracy
+study that chooses the pool's physics step: the nominal MPC flies the scenario (seed 0) at
+the scene's current default step, and its actions are replayed open loop at each of
+``--steps`` and at ``--reference-step``. The physical cable's link stiffness is the largest
+RK4 keeps stable at the step (``auv_gym.plant.Plant._add_cable``), so a finer step is also a
+stiffer, more nearly inextensible chain: the differences include that model change, and the
+reference is both the finest discretisation and the most physical cable.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import time
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import auv_gym  # noqa: F401  (registers the environments)
+from benchmarks.provenance import code_version, git_commit
 from benchmarks.sweep import write_atomic
 from controllers.base import ControlContext
 from controllers.methods import make_method
@@ -44,6 +56,87 @@ def _fly(kwargs: dict, actions: np.ndarray | None) -> tuple[np.ndarray, np.ndarr
             break
     env.close()
     return np.array(poses), np.array(flown)
+
+
+def _fly_scenario(
+    scenario: str, timestep: float | None, actions: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Poses (T, 6), tether tensions (T,) and the actions of one episode of ``scenario``
+    (seed 0) at the physics step ``timestep`` (None: the scene's default); closed loop with
+    the nominal MPC when ``actions`` is None, else ``actions`` replayed. Also returns the
+    wall time per environment step (s)."""
+    from benchmarks.scenarios import load_scenario
+
+    kwargs = load_scenario(scenario).env_kwargs()
+    kwargs["max_position_error"] = 1e6
+    if timestep is not None:
+        kwargs["physics_timestep"] = timestep
+    env = gym.make("auv_gym/BlueROV2-v0", **kwargs)
+    controller = make_method("no-gp") if actions is None else None
+    if controller is not None:
+        controller.reset(ControlContext.from_env(env))
+    obs, info = env.reset(seed=0)
+    poses, tensions, flown, env_s = [], [], [], 0.0
+    for k in range(len(actions) if actions is not None else 10**9):
+        action = controller.act(obs, info) if controller is not None else actions[k]
+        start = time.perf_counter()
+        obs, _, terminated, truncated, info = env.step(action)
+        env_s += time.perf_counter() - start
+        poses.append(info["eta"])
+        tensions.append(info.get("tether_tension", 0.0))
+        flown.append(np.asarray(action, dtype=float))
+        if terminated or truncated:
+            break
+    env.close()
+    return np.array(poses), np.array(tensions), np.array(flown), env_s / len(poses)
+
+
+def run_scenario(
+    scenario: str, steps: list[float], reference_step: float, out: Path | None
+) -> list[str]:
+    """The pool's physics-step study (see the module docstring); returns the table rows."""
+    _, _, actions, _ = _fly_scenario(scenario, None, None)
+    ref_pose, ref_tension, _, _ = _fly_scenario(scenario, reference_step, actions)
+    rows = []
+    for h in sorted(steps):
+        pose, tension, _, seconds = _fly_scenario(scenario, h, actions)
+        n = min(len(pose), len(ref_pose))
+        dpos = np.linalg.norm(pose[:n, :3] - ref_pose[:n, :3], axis=1)
+        datt = np.max(np.abs(pose[:n, 3:] - ref_pose[:n, 3:]))
+        dten = np.abs(tension[:n] - ref_tension[:n])
+        rows.append(
+            f"| {h * 1000:g} | {round(0.05 / h)} | {n} | {np.max(dpos):.2e} | "
+            f"{np.sqrt(np.mean(dpos**2)):.2e} | {math.degrees(datt):.2e} | "
+            f"{np.max(dten):.3g} | {np.max(ref_tension[:n]):.3g} | {1.0 / seconds:,.0f} |"
+        )
+    text = (
+        "\n".join(
+            [
+                f"# Physics step of the pool: accuracy study ({scenario})",
+                "",
+                f"Command: `python -m benchmarks.convergence --scenario {scenario} --steps "
+                f"{' '.join(f'{h:g}' for h in sorted(steps))} --reference-step "
+                f"{reference_step:g}`. The nominal MPC flies `{scenario}` (seed 0) at the "
+                "scene's default step; its actions are replayed at each step below and at "
+                f"the {reference_step * 1000:g} ms reference. Differences to the reference over "
+                "the whole episode; the cable's links are as stiff as RK4 allows at each step "
+                "(see `benchmarks/convergence.py`). Code: auv-gym "
+                f"{code_version()}, commit {git_commit() or 'unknown'}.",
+                "",
+                "| physics step [ms] | substeps per control step | steps | max position "
+                "difference [m] | RMS position difference [m] | max attitude difference "
+                "[deg] | max tension difference [N] | max reference tension [N] | "
+                "env steps/s (this run) |",
+                "|---|" + "---:|" * 8,
+                *rows,
+            ]
+        )
+        + "\n"
+    )
+    print(text)
+    if out is not None:
+        write_atomic(out, text)
+    return rows
 
 
 def run(reference_step: float, out: Path | None) -> list[str]:
@@ -85,8 +178,15 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--reference-step", type=float, default=0.0005)
+    parser.add_argument("--scenario", default=None, help="a pool scenario: the step study")
+    parser.add_argument(
+        "--steps", type=float, nargs="+", default=[0.001, 0.0025, 0.005, 0.01, 0.0125, 0.025]
+    )
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
+    if args.scenario is not None:
+        run_scenario(args.scenario, args.steps, args.reference_step, args.out)
+        return 0
     ratio = 0.05 / args.reference_step if args.reference_step > 0 else 0.0
     if ratio < 1 or abs(ratio - round(ratio)) > 1e-6:
         parser.error("--reference-step must be positive and divide 0.05 s")

@@ -28,19 +28,14 @@ tracking). ``u_ref_mode="hover"`` gives the authors' cost, with our model's ``B 
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
-import shutil
-import subprocess
 import time
-import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from auv_gym._build import build_shared, compiler
 from auv_gym._validation import choice, finite_array, integer
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
@@ -112,88 +107,16 @@ class SolveResult:
     solve_ms: float
 
 
-def cache_dir() -> Path:
-    """Per-user cache of compiled CasADi functions: ``$AUV_GYM_CACHE``, else
-    ``$XDG_CACHE_HOME/auv_gym/casadi``, else ``~/.cache/auv_gym/casadi``."""
-    if os.environ.get("AUV_GYM_CACHE"):
-        return Path(os.environ["AUV_GYM_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "auv_gym" / "casadi"
-
-
-def _private_dir(path: Path) -> bool:
-    """Create ``path`` user-only (0700) if needed; True if it is ours and not writable by
-    others (a shared, predictable location could be used to plant a library)."""
-    try:
-        path.mkdir(mode=0o700, parents=True, exist_ok=True)
-        info = path.stat()
-        if hasattr(os, "getuid") and info.st_uid != os.getuid():
-            return False
-        if info.st_mode & 0o022:
-            path.chmod(info.st_mode & ~0o022)
-        probe = path / f".probe.{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError:
-        return False
-    return True
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def _compile(fun: ca.Function, tag: str) -> ca.Function:
-    """C-compile ``fun`` (cached by content hash in :func:`cache_dir`) and load it; fall back
-    to ``fun`` itself (CasADi's virtual machine) with a warning when there is no compiler,
-    the cache is not a private writable folder, or the build fails.
-
-    A cached library is loaded only if its SHA-256 matches the one recorded when it was built.
-    """
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
+    """C-compile ``fun`` (cached by content hash, :func:`auv_gym._build.build_shared`) and
+    load it; fall back to ``fun`` itself (CasADi's virtual machine) with a warning when there
+    is no compiler, the cache is not a private writable folder, or the build fails."""
+    if compiler() is None:
         return fun
     generator = ca.CodeGenerator(f"{tag}.c", {"with_header": False})
     generator.add(fun)
-    code = generator.dump()
-    digest = hashlib.sha1(code.encode()).hexdigest()[:16]
-    cache = cache_dir()
-    if not _private_dir(cache):
-        warnings.warn(
-            f"CasADi cache {cache} is not a private writable folder: using "
-            "CasADi's virtual machine (set AUV_GYM_CACHE to another folder)",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        return fun
-    lib = cache / f"{tag}_{digest}.so"
-    stamp = lib.with_suffix(".sha256")
-    if lib.exists() and stamp.exists() and stamp.read_text().strip() == _sha256(lib):
-        return ca.external(fun.name(), str(lib))
-    src = cache / f"{tag}_{digest}.{os.getpid()}.c"
-    tmp = cache / f"{tag}_{digest}.{os.getpid()}.tmp"  # per process: no collisions
-    try:
-        src.write_text(code)
-        subprocess.run(
-            [compiler, "-O3", "-fPIC", "-shared", str(src), "-o", str(tmp)],
-            check=True,
-            capture_output=True,
-            timeout=300,
-        )
-        stamp_tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
-        stamp_tmp.write_text(_sha256(tmp))
-        tmp.replace(lib)  # atomic: concurrent processes never load a partial file
-        stamp_tmp.replace(stamp)
-    except (subprocess.SubprocessError, OSError) as exc:
-        warnings.warn(
-            f"compiling {tag} failed ({exc}): using CasADi's virtual machine",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        return fun
-    finally:
-        src.unlink(missing_ok=True)
-    return ca.external(fun.name(), str(lib))
+    lib = build_shared(generator.dump(), tag, ("-O3",), fallback="CasADi's virtual machine")
+    return fun if lib is None else ca.external(fun.name(), str(lib))
 
 
 class NMPC:

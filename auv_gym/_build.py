@@ -1,0 +1,120 @@
+"""Build C sources into shared libraries at first use, cached by content hash.
+
+One cache for every compiled piece of the project (the plant's hydrodynamics,
+:mod:`auv_gym.native_plant`; the MPC's CasADi functions, :mod:`controllers.mpc`): a per-user
+folder, created user-only, in which a library is loaded only if its SHA-256 matches the one
+recorded when it was built (a shared, predictable location could be used to plant one).
+Builds go to per-process temporary names and are renamed into place, so concurrent processes
+never load a partial file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["build_shared", "cache_dir", "compiler"]
+
+
+def cache_dir() -> Path:
+    """Per-user cache of compiled code: ``$AUV_GYM_CACHE``, else
+    ``$XDG_CACHE_HOME/auv_gym/build``, else ``~/.cache/auv_gym/build``."""
+    if os.environ.get("AUV_GYM_CACHE"):
+        return Path(os.environ["AUV_GYM_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "auv_gym" / "build"
+
+
+def compiler() -> str | None:
+    """The C compiler on PATH (``gcc``, else ``cc``), or None."""
+    return shutil.which("gcc") or shutil.which("cc")
+
+
+def _private_dir(path: Path) -> bool:
+    """Create ``path`` user-only (0700) if needed; True if it is ours and not writable by
+    others."""
+    try:
+        path.mkdir(mode=0o700, parents=True, exist_ok=True)
+        info = path.stat()
+        if hasattr(os, "getuid") and info.st_uid != os.getuid():
+            return False
+        if info.st_mode & 0o022:
+            path.chmod(info.st_mode & ~0o022)
+        probe = path / f".probe.{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError:
+        return False
+    return True
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def build_shared(
+    code: str, tag: str, flags: Sequence[str] = ("-O3",), *, fallback: str
+) -> Path | None:
+    """Path of the shared library built from the C source ``code`` (cached by the hash of the
+    source and the flags), or None -- with a RuntimeWarning that ends with ``fallback`` (what
+    the caller uses instead) -- when there is no compiler, the cache is not a private writable
+    folder, or the build fails.
+
+    Args:
+        code: the complete C translation unit.
+        tag: file-name stem of the library in the cache.
+        flags: compiler flags (include and library paths included); ``-fPIC -shared`` are
+            always added.
+        fallback: what the caller falls back to, for the warning (e.g. "CasADi's virtual
+            machine").
+    """
+    cc = compiler()
+    if cc is None:
+        return None
+    flags = list(flags)
+    digest = hashlib.sha1("\0".join([code, *flags]).encode()).hexdigest()[:16]
+    cache = cache_dir()
+    if not _private_dir(cache):
+        warnings.warn(
+            f"build cache {cache} is not a private writable folder: using {fallback} "
+            "(set AUV_GYM_CACHE to another folder)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return None
+    lib = cache / f"{tag}_{digest}.so"
+    stamp = lib.with_suffix(".sha256")
+    if lib.exists() and stamp.exists() and stamp.read_text().strip() == _sha256(lib):
+        return lib
+    src = cache / f"{tag}_{digest}.{os.getpid()}.c"
+    tmp = cache / f"{tag}_{digest}.{os.getpid()}.tmp"  # per process: no collisions
+    try:
+        src.write_text(code)
+        subprocess.run(
+            [cc, "-fPIC", "-shared", str(src), "-o", str(tmp), *flags],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
+        stamp_tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
+        stamp_tmp.write_text(_sha256(tmp))
+        tmp.replace(lib)  # atomic: concurrent processes never load a partial file
+        stamp_tmp.replace(stamp)
+    except (subprocess.SubprocessError, OSError) as exc:
+        detail = getattr(exc, "stderr", b"") or b""
+        warnings.warn(
+            f"compiling {tag} failed ({exc}{': ' + detail.decode()[-500:] if detail else ''}): "
+            f"using {fallback}",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        tmp.unlink(missing_ok=True)
+        return None
+    finally:
+        src.unlink(missing_ok=True)
+    return lib

@@ -1,0 +1,155 @@
+"""The plant's hydrodynamics and stepping loop compiled to C (``native/plant.c``).
+
+The Python callback of :class:`auv_gym.plant.Plant` runs at every RK4 stage of every physics
+step (40 calls per pool control step) and, with the cable's drag and the attitude hold's
+integrator between physics steps, keeps the stepping loop in Python. The compiled twin does
+the same arithmetic in the same order (so the two agree to rounding, tested per step) and
+runs the whole control step -- ``n`` times (cable drag, ``mj_step``, integrator), then
+``mj_forward`` -- in one foreign call, with MuJoCo's passive callback pointing at C.
+
+It is built at first use against the headers and the ``libmujoco`` of the installed
+``mujoco`` package (cached by hash in :func:`auv_gym._build.cache_dir`; the MuJoCo version is
+part of the hash, so an upgrade rebuilds it). Without a C compiler the plant falls back to the
+Python reference with a warning (``backend="auto"``).
+
+Parameters, held inputs and outputs travel in one float64 array per plant whose layout,
+:data:`LAYOUT`, is the single definition: the C offsets are generated from it.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import warnings
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from auv_gym._build import build_shared, compiler
+
+__all__ = ["LAYOUT", "NativeStepper", "library", "offsets"]
+
+#: Fields of the per-plant array (name, length). VERTEX_BODIES is last and sized per plant.
+LAYOUT: tuple[tuple[str, int], ...] = (
+    # structure
+    ("DOFS", 1),
+    ("THRUSTERS", 1),
+    ("HAS_GAINS", 1),
+    ("INTEGRAL", 1),
+    ("CABLE", 1),
+    ("BODY", 1),
+    ("QPOS_ADR", 1),
+    ("DOF_ADR", 1),
+    # vehicle constants (SI units, body FRD)
+    ("MASS", 1),
+    ("BUOYANCY", 1),
+    ("Z_B", 1),
+    ("WEIGHT", 1),
+    ("INERTIA", 3),
+    ("M_A", 6),
+    ("K", 6),
+    ("D_LIN", 6),
+    ("D_QUAD", 6),
+    ("F_MIN", 1),
+    ("F_MAX", 1),
+    ("ALLOCATION", 48),
+    ("PINV_ROLL", 8),
+    ("PINV_PITCH", 8),
+    ("GAINS", 4),  # kp_roll, kd_roll, kp_pitch, kd_pitch
+    ("INTEGRATOR", 5),  # ki_roll, ki_pitch, angle_p, i_max_roll, i_max_pitch
+    # cable
+    ("DRAG_EVERY", 1),
+    ("DRAG", 2),  # k_n, k_t
+    ("ANCHOR", 3),
+    ("ATTACH_SITE", 1),
+    ("VERTEX_DOF0", 1),
+    ("N_VERTICES", 1),
+    # inputs held over a control step
+    ("WRENCH", 6),
+    ("CURRENT", 3),
+    ("COMMAND", 6),
+    ("F_COMMAND", 8),
+    ("ATT_INT", 2),
+    # outputs
+    ("THRUST", 8),
+    ("THRUST_WRENCH", 6),
+    ("SATURATED", 1),
+    ("VERTEX_BODIES", 0),
+)
+
+
+@cache
+def offsets() -> dict[str, slice]:
+    """Slice of each :data:`LAYOUT` field in the array (VERTEX_BODIES: to the end)."""
+    out, at = {}, 0
+    for name, size in LAYOUT:
+        out[name] = slice(at, at + size) if size else slice(at, None)
+        at += size
+    return out
+
+
+def _source() -> str:
+    header = "".join(f"#define P_{name} {s.start}\n" for name, s in offsets().items())
+    header += f"/* mujoco {mujoco.__version__} */\n"
+    code = (resources.files("auv_gym") / "native" / "plant.c").read_text()
+    return header + code
+
+
+@cache
+def library() -> ctypes.CDLL | None:
+    """The compiled library (built at first use), or None when it cannot be built."""
+    if compiler() is None:
+        warnings.warn(
+            "no C compiler (gcc or cc) on PATH: the plant uses the Python hydrodynamics "
+            "(the same physics, several times slower)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return None
+    root = Path(mujoco.__file__).resolve().parent
+    libs = sorted(root.glob("libmujoco.so*")) or sorted(root.glob("libmujoco*.dylib"))
+    if not libs:
+        return None
+    flags = (
+        "-O2",
+        "-ffp-contract=off",  # no fused multiply-add: the Python reference's rounding
+        "-fno-fast-math",
+        f"-I{root / 'include'}",
+        str(libs[0]),
+        f"-Wl,-rpath,{root}",
+    )
+    path = build_shared(_source(), "auv_gym_plant", flags, fallback="the Python hydrodynamics")
+    if path is None:
+        return None
+    lib = ctypes.CDLL(str(path))
+    for name in ("auv_step", "auv_forward"):
+        getattr(lib, name).restype = None
+    lib.auv_step.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_int]
+    lib.auv_forward.argtypes = [ctypes.c_void_p] * 3
+    return lib
+
+
+class NativeStepper:
+    """One plant's array and foreign calls; ``par`` is filled by the plant (see LAYOUT)."""
+
+    def __init__(
+        self, lib: ctypes.CDLL, model: mujoco.MjModel, data: mujoco.MjData, n_vertices: int
+    ) -> None:
+        self.par = np.zeros(offsets()["VERTEX_BODIES"].start + n_vertices)
+        self._lib = lib
+        self._ptrs = (
+            ctypes.c_void_p(model._address),
+            ctypes.c_void_p(data._address),
+            ctypes.c_void_p(self.par.ctypes.data),
+        )
+        self._keep = (model, data)  # the pointers stay valid while these live
+
+    def step(self, n: int) -> None:
+        """``n`` physics steps, then ``mj_forward``."""
+        self._lib.auv_step(*self._ptrs, n)
+
+    def forward(self) -> None:
+        """``mj_forward`` with the hydrodynamics."""
+        self._lib.auv_forward(*self._ptrs)

@@ -1,0 +1,142 @@
+"""The compiled plant (auv_gym/native/plant.c) against the Python reference, step by step.
+
+Both plants start every control step from the same state (the reference's, copied into the
+compiled one), hold the same inputs and take one control step; everything MuJoCo integrates
+(qpos, qvel, qacc, the cable's held drag in qfrc_applied) and everything the plant reports
+(thrusts, their wrench, saturated stages, the attitude hold's integrator) must agree to 1e-9.
+The commands are large enough to saturate the thrusters, so the prioritised-saturation branch
+is exercised too (asserted).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+import pytest
+
+from auv_gym import native_plant
+from auv_gym.autopilot import AttitudeHold
+from auv_gym.disturbances import POOL_WALL_ANCHOR, CableSpec, TetherSpec
+from auv_gym.params import get_params
+from auv_gym.plant import Plant
+
+pytestmark = pytest.mark.skipif(
+    native_plant.library() is None, reason="needs a C compiler to build the native plant"
+)
+
+HOLD = AttitudeHold.ardusub()
+CASES = {
+    "4-DOF open water": dict(dofs=4, timestep=0.05),
+    "6-DOF thrusters + hold": dict(dofs=6, timestep=0.05, attitude_hold=HOLD),
+    "6-DOF passive at the CG": dict(dofs=6, timestep=0.05, thrusters=False),
+    "pool, spring chain": dict(
+        dofs=6,
+        scene="pool",
+        timestep=0.005,
+        attitude_hold=HOLD,
+        tether=TetherSpec(anchor=np.array(POOL_WALL_ANCHOR)),
+    ),
+    "pool, physical cable": dict(
+        dofs=6,
+        scene="pool",
+        timestep=0.005,
+        attitude_hold=HOLD,
+        tether=CableSpec(anchor=np.array(POOL_WALL_ANCHOR), length=3.1),
+    ),
+}
+_FIELDS = ("qpos", "qvel", "qacc", "qfrc_applied", "qfrc_passive", "sensordata")
+
+
+def _sync(dst: Plant, src: Plant) -> None:
+    """Copy the whole simulation state and the plant's held fields from src into dst."""
+    mujoco.mj_copyData(dst.data, dst.model, src.data)
+    for name in Plant._STATE_FIELDS:
+        setattr(dst, name, copy.deepcopy(getattr(src, name)))
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_native_step_equals_python_step(case):
+    kwargs = CASES[case]
+    params = get_params("table_i")
+    ref = Plant(params, backend="python", **kwargs)
+    fast = Plant(params, backend="native", **kwargs)
+    assert (ref.backend, fast.backend) == ("python", "native")
+    n_sub = round(0.05 / kwargs["timestep"])
+    start = np.array([0.0, -0.5, 1.0, 0.0, 0.0, 0.3]) if "pool" in case else np.zeros(6)
+    ref.set_state(start, np.zeros(6))
+    fast.set_state(start, np.zeros(6))
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    saturated = integral = 0
+    for _ in range(120):
+        command = rng.normal(0.0, [60.0, 60.0, 60.0, 0.0, 0.0, 15.0])
+        if kwargs["dofs"] == 4:
+            command = command[[0, 1, 2, 5]]
+        current = rng.normal(0.0, 0.1, 3)
+        dist = rng.normal(0.0, 5.0, 6 if kwargs["dofs"] == 6 else 4)
+        _sync(fast, ref)
+        for plant in (ref, fast):
+            plant.set_inputs(command, current=current, disturbance=dist)
+            plant.step(n_sub)
+        assert ref.failure == fast.failure
+        if ref.failure is not None:  # driven out of the RK4-stable range: start over
+            ref.set_state(start, np.zeros(6))
+            continue
+        for name in _FIELDS:
+            a, b = getattr(ref.data, name), getattr(fast.data, name)
+            scale = max(1.0, float(np.max(np.abs(a))))
+            worst = max(worst, float(np.max(np.abs(a - b), initial=0.0)) / scale)
+        for name in ("thrust", "thrust_wrench", "attitude_integral"):
+            a, b = np.array(getattr(ref, name)), np.array(getattr(fast, name))
+            worst = max(worst, float(np.max(np.abs(a - b))) / max(1.0, float(np.max(np.abs(a)))))
+        assert ref.saturated_stages == fast.saturated_stages
+        saturated += ref.saturated_stages > 0
+        integral += any(abs(i) > 0 for i in ref.attitude_integral)
+    print(f"{case}: largest relative difference {worst:.3g}")
+    assert worst <= 1e-9, f"{case}: largest relative difference {worst:.3g}"
+    if kwargs.get("thrusters", kwargs["dofs"] == 6):
+        assert saturated > 0, "the commands never saturated a thruster: branch not tested"
+    if "attitude_hold" in kwargs:
+        assert integral > 0
+
+
+def test_env_uses_the_native_plant_and_python_on_request():
+    import gymnasium as gym
+
+    env = gym.make("auv_gym/BlueROV2-v0", dofs=6)
+    assert env.unwrapped.plant.backend == "native"
+    env = gym.make("auv_gym/BlueROV2-v0", dofs=6, physics_backend="python")
+    assert env.unwrapped.plant.backend == "python"
+    with pytest.raises(ValueError, match="backend"):
+        gym.make("auv_gym/BlueROV2-v0", physics_backend="fortran")
+
+
+def test_pickled_plant_keeps_its_backend_and_state():
+    import pickle
+
+    plant = Plant(get_params("table_i"), dofs=6, attitude_hold=HOLD, backend="native")
+    plant.set_state(np.zeros(6), np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.1]))
+    plant.set_inputs(np.array([20.0, 5.0, -3.0, 1.0]))
+    plant.step()
+    twin = pickle.loads(pickle.dumps(plant))
+    assert twin.backend == "native"
+    for p in (plant, twin):
+        p.step()
+    np.testing.assert_array_equal(plant.data.qpos, twin.data.qpos)
+
+
+def test_without_a_compiler_auto_falls_back_to_python(monkeypatch):
+    monkeypatch.setattr(native_plant, "compiler", lambda: None)
+    native_plant.library.cache_clear()
+    try:
+        with pytest.warns(RuntimeWarning, match="no C compiler"):
+            plant = Plant(get_params("table_i"), dofs=6, backend="auto")
+        assert plant.backend == "python"
+        with pytest.raises(RuntimeError, match="backend='native' needs a C compiler"):
+            Plant(get_params("table_i"), dofs=6, backend="native")
+    finally:
+        monkeypatch.undo()
+        native_plant.library.cache_clear()
+    assert native_plant.library() is not None  # the cache serves the other tests again
