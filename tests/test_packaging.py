@@ -37,6 +37,7 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     for algo in ("sac", "ppo", "ppo-extras"):  # the RL policies are package data
         for name in ("policy.zip", "vecnormalize.pkl"):
             assert f"controllers/policies/{algo}/{name}" in names
+    assert "auv_gym/native/plant.c" in names  # the compiled plant's source, built at first use
     for package in ("auv_gym", "controllers", "benchmarks"):  # typed packages (PEP 561)
         assert f"{package}/py.typed" in names
     # one version, written once in auv_gym/__init__.py; the MIT licence travels along
@@ -67,6 +68,8 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
         "import auv_gym, gymnasium as gym\n"
         "from auv_gym.plant import asset_path\n"
         "env = gym.make('auv_gym/BlueROV2Pool-v0'); env.reset(seed=0)\n"
+        "from auv_gym._build import compiler\n"
+        "if compiler(): assert env.unwrapped.plant.backend == 'native', 'plant not compiled'\n"
         "print(auv_gym.__file__); print(asset_path('pool.xml'))\n"
     )
     out = subprocess.run(
