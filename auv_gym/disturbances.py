@@ -197,8 +197,13 @@ class DisturbanceSample:
 
     @classmethod
     def zero(cls) -> DisturbanceSample:
-        """No wrench, still water."""
+        """No wrench, still water (one shared instance: its arrays are read-only)."""
+        if cls is DisturbanceSample:
+            return _ZERO_SAMPLE
         return cls(np.zeros(4), np.zeros(3))
+
+
+_ZERO_SAMPLE = DisturbanceSample(np.zeros(4), np.zeros(3))
 
 
 class _KeyedSpec:
@@ -388,13 +393,9 @@ class Disturbance(ABC):
 class Zero(Disturbance):
     """No disturbance: zero wrench, still water."""
 
-    _ZERO: ClassVar[DisturbanceSample | None] = None
-
     def sample(self, t: float, dt: float) -> DisturbanceSample:
         _check_step(t, dt)
-        if Zero._ZERO is None:  # immutable (read-only arrays): one instance serves all
-            Zero._ZERO = DisturbanceSample.zero()
-        return Zero._ZERO
+        return DisturbanceSample.zero()
 
 
 class Sine(Disturbance):

@@ -612,7 +612,7 @@ class BlueROV2Env(gym.Env):
             "measured_acceleration": self._measurements[0][8:12].copy(),
             "measured_action": self._measured_actions[0].copy(),
             "measurement_age": min(self._step_count, self.measurement_delay),
-            "sensors": {k: np.copy(v) for k, v in self._sensors.readings.items()},
+            "sensors": dict(self._sensors.readings),  # fresh arrays at every measurement
             "delta": delta,
             "delta_accel": delta / self._mass_4dof,
             "disturbance_wrench": np.array(sample.wrench),

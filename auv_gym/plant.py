@@ -682,15 +682,19 @@ class Plant:
     def _tether_pull_world(self) -> np.ndarray:
         """World force (3,) of the tether's tendons on the attachment (N)."""
         d, m, t = self.data, self.model, self._tether
-        start = d.site_xpos[t.attach_site]
-        force = np.zeros(3)
+        sx, sy, sz = d.site_xpos[t.attach_site].tolist()
+        fx = fy = fz = 0.0
         for tendon, far in t.pulls:
-            stretch = d.ten_length[tendon] - m.tendon_lengthspring[tendon, 1]
-            vec = d.site_xpos[far] - start
-            dist = math.sqrt(vec.dot(vec))  # = np.linalg.norm, without its overhead
+            stretch = float(d.ten_length[tendon] - m.tendon_lengthspring[tendon, 1])
+            x, y, z = d.site_xpos[far].tolist()
+            vx, vy, vz = x - sx, y - sy, z - sz
+            dist = math.sqrt(vx * vx + vy * vy + vz * vz)
             if stretch > 0.0 and dist > 0.0:
-                force += m.tendon_stiffness[tendon] * stretch * vec / dist
-        return force
+                k = float(m.tendon_stiffness[tendon]) * stretch
+                fx += k * vx / dist
+                fy += k * vy / dist
+                fz += k * vz / dist
+        return np.array([fx, fy, fz])
 
     def tether_load(self) -> tuple[np.ndarray, float]:
         """:meth:`tether_wrench` and :meth:`tether_tension` from one evaluation of the pull."""
@@ -717,7 +721,9 @@ class Plant:
         if self._tether is None:
             return np.zeros((0, 3))
         t, d = self._tether, self.data
-        return np.vstack([t.spec.anchor, d.xpos[t.vertex_bodies], d.site_xpos[t.attach_site]])
+        return np.concatenate(
+            (t.spec.anchor[None], d.xpos[t.vertex_bodies], d.site_xpos[t.attach_site][None])
+        )
 
     # ------------------------------------------------------------------ stepping
     def set_inputs(

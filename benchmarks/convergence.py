@@ -28,8 +28,10 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pandas as pd
 
 import auv_gym  # noqa: F401  (registers the environments)
+from benchmarks.metrics import path_error
 from benchmarks.provenance import code_version, git_commit
 from benchmarks.sweep import write_atomic
 from controllers.base import ControlContext
@@ -64,7 +66,7 @@ def _fly_scenario(
     """Poses (T, 6), tether tensions (T,) and the actions of one episode of ``scenario``
     (seed 0) at the physics step ``timestep`` (None: the scene's default); closed loop with
     the nominal MPC when ``actions`` is None, else ``actions`` replayed. Also returns the
-    wall time per environment step (s)."""
+    wall time per environment step (s) and the path error (m, :func:`path_error`)."""
     from benchmarks.scenarios import load_scenario
 
     kwargs = load_scenario(scenario).env_kwargs()
@@ -87,19 +89,24 @@ def _fly_scenario(
         flown.append(np.asarray(action, dtype=float))
         if terminated or truncated:
             break
+    path = path_error(
+        pd.DataFrame(np.array(poses)[:, :2], columns=["x", "y"]), env.unwrapped.trajectory
+    )
     env.close()
-    return np.array(poses), np.array(tensions), np.array(flown), env_s / len(poses)
+    return np.array(poses), np.array(tensions), np.array(flown), env_s / len(poses), path
 
 
 def run_scenario(
     scenario: str, steps: list[float], reference_step: float, out: Path | None
 ) -> list[str]:
     """The pool's physics-step study (see the module docstring); returns the table rows."""
-    _, _, actions, _ = _fly_scenario(scenario, None, None)
-    ref_pose, ref_tension, _, _ = _fly_scenario(scenario, reference_step, actions)
+    _, _, actions, _, _ = _fly_scenario(scenario, None, None)
+    ref_pose, ref_tension, _, _, _ = _fly_scenario(scenario, reference_step, actions)
+    ref_path = _fly_scenario(scenario, reference_step, None)[4]
     rows = []
     for h in sorted(steps):
-        pose, tension, _, seconds = _fly_scenario(scenario, h, actions)
+        pose, tension, _, seconds, _ = _fly_scenario(scenario, h, actions)
+        path = _fly_scenario(scenario, h, None)[4]
         n = min(len(pose), len(ref_pose))
         dpos = np.linalg.norm(pose[:n, :3] - ref_pose[:n, :3], axis=1)
         datt = np.max(np.abs(pose[:n, 3:] - ref_pose[:n, 3:]))
@@ -107,7 +114,8 @@ def run_scenario(
         rows.append(
             f"| {h * 1000:g} | {round(0.05 / h)} | {n} | {np.max(dpos):.2e} | "
             f"{np.sqrt(np.mean(dpos**2)):.2e} | {math.degrees(datt):.2e} | "
-            f"{np.max(dten):.3g} | {np.max(ref_tension[:n]):.3g} | {1.0 / seconds:,.0f} |"
+            f"{np.sqrt(np.mean(dten**2)):.3g} | {np.max(ref_tension[:n]):.3g} | "
+            f"{path:.5f} ({path / ref_path - 1.0:+.1%}) | {1.0 / seconds:,.0f} |"
         )
     text = (
         "\n".join(
@@ -120,14 +128,16 @@ def run_scenario(
                 "scene's default step; its actions are replayed at each step below and at "
                 f"the {reference_step * 1000:g} ms reference. Differences to the reference over "
                 "the whole episode; the cable's links are as stiff as RK4 allows at each step "
-                "(see `benchmarks/convergence.py`). Code: auv-gym "
+                "(see `benchmarks/convergence.py`). Closed-loop path error: the nominal MPC "
+                "flies the scenario at that step (the benchmark's trajectory error, "
+                f"seed 0; {ref_path:.5f} m at the reference). Code: auv-gym "
                 f"{code_version()}, commit {git_commit() or 'unknown'}.",
                 "",
                 "| physics step [ms] | substeps per control step | steps | max position "
                 "difference [m] | RMS position difference [m] | max attitude difference "
-                "[deg] | max tension difference [N] | max reference tension [N] | "
-                "env steps/s (this run) |",
-                "|---|" + "---:|" * 8,
+                "[deg] | RMS tension difference [N] | max reference tension [N] | "
+                "closed-loop path error [m] (vs reference) | env steps/s (this run) |",
+                "|---|" + "---:|" * 9,
                 *rows,
             ]
         )
