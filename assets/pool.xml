@@ -2,7 +2,7 @@
      z = 0, floor at z = 4). Walls and floor are collision boxes; the surface is visual only. -->
 <mujoco model="pool">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.005" integrator="RK4" gravity="0 0 9.82" density="0" viscosity="0"/>
+  <option timestep="0.01" integrator="RK4" gravity="0 0 9.82" density="0" viscosity="0"/>
   <visual>
     <global offwidth="640" offheight="480"/>
     <headlight ambient="0.35 0.4 0.45" diffuse="0.6 0.6 0.6"/>
@@ -16,7 +16,7 @@
   <include file="bluerov2_heavy.xml"/>
   <default>
     <default class="wall">
-      <geom type="box" material="tiles" friction="0.6 0.005 0.0001" solref="0.01 1"/>
+      <geom type="box" material="tiles" friction="0.6 0.005 0.0001" solref="0.02 1"/>
     </default>
   </default>
   <worldbody>

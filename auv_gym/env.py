@@ -34,7 +34,12 @@ __all__ = ["DEFAULT_SENSOR_NOISE", "OBSERVATION_EXTRAS", "BlueROV2Env"]
 #: Standard deviations of ``sensor_noise=True`` (the ``"white"`` sensors): position (m),
 #: DVL velocity (m/s), IMU acceleration (m/s^2), heading (rad), yaw rate (rad/s).
 DEFAULT_SENSOR_NOISE: dict[str, float] = dict(WHITE_NOISE)
-_SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.005}  # default physics steps (s)
+# Default physics steps (s). Pool: the largest step at which both tethers are accurate, from
+# the accuracy study `python -m benchmarks.convergence --scenario pool-tether|pool-real`
+# (results/physics_step.md): against a 0.5 ms reference the spring chain is within 35 um
+# at 10 ms and unstable at 12.5 ms (its vertex mode, omega h = 2.3); the cable stays within
+# twice its 1 ms floor (1.2 mm RMS) and the closed-loop trajectory error within 0.5 %.
+_SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.01}
 _ZERO6 = np.zeros(6)
 _REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
 #: Optional observation entries (``observation_extras``), 4 numbers each.
@@ -136,7 +141,7 @@ class BlueROV2Env(gym.Env):
     | ``sensor_noise`` | False | legacy: True = ``"white"``, False = ``"ideal"``, or stds |
     | ``measurement_delay`` | 0 | observation delay in control steps |
     | ``control_period`` | 0.05 | s |
-    | ``physics_timestep`` | None | s; None: 0.05 open water, 0.005 pool |
+    | ``physics_timestep`` | None | s; None: 0.05 open water, 0.01 pool |
     | ``physics_backend`` | ``"auto"`` | ``"native"`` (compiled), ``"python"`` (reference) |
     | ``preview_times`` | (0, 0.5, 1, 1.5) | s ahead for the tracking-error features |
     | ``reward_weights`` | see Rewards | dict with keys position, heading, effort |
@@ -152,7 +157,9 @@ class BlueROV2Env(gym.Env):
       quaternion attitude and saturated thrusters); the 4-DOF mode is unchanged. Since
       2026-12-15 also: ``observation_extras`` (off by default: the observation is unchanged),
       info ``measured_action``/``measurement_age``/``disturbance_realisation``, and
-      disturbance specs with declared ranges.
+      disturbance specs with declared ranges. Since 2026-12-17: the pool's default physics
+      step is 10 ms (was 5 ms; chosen by an accuracy study) and the plant is compiled
+      (``physics_backend``; the Python reference agrees to rounding).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}

@@ -8,7 +8,9 @@
 
 ``env``: environment steps per second (single process, one core) of auv_gym in open water
 (4-DOF; 6-DOF flown through the thrusters with and without the attitude hold) and in the pool
-with the tether, against Gymnasium's ``HalfCheetah-v5`` and against the 4-DOF env. HalfCheetah
+with the tether, against Gymnasium's ``HalfCheetah-v5`` and against the 4-DOF env; the
+compiled plant (the default) beside the Python reference, and the pool at its former 5 ms
+step. HalfCheetah
 is timed first, before any BlueROV2 plant exists (the plant's MuJoCo callback is installed
 only while a plant steps, so it no longer slows other models, as it did by ~13 % when it
 stayed installed).
@@ -45,6 +47,12 @@ from auv_gym.disturbances import POOL_WALL_ANCHOR
 from benchmarks.provenance import code_version, git_commit, package_versions
 from benchmarks.sweep import write_atomic
 
+_POOL_REAL = {
+    "disturbance": "cable",
+    "disturbance_kwargs": {"anchor": POOL_WALL_ANCHOR, "length": 3.1},
+    "sensor_noise": False,
+    "sensors": "bluerov2",
+}
 ENV_CASES: dict[str, tuple[str, dict]] = {
     "BlueROV2-v0, dofs=4, open water": ("auv_gym/BlueROV2-v0", {}),
     "BlueROV2-v0, dofs=6, open water (thrusters, attitude hold)": (
@@ -55,15 +63,22 @@ ENV_CASES: dict[str, tuple[str, dict]] = {
         "auv_gym/BlueROV2-v0",
         {"dofs": 6, "attitude_hold": False},
     ),
+    "  dofs=6 with attitude hold, Python plant (reference)": (
+        "auv_gym/BlueROV2-v0",
+        {"dofs": 6, "physics_backend": "python"},
+    ),
     "BlueROV2Pool-v0 (6-DOF, spring-chain tether, white noise)": ("auv_gym/BlueROV2Pool-v0", {}),
     "BlueROV2Pool-v0 (6-DOF, physical cable, bluerov2 sensors: pool-real)": (
         "auv_gym/BlueROV2Pool-v0",
-        {
-            "disturbance": "cable",
-            "disturbance_kwargs": {"anchor": POOL_WALL_ANCHOR, "length": 3.1},
-            "sensor_noise": False,
-            "sensors": "bluerov2",
-        },
+        _POOL_REAL,
+    ),
+    "  the same, 5 ms physics step (the former default)": (
+        "auv_gym/BlueROV2Pool-v0",
+        {**_POOL_REAL, "physics_timestep": 0.005},
+    ),
+    "  the same, 5 ms step, Python plant (reference; the former env)": (
+        "auv_gym/BlueROV2Pool-v0",
+        {**_POOL_REAL, "physics_timestep": 0.005, "physics_backend": "python"},
     ),
 }
 BASELINE = ("HalfCheetah-v5 (baseline)", ("HalfCheetah-v5", {}))

@@ -69,6 +69,9 @@ class MPCController(Controller):
         estimator: the source of the ``Delta`` the MPC uses (default :class:`NoDisturbance`,
             the nominal MPC); fed each step's :class:`Measurement` (see
             :mod:`controllers.estimators`).
+        solver: factory of the RTI solver, with :class:`NMPC`'s signature and interface
+            (``solve``, ``prepare``, ``reset``, ``f_d``, ``N``); default :class:`NMPC`
+            (``benchmarks.acados_mpc.AcadosMPC`` is the other one).
     """
 
     def __init__(
@@ -76,9 +79,11 @@ class MPCController(Controller):
         config: MPCConfig | None = None,
         name: str = "mpc",
         estimator: DisturbanceEstimator | None = None,
+        solver: Callable[..., NMPC] | None = None,
     ) -> None:
         super().__init__()
         self.config = config or MPCConfig()
+        self.solver = solver or NMPC
         self.estimator = estimator if estimator is not None else NoDisturbance()
         self.name = name
         self.mpc: NMPC | None = None
@@ -93,7 +98,7 @@ class MPCController(Controller):
             tuple(context.action_high),
         )
         if self.mpc is None or key != self._mpc_key:  # rebuilding costs ~0.1-1 s
-            self.mpc = NMPC(
+            self.mpc = self.solver(
                 context.params, context.dt, context.action_low, context.action_high, self.config
             )
             self._mpc_key = key
