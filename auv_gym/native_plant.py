@@ -22,6 +22,7 @@ import ctypes
 import warnings
 from functools import cache
 from importlib import resources
+from itertools import pairwise
 from pathlib import Path
 
 import mujoco
@@ -80,6 +81,11 @@ LAYOUT: tuple[tuple[str, int], ...] = (
 )
 
 
+#: The held inputs and the outputs, each contiguous in LAYOUT in this order.
+INPUTS = ("WRENCH", "CURRENT", "COMMAND", "F_COMMAND", "ATT_INT")
+OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED")
+
+
 @cache
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array (VERTEX_BODIES: to the end)."""
@@ -87,6 +93,10 @@ def offsets() -> dict[str, slice]:
     for name, size in LAYOUT:
         out[name] = slice(at, at + size) if size else slice(at, None)
         at += size
+    # Plant._native_call writes the inputs and reads the outputs as one block each
+    for block in (INPUTS, OUTPUTS):
+        for a, b in pairwise(block):
+            assert out[a].stop == out[b].start, f"LAYOUT: {b} must follow {a}"
     return out
 
 

@@ -324,20 +324,23 @@ class Plant:
         """Hand the held inputs to the compiled stepper, run ``n_substeps`` physics steps and
         ``mj_forward`` (None: only ``mj_forward``), and read its outputs back."""
         par, at = self._native.par, native_offsets()
-        par[at["WRENCH"]] = self._wrench
-        par[at["CURRENT"]] = self._current
-        par[at["COMMAND"]] = self._command
-        par[at["F_COMMAND"]] = self._f_command
-        par[at["ATT_INT"]] = self.attitude_integral
-        par[at["SATURATED"]] = self.saturated_stages
+        # WRENCH, CURRENT, COMMAND, F_COMMAND, ATT_INT are contiguous (one assignment)
+        par[at["WRENCH"].start : at["ATT_INT"].stop] = [
+            *self._wrench,
+            *self._current,
+            *self._command,
+            *self._f_command,
+            *self.attitude_integral,
+        ]
+        par[at["SATURATED"].start] = self.saturated_stages
         if n_substeps is None:
             self._native.forward()
         else:
             self._native.step(n_substeps)
         if self.thrusters:
-            self.thrust = par[at["THRUST"]].tolist()
-            self.thrust_wrench = par[at["THRUST_WRENCH"]].tolist()
-            self.saturated_stages = int(par[at["SATURATED"].start])
+            out = par[at["THRUST"].start : at["SATURATED"].stop].tolist()  # contiguous too
+            self.thrust, self.thrust_wrench = out[:8], out[8:14]
+            self.saturated_stages = int(out[14])
         if self._integral:
             self.attitude_integral = par[at["ATT_INT"]].tolist()
 
@@ -697,14 +700,27 @@ class Plant:
         return np.array([fx, fy, fz])
 
     def tether_load(self) -> tuple[np.ndarray, float]:
-        """:meth:`tether_wrench` and :meth:`tether_tension` from one evaluation of the pull."""
+        """:meth:`tether_wrench` and :meth:`tether_tension` from one evaluation of the pull
+        (written with floats: this runs at every step of the pool env)."""
         if self._tether is None:
             return np.zeros(6), 0.0
-        rot = self.rotation
-        pull = self._tether_pull_world()
-        force = rot.T @ pull
-        arm = rot.T @ (self.data.site_xpos[self._tether.attach_site] - self.data.xpos[self._rov])
-        return np.concatenate([force, cross3(arm, force)]), math.sqrt(pull.dot(pull))
+        d = self.data
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = d.xmat[self._rov].tolist()
+        fx, fy, fz = self._tether_pull_world().tolist()
+        ax, ay, az = (d.site_xpos[self._tether.attach_site] - d.xpos[self._rov]).tolist()
+        # body frame: R^T (force), R^T (arm), then the moment arm x force about the CG
+        f0, f1, f2 = (
+            r00 * fx + r10 * fy + r20 * fz,
+            r01 * fx + r11 * fy + r21 * fz,
+            r02 * fx + r12 * fy + r22 * fz,
+        )
+        a0, a1, a2 = (
+            r00 * ax + r10 * ay + r20 * az,
+            r01 * ax + r11 * ay + r21 * az,
+            r02 * ax + r12 * ay + r22 * az,
+        )
+        wrench = np.array([f0, f1, f2, a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0])
+        return wrench, math.sqrt(fx * fx + fy * fy + fz * fz)
 
     def tether_wrench(self) -> np.ndarray:
         """Ground-truth pull of the tether on the vehicle as a body wrench ``[X, Y, Z, K, M, N]``

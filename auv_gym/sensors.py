@@ -162,6 +162,8 @@ class SensorSuite:
     def __init__(self, spec: SensorSpec, gravity: float) -> None:
         self.spec = spec
         self.g = float(gravity)
+        self._gravity = np.array([0.0, 0.0, self.g])  # NED (m/s^2)
+        self._gravity.flags.writeable = False
         self.readings: dict[str, np.ndarray | float | bool] = {}
 
     def reset(
@@ -226,7 +228,7 @@ class SensorSuite:
     ) -> np.ndarray:
         s, rng = self.spec, self.rng
         rot = rotation_matrix(*eta[3:])
-        gravity = np.array([0.0, 0.0, self.g])
+        gravity = self._gravity
         # IMU: average specific force over the period (delta-velocity), body frame at its end.
         if dt > 0:
             a_mean = (v_world - self._v_world) / dt
