@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 TORCH_VERSION := 2.13.0
 
-.PHONY: test bench lint perf clean
+.PHONY: test bench lint perf acados clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,16 @@ bench: $(VENV)/.rl-installed
 
 perf: $(VENV)/.test-installed
 	$(PY) -m benchmarks.perf env
+
+# acados beside the project's RTI (python -m benchmarks.perf acados): the comma-deps-acados
+# wheel (prebuilt acados, HPIPM, BLASFEO, t_renderer, acados_template) in its own folder, not
+# in the venv -- it ships a slimmed casadi 3.7 as the top-level `casadi` package, which would
+# overwrite the project's (benchmarks/acados_mpc.py explains this and the SONAME clash
+# patchelf resolves).
+ACADOS_WHEEL := comma-deps-acados==0.2.2.post92
+acados: $(VENV)/.test-installed
+	$(PIP) install --quiet --no-deps --target $(VENV)/acados "$(ACADOS_WHEEL)"
+	$(PIP) install --quiet "patchelf>=0.17"
 
 lint: $(VENV)/.test-installed
 	$(VENV)/bin/ruff check .

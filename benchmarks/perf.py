@@ -5,6 +5,8 @@
                                   [--compare results/paper-sim] [--out results/perf_mpc.md]
     python -m benchmarks.perf estimators [--scenario paper-sim] [--steps N]
                                   [--compare results/paper-sim] [--out results/perf_estimators.md]
+    python -m benchmarks.perf acados [--scenario paper-sim] [--steps N] [--repeats 3]
+                                  [--out results/perf_mpc_acados.md]
 
 ``env``: environment steps per second (single process, one core) of auv_gym in open water
 (4-DOF; 6-DOF flown through the thrusters with and without the attitude hold) and in the pool
@@ -19,6 +21,10 @@ stayed installed).
 on a scenario (default paper-sim, seed 0, the whole episode), with the linearisation
 C-compiled and on CasADi's virtual machine, and of the IPOPT reference solving the same OCP to
 convergence at the same states; ratios against IPOPT.
+
+``acados``: the RTI beside acados on the same OCP in one process
+(:mod:`benchmarks.perf_acados`; needs ``make acados``). ``mpc`` runs it too when acados is
+installed (its report beside ``--out``: ``perf_mpc_acados.md``), else says how to enable it.
 
 ``estimators``: milliseconds per control step (measured disturbance + update + prediction +
 weights) of every disturbance estimator, on the same recorded closed-loop measurements of the
@@ -399,6 +405,18 @@ def run_estimators(
     return times
 
 
+def _acados(scenario: str, steps: int | None, repeats: int, out: Path | None) -> bool:
+    """The side-by-side run with acados, or how to enable it (False) when it is missing."""
+    from benchmarks.acados_mpc import ENABLE_HINT
+    from benchmarks.perf_acados import available, run_acados
+
+    if not available():
+        print(f"acados side by side skipped: {ENABLE_HINT}")
+        return False
+    run_acados(scenario, steps, repeats, out)
+    return True
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.perf",
@@ -441,6 +459,11 @@ def main(argv: list[str] | None = None) -> int:
 
     _workload(sub.add_parser("mpc", help="RTI NMPC ms per step vs the IPOPT reference"), True)
     _workload(sub.add_parser("estimators", help="disturbance estimators' ms per step"), False)
+    p_acados = sub.add_parser("acados", help="the RTI beside acados, same OCP, same process")
+    p_acados.add_argument("--scenario", default="paper-sim")
+    p_acados.add_argument("--steps", type=int, default=None)
+    p_acados.add_argument("--repeats", type=int, default=3)
+    p_acados.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     from threadpoolctl import threadpool_limits
 
@@ -449,6 +472,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.steps < 1 or args.repeats < 1:
             parser.error("--steps and --repeats must be >= 1")
         run_env(args.steps, args.repeats, args.out)
+    elif args.what == "acados":
+        if args.repeats < 1 or (args.steps is not None and args.steps < 1):
+            parser.error("--steps and --repeats must be >= 1")
+        if not _acados(args.scenario, args.steps, args.repeats, args.out):
+            parser.exit(2, "python -m benchmarks.perf acados: acados is not installed\n")
     else:
         if args.steps is not None and args.steps < 1:
             parser.error("--steps must be >= 1")
@@ -460,6 +488,12 @@ def main(argv: list[str] | None = None) -> int:
                 parser.error("--ipopt-stride must be >= 1")
             run_mpc(
                 args.steps, args.ipopt_stride, args.out, scenario=args.scenario, compare=compare
+            )
+            _acados(
+                args.scenario,
+                args.steps,
+                3,
+                None if args.out is None else args.out.with_name("perf_mpc_acados.md"),
             )
         else:
             run_estimators(args.steps, args.out, scenario=args.scenario, compare=compare)

@@ -83,12 +83,19 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
 
 
 def solvers() -> dict[str, Callable]:
-    """The solvers timed: ours, and acados with the options measured."""
+    """The solvers timed: ours (the default, and through CasADi's HPIPM interface), and
+    acados with the options measured."""
     from benchmarks.acados_mpc import AcadosMPC
-    from controllers.mpc import NMPC
+    from controllers.mpc import NMPC, MPCConfig
+
+    def ours(config: MPCConfig) -> Callable:
+        return lambda params, dt, low, high, _config: NMPC(params, dt, low, high, config)
 
     return {
-        "ours: NMPC (HPIPM via CasADi, OCP form), RTI split": NMPC,
+        "ours: NMPC, HPIPM direct, N_cond=20 (default)": NMPC,
+        "ours: NMPC, HPIPM through CasADi's interface (hpipm_casadi)": ours(
+            MPCConfig(qp_solver="hpipm_casadi")
+        ),
         "acados PARTIAL_CONDENSING_HPIPM N_cond=20, our shifted iterate": partial(
             AcadosMPC, shift=True, cond_n=20
         ),
@@ -148,7 +155,7 @@ def run_acados(
                 f"| {name}; {how} | {step:.3f} | {np.percentile(step_ms, 99):.3f} | {fb:.3f} | "
                 f"{step / ref_step:.2f} | {fb / ref_fb:.2f} | " + tail
             )
-        if name != ours_name and "our shifted" in name:
+        if name.startswith("acados") and "our shifted" in name:
             checks.append((name, first <= FIRST_STEP_TOL, abs(track) <= TRACKING_TOL))
     n = len(ours["step"])
     verdict = "; ".join(

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import casadi as ca
@@ -39,6 +40,7 @@ from auv_gym._build import build_shared, compiler
 from auv_gym._validation import choice, finite_array, integer
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
+from controllers.hpipm_qp import HpipmOcpQP
 
 __all__ = ["NMPC", "MPCConfig", "SolveResult"]
 
@@ -60,9 +62,16 @@ class MPCConfig:
         u_ref_mode: ``"equilibrium"`` (``u_ref - Delta_k`` per stage) or ``"hover"``
             (``u_ref``, the authors' cost); see the module docstring.
         hpipm_mode: HPIPM preset (``speed_abs``, ``speed``, ``balance``, ``robust``).
-        qp_solver: ``"hpipm"`` (structure-exploiting interior point, the default) or
+        qp_solver: ``"hpipm"`` (the default: HPIPM's structure-exploiting interior point
+            called directly, :mod:`controllers.hpipm_qp`, with partial condensing to
+            ``qp_cond_n`` stages, the QP data and the condensing of its matrices in the
+            preparation phase, all in C, as acados does; CasADi's interface when the wrapper
+            cannot be built), ``"hpipm_casadi"`` (the same QP through CasADi's HPIPM
+            interface, in OCP form without condensing, all data through Python) or
             ``"osqp"`` (ADMM, through CasADi's OSQP interface); with HPIPM, OSQP is also the
             fallback when HPIPM reports failure, before the shifted previous plan.
+        qp_cond_n: ``hpipm``: horizon after partial condensing (``N``: none; 20, as acados'
+            examples, measured fastest here: ``python -m benchmarks.perf acados``).
         hpipm_iter_max: HPIPM's iteration limit.
         codegen: compile the linearisation to C when a compiler exists (else CasADi's VM).
         abs_eps: smoothing of ``|.|`` in the model, ``sqrt(.^2 + abs_eps)``.
@@ -78,6 +87,7 @@ class MPCConfig:
     u_ref_mode: str = "equilibrium"
     hpipm_mode: str = "speed_abs"
     qp_solver: str = "hpipm"
+    qp_cond_n: int = 20
     hpipm_iter_max: int = 30
     codegen: bool = True
     abs_eps: float = 1e-5
@@ -92,7 +102,8 @@ class MPCConfig:
             raise ValueError("MPCConfig.R must be positive definite (all entries > 0)")
         choice("MPCConfig.u_ref_mode", self.u_ref_mode, ("equilibrium", "hover"))
         choice("MPCConfig.hpipm_mode", self.hpipm_mode, ("speed_abs", "speed", "balance", "robust"))
-        choice("MPCConfig.qp_solver", self.qp_solver, ("hpipm", "osqp"))
+        choice("MPCConfig.qp_solver", self.qp_solver, ("hpipm", "hpipm_casadi", "osqp"))
+        integer("MPCConfig.qp_cond_n", self.qp_cond_n, 1)
         integer("MPCConfig.hpipm_iter_max", self.hpipm_iter_max, 1)
 
 
@@ -164,7 +175,9 @@ class NMPC:
             xn = rk4(lambda a, b, c: f(a, b, c), xn, u, d, h)
         self.f_d = ca.Function("f_d", [x, u, d], [xn])  # eq. (12b)
         # eq. (12b), linearised: A_k = df_d/dx, B_k = df_d/du
-        rows_k = ca.horzcat(ca.jacobian(xn, x), ca.jacobian(xn, u), -ca.DM.ones(NX, 1))
+        a_k, b_k = ca.jacobian(xn, x), ca.jacobian(xn, u)
+        rows_k = ca.horzcat(a_k, b_k, -ca.DM.ones(NX, 1))
+        self._stage_ab = ca.Function("stage_ab", [x, u, d], [xn, a_k, b_k])
         return ca.Function("stage", [x, u, d], [xn, ca.vec(rows_k.T)])
 
     def _dims(self) -> tuple[ca.Sparsity, list[int]]:
@@ -251,6 +264,15 @@ class NMPC:
             self.codegen_used = compiled is not prep
             prep = compiled
         self._prep = prep
+        self._direct = None
+        if cfg.qp_solver == "hpipm" and cfg.codegen:  # the direct solver is C, compiled
+            self._direct = self._direct_solver(Xs, Us, Ds, refs, urefs, gx, gu)
+        #: the QP path in use
+        self.qp_backend = (
+            f"hpipm (direct, N_cond={min(cfg.qp_cond_n, N)})"
+            if self._direct is not None
+            else ("osqp" if cfg.qp_solver == "osqp" else "hpipm_casadi")
+        )
         structure = {"h": self._H.sparsity(), "a": a_sparsity}
         hpipm = {
             "N": N,
@@ -274,10 +296,59 @@ class NMPC:
         }
         self._osqp = ca.conic(f"rti_qp_osqp_N{N}", "osqp", structure, osqp)
         self._qp = (
-            ca.conic(f"rti_qp_{cfg.hpipm_mode}", "hpipm", structure, hpipm)
-            if cfg.qp_solver == "hpipm"
-            else self._osqp
+            self._osqp
+            if cfg.qp_solver == "osqp"
+            else ca.conic(f"rti_qp_{cfg.hpipm_mode}", "hpipm", structure, hpipm)
         )
+
+    def _direct_solver(
+        self,
+        Xs: ca.MX,
+        Us: ca.MX,
+        Ds: ca.MX,
+        refs: ca.MX,
+        urefs: ca.MX,
+        gx: ca.MX,
+        gu: ca.MX,
+    ) -> HpipmOcpQP | None:
+        """``qp_solver="hpipm"``: the QP data in HPIPM's stage layout, generated as C and built
+        with the HPIPM wrapper, and its workspace; None, with a warning, when the wrapper
+        cannot be built (CasADi's HPIPM interface then solves the same QP)."""
+        cfg, N = self.config, self.N
+        F, A, B = self._stage_ab.map(N)(Xs[:, :N], Us, Ds)  # eq. (12b), A_k B_k side by side
+        outputs = [
+            ca.vec(A),  # column-major stage blocks, stage after stage
+            ca.vec(B),
+            ca.vec(F - Xs[:, 1:]),  # b_k: dx_{k+1} = A_k dx_k + B_k du_k + b_k
+            ca.vec(gx),
+            ca.vec(gu),
+            ca.vec(ca.repmat(ca.DM(self.u_low), 1, N) - Us),  # eq. (12c)
+            ca.vec(ca.repmat(ca.DM(self.u_high), 1, N) - Us),
+        ]
+        # dense: the generated C code writes an output's structural nonzeros only
+        prep = ca.Function(
+            "rti_prep_ocp", [Xs, Us, Ds, refs, urefs], [ca.densify(v) for v in outputs]
+        )
+        self._prep_ocp = prep  # the same data evaluated by CasADi (tests)
+        qp = HpipmOcpQP.create(
+            prep,
+            N,
+            NX,
+            NU,
+            np.concatenate([np.tile(self.Q, N), self.Q_T]),
+            np.tile(self.R, N),
+            cfg.qp_cond_n,
+            cfg.hpipm_mode,
+            cfg.hpipm_iter_max,
+        )
+        if qp is None:
+            warnings.warn(
+                "the direct HPIPM solver needs a C compiler and casadi's HPIPM files: "
+                "using CasADi's HPIPM interface (qp_solver='hpipm_casadi')",
+                RuntimeWarning,
+                stacklevel=4,
+            )
+        return qp
 
     # ------------------------------------------------------------------ iterate handling
     def reset(self) -> None:
@@ -370,37 +441,69 @@ class NMPC:
         deltas = self._deltas(delta)
         if self.X is None or not (np.all(np.isfinite(refs)) and np.all(np.isfinite(deltas))):
             return 0.0
+        key = (self.X.copy(), self.U.copy(), refs, deltas.copy())
+        if self._direct is not None:
+            self._prepare_direct(refs, deltas)
+            self._prepared = (key,)
+            return (time.perf_counter() - start) * 1e3
         g, a, gap, lbx, ubx = self._prep(
             self.X.T, self.U.T, deltas.T, self.X[0], refs.T, self._u_refs(deltas).T
         )
-        key = (self.X.copy(), self.U.copy(), refs, deltas.copy())
         self._prepared = (key, g, a, gap, np.asarray(lbx).ravel(), np.asarray(ubx).ravel())
         return (time.perf_counter() - start) * 1e3
 
-    def _assemble(self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray) -> tuple:
-        """The QP data at the current iterate: :meth:`prepare`'s if it was made for this
-        iterate, references and disturbance (then only x0 is embedded), else assembled."""
+    def _prepare_direct(self, refs: np.ndarray, deltas: np.ndarray) -> None:
+        """The direct HPIPM solver's preparation: the stage data at the iterate, handed to
+        HPIPM, which condenses the matrices (one C call)."""
+        self._direct.prepare(self.X, self.U, deltas, refs, self._u_refs(deltas))
+
+    def _prepared_for(self, refs: np.ndarray, deltas: np.ndarray) -> tuple | None:
+        """:meth:`prepare`'s data if it was made for the current iterate, ``refs`` and
+        ``deltas`` (consumed), else None."""
         prepared, self._prepared = self._prepared, None
-        if prepared is not None:
-            (X, U, refs_p, deltas_p), g, a, gap, lbx, ubx = prepared
-            same = all(
-                np.array_equal(p, q)
-                for p, q in ((X, self.X), (U, self.U), (refs_p, refs), (deltas_p, deltas))
-            )
-            if same:
-                self.used_preparation = True
-                lbx, ubx = lbx.copy(), ubx.copy()
-                lbx[:NX] = ubx[:NX] = x0 - self.X[0]  # dx0: eq. (12) initial-state constraint
-                return g, a, gap, lbx, ubx
-        self.used_preparation = False
+        if prepared is None:
+            return None
+        X, U, refs_p, deltas_p = prepared[0]
+        same = all(
+            np.array_equal(p, q)
+            for p, q in ((X, self.X), (U, self.U), (refs_p, refs), (deltas_p, deltas))
+        )
+        return prepared if same else None
+
+    def _assemble(
+        self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray, prepared: tuple | None
+    ) -> tuple:
+        """The QP data for CasADi's interfaces at the current iterate: ``prepared`` (from
+        :meth:`prepare`, then only x0 is embedded) if given, else assembled."""
+        if prepared is not None and len(prepared) > 1:
+            _, g, a, gap, lbx, ubx = prepared
+            lbx, ubx = lbx.copy(), ubx.copy()
+            lbx[:NX] = ubx[:NX] = x0 - self.X[0]  # dx0: eq. (12) initial-state constraint
+            return g, a, gap, lbx, ubx
         return self._prep(self.X.T, self.U.T, deltas.T, x0, refs.T, self._u_refs(deltas).T)
 
     def _qp_step(
         self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
     ) -> tuple[np.ndarray | None, str, int]:
-        g, a, gap, lbx, ubx = self._assemble(x0, refs, deltas)
-        failures = []
-        for qp in (self._qp, self._osqp) if self._qp is not self._osqp else (self._qp,):
+        prepared = self._prepared_for(refs, deltas)
+        self.used_preparation = prepared is not None
+        failures, iters = [], 0
+        if self._direct is not None:
+            if prepared is None:
+                self._prepare_direct(refs, deltas)
+            dx, du, code, iters = self._direct.feedback(x0 - self.X[0])
+            if code == 0 and np.all(np.isfinite(dx)) and np.all(np.isfinite(du)):
+                dw = np.empty(self.nv)
+                dw[self._ix] = dx
+                dw[self._iu] = du
+                return dw, "ok", iters
+            failures.append(f"hpipm: status {code}")
+            prepared = None  # CasADi's fallbacks need their own assembly
+            solvers = (self._osqp,)
+        else:
+            solvers = (self._qp, self._osqp) if self._qp is not self._osqp else (self._qp,)
+        g, a, gap, lbx, ubx = self._assemble(x0, refs, deltas, prepared)
+        for qp in solvers:
             sol = qp(h=self._H, g=g, a=a, lba=gap, uba=gap, lbx=lbx, ubx=ubx)
             stats = qp.stats()
             iters = int(stats.get("iter_count", 0))

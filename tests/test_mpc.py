@@ -13,6 +13,7 @@ from auv_gym.thrusters import wrench_limits
 from auv_gym.trajectories import Circle, Lemniscate
 from benchmarks.runner import run_episode
 from controllers.base import ControlContext
+from controllers.hpipm_qp import available as hpipm_available
 from controllers.methods import METHODS, MPCController, make_method
 from controllers.mpc import NMPC, MPCConfig
 
@@ -131,6 +132,11 @@ def test_measurement_delay_is_compensated():
     assert errors[3] <= 1.2 * errors[0]
 
 
+needs_direct_hpipm = pytest.mark.skipif(
+    not hpipm_available(), reason="the direct HPIPM solver needs a C compiler"
+)
+
+
 def _random_rti_qps(count: int, seed: int = 0):
     """(x0, references, deltas) around a lemniscate: the data of random RTI QPs."""
     rng = np.random.default_rng(seed)
@@ -146,22 +152,52 @@ def _qp_step(config: MPCConfig, x0, refs, deltas):
     return nmpc._qp_step(x0, refs, deltas)
 
 
-def test_osqp_and_hpipm_solve_the_same_rti_qp():
-    """Two independent QP algorithms (interior point, ADMM) on the same random RTI QPs."""
+@needs_direct_hpipm
+def test_qp_solvers_solve_the_same_rti_qp():
+    """The same random RTI QPs through three paths: HPIPM called directly with partial
+    condensing (the default) and without, HPIPM through CasADi's interface (the QP as one
+    sparse matrix, no condensing), and OSQP (ADMM, an independent algorithm)."""
+    configs = {
+        "hpipm, N_cond=20": MPCConfig(),
+        "hpipm, no condensing": MPCConfig(qp_cond_n=100),
+        "hpipm_casadi": MPCConfig(qp_solver="hpipm_casadi"),
+        "osqp": MPCConfig(qp_solver="osqp"),
+    }
     for x0, refs, deltas in _random_rti_qps(4):
-        hpipm, status_h, _ = _qp_step(MPCConfig(), x0, refs, deltas)
-        osqp, status_o, _ = _qp_step(MPCConfig(qp_solver="osqp"), x0, refs, deltas)
-        assert status_h == status_o == "ok"
-        np.testing.assert_allclose(osqp, hpipm, atol=1e-6 * max(1.0, np.abs(hpipm).max()))
+        steps = {name: _qp_step(config, x0, refs, deltas) for name, config in configs.items()}
+        reference = steps["hpipm_casadi"][0]
+        for name, (step, status, _) in steps.items():
+            assert status == "ok", name
+            np.testing.assert_allclose(
+                step, reference, atol=1e-6 * max(1.0, np.abs(reference).max()), err_msg=name
+            )
 
 
-def test_osqp_takes_over_when_hpipm_fails():
+@needs_direct_hpipm
+def test_direct_qp_data_equal_casadi_evaluation():
+    """The preparation runs CasADi's generated code inside the C wrapper: the QP data it
+    hands HPIPM are what CasADi itself evaluates for the same iterate (dense, stage by
+    stage), bit for bit."""
+    x0, refs, deltas = next(_random_rti_qps(1, seed=5))
+    nmpc = NMPC(TABLE_I, 0.05, *wrench_limits(TABLE_I), MPCConfig())
+    nmpc._init(x0, refs)
+    nmpc.X += np.random.default_rng(1).normal(0.0, 0.01, nmpc.X.shape)  # off the reference
+    u_refs = nmpc._u_refs(deltas)
+    nmpc._direct.prepare(nmpc.X, nmpc.U, deltas, refs, u_refs)
+    evaluated = nmpc._prep_ocp(nmpc.X.T, nmpc.U.T, deltas.T, refs.T, u_refs.T)
+    for c_data, casadi_data in zip(nmpc._direct.data(), evaluated, strict=True):
+        np.testing.assert_array_equal(c_data, np.asarray(casadi_data).ravel())
+
+
+@pytest.mark.parametrize("qp_solver", ["hpipm", "hpipm_casadi"])
+def test_osqp_takes_over_when_hpipm_fails(qp_solver):
     """HPIPM stopped after one iteration reports failure; the step is then OSQP's (equal to
     the converged HPIPM step) and says so, instead of falling back to the shifted plan."""
     x0, refs, deltas = next(_random_rti_qps(1, seed=3))
-    step, status, _ = _qp_step(MPCConfig(hpipm_iter_max=1), x0, refs, deltas)
-    assert status.startswith("ok (osqp after rti_qp_speed_abs")
-    converged, _, _ = _qp_step(MPCConfig(), x0, refs, deltas)
+    config = MPCConfig(qp_solver=qp_solver, hpipm_iter_max=1)
+    step, status, _ = _qp_step(config, x0, refs, deltas)
+    assert status.startswith("ok (osqp after ")
+    converged, _, _ = _qp_step(MPCConfig(qp_solver=qp_solver), x0, refs, deltas)
     np.testing.assert_allclose(step, converged, atol=1e-6 * max(1.0, np.abs(converged).max()))
 
 

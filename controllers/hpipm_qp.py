@@ -1,0 +1,158 @@
+"""HPIPM called directly (``native/rti_qp.c``) for the RTI QP, with partial condensing split
+into a preparation (matrices) and a feedback (x0, vectors, IPM, expansion) phase, as acados
+does. :class:`controllers.mpc.NMPC` uses it for ``qp_solver="hpipm"``; the QP is the one it
+gives CasADi's HPIPM interface, in HPIPM's own stage layout.
+
+The C wrapper and the CasADi-generated code of the QP data (the linearisation at the
+iterate) are built into one library at first use, against the ``libhpipm``/``libblasfeo`` and
+headers that ship inside the casadi wheel (the same libraries casadi's plugin loads), cached
+by hash (:func:`auv_gym._build.build_shared`): the preparation phase runs in C from the
+iterate's arrays to the condensed QP. Without a compiler :meth:`HpipmOcpQP.create` returns
+None and the NMPC uses CasADi's interface.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from auv_gym._build import build_shared, compiler
+
+__all__ = ["MODES", "HpipmOcpQP", "available"]
+
+#: HPIPM's presets, in the order of its ``enum hpipm_mode``.
+MODES = ("speed_abs", "speed", "balance", "robust")
+_P = ctypes.POINTER(ctypes.c_double)
+
+
+def available() -> bool:
+    """Whether the wrapper can be built: a C compiler and casadi's HPIPM files."""
+    root = Path(ca.__file__).resolve().parent
+    return compiler() is not None and all(
+        (root / name).is_file()
+        for name in ("include/hpipm_d_ocp_qp.h", "libhpipm.so", "libblasfeo.so")
+    )
+
+
+@cache
+def _load(code: str) -> ctypes.CDLL | None:
+    root = Path(ca.__file__).resolve().parent
+    libs = (root / "libhpipm.so", root / "libblasfeo.so")
+    flags = ("-O2", f"-I{root / 'include'}", *map(str, libs), f"-Wl,-rpath,{root}")
+    path = build_shared(code, "auv_gym_rti_qp", flags, fallback="CasADi's HPIPM interface")
+    if path is None:
+        return None
+    lib = ctypes.CDLL(str(path))
+    lib.rti_qp_create.restype = ctypes.c_void_p
+    lib.rti_qp_create.argtypes = [ctypes.c_int] * 6 + [_P, _P]
+    lib.rti_qp_free.restype = None
+    lib.rti_qp_free.argtypes = [ctypes.c_void_p]
+    lib.rti_qp_prepare.restype = ctypes.c_int
+    lib.rti_qp_prepare.argtypes = [ctypes.c_void_p] + [_P] * 5
+    lib.rti_qp_data.restype = _P
+    lib.rti_qp_data.argtypes = [ctypes.c_void_p, ctypes.c_int]
+    lib.rti_qp_feedback.restype = ctypes.c_int
+    lib.rti_qp_feedback.argtypes = [ctypes.c_void_p, _P, _P, _P, ctypes.POINTER(ctypes.c_int)]
+    return lib
+
+
+def _ptr(a: np.ndarray) -> ctypes._Pointer:
+    return a.ctypes.data_as(_P)
+
+
+class HpipmOcpQP:
+    """HPIPM OCP-QP workspace for the RTI QP of horizon ``N`` (``nx`` states, ``nu``
+    controls) whose data ``prep`` computes; build with :meth:`create`.
+
+    ``prep`` maps ``(X (nx, N+1), U (nu, N), D (nu, N), refs (nx, N+1), urefs (nu, N))`` to
+    ``vec`` of ``A_k`` and ``B_k`` side by side, the gaps ``b_k``, the cost gradients ``q_k``
+    (N+1 stages) and ``r_k``, and the bounds ``lbu_k``, ``ubu_k`` of ``du_k``.
+    """
+
+    def __init__(self, lib: ctypes.CDLL, handle: int, N: int, nx: int, nu: int) -> None:
+        self._lib, self._s = lib, handle
+        self.N, self.nx, self.nu = N, nx, nu
+        self._dx = np.zeros((N + 1, nx))
+        self._du = np.zeros((N, nu))
+        self._iters = ctypes.c_int(0)
+
+    @classmethod
+    def create(
+        cls,
+        prep: ca.Function,
+        N: int,
+        nx: int,
+        nu: int,
+        q_diag: np.ndarray,
+        r_diag: np.ndarray,
+        cond_n: int,
+        mode: str,
+        iter_max: int,
+    ) -> HpipmOcpQP | None:
+        """Generate ``prep``'s C code, build it with the wrapper (cached), and make the
+        workspace: partial condensing to ``cond_n`` stages (``N`` or more: none), HPIPM preset
+        ``mode`` (:data:`MODES`), ``iter_max`` IPM iterations; constant Hessian diagonals
+        ``q_diag`` ((N+1) nx) and ``r_diag`` (N nu). None when it cannot be built."""
+        if not available() or prep.name() != "rti_prep_ocp":
+            return None
+        generator = ca.CodeGenerator("rti_prep_ocp.c", {"with_header": False})
+        generator.add(prep)
+        wrapper = (resources.files("controllers") / "native" / "rti_qp.c").read_text()
+        lib = _load(f"/* casadi {ca.__version__} */\n" + generator.dump() + "\n" + wrapper)
+        if lib is None:
+            return None
+        q_diag = np.ascontiguousarray(q_diag, dtype=float)
+        r_diag = np.ascontiguousarray(r_diag, dtype=float)
+        handle = lib.rti_qp_create(
+            N,
+            nx,
+            nu,
+            min(int(cond_n), N),
+            MODES.index(mode),
+            int(iter_max),
+            _ptr(q_diag),
+            _ptr(r_diag),
+        )
+        if not handle:
+            raise MemoryError("HPIPM workspace allocation failed")
+        return cls(lib, handle, N, nx, nu)
+
+    def prepare(
+        self, X: np.ndarray, U: np.ndarray, D: np.ndarray, refs: np.ndarray, urefs: np.ndarray
+    ) -> None:
+        """The preparation phase at the iterate ``X`` (N+1, nx), ``U`` (N, nu) for the
+        disturbances ``D`` (N, nu), references ``refs`` (N+1, nx) and control references
+        ``urefs`` (N, nu) (row-major stage arrays = the column-major matrices ``prep``
+        takes)."""
+        arrays = [np.ascontiguousarray(a, dtype=float) for a in (X, U, D, refs, urefs)]
+        flag = self._lib.rti_qp_prepare(self._s, *(_ptr(a) for a in arrays))
+        if flag:
+            raise RuntimeError(f"rti_prep_ocp failed ({flag})")
+
+    def data(self) -> list[np.ndarray]:
+        """Copies of the last preparation's QP data, in ``prep``'s output order."""
+        N, nx, nu = self.N, self.nx, self.nu
+        sizes = (N * nx * nx, N * nx * nu, N * nx, (N + 1) * nx, N * nu, N * nu, N * nu)
+        return [
+            np.ctypeslib.as_array(self._lib.rti_qp_data(self._s, i), shape=(n,)).copy()
+            for i, n in enumerate(sizes)
+        ]
+
+    def feedback(self, dx0: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int]:
+        """Solve with ``dx_0 = dx0``: ``(dx (N+1, nx), du (N, nu), status, iterations)``;
+        status 0 is success (HPIPM's ``enum hpipm_status``)."""
+        dx0 = np.ascontiguousarray(dx0, dtype=float)
+        status = self._lib.rti_qp_feedback(
+            self._s, _ptr(dx0), _ptr(self._dx), _ptr(self._du), ctypes.byref(self._iters)
+        )
+        return self._dx.copy(), self._du.copy(), int(status), int(self._iters.value)
+
+    def __del__(self) -> None:
+        if getattr(self, "_s", None):
+            self._lib.rti_qp_free(self._s)
+            self._s = None

@@ -1,0 +1,212 @@
+/* The RTI QP of controllers.mpc.NMPC, solved by HPIPM directly in OCP form, with partial
+ * condensing split as acados splits it: the preparation phase sets the stage matrices and
+ * vectors and condenses the matrices (d_part_cond_qp_cond_lhs); the feedback phase sets the
+ * initial-state bound (the only place x0 enters), condenses the vectors, runs the IPM and
+ * expands the solution.
+ *
+ * The QP data come from the CasADi function rti_prep_ocp (linearisation, gaps, gradient and
+ * bounds at the iterate), whose generated C code is prepended to this file at build time, so
+ * the preparation runs without a single Python-level copy.
+ *
+ * Built at first use against the HPIPM and BLASFEO that ship with casadi (the libraries
+ * casadi's own HPIPM plugin uses, so no second copy is loaded), cached by hash
+ * (auv_gym._build). HPIPM: G. Frison and M. Diehl, "HPIPM: a high-performance quadratic
+ * programming framework for model predictive control", IFAC-PapersOnLine 53(2), 2020.
+ *
+ * QP (one RTI step, in the deviations dx_k, du_k from the iterate):
+ *   min  sum_k 1/2 dx_k' Q_k dx_k + q_k' dx_k + 1/2 du_k' R_k du_k + r_k' du_k  (+ stage N)
+ *   s.t. dx_{k+1} = A_k dx_k + B_k du_k + b_k,  lbu_k <= du_k <= ubu_k,  dx_0 = x0 - X_0
+ * Q_k, R_k diagonal (the Gauss-Newton Hessian of eq. (12a)); matrices column-major.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include <hpipm_d_ocp_qp.h>
+#include <hpipm_d_ocp_qp_dim.h>
+#include <hpipm_d_ocp_qp_ipm.h>
+#include <hpipm_d_ocp_qp_sol.h>
+#include <hpipm_d_part_cond.h>
+
+typedef struct {
+  int N, N2, nx, nu;
+  struct d_ocp_qp_dim dim, dim2;
+  struct d_ocp_qp qp, qp2;
+  struct d_ocp_qp_sol sol, sol2;
+  struct d_ocp_qp_ipm_arg arg;
+  struct d_ocp_qp_ipm_ws ws;
+  struct d_part_cond_qp_arg cond_arg;
+  struct d_part_cond_qp_ws cond_ws;
+  int *block_size;
+  void *mem[10];
+  double *work;             /* nx*nx scratch for diagonal matrices */
+  double *A, *B, *b, *q, *r, *lbu, *ubu; /* rti_prep_ocp's outputs */
+  const double **in_ptrs; /* rti_prep_ocp's argument and result arrays (sz_arg, sz_res: */
+  double **out_ptrs;      /* CasADi uses the entries past its own for nested calls) */
+  casadi_int *iw;
+  double *w;
+} rti_qp;
+
+static void *alloc(rti_qp *s, int slot, size_t size) {
+  s->mem[slot] = calloc(1, size ? size : 1);
+  return s->mem[slot];
+}
+
+void rti_qp_free(rti_qp *s) {
+  if (!s) return;
+  for (int i = 0; i < 10; i++) free(s->mem[i]);
+  free(s->block_size);
+  free(s->work);
+  free(s->A);
+  free(s->B);
+  free(s->b);
+  free(s->q);
+  free(s->r);
+  free(s->lbu);
+  free(s->ubu);
+  free(s->in_ptrs);
+  free(s->out_ptrs);
+  free(s->iw);
+  free(s->w);
+  free(s);
+}
+
+static void set_diag(rti_qp *s, int stage, const double *d, int n, int which);
+
+/* mode: 0 SPEED_ABS, 1 SPEED, 2 BALANCE, 3 ROBUST (enum hpipm_mode); N2 = N: no condensing.
+ * Qd: (N+1)*nx, Rd: N*nu diagonals of the (constant Gauss-Newton) Hessian, set once. */
+rti_qp *rti_qp_create(int N, int nx, int nu, int N2, int mode, int iter_max, double *Qd,
+                      double *Rd) {
+  rti_qp *s = calloc(1, sizeof(rti_qp));
+  if (!s) return 0;
+  s->N = N;
+  s->N2 = N2;
+  s->nx = nx;
+  s->nu = nu;
+  int *vnx = calloc(N + 1, sizeof(int)), *vnu = calloc(N + 1, sizeof(int));
+  int *vnbx = calloc(N + 1, sizeof(int)), *vnbu = calloc(N + 1, sizeof(int));
+  int *vng = calloc(N + 1, sizeof(int)), *vns = calloc(N + 1, sizeof(int));
+  for (int k = 0; k <= N; k++) {
+    vnx[k] = nx;
+    vnu[k] = k < N ? nu : 0;
+    vnbu[k] = vnu[k];
+  }
+  vnbx[0] = nx; /* dx_0 fixed by lbx = ubx */
+  d_ocp_qp_dim_create(N, &s->dim, alloc(s, 0, d_ocp_qp_dim_memsize(N)));
+  d_ocp_qp_dim_set_all(vnx, vnu, vnbx, vnbu, vng, vns, &s->dim);
+  d_ocp_qp_create(&s->dim, &s->qp, alloc(s, 1, d_ocp_qp_memsize(&s->dim)));
+  d_ocp_qp_sol_create(&s->dim, &s->sol, alloc(s, 2, d_ocp_qp_sol_memsize(&s->dim)));
+  int *idxbx = calloc(nx, sizeof(int)), *idxbu = calloc(nu, sizeof(int));
+  for (int i = 0; i < nx; i++) idxbx[i] = i;
+  for (int i = 0; i < nu; i++) idxbu[i] = i;
+  d_ocp_qp_set_idxbx(0, idxbx, &s->qp);
+  for (int k = 0; k < N; k++) d_ocp_qp_set_idxbu(k, idxbu, &s->qp);
+  free(idxbx);
+  free(idxbu);
+
+  struct d_ocp_qp_dim *solve_dim = &s->dim;
+  if (N2 < N) {
+    s->block_size = calloc(N2 + 1, sizeof(int));
+    d_part_cond_qp_compute_block_size(N, N2, s->block_size);
+    d_ocp_qp_dim_create(N2, &s->dim2, alloc(s, 3, d_ocp_qp_dim_memsize(N2)));
+    d_part_cond_qp_compute_dim(&s->dim, s->block_size, &s->dim2);
+    d_part_cond_qp_arg_create(N2, &s->cond_arg, alloc(s, 4, d_part_cond_qp_arg_memsize(N2)));
+    d_part_cond_qp_arg_set_default(&s->cond_arg);
+    d_part_cond_qp_ws_create(
+        &s->dim, s->block_size, &s->dim2, &s->cond_arg, &s->cond_ws,
+        alloc(s, 5, d_part_cond_qp_ws_memsize(&s->dim, s->block_size, &s->dim2, &s->cond_arg)));
+    d_ocp_qp_create(&s->dim2, &s->qp2, alloc(s, 6, d_ocp_qp_memsize(&s->dim2)));
+    d_ocp_qp_sol_create(&s->dim2, &s->sol2, alloc(s, 7, d_ocp_qp_sol_memsize(&s->dim2)));
+    solve_dim = &s->dim2;
+  }
+  d_ocp_qp_ipm_arg_create(solve_dim, &s->arg, alloc(s, 8, d_ocp_qp_ipm_arg_memsize(solve_dim)));
+  d_ocp_qp_ipm_arg_set_default((enum hpipm_mode)mode, &s->arg);
+  d_ocp_qp_ipm_arg_set_iter_max(&iter_max, &s->arg);
+  d_ocp_qp_ipm_ws_create(solve_dim, &s->arg, &s->ws,
+                         alloc(s, 9, d_ocp_qp_ipm_ws_memsize(solve_dim, &s->arg)));
+  s->work = calloc((size_t)(nx > nu ? nx : nu) * (nx > nu ? nx : nu), sizeof(double));
+  for (int k = 0; k <= N; k++) {
+    set_diag(s, k, Qd + (size_t)k * nx, nx, 0);
+    if (k < N) set_diag(s, k, Rd + (size_t)k * nu, nu, 1);
+  }
+  s->A = calloc((size_t)N * nx * nx, sizeof(double));
+  s->B = calloc((size_t)N * nx * nu, sizeof(double));
+  s->b = calloc((size_t)N * nx, sizeof(double));
+  s->q = calloc((size_t)(N + 1) * nx, sizeof(double));
+  s->r = calloc((size_t)N * nu, sizeof(double));
+  s->lbu = calloc((size_t)N * nu, sizeof(double));
+  s->ubu = calloc((size_t)N * nu, sizeof(double));
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  rti_prep_ocp_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  s->in_ptrs = calloc(sz_arg + 1, sizeof(double *));
+  s->out_ptrs = calloc(sz_res + 1, sizeof(double *));
+  s->iw = calloc(sz_iw + 1, sizeof(casadi_int));
+  s->w = calloc(sz_w + 1, sizeof(double));
+  double *outs[7] = {s->A, s->B, s->b, s->q, s->r, s->lbu, s->ubu};
+  for (int i = 0; i < 7; i++) s->out_ptrs[i] = outs[i];
+  free(vnx);
+  free(vnu);
+  free(vnbx);
+  free(vnbu);
+  free(vng);
+  free(vns);
+  return s;
+}
+
+static void set_diag(rti_qp *s, int stage, const double *d, int n, int which) {
+  memset(s->work, 0, sizeof(double) * n * n);
+  for (int i = 0; i < n; i++) s->work[i * n + i] = d[i];
+  if (which == 0)
+    d_ocp_qp_set_Q(stage, s->work, &s->qp);
+  else
+    d_ocp_qp_set_R(stage, s->work, &s->qp);
+}
+
+/* Preparation: the QP data at the iterate (rti_prep_ocp on X (N+1)*nx, U N*nu, the
+ * disturbances D N*nu, the references (N+1)*nx and control references N*nu, all stage after
+ * stage), handed to HPIPM, which condenses the matrices. Returns rti_prep_ocp's status. */
+int rti_qp_prepare(rti_qp *s, const double *X, const double *U, const double *D,
+                   const double *refs, const double *urefs) {
+  int N = s->N, nx = s->nx, nu = s->nu;
+  const double *in[5] = {X, U, D, refs, urefs};
+  for (int i = 0; i < 5; i++) s->in_ptrs[i] = in[i];
+  int flag = rti_prep_ocp(s->in_ptrs, s->out_ptrs, s->iw, s->w, 0);
+  if (flag) return flag;
+  for (int k = 0; k < N; k++) {
+    d_ocp_qp_set_A(k, s->A + (size_t)k * nx * nx, &s->qp);
+    d_ocp_qp_set_B(k, s->B + (size_t)k * nx * nu, &s->qp);
+    d_ocp_qp_set_b(k, s->b + (size_t)k * nx, &s->qp);
+    d_ocp_qp_set_q(k, s->q + (size_t)k * nx, &s->qp);
+    d_ocp_qp_set_r(k, s->r + (size_t)k * nu, &s->qp);
+    d_ocp_qp_set_lbu(k, s->lbu + (size_t)k * nu, &s->qp);
+    d_ocp_qp_set_ubu(k, s->ubu + (size_t)k * nu, &s->qp);
+  }
+  d_ocp_qp_set_q(N, s->q + (size_t)N * nx, &s->qp);
+  if (s->N2 < N) d_part_cond_qp_cond_lhs(&s->qp, &s->qp2, &s->cond_arg, &s->cond_ws);
+  return 0;
+}
+
+/* Feedback: dx0 = x0 - X_0; solve; dx: (N+1)*nx, du: N*nu. Returns HPIPM's status (0 =
+ * success) and the iterations in *iters. */
+int rti_qp_feedback(rti_qp *s, double *dx0, double *dx, double *du, int *iters) {
+  int N = s->N, nx = s->nx, nu = s->nu, status;
+  d_ocp_qp_set_lbx(0, dx0, &s->qp);
+  d_ocp_qp_set_ubx(0, dx0, &s->qp);
+  if (s->N2 < N) {
+    d_part_cond_qp_cond_rhs(&s->qp, &s->qp2, &s->cond_arg, &s->cond_ws);
+    d_ocp_qp_ipm_solve(&s->qp2, &s->sol2, &s->arg, &s->ws);
+    d_part_cond_qp_expand_sol(&s->qp, &s->sol2, &s->sol, &s->cond_arg, &s->cond_ws);
+  } else {
+    d_ocp_qp_ipm_solve(&s->qp, &s->sol, &s->arg, &s->ws);
+  }
+  d_ocp_qp_ipm_get_status(&s->ws, &status);
+  d_ocp_qp_ipm_get_iter(&s->ws, iters);
+  for (int k = 0; k <= N; k++) d_ocp_qp_sol_get_x(k, &s->sol, dx + (size_t)k * nx);
+  for (int k = 0; k < N; k++) d_ocp_qp_sol_get_u(k, &s->sol, du + (size_t)k * nu);
+  return status;
+}
+
+/* The last preparation's QP data (0 A, 1 B, 2 b, 3 q, 4 r, 5 lbu, 6 ubu), for tests. */
+double *rti_qp_data(rti_qp *s, int which) {
+  double *all[7] = {s->A, s->B, s->b, s->q, s->r, s->lbu, s->ubu};
+  return which >= 0 && which < 7 ? all[which] : 0;
+}
