@@ -1,7 +1,7 @@
 """Time-step convergence of the plant: the default physics step against a fine reference.
 
     python -m benchmarks.convergence [--reference-step 0.0005] [--out results/convergence.md]
-    python -m benchmarks.convergence --scenario pool-real [--steps 0.001 0.0025 ...]
+    python -m benchmarks.convergence --scenario pool-tether pool-real [--steps 0.001 ...]
                                      [--reference-step 0.0005] [--out results/physics_step.md]
 
 For each mode (4-DOF; 6-DOF through the thrusters with the attitude hold) the nominal MPC
@@ -96,10 +96,49 @@ def _fly_scenario(
     return np.array(poses), np.array(tensions), np.array(flown), env_s / len(poses), path
 
 
-def run_scenario(
-    scenario: str, steps: list[float], reference_step: float, out: Path | None
-) -> list[str]:
-    """The pool's physics-step study (see the module docstring); returns the table rows."""
+def run_scenarios(
+    scenarios: list[str], steps: list[float], reference_step: float, out: Path | None
+) -> str:
+    """The pool's physics-step study on each scenario, one report (see the module
+    docstring); returns its text."""
+    steps_text = " ".join(f"{h:g}" for h in sorted(steps))
+    sections = [
+        "# Physics step of the pool: accuracy study",
+        "",
+        f"Command: `python -m benchmarks.convergence --scenario {' '.join(scenarios)} "
+        f"--steps {steps_text} --reference-step {reference_step:g}`. Code: auv-gym "
+        f"{code_version()}, commit {git_commit() or 'unknown'}. Per scenario: the nominal MPC "
+        "flies it (seed 0) at the scene's default step; its actions are replayed at each "
+        f"step below and at the {reference_step * 1000:g} ms reference; differences to the "
+        "reference over the whole episode. The cable's links are as stiff as RK4 allows at "
+        "each step (see `benchmarks/convergence.py`): its differences include that model "
+        "change. Closed-loop path error: the nominal MPC flies the scenario at that step "
+        "(the benchmark's trajectory error, seed 0), against the same at the reference.",
+    ]
+    for scenario in scenarios:
+        rows, ref_path = _scenario_rows(scenario, steps, reference_step)
+        sections += [
+            "",
+            f"## `{scenario}` (closed-loop path error at the reference: {ref_path:.5f} m)",
+            "",
+            "| physics step [ms] | substeps per control step | steps | max position "
+            "difference [m] | RMS position difference [m] | max attitude difference "
+            "[deg] | RMS tension difference [N] | max reference tension [N] | "
+            "closed-loop path error [m] (vs reference) | env steps/s (this run) |",
+            "|---|" + "---:|" * 9,
+            *rows,
+        ]
+    text = "\n".join(sections) + "\n"
+    print(text)
+    if out is not None:
+        write_atomic(out, text)
+    return text
+
+
+def _scenario_rows(
+    scenario: str, steps: list[float], reference_step: float
+) -> tuple[list[str], float]:
+    """Table rows of one scenario and its closed-loop path error at the reference."""
     _, _, actions, _, _ = _fly_scenario(scenario, None, None)
     ref_pose, ref_tension, _, _, _ = _fly_scenario(scenario, reference_step, actions)
     ref_path = _fly_scenario(scenario, reference_step, None)[4]
@@ -117,36 +156,7 @@ def run_scenario(
             f"{np.sqrt(np.mean(dten**2)):.3g} | {np.max(ref_tension[:n]):.3g} | "
             f"{path:.5f} ({path / ref_path - 1.0:+.1%}) | {1.0 / seconds:,.0f} |"
         )
-    text = (
-        "\n".join(
-            [
-                f"# Physics step of the pool: accuracy study ({scenario})",
-                "",
-                f"Command: `python -m benchmarks.convergence --scenario {scenario} --steps "
-                f"{' '.join(f'{h:g}' for h in sorted(steps))} --reference-step "
-                f"{reference_step:g}`. The nominal MPC flies `{scenario}` (seed 0) at the "
-                "scene's default step; its actions are replayed at each step below and at "
-                f"the {reference_step * 1000:g} ms reference. Differences to the reference over "
-                "the whole episode; the cable's links are as stiff as RK4 allows at each step "
-                "(see `benchmarks/convergence.py`). Closed-loop path error: the nominal MPC "
-                "flies the scenario at that step (the benchmark's trajectory error, "
-                f"seed 0; {ref_path:.5f} m at the reference). Code: auv-gym "
-                f"{code_version()}, commit {git_commit() or 'unknown'}.",
-                "",
-                "| physics step [ms] | substeps per control step | steps | max position "
-                "difference [m] | RMS position difference [m] | max attitude difference "
-                "[deg] | RMS tension difference [N] | max reference tension [N] | "
-                "closed-loop path error [m] (vs reference) | env steps/s (this run) |",
-                "|---|" + "---:|" * 9,
-                *rows,
-            ]
-        )
-        + "\n"
-    )
-    print(text)
-    if out is not None:
-        write_atomic(out, text)
-    return rows
+    return rows, ref_path
 
 
 def run(reference_step: float, out: Path | None) -> list[str]:
@@ -188,14 +198,16 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--reference-step", type=float, default=0.0005)
-    parser.add_argument("--scenario", default=None, help="a pool scenario: the step study")
+    parser.add_argument(
+        "--scenario", nargs="+", default=None, help="pool scenarios: the step study"
+    )
     parser.add_argument(
         "--steps", type=float, nargs="+", default=[0.001, 0.0025, 0.005, 0.01, 0.0125, 0.025]
     )
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     if args.scenario is not None:
-        run_scenario(args.scenario, args.steps, args.reference_step, args.out)
+        run_scenarios(args.scenario, args.steps, args.reference_step, args.out)
         return 0
     ratio = 0.05 / args.reference_step if args.reference_step > 0 else 0.0
     if ratio < 1 or abs(ratio - round(ratio)) > 1e-6:
