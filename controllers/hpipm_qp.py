@@ -77,9 +77,17 @@ class HpipmOcpQP:
     def __init__(self, lib: ctypes.CDLL, handle: int, N: int, nx: int, nu: int) -> None:
         self._lib, self._s = lib, handle
         self.N, self.nx, self.nu = N, nx, nu
+        self._dx0 = np.zeros(nx)
         self._dx = np.zeros((N + 1, nx))
         self._du = np.zeros((N, nu))
         self._iters = ctypes.c_int(0)
+        self._args = (
+            handle,
+            _ptr(self._dx0),
+            _ptr(self._dx),
+            _ptr(self._du),
+            ctypes.byref(self._iters),
+        )
 
     @classmethod
     def create(
@@ -146,11 +154,9 @@ class HpipmOcpQP:
     def feedback(self, dx0: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int]:
         """Solve with ``dx_0 = dx0``: ``(dx (N+1, nx), du (N, nu), status, iterations)``;
         status 0 is success (HPIPM's ``enum hpipm_status``)."""
-        dx0 = np.ascontiguousarray(dx0, dtype=float)
-        status = self._lib.rti_qp_feedback(
-            self._s, _ptr(dx0), _ptr(self._dx), _ptr(self._du), ctypes.byref(self._iters)
-        )
-        return self._dx.copy(), self._du.copy(), int(status), int(self._iters.value)
+        self._dx0[:] = dx0
+        status = self._lib.rti_qp_feedback(*self._args)
+        return self._dx.copy(), self._du.copy(), status, self._iters.value
 
     def __del__(self) -> None:
         if getattr(self, "_s", None):

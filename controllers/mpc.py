@@ -185,6 +185,8 @@ class NMPC:
         constraints' sparsity and the map from its CCS entries to the stage rows."""
         N = self.N
         self.nv = (N + 1) * NX + N * NU
+        self._no_delta = np.zeros((N, NU))  # Delta = 0 (read-only, shared)
+        self._no_delta.flags.writeable = False
         step = NX + NU
         self._ix = np.array([k * step + np.arange(NX) for k in range(N + 1)])  # (N+1, 8)
         self._iu = np.array([k * step + NX + np.arange(NU) for k in range(N)])  # (N, 4)
@@ -384,7 +386,7 @@ class NMPC:
 
     def _deltas(self, delta: np.ndarray | None) -> np.ndarray:
         if delta is None:
-            return np.zeros((self.N, NU))
+            return self._no_delta
         delta = np.asarray(delta, dtype=float)
         if delta.shape == (NU,):
             return np.tile(delta, (self.N, 1))
@@ -414,16 +416,15 @@ class NMPC:
                 self._init(refs[0], refs)
             else:
                 self._init(x0, refs)
-        if not (
-            np.all(np.isfinite(x0)) and np.all(np.isfinite(refs)) and np.all(np.isfinite(deltas))
-        ):
+        # one sum: a NaN or inf anywhere makes it non-finite (finite data cannot overflow it)
+        if not math.isfinite(x0.sum() + refs.sum() + deltas.sum()):
             return self._fallback("non-finite measurement or data", 0, start)
-        dw, status, iters = self._qp_step(x0, refs, deltas)
-        if dw is None:
+        dX, dU, status, iters = self._step(x0, refs, deltas)
+        if dX is None:
             return self._fallback(status, iters, start)
-        self.X += dw[self._ix]
-        self.U += dw[self._iu]
-        u0 = np.clip(self.U[0], self.u_low, self.u_high)
+        self.X += dX
+        self.U += dU
+        u0 = np.minimum(np.maximum(self.U[0], self.u_low), self.u_high)
         self.shift()
         return SolveResult(u0, True, status, iters, (time.perf_counter() - start) * 1e3)
 
@@ -485,18 +486,30 @@ class NMPC:
     def _qp_step(
         self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
     ) -> tuple[np.ndarray | None, str, int]:
+        """One QP step as one vector in the order of ``w`` (None on failure), its status and
+        QP iterations."""
+        dX, dU, status, iters = self._step(x0, refs, deltas)
+        if dX is None:
+            return None, status, iters
+        dw = np.empty(self.nv)
+        dw[self._ix] = dX
+        dw[self._iu] = dU
+        return dw, status, iters
+
+    def _step(
+        self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray
+    ) -> tuple[np.ndarray | None, np.ndarray | None, str, int]:
+        """The QP step ``(dX (N+1, 8), dU (N, 4), status, iterations)`` at the iterate, from
+        :meth:`prepare`'s data when they were made for it; dX is None on failure."""
         prepared = self._prepared_for(refs, deltas)
         self.used_preparation = prepared is not None
         failures, iters = [], 0
         if self._direct is not None:
             if prepared is None:
                 self._prepare_direct(refs, deltas)
-            dx, du, code, iters = self._direct.feedback(x0 - self.X[0])
-            if code == 0 and np.all(np.isfinite(dx)) and np.all(np.isfinite(du)):
-                dw = np.empty(self.nv)
-                dw[self._ix] = dx
-                dw[self._iu] = du
-                return dw, "ok", iters
+            dX, dU, code, iters = self._direct.feedback(x0 - self.X[0])
+            if code == 0 and math.isfinite(dX.sum() + dU.sum()):
+                return dX, dU, "ok", iters
             failures.append(f"hpipm: status {code}")
             prepared = None  # CasADi's fallbacks need their own assembly
             solvers = (self._osqp,)
@@ -508,14 +521,14 @@ class NMPC:
             stats = qp.stats()
             iters = int(stats.get("iter_count", 0))
             dw = np.asarray(sol["x"]).ravel()
-            if stats.get("success", False) and np.all(np.isfinite(dw)):
+            if stats.get("success", False) and math.isfinite(dw.sum()):
                 status = "ok" if not failures else f"ok (osqp after {failures[0]})"
-                return dw, status, iters
+                return dw[self._ix], dw[self._iu], status, iters
             failures.append(f"{qp.name()}: {stats.get('return_status', 'failed')}")
-        return None, "qp: " + "; ".join(failures), iters
+        return None, None, "qp: " + "; ".join(failures), iters
 
     def _fallback(self, status: str, iters: int, start: float) -> SolveResult:
-        u0 = np.clip(self.U[0], self.u_low, self.u_high)
+        u0 = np.minimum(np.maximum(self.U[0], self.u_low), self.u_high)
         self.shift()
         return SolveResult(u0, False, status, iters, (time.perf_counter() - start) * 1e3)
 
