@@ -242,8 +242,8 @@ def run_mpc(
     times: dict[str, np.ndarray] = {}
     states = []
     for label, codegen in (
-        ("RTI, C-compiled linearisation", True),
-        ("RTI, CasADi virtual machine", False),
+        ("RTI, C-compiled (QP data and HPIPM in C)", True),
+        ("RTI, CasADi virtual machine (HPIPM through CasADi)", False),
     ):
         env = _scenario_env(scenario)
         controller = MPCController(MPCConfig(codegen=codegen))
