@@ -12,10 +12,9 @@
 (4-DOF; 6-DOF flown through the thrusters with and without the attitude hold) and in the pool
 with the tether, against Gymnasium's ``HalfCheetah-v5`` and against the 4-DOF env; the
 compiled plant (the default) beside the Python reference, and the pool at its former 5 ms
-step. HalfCheetah
-is timed first, before any BlueROV2 plant exists (the plant's MuJoCo callback is installed
-only while a plant steps, so it no longer slows other models, as it did by ~13 % when it
-stayed installed).
+step. All cases are interleaved in each repeat (the plant's MuJoCo callback is installed only
+inside its own calls, so it does not slow HalfCheetah, as it did by ~13 % when it stayed
+installed).
 
 ``mpc``: milliseconds per control step of the RTI NMPC (N = 100, Ts = 0.05 s) in closed loop
 on a scenario (default paper-sim, seed 0, the whole episode), with the linearisation
@@ -163,8 +162,9 @@ def run_env(
     steps: int, repeats: int, out: Path | None, echo: Callable[[str], None] = print
 ) -> dict[str, float]:
     name, baseline = BASELINE
-    rates = measure({name: baseline}, steps, repeats)  # before any plant exists (see above)
-    rates.update(measure(ENV_CASES, steps, repeats))
+    # all interleaved, HalfCheetah too: machine-load drifts hit every case alike (the plant
+    # installs its MuJoCo callback only inside its own calls, so HalfCheetah never sees it)
+    rates = measure({name: baseline, **ENV_CASES}, steps, repeats)
     base, four = rates[name], rates[next(iter(ENV_CASES))]
     rows = [
         f"| {case} | {rate:,.0f} | {rate / base:.2f} | {rate / four:.2f} |"
@@ -172,9 +172,8 @@ def run_env(
     ]
     write_report(
         "Environment speed",
-        f" ({steps} steps x {repeats} repeats, median; HalfCheetah "
-        "first, then the BlueROV2 cases interleaved; random actions at 20% of the bounds; "
-        "one process).",
+        f" ({steps} steps x {repeats} repeats, median; all cases interleaved in each "
+        "repeat; random actions at 20% of the bounds; one process).",
         ["environment", "steps/s", "ratio to HalfCheetah-v5", "ratio to dofs=4"],
         rows,
         out,
