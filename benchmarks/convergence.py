@@ -113,7 +113,8 @@ def run_scenarios(
         "reference over the whole episode. The cable's links are as stiff as RK4 allows at "
         "each step (see `benchmarks/convergence.py`): its differences include that model "
         "change. Closed-loop path error: the nominal MPC flies the scenario at that step "
-        "(the benchmark's trajectory error, seed 0), against the same at the reference.",
+        "(the benchmark's trajectory error, seed 0), against the same at the reference. "
+        "Speed per step: `python -m benchmarks.perf env` (`results/perf_env.md`).",
     ]
     for scenario in scenarios:
         rows, ref_path = _scenario_rows(scenario, steps, reference_step)
@@ -124,8 +125,8 @@ def run_scenarios(
             "| physics step [ms] | substeps per control step | steps | max position "
             "difference [m] | RMS position difference [m] | max attitude difference "
             "[deg] | RMS tension difference [N] | max reference tension [N] | "
-            "closed-loop path error [m] (vs reference) | env steps/s (this run) |",
-            "|---|" + "---:|" * 9,
+            "closed-loop path error [m] (vs reference) |",
+            "|---|" + "---:|" * 8,
             *rows,
         ]
     text = "\n".join(sections) + "\n"
@@ -144,7 +145,7 @@ def _scenario_rows(
     ref_path = _fly_scenario(scenario, reference_step, None)[4]
     rows = []
     for h in sorted(steps):
-        pose, tension, _, seconds, _ = _fly_scenario(scenario, h, actions)
+        pose, tension, _, _, _ = _fly_scenario(scenario, h, actions)
         path = _fly_scenario(scenario, h, None)[4]
         n = min(len(pose), len(ref_pose))
         dpos = np.linalg.norm(pose[:n, :3] - ref_pose[:n, :3], axis=1)
@@ -154,7 +155,7 @@ def _scenario_rows(
             f"| {h * 1000:g} | {round(0.05 / h)} | {n} | {np.max(dpos):.2e} | "
             f"{np.sqrt(np.mean(dpos**2)):.2e} | {math.degrees(datt):.2e} | "
             f"{np.sqrt(np.mean(dten**2)):.3g} | {np.max(ref_tension[:n]):.3g} | "
-            f"{path:.5f} ({path / ref_path - 1.0:+.1%}) | {1.0 / seconds:,.0f} |"
+            f"{path:.5f} ({path / ref_path - 1.0:+.1%}) |"
         )
     return rows, ref_path
 
