@@ -35,10 +35,11 @@ __all__ = ["DEFAULT_SENSOR_NOISE", "OBSERVATION_EXTRAS", "BlueROV2Env"]
 #: DVL velocity (m/s), IMU acceleration (m/s^2), heading (rad), yaw rate (rad/s).
 DEFAULT_SENSOR_NOISE: dict[str, float] = dict(WHITE_NOISE)
 # Default physics steps (s). Pool: the largest step at which both tethers are accurate, from
-# the accuracy study `python -m benchmarks.convergence --scenario pool-tether|pool-real`
+# the accuracy study `python -m benchmarks.convergence --scenario pool-tether pool-real`
 # (results/physics_step.md): against a 0.5 ms reference the spring chain is within 35 um
-# at 10 ms and unstable at 12.5 ms (its vertex mode, omega h = 2.3); the cable stays within
-# twice its 1 ms floor (1.2 mm RMS) and the closed-loop trajectory error within 0.5 %.
+# at 10 ms and unstable at 12.5 ms (its vertex mode, omega h = 2.3); the cable stays at its
+# 1 ms floor (0.85 mm RMS at 10 ms, 1.1 mm at 1 ms), the closed-loop trajectory error within
+# 0.8 % at every step from 1 to 25 ms.
 _SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.01}
 _ZERO6 = np.zeros(6)
 _REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
