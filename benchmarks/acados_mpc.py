@@ -74,6 +74,17 @@ def _acados_package() -> ModuleType | None:
         return None
 
 
+def version() -> str:
+    """The acados distribution in use (e.g. ``comma-deps-acados 0.2.2.post92``), for reports."""
+    package = _acados_package()
+    if package is None:
+        return "not installed"
+    for info in Path(package.__file__).resolve().parent.parent.glob("*acados*.dist-info"):
+        name, _, rest = info.name.removesuffix(".dist-info").partition("-")
+        return f"{name.replace('_', '-')} {rest}"
+    return "acados (unknown version)"
+
+
 def _patchelf() -> str | None:
     return shutil.which("patchelf") or (
         str(Path(sys.executable).parent / "patchelf")

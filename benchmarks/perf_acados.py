@@ -119,6 +119,7 @@ def run_acados(
     echo: Callable[[str], None] = print,
 ) -> dict[str, dict]:
     """Time every solver of :func:`solvers` (see the module docstring); write the report."""
+    from benchmarks.acados_mpc import version
     from benchmarks.perf import write_report
 
     table = solvers()
@@ -176,7 +177,7 @@ def run_acados(
         f"(the same iterations as ours). **Ours / acados (C timers): {ratio_step:.2f} per "
         f"step, {ratio_fb:.2f} feedback latency; ours / acados through its Python interface "
         f"(wall clock): {wall_step:.2f} per step, {wall_fb:.2f} feedback.** Checks against "
-        f"ours: {verdict}.",
+        f"ours: {verdict}. acados: {version()}.",
         [
             "solver",
             "median ms/step",
