@@ -202,8 +202,10 @@ def hold_last(name: str) -> MPCController:
     return MPCController(name=name, estimator=HoldLast())
 
 
-def mhe(name: str) -> MPCController:
-    return MPCController(name=name, estimator=MHEEstimator())
+def mhe(name: str, qp_solver: str = "hpipm") -> MPCController:
+    """Moving-horizon estimator; option ``qp_solver`` (``"hpipm"`` with OSQP as its
+    fallback, or ``"osqp"``) for its QP."""
+    return MPCController(name=name, estimator=MHEEstimator(qp_solver=qp_solver))
 
 
 def gp_mpc(name: str, window: int = 10) -> MPCController:

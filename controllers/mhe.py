@@ -127,7 +127,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from auv_gym._validation import finite_array, integer, positive
+from auv_gym._validation import choice, finite_array, integer, positive
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
 from controllers.estimators import DisturbanceEstimator
@@ -179,10 +179,11 @@ class MHEWeights:
 
 @dataclass
 class _Window:
-    """The QP assembly function and HPIPM solver of a window of ``n`` intervals."""
+    """The QP assembly function and the QP solvers of a window of ``n`` intervals: the
+    selected one first, then OSQP as the fallback (when HPIPM is selected)."""
 
     prep: ca.Function
-    qp: ca.Function
+    solvers: tuple[ca.Function, ...]
     i_s: np.ndarray  # (n + 1, ns) indices of the node states in the QP variable
 
 
@@ -195,6 +196,8 @@ class MHEEstimator(DisturbanceEstimator):
         delta_bound: bound on the estimated ``|F|`` (N; Nm for yaw), > 0.
         axes: estimated disturbance axes, a non-empty subset of ``0, 1, 2, 3``
             (x, y, z, yaw); the others are 0. With 3 the yaw rate becomes an estimated state.
+        qp_solver: ``"hpipm"`` (interior point, in OCP form; OSQP takes over when it reports
+            failure) or ``"osqp"`` (ADMM), both through CasADi.
 
     Call :meth:`reset` before the first :meth:`update`; :meth:`update` after every control
     step, :meth:`predict` for the next interval's ``Delta``.
@@ -202,6 +205,7 @@ class MHEEstimator(DisturbanceEstimator):
 
     name = "mhe"
     gn_iterations: int = 1  # Gauss-Newton iterations per update (1 = real-time iteration)
+    hpipm_iter_max: int = 50  # HPIPM's iteration limit (set before reset)
 
     def __init__(
         self,
@@ -209,8 +213,11 @@ class MHEEstimator(DisturbanceEstimator):
         weights: MHEWeights | None = None,
         delta_bound: float = 60.0,
         axes: tuple[int, ...] = (0, 1, 2),
+        qp_solver: str = "hpipm",
     ) -> None:
         horizon = integer("horizon", horizon, 1)
+        choice("qp_solver", qp_solver, ("hpipm", "osqp"))
+        self.qp_solver = qp_solver
         if weights is None:
             weights = MHEWeights()
         if not isinstance(weights, MHEWeights):
@@ -257,6 +264,7 @@ class MHEEstimator(DisturbanceEstimator):
         self._last_ms = math.nan
         self._last_iterations = 0
         self._qp_failures = 0
+        self._osqp_takeovers = 0
         self._restarts = 0
 
     def _build_model(self, p: VehicleParams, dt: float) -> None:
@@ -357,10 +365,24 @@ class MHEEstimator(DisturbanceEstimator):
             "error_on_fail": False,
             "print_problem": False,
             "print_time": False,
-            "hpipm": {"mode": "robust", "iter_max": 50},
+            "hpipm": {"mode": "robust", "iter_max": int(self.hpipm_iter_max)},
         }
-        qp = ca.conic(f"mhe_qp_{n}", "hpipm", {"h": prep.sparsity_out(0), "a": a_sparsity}, opts)
-        window = _Window(prep, qp, i_s)
+        structure = {"h": prep.sparsity_out(0), "a": a_sparsity}
+        osqp = ca.conic(
+            f"mhe_qp_osqp_{n}",
+            "osqp",
+            structure,
+            {
+                "error_on_fail": False,
+                "osqp": {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True},
+            },
+        )
+        solvers = (
+            (ca.conic(f"mhe_qp_{n}", "hpipm", structure, opts), osqp)
+            if self.qp_solver == "hpipm"
+            else (osqp,)
+        )
+        window = _Window(prep, solvers, i_s)
         self._windows[n] = window
         return window
 
@@ -471,11 +493,17 @@ class MHEEstimator(DisturbanceEstimator):
         iterations = 0
         for _ in range(max(1, int(self.gn_iterations))):
             H, g, a, lbx, ubx = win.prep(self._S.T, U, Rr, Y, prior, P_arr)
-            sol = win.qp(h=H, g=g, a=a, lba=0, uba=0, lbx=lbx, ubx=ubx)
-            stats = win.qp.stats()
-            iterations += int(stats.get("iter_count", 0))
-            dw = np.asarray(sol["x"]).ravel()
-            if not stats.get("success", False) or not np.all(np.isfinite(dw)):
+            dw = None
+            for k, qp in enumerate(win.solvers):  # the selected solver, then OSQP
+                sol = qp(h=H, g=g, a=a, lba=0, uba=0, lbx=lbx, ubx=ubx)
+                stats = qp.stats()
+                iterations += int(stats.get("iter_count", 0))
+                step = np.asarray(sol["x"]).ravel()
+                if stats.get("success", False) and np.all(np.isfinite(step)):
+                    dw = step
+                    self._osqp_takeovers += k > 0
+                    break
+            if dw is None:
                 self._qp_failures += 1
                 break
             self._S = self._S + dw[win.i_s]
@@ -499,7 +527,8 @@ class MHEEstimator(DisturbanceEstimator):
 
     def diagnostics(self) -> dict[str, float]:
         """Per-update values to log: wall time of the last update (ms), QP iterations,
-        window length (intervals), counts of QP failures and window restarts."""
+        window length (intervals), counts of QP failures (both solvers failed), of OSQP
+        taking over from HPIPM, and of window restarts."""
         if self.params is None:
             return {}
         return {
@@ -507,5 +536,6 @@ class MHEEstimator(DisturbanceEstimator):
             "mhe_qp_iterations": float(self._last_iterations),
             "mhe_window": float(len(self._u)),
             "mhe_qp_failures": float(self._qp_failures),
+            "mhe_osqp_takeovers": float(self._osqp_takeovers),
             "mhe_restarts": float(self._restarts),
         }

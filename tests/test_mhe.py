@@ -142,6 +142,44 @@ def test_gaps_restart_the_window_and_keep_the_estimate():
     assert np.all(mhe.predict()[0] == 0.0) and mhe.diagnostics()["mhe_restarts"] == 0
 
 
+def _model_data(mhe: MHEEstimator, steps: int = 120) -> np.ndarray:
+    """Feed ``mhe`` data from the model itself (RK4 of eqs. 1-8) under a constant wrench
+    disturbance; returns its estimates (steps, 4)."""
+    delta = np.array([1.5, -2.0, 0.8, 0.0])
+    u = np.array([0.0, 0.0, TABLE_I.buoyancy - TABLE_I.weight, 0.0])
+    x, out = np.zeros(8), []
+    for k in range(steps):
+        x = rk4(lambda x, u, d: state_derivative(x, u, d, TABLE_I), x, u, delta, 0.05)
+        mhe.update(Measurement.of(0.05 * (k + 1), x, u, np.zeros(4)))
+        out.append(mhe.predict()[0])
+    return np.array(out)
+
+
+def test_osqp_solves_the_mhe_qp_and_takes_over_when_hpipm_fails():
+    """The same window QPs through HPIPM (interior point) and OSQP (ADMM) give the same
+    estimates (to 1 mN on forces of 1-2 N; measured: 9e-5 N, the full window's arrival cost
+    limits ADMM's accuracy); HPIPM stopped after one iteration fails and OSQP's step is taken
+    instead of dropping the update (counted in the diagnostics)."""
+    runs = {}
+    for label, qp_solver, iter_max in (
+        ("hpipm", "hpipm", 50),
+        ("osqp", "osqp", 50),
+        ("fallback", "hpipm", 1),
+    ):
+        mhe = MHEEstimator(horizon=8, qp_solver=qp_solver)
+        mhe.hpipm_iter_max = iter_max
+        mhe.reset(TABLE_I, 0.05)
+        runs[label] = (_model_data(mhe), mhe.diagnostics())
+    reference = runs["hpipm"][0]
+    for label in ("osqp", "fallback"):
+        np.testing.assert_allclose(runs[label][0], reference, atol=1e-3, err_msg=label)
+    assert runs["hpipm"][1]["mhe_osqp_takeovers"] == 0
+    assert runs["fallback"][1]["mhe_osqp_takeovers"] > 100  # every update
+    assert runs["fallback"][1]["mhe_qp_failures"] == 0
+    with pytest.raises(ValueError, match="qp_solver"):
+        MHEEstimator(qp_solver="qpoases")
+
+
 @pytest.mark.parametrize(
     ("kwargs", "name"),
     [
