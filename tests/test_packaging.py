@@ -37,7 +37,8 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     for algo in ("sac", "ppo", "ppo-extras"):  # the RL policies are package data
         for name in ("policy.zip", "vecnormalize.pkl"):
             assert f"controllers/policies/{algo}/{name}" in names
-    assert "auv_gym/native/plant.c" in names  # the compiled plant's source, built at first use
+    # the C sources built at first use: the compiled plant, the RTI's HPIPM wrapper
+    assert "auv_gym/native/plant.c" in names and "controllers/native/rti_qp.c" in names
     for package in ("auv_gym", "controllers", "benchmarks"):  # typed packages (PEP 561)
         assert f"{package}/py.typed" in names
     # one version, written once in auv_gym/__init__.py; the MIT licence travels along
