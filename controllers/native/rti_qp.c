@@ -39,7 +39,8 @@ typedef struct {
   int *block_size;
   void *mem[10];
   double *work;             /* nx*nx scratch for diagonal matrices */
-  double *A, *B, *b, *q, *r, *lbu, *ubu; /* rti_prep_ocp's outputs */
+  double *data;   /* one block holding rti_prep_ocp's 7 outputs: */
+  double *out[7]; /* A, B, b, q, r, lbu, ubu (see rti_qp_prepare) */
   const double **in_ptrs; /* rti_prep_ocp's argument and result arrays (sz_arg, sz_res: */
   double **out_ptrs;      /* CasADi uses the entries past its own for nested calls) */
   casadi_int *iw;
@@ -56,13 +57,7 @@ void rti_qp_free(rti_qp *s) {
   for (int i = 0; i < 10; i++) free(s->mem[i]);
   free(s->block_size);
   free(s->work);
-  free(s->A);
-  free(s->B);
-  free(s->b);
-  free(s->q);
-  free(s->r);
-  free(s->lbu);
-  free(s->ubu);
+  free(s->data);
   free(s->in_ptrs);
   free(s->out_ptrs);
   free(s->iw);
@@ -82,9 +77,10 @@ rti_qp *rti_qp_create(int N, int nx, int nu, int N2, int mode, int iter_max, dou
   s->N2 = N2;
   s->nx = nx;
   s->nu = nu;
-  int *vnx = calloc(N + 1, sizeof(int)), *vnu = calloc(N + 1, sizeof(int));
-  int *vnbx = calloc(N + 1, sizeof(int)), *vnbu = calloc(N + 1, sizeof(int));
-  int *vng = calloc(N + 1, sizeof(int)), *vns = calloc(N + 1, sizeof(int));
+  /* per-stage dimensions nx, nu, nbx, nbu, ng, ns in one block */
+  int *dims = calloc((size_t)6 * (N + 1), sizeof(int));
+  int *vnx = dims, *vnu = dims + (N + 1), *vnbx = dims + 2 * (N + 1);
+  int *vnbu = dims + 3 * (N + 1), *vng = dims + 4 * (N + 1), *vns = dims + 5 * (N + 1);
   for (int k = 0; k <= N; k++) {
     vnx[k] = nx;
     vnu[k] = k < N ? nu : 0;
@@ -128,27 +124,24 @@ rti_qp *rti_qp_create(int N, int nx, int nu, int N2, int mode, int iter_max, dou
     set_diag(s, k, Qd + (size_t)k * nx, nx, 0);
     if (k < N) set_diag(s, k, Rd + (size_t)k * nu, nu, 1);
   }
-  s->A = calloc((size_t)N * nx * nx, sizeof(double));
-  s->B = calloc((size_t)N * nx * nu, sizeof(double));
-  s->b = calloc((size_t)N * nx, sizeof(double));
-  s->q = calloc((size_t)(N + 1) * nx, sizeof(double));
-  s->r = calloc((size_t)N * nu, sizeof(double));
-  s->lbu = calloc((size_t)N * nu, sizeof(double));
-  s->ubu = calloc((size_t)N * nu, sizeof(double));
+  size_t sizes[7] = {(size_t)N * nx * nx, (size_t)N * nx * nu, (size_t)N * nx,
+                     (size_t)(N + 1) * nx, (size_t)N * nu, (size_t)N * nu, (size_t)N * nu};
+  size_t total = 0;
+  for (int i = 0; i < 7; i++) total += sizes[i];
+  s->data = calloc(total, sizeof(double));
+  total = 0;
+  for (int i = 0; i < 7; i++) {
+    s->out[i] = s->data + total;
+    total += sizes[i];
+  }
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   rti_prep_ocp_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   s->in_ptrs = calloc(sz_arg + 1, sizeof(double *));
   s->out_ptrs = calloc(sz_res + 1, sizeof(double *));
   s->iw = calloc(sz_iw + 1, sizeof(casadi_int));
   s->w = calloc(sz_w + 1, sizeof(double));
-  double *outs[7] = {s->A, s->B, s->b, s->q, s->r, s->lbu, s->ubu};
-  for (int i = 0; i < 7; i++) s->out_ptrs[i] = outs[i];
-  free(vnx);
-  free(vnu);
-  free(vnbx);
-  free(vnbu);
-  free(vng);
-  free(vns);
+  for (int i = 0; i < 7; i++) s->out_ptrs[i] = s->out[i];
+  free(dims);
   return s;
 }
 
@@ -171,16 +164,18 @@ int rti_qp_prepare(rti_qp *s, const double *X, const double *U, const double *D,
   for (int i = 0; i < 5; i++) s->in_ptrs[i] = in[i];
   int flag = rti_prep_ocp(s->in_ptrs, s->out_ptrs, s->iw, s->w, 0);
   if (flag) return flag;
+  double *A = s->out[0], *B = s->out[1], *b = s->out[2], *q = s->out[3], *r = s->out[4];
+  double *lbu = s->out[5], *ubu = s->out[6];
   for (int k = 0; k < N; k++) {
-    d_ocp_qp_set_A(k, s->A + (size_t)k * nx * nx, &s->qp);
-    d_ocp_qp_set_B(k, s->B + (size_t)k * nx * nu, &s->qp);
-    d_ocp_qp_set_b(k, s->b + (size_t)k * nx, &s->qp);
-    d_ocp_qp_set_q(k, s->q + (size_t)k * nx, &s->qp);
-    d_ocp_qp_set_r(k, s->r + (size_t)k * nu, &s->qp);
-    d_ocp_qp_set_lbu(k, s->lbu + (size_t)k * nu, &s->qp);
-    d_ocp_qp_set_ubu(k, s->ubu + (size_t)k * nu, &s->qp);
+    d_ocp_qp_set_A(k, A + (size_t)k * nx * nx, &s->qp);
+    d_ocp_qp_set_B(k, B + (size_t)k * nx * nu, &s->qp);
+    d_ocp_qp_set_b(k, b + (size_t)k * nx, &s->qp);
+    d_ocp_qp_set_q(k, q + (size_t)k * nx, &s->qp);
+    d_ocp_qp_set_r(k, r + (size_t)k * nu, &s->qp);
+    d_ocp_qp_set_lbu(k, lbu + (size_t)k * nu, &s->qp);
+    d_ocp_qp_set_ubu(k, ubu + (size_t)k * nu, &s->qp);
   }
-  d_ocp_qp_set_q(N, s->q + (size_t)N * nx, &s->qp);
+  d_ocp_qp_set_q(N, q + (size_t)N * nx, &s->qp);
   if (s->N2 < N) d_part_cond_qp_cond_lhs(&s->qp, &s->qp2, &s->cond_arg, &s->cond_ws);
   return 0;
 }
@@ -206,7 +201,4 @@ int rti_qp_feedback(rti_qp *s, double *dx0, double *dx, double *du, int *iters) 
 }
 
 /* The last preparation's QP data (0 A, 1 B, 2 b, 3 q, 4 r, 5 lbu, 6 ubu), for tests. */
-double *rti_qp_data(rti_qp *s, int which) {
-  double *all[7] = {s->A, s->B, s->b, s->q, s->r, s->lbu, s->ubu};
-  return which >= 0 && which < 7 ? all[which] : 0;
-}
+double *rti_qp_data(rti_qp *s, int which) { return which >= 0 && which < 7 ? s->out[which] : 0; }
