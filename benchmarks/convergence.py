@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -40,60 +39,40 @@ from controllers.methods import make_method
 MODES = {"dofs=4": {"dofs": 4}, "dofs=6, thrusters + attitude hold": {"dofs": 6}}
 
 
-def _fly(kwargs: dict, actions: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """Poses (T, 6) after each step, and the actions flown (closed loop when ``actions`` is
-    None, else replayed)."""
-    env = gym.make("auv_gym/BlueROV2-v0", disturbance="paper", max_position_error=1e6, **kwargs)
+def _fly(kwargs: dict, actions: np.ndarray | None) -> dict[str, np.ndarray | float]:
+    """One episode (seed 0) of ``BlueROV2-v0`` with the env keywords ``kwargs``: closed loop
+    with the nominal MPC when ``actions`` is None, else ``actions`` replayed. Returns the
+    poses (T, 6) after each step, the tether tensions (T,), the actions flown (T, 4) and the
+    path error (m, :func:`path_error`)."""
+    env = gym.make("auv_gym/BlueROV2-v0", **{"max_position_error": 1e6, **kwargs})
     controller = make_method("no-gp") if actions is None else None
     if controller is not None:
         controller.reset(ControlContext.from_env(env))
     obs, info = env.reset(seed=0)
-    poses, flown = [], []
+    poses, tensions, flown = [], [], []
     for k in range(len(actions) if actions is not None else 10**9):
         action = controller.act(obs, info) if controller is not None else actions[k]
         obs, _, terminated, truncated, info = env.step(action)
-        poses.append(info["eta"])
-        flown.append(np.asarray(action, dtype=float))
-        if terminated or truncated:
-            break
-    env.close()
-    return np.array(poses), np.array(flown)
-
-
-def _fly_scenario(
-    scenario: str, timestep: float | None, actions: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Poses (T, 6), tether tensions (T,) and the actions of one episode of ``scenario``
-    (seed 0) at the physics step ``timestep`` (None: the scene's default); closed loop with
-    the nominal MPC when ``actions`` is None, else ``actions`` replayed. Also returns the
-    wall time per environment step (s) and the path error (m, :func:`path_error`)."""
-    from benchmarks.scenarios import load_scenario
-
-    kwargs = load_scenario(scenario).env_kwargs()
-    kwargs["max_position_error"] = 1e6
-    if timestep is not None:
-        kwargs["physics_timestep"] = timestep
-    env = gym.make("auv_gym/BlueROV2-v0", **kwargs)
-    controller = make_method("no-gp") if actions is None else None
-    if controller is not None:
-        controller.reset(ControlContext.from_env(env))
-    obs, info = env.reset(seed=0)
-    poses, tensions, flown, env_s = [], [], [], 0.0
-    for k in range(len(actions) if actions is not None else 10**9):
-        action = controller.act(obs, info) if controller is not None else actions[k]
-        start = time.perf_counter()
-        obs, _, terminated, truncated, info = env.step(action)
-        env_s += time.perf_counter() - start
         poses.append(info["eta"])
         tensions.append(info.get("tether_tension", 0.0))
         flown.append(np.asarray(action, dtype=float))
         if terminated or truncated:
             break
-    path = path_error(
-        pd.DataFrame(np.array(poses)[:, :2], columns=["x", "y"]), env.unwrapped.trajectory
-    )
+    poses = np.array(poses)
+    path = path_error(pd.DataFrame(poses[:, :2], columns=["x", "y"]), env.unwrapped.trajectory)
     env.close()
-    return np.array(poses), np.array(tensions), np.array(flown), env_s / len(poses), path
+    return {"poses": poses, "tensions": np.array(tensions), "flown": np.array(flown), "path": path}
+
+
+def _fly_scenario(scenario: str, timestep: float | None, actions: np.ndarray | None) -> dict:
+    """:func:`_fly` on ``scenario``'s env at the physics step ``timestep`` (None: the scene's
+    default)."""
+    from benchmarks.scenarios import load_scenario
+
+    kwargs = load_scenario(scenario).env_kwargs()
+    if timestep is not None:
+        kwargs["physics_timestep"] = timestep
+    return _fly(kwargs, actions)
 
 
 def run_scenarios(
@@ -140,13 +119,15 @@ def _scenario_rows(
     scenario: str, steps: list[float], reference_step: float
 ) -> tuple[list[str], float]:
     """Table rows of one scenario and its closed-loop path error at the reference."""
-    _, _, actions, _, _ = _fly_scenario(scenario, None, None)
-    ref_pose, ref_tension, _, _, _ = _fly_scenario(scenario, reference_step, actions)
-    ref_path = _fly_scenario(scenario, reference_step, None)[4]
+    actions = _fly_scenario(scenario, None, None)["flown"]
+    reference = _fly_scenario(scenario, reference_step, actions)
+    ref_pose, ref_tension = reference["poses"], reference["tensions"]
+    ref_path = _fly_scenario(scenario, reference_step, None)["path"]
     rows = []
     for h in sorted(steps):
-        pose, tension, _, _, _ = _fly_scenario(scenario, h, actions)
-        path = _fly_scenario(scenario, h, None)[4]
+        replay = _fly_scenario(scenario, h, actions)
+        pose, tension = replay["poses"], replay["tensions"]
+        path = _fly_scenario(scenario, h, None)["path"]
         n = min(len(pose), len(ref_pose))
         dpos = np.linalg.norm(pose[:n, :3] - ref_pose[:n, :3], axis=1)
         datt = np.max(np.abs(pose[:n, 3:] - ref_pose[:n, 3:]))
@@ -163,8 +144,10 @@ def _scenario_rows(
 def run(reference_step: float, out: Path | None) -> list[str]:
     rows = []
     for label, kwargs in MODES.items():
-        coarse, actions = _fly(kwargs, None)
-        fine, _ = _fly({**kwargs, "physics_timestep": reference_step}, actions)
+        kwargs = {"disturbance": "paper", **kwargs}
+        closed = _fly(kwargs, None)
+        coarse, actions = closed["poses"], closed["flown"]
+        fine = _fly({**kwargs, "physics_timestep": reference_step}, actions)["poses"]
         n = min(len(coarse), len(fine))
         dpos = np.max(np.linalg.norm(coarse[:n, :3] - fine[:n, :3], axis=1))
         datt = np.max(np.abs(coarse[:n, 3:] - fine[:n, 3:]))
