@@ -13,15 +13,15 @@ and, where the log has one, against the *truth* over that interval; after the D^
 
 Formats:
 
-* ``recdata``: the authors' recorder (``bluerov2_trajectory/src/recdata.cpp``; format in
-  ``benchmarks/data/pool-recording/README.md``): 30 comma-separated columns at 10 Hz. It has
-  the measured position, velocity, the yaw's quaternion z and the measured disturbance
-  ``Delta / m`` on x and y (m = 13.4 kg in their logging code). It has **no force, no
-  acceleration, no yaw rate**: the replay feeds a zero wrench (so the GPs' force feature is
-  0 and they learn from ``[Delta, velocity]``; the MHE, whose model needs the thrust,
-  attributes the thrust to the disturbance and is not comparable), zero accelerations (not
-  used once ``Delta`` is given) and ``r = 0``; heading ``psi = 2 atan2(q_z, sqrt(1 - q_z^2))``
-  (level vehicle). Errors are in the log's unit, ``Delta / 13.4 kg`` (m/s^2).
+* ``recdata``: the authors' recorder, read by :mod:`benchmarks.pool_recording` with the
+  frame of every column: world-frame position, **body-frame** twist (u, v) and measured
+  disturbance ``Delta`` on surge and sway (logged divided by m = 13.4 kg). It has **no
+  force, no acceleration, no yaw rate, no heading**: the replay feeds a zero wrench (so the
+  GPs' force feature is 0 and they learn from ``[Delta, velocity]``, both body-frame, as
+  online; the MHE, whose model needs the thrust, attributes the thrust to the disturbance and
+  is not comparable), zero accelerations (not used once ``Delta`` is given), ``r = 0`` and
+  the heading fitted from the log (:func:`benchmarks.pool_recording.estimate_heading`).
+  Predictions and errors are body-frame, in the log's unit ``Delta / 13.4 kg`` (m/s^2).
 * ``csv``: a header row and one row per measurement: ``time`` (s), measured state ``x, y, z,
   u, v, w, psi, r``, measured disturbance ``delta_x, delta_y`` (N); optional ``delta_z,
   delta_mz`` (N), accelerations ``udot, vdot, wdot, rdot``, the applied wrench ``X, Y, Z, Mz``
@@ -45,6 +45,13 @@ import pandas as pd
 
 from auv_gym.dynamics import STATE_NAMES
 from auv_gym.params import VehicleParams, get_params
+from benchmarks.pool_recording import (
+    DATA_DIR,
+    RECDATA_DT,
+    RECDATA_MASS,
+    RecordingError,
+    load_recording,
+)
 from benchmarks.sweep import save_figure_atomic, write_atomic
 from controllers.estimators import NoDisturbance, measured_disturbance
 from controllers.measurement import Measurement
@@ -65,16 +72,14 @@ __all__ = [
 ]
 
 FORMATS = ("recdata", "csv")
-#: The authors' real nominal-MPC pool run, shipped with the package (recdata format).
-POOL_RECORDING = Path(__file__).resolve().parent / "data" / "pool-recording" / "real_nogp1.txt"
+#: The authors' real nominal-MPC pool run the paper plots, shipped with the package.
+POOL_RECORDING = DATA_DIR / "nominal" / "real_nogp1.txt"
 #: The methods whose estimator learns from measurements (the registry's learners, then the
 #: hold-last baseline): what a log can be replayed through.
 ESTIMATOR_METHODS = (
     *(name for name, spec in METHODS.items() if spec.group in ("learner", "dfgp")),
     "last-delta",
 )
-RECDATA_MASS = 13.4  # kg: the mass the authors' logger divided Delta by
-_RECDATA_COLUMNS = 30
 _D1_RATE = 10.0  # Hz: the D^1 sampling rate of the online estimators (authors: ~9 Hz)
 _AFTER = 10.0  # s: scoring starts after the D^1 window, as the online prediction error
 
@@ -123,53 +128,41 @@ def _numeric(frame: pd.DataFrame, path: Path, first_line: int) -> pd.DataFrame:
 
 
 def _load_recdata(path: Path) -> ReplayLog:
-    lines = path.read_text().splitlines()
-    rows = []
-    for i, line in enumerate(lines, start=1):
-        cells = line.rstrip().rstrip(",").split(",")
-        if not line.strip():
-            continue
-        if len(cells) < _RECDATA_COLUMNS:
-            raise LogError(
-                f"{path}: line {i}, column {len(cells)}: missing (recdata rows "
-                f"have {_RECDATA_COLUMNS} columns, this one {len(cells)})"
-            )
-        rows.append(cells[:_RECDATA_COLUMNS])
-    if not rows:
-        raise LogError(f"{path}: line 1, column 0: missing (empty log)")
-    raw = _numeric(pd.DataFrame(rows, columns=[str(c) for c in range(_RECDATA_COLUMNS)]), path, 1)
-    n = len(raw)
-    dt = 0.1
-    qz = raw["19"].clip(-1.0, 1.0)
+    try:
+        rec = load_recording(path)
+    except RecordingError as exc:
+        raise LogError(str(exc)) from None
+    n = len(rec.time)
+    zero = np.zeros(n)
     data = pd.DataFrame(
         {
-            "time": np.arange(n) * dt,
+            "time": rec.time,
             "measured": np.ones(n, dtype=bool),
-            "x": raw["3"],
-            "y": raw["4"],
-            "z": raw["5"],
-            "u": raw["12"],
-            "v": raw["13"],
-            "w": raw["14"],
-            "psi": 2.0 * np.arctan2(qz, np.sqrt(1.0 - qz**2)),
-            "r": 0.0,
-            "udot": 0.0,
-            "vdot": 0.0,
-            "wdot": 0.0,
-            "rdot": 0.0,
-            "X": 0.0,
-            "Y": 0.0,
-            "Z": 0.0,
-            "Mz": 0.0,
-            "delta_x": raw["28"] * RECDATA_MASS,
-            "delta_y": raw["29"] * RECDATA_MASS,
-            "delta_z": 0.0,
-            "delta_mz": 0.0,
-            "ref_x": raw["0"],
-            "ref_y": raw["1"],
+            "x": rec.position[:, 0],  # world
+            "y": rec.position[:, 1],
+            "z": rec.position[:, 2],
+            "u": rec.twist[:, 0],  # body
+            "v": rec.twist[:, 1],
+            "w": rec.twist[:, 2],
+            "psi": rec.psi,  # fitted (not logged)
+            "r": zero,
+            "udot": zero,
+            "vdot": zero,
+            "wdot": zero,
+            "rdot": zero,
+            "X": zero,
+            "Y": zero,
+            "Z": zero,
+            "Mz": zero,
+            "delta_x": rec.delta_body[:, 0],  # body surge, N
+            "delta_y": rec.delta_body[:, 1],  # body sway, N
+            "delta_z": zero,
+            "delta_mz": zero,
+            "ref_x": rec.reference[:, 0],
+            "ref_y": rec.reference[:, 1],
         }
     )
-    return ReplayLog(data, dt, np.full(4, RECDATA_MASS), ("x", "y"), False, str(path))
+    return ReplayLog(data, RECDATA_DT, np.full(4, RECDATA_MASS), ("x", "y"), False, str(path))
 
 
 _CSV_REQUIRED = ("time", *STATE_NAMES, "delta_x", "delta_y")

@@ -33,10 +33,14 @@ def test_circle_rms_and_residual_of_a_known_signal():
 
 
 def test_real_recording_features():
-    real, rows, omega = real_features()
-    assert real["closest_point_error"] == pytest.approx(0.0593, abs=5e-4)  # the paper's figure
-    assert omega == pytest.approx(0.25, rel=0.02)  # period about 25 s
-    assert len(rows) == 949
+    real, recordings = real_features()
+    assert len(recordings) == 4
+    # The documented facts: the paper's "No-GP (Mean: 0.0593)" run, nominal mean 0.041 m.
+    assert real.loc["real_nogp1", "closest_point_error"] == pytest.approx(0.0593, abs=5e-4)
+    assert real["closest_point_error"].mean() == pytest.approx(0.041, abs=1e-3)
+    # In the world frame the measured disturbance opposes the travel (~14 N in real_nogp1).
+    assert -16.0 < real.loc["real_nogp1", "force_along_track_N"] < -12.0
+    assert (real["force_along_track_N"] < -5.0).all()
 
 
 def test_calibrate_cli_writes_the_fit_table(tmp_path):
@@ -47,11 +51,9 @@ def test_calibrate_cli_writes_the_fit_table(tmp_path):
     assert (tmp_path / "fit.png").is_file()
 
 
-def test_phase_of_the_disturbance_relative_to_the_position():
+def test_along_track_force_of_a_known_signal():
     t = np.arange(0, 100, 0.1)
-    omega = 0.25
-    position = np.column_stack([2.9 + 0.5 * np.cos(omega * t), -2.4 + 0.5 * np.sin(omega * t)])
-    delta = np.column_stack([np.cos(omega * t + 0.5), -np.sin(omega * t)])  # x leads, y inward
-    f = disturbance_features(t, delta, omega, position)
-    assert f["delta_phase_x_deg"] == pytest.approx(math.degrees(0.5), abs=0.1)
-    assert abs(f["delta_phase_y_deg"]) == pytest.approx(180.0, abs=0.1)
+    split = np.column_stack([np.full(t.size, -14.0), np.full(t.size, 3.0)])
+    f = disturbance_features(t, np.zeros((t.size, 2)), 0.25, split)
+    assert f["force_along_track_N"] == pytest.approx(-14.0)
+    assert f["force_radial_N"] == pytest.approx(3.0)

@@ -98,7 +98,7 @@ def test_replay_cli_on_the_recording(tmp_path):
         (
             ("0," * 29 + "0\n") + ("0," * 12 + "x," + "0," * 16 + "0\n"),
             "recdata",
-            "line 2, column '12': not a number",
+            "line 2, column 12: not a number",
         ),
     ],
 )
