@@ -17,6 +17,7 @@ from gymnasium import spaces
 from auv_gym._validation import bounded, choice, integer
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.disturbances import (
+    RANGE_KEY,
     Disturbance,
     DisturbanceSample,
     from_spec,
@@ -34,12 +35,25 @@ __all__ = ["DEFAULT_SENSOR_NOISE", "OBSERVATION_EXTRAS", "BlueROV2Env"]
 #: Standard deviations of ``sensor_noise=True`` (the ``"white"`` sensors): position (m),
 #: DVL velocity (m/s), IMU acceleration (m/s^2), heading (rad), yaw rate (rad/s).
 DEFAULT_SENSOR_NOISE: dict[str, float] = dict(WHITE_NOISE)
+
+
 # Default physics steps (s). Pool: the largest step at which both tethers are accurate, from
 # the accuracy study `python -m benchmarks.convergence --scenario pool-tether pool-real`
 # (results/physics_step.md): against a 0.5 ms reference the spring chain is within 35 um
 # at 10 ms and unstable at 12.5 ms (its vertex mode, omega h = 2.3); the cable stays at its
 # 1 ms floor (0.85 mm RMS at 10 ms, 1.1 mm at 1 ms), the closed-loop trajectory error within
 # 0.8 % at every step from 1 to 25 ms.
+def _nonpositive(name: str, value: object) -> float:
+    """A damping derivative: a finite number <= 0 (a positive one would add energy)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if value > 0:
+        raise ValueError(f"{name} must be <= 0 (damping opposes the motion), got {value!r}")
+    return float(value)
+
+
+#: The damping derivatives ``unmodelled_damping`` may add to, in the plant's 6-DOF order.
+_DAMPING_NAMES = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")
 _SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.01}
 _ZERO6 = np.zeros(6)
 _REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
@@ -135,6 +149,7 @@ class BlueROV2Env(gym.Env):
     | ``disturbance`` | ``"zero"`` | name in ``DISTURBANCES``, a spec dict or a ``Disturbance`` |
     | ``disturbance_kwargs`` | ``{}`` | passed to the factory; numbers may be ranges (below) |
     | ``params`` | ``"table_i"`` | plant parameters: name in ``PARAMETER_SETS`` or dataclass |
+    | ``unmodelled_damping`` | None | body-frame linear damping added to the plant (below) |
     | ``dofs`` | 4 | 4 (roll/pitch locked) or 6 |
     | ``attitude_hold`` | True | 6-DOF: True (ArduSub gains), False (passive), an ``AttitudeHold`` |
     | ``scene`` | ``"open_water"`` | or ``"pool"`` (3 x 5 x 4 m, walls) |
@@ -151,6 +166,14 @@ class BlueROV2Env(gym.Env):
     | ``observation_extras`` | () | any of ``"acceleration"``, ``"disturbance"``, ``"action"`` |
     | ``render_mode`` | None | ``"rgb_array"`` or ``"human"`` |
     | ``width``, ``height`` | 640, 480 | image size (px) |
+
+    ``unmodelled_damping`` maps damping derivatives ``X_u, Y_v, Z_w, K_p, M_q, N_r`` to a
+    value added to the plant's own (N s/m or N m s/rad, negative opposes the body-frame
+    velocity relative to the water; at every integrator stage) or a declared range
+    ``{"uniform": [low, high]}`` drawn at every reset (from a generator spawned from the
+    reset's seed). The controllers' model does not have it: it is part of ``info["delta"]``.
+    The reset ``info["unmodelled_damping"]`` gives the values in force. It stands for an
+    unmodelled force opposing the motion identified on real runs (``pool-replica``).
 
     ## Version History
     * v0: initial release. Since 2026-12-15 the 6-DOF mode is flown through the thrusters with
@@ -172,6 +195,7 @@ class BlueROV2Env(gym.Env):
         disturbance: str | Mapping[str, Any] | Disturbance = "zero",
         disturbance_kwargs: Mapping[str, Any] | None = None,
         params: str | VehicleParams = "table_i",
+        unmodelled_damping: Mapping[str, Any] | None = None,
         dofs: int = 4,
         attitude_hold: bool | AttitudeHold = True,
         scene: str = "open_water",
@@ -206,6 +230,7 @@ class BlueROV2Env(gym.Env):
         self.trajectory = self._make_trajectory(trajectory, trajectory_kwargs)
         self.disturbance = self._make_disturbance(disturbance, disturbance_kwargs)
         self.params = get_params(params)
+        self.unmodelled_damping = self._damping_spec(unmodelled_damping)
         self._mass_4dof = self.params.mass_4dof
         timestep, n_sub = self._physics_step(scene, control_period, physics_timestep)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -257,6 +282,50 @@ class BlueROV2Env(gym.Env):
         self._sensors = SensorSuite(self.sensor_spec, self.params.g)
 
     # ------------------------------------------------------------------ construction helpers
+    @staticmethod
+    def _damping_spec(spec: Mapping[str, Any] | None) -> dict[str, float | tuple[float, float]]:
+        """Validated ``unmodelled_damping``: name -> value or (low, high)."""
+        if spec is None:
+            return {}
+        if not isinstance(spec, Mapping):
+            raise ValueError(f"unmodelled_damping must be a table, got {type(spec).__name__}")
+        out: dict[str, float | tuple[float, float]] = {}
+        for name, value in spec.items():
+            if name not in _DAMPING_NAMES:
+                raise ValueError(
+                    f"unmodelled_damping: unknown {name!r}; valid: {', '.join(_DAMPING_NAMES)}"
+                )
+            if isinstance(value, Mapping):
+                bounds = value.get(RANGE_KEY)
+                if (
+                    set(value) != {RANGE_KEY}
+                    or not isinstance(bounds, list | tuple)
+                    or len(bounds) != 2
+                ):
+                    raise ValueError(
+                        f"unmodelled_damping.{name}: a range is {{{RANGE_KEY} = [low, high]}}"
+                    )
+                low, high = (_nonpositive(f"unmodelled_damping.{name}", b) for b in bounds)
+                if low > high:
+                    raise ValueError(f"unmodelled_damping.{name}: low > high ({low} > {high})")
+                out[name] = (low, high)
+            else:
+                out[name] = _nonpositive(f"unmodelled_damping.{name}", value)
+        return out
+
+    def _draw_damping(self) -> dict[str, float]:
+        """The ``unmodelled_damping`` of this episode, set on the plant."""
+        rng = self.np_random.spawn(1)[0] if self.unmodelled_damping else None
+        values = {
+            name: float(rng.uniform(*v)) if isinstance(v, tuple) else v
+            for name, v in self.unmodelled_damping.items()
+        }
+        if values:
+            self.plant.set_extra_damping(
+                np.array([values.get(name, 0.0) for name in _DAMPING_NAMES])
+            )
+        return values
+
     @staticmethod
     def _make_trajectory(trajectory: str | Trajectory, kwargs: Mapping | None) -> Trajectory:
         if isinstance(trajectory, Trajectory):
@@ -410,6 +479,7 @@ class BlueROV2Env(gym.Env):
         super().reset(seed=seed)
         dist_rng, noise_rng = self.np_random.spawn(2)
         self.disturbance.reset(dist_rng)
+        damping = self._draw_damping()
         self.time = 0.0
         self._step_count = 0
         options = options or {}
@@ -460,6 +530,7 @@ class BlueROV2Env(gym.Env):
             self._measured_actions.append(np.zeros(4))
         info = self._info(np.zeros(4), False, kin, refs[0], self._sample)
         info["disturbance_realisation"] = self.disturbance.realisation()
+        info["unmodelled_damping"] = damping
         if self.render_mode == "human":
             self.render()
         return self._observation(refs[1:]), info

@@ -251,6 +251,18 @@ class Plant:
         self.backend = "python" if self._native is None else "native"
         _PLANTS[id(self.model)] = self
 
+    def set_extra_damping(self, linear: np.ndarray) -> None:
+        """Add body-frame linear damping ``linear`` (6,) N s/m (N m s/rad) to the plant's own
+        ``[X_u, Y_v, Z_w, K_p, M_q, N_r]`` (negative opposes the motion relative to the water),
+        acting at every integrator stage; zeros restore the parameters' damping. The
+        controller's model is not told: it is an unmodelled force, seen in ``info["delta"]``."""
+        extra = np.asarray(linear, dtype=float).reshape(-1)
+        if extra.shape != (6,) or not np.all(np.isfinite(extra)):
+            raise ValueError(f"extra damping must be 6 finite numbers, got {linear!r}")
+        self._d_lin = (self.params.linear_damping + extra).tolist()
+        if self._native is not None:
+            self._native.par[native_offsets()["D_LIN"]] = self._d_lin
+
     def _native_stepper(self, backend: str) -> NativeStepper | None:
         """The compiled stepper with this plant's constants (see :data:`native_plant.LAYOUT`),
         or None for the Python path."""

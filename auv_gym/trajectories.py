@@ -257,6 +257,9 @@ class Circle(Trajectory):
     ``x = cx + R cos(omega t)``, ``y = cy + R sin(omega t)``, ``z = depth`` (m),
     ``R = diameter / 2``; starts at angle 0, i.e. at ``(cx + R, cy)``.  Defaults: 1 m
     diameter, ``omega = 0.25`` rad/s (period 25.13 s), ``duration = cycles * period``.
+    ``direction = -1`` flies it the other way round (angle ``start_angle - omega t``), and
+    ``start_angle`` (rad) sets where it starts: the real pool runs start at ``pi`` and go
+    ``-1`` (their angle decreases in the logged x-y frame).
     """
 
     def __init__(
@@ -269,8 +272,14 @@ class Circle(Trajectory):
         cycles: float = 2,
         heading: str = "constant",
         psi0: float = 0.0,
+        direction: int = 1,
+        start_angle: float = 0.0,
     ) -> None:
         super().__init__(heading=heading, psi0=psi0)
+        if direction not in (1, -1) or isinstance(direction, bool):
+            raise ValueError(f"direction must be 1 or -1, got {direction!r}")
+        self.direction = int(direction)
+        self.start_angle = _finite("start_angle", start_angle)
         self.diameter = _positive("diameter", diameter)
         self.radius: float = 0.5 * self.diameter
         self.omega = _positive("omega", omega)
@@ -286,8 +295,8 @@ class Circle(Trajectory):
 
     def position_derivatives(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = np.asarray(t, dtype=float).reshape(-1)
-        w, rad = self.omega, self.radius
-        th = w * t
+        w, rad = self.direction * self.omega, self.radius
+        th = self.start_angle + w * t
         c, s = np.cos(th), np.sin(th)
         pos, vel, acc = _empty3(t.size)
         pos[:, 0] = self.centre[0] + rad * c
@@ -300,8 +309,8 @@ class Circle(Trajectory):
         return pos, vel, acc
 
     def _heading_centre(self, t: np.ndarray) -> np.ndarray:
-        # The exact tangent heading of a counter-clockwise circle.
-        return self.omega * t + 0.5 * math.pi
+        # The exact tangent heading: the angle plus (or, flown the other way, minus) pi/2.
+        return self.start_angle + self.direction * (self.omega * t + 0.5 * math.pi)
 
 
 class Helix(Circle):
