@@ -13,6 +13,7 @@
     auv-bench video RUN_DIR [--out FILE] [--stride N] [--start S] [--duration S]
     auv-bench replay LOG [--format recdata|csv] [--methods M ...] [--params P] [--out DIR]
     auv-bench calibrate [SCENARIO] [--seeds N] [--sensors PRESET] [--out DIR]
+    auv-bench identify [LOG ...] [--out DIR]
 
 SCENARIO is a shipped name (``auv-bench list``) or a path to a TOML file. Bad input exits
 with code 2 and a one-line message.
@@ -255,6 +256,9 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--seeds", type=_positive, default=3)
     cal.add_argument("--sensors", help="sensor preset replacing the scenario's (e.g. bluerov2)")
     cal.add_argument("--out", type=Path, help="default results/calibration/SCENARIO[-SENSORS]")
+    ident = command("identify", help="fit the unmodelled force of real nominal recordings")
+    ident.add_argument("logs", nargs="*", type=Path, help="recdata files (default: nominal/)")
+    ident.add_argument("--out", type=Path, default=Path("runs/identify"))
     return parser
 
 
@@ -464,6 +468,13 @@ def _cmd_calibrate(args: argparse.Namespace, invoked: str) -> None:
     print((out / "fit.md").read_text())
 
 
+def _cmd_identify(args: argparse.Namespace, invoked: str) -> None:
+    from benchmarks.identify import default_logs, identify
+
+    identify(args.logs or default_logs(), args.out, invoked)
+    print((args.out / "report.md").read_text())
+
+
 #: One function per sub-command, each ``(args, invoked command line) -> None``.
 COMMANDS = {
     "list": _cmd_list,
@@ -477,6 +488,7 @@ COMMANDS = {
     "video": _cmd_video,
     "replay": _cmd_replay,
     "calibrate": _cmd_calibrate,
+    "identify": _cmd_identify,
 }
 
 

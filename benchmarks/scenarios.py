@@ -79,6 +79,7 @@ _ENV = {
     "preview_times": list,
     "attitude_hold": bool,
     "sensors": str,
+    "unmodelled_damping": dict,
 }
 _CONTROLLER = {"params": str}
 _RUN = {"methods": list, "seeds": int, "disturbed_axes": list}
