@@ -14,6 +14,8 @@
     auv-bench replay LOG [--format recdata|csv] [--methods M ...] [--params P] [--out DIR]
     auv-bench calibrate [SCENARIO] [--seeds N] [--sensors PRESET] [--out DIR]
     auv-bench identify [LOG ...] [--out DIR]
+    auv-bench prediction SWEEP [--out DIR]
+    auv-bench real-runs [LOG ...] [--replica SWEEP] [--out DIR]
 
 SCENARIO is a shipped name (``auv-bench list``) or a path to a TOML file. Bad input exits
 with code 2 and a one-line message.
@@ -259,6 +261,13 @@ def _parser() -> argparse.ArgumentParser:
     ident = command("identify", help="fit the unmodelled force of real nominal recordings")
     ident.add_argument("logs", nargs="*", type=Path, help="recdata files (default: nominal/)")
     ident.add_argument("--out", type=Path, default=Path("runs/identify"))
+    pred = command("prediction", help="a replica sweep's prediction of the real runs")
+    pred.add_argument("sweep", type=Path)
+    pred.add_argument("--out", type=Path, help="default: the sweep folder")
+    real = command("real-runs", help="the real pool runs as evidence (table, tests, figure)")
+    real.add_argument("logs", nargs="*", type=Path, help="recdata files (default: all shipped)")
+    real.add_argument("--replica", type=Path, help="a replica sweep to compare with")
+    real.add_argument("--out", type=Path, default=Path("runs/real-runs"))
     return parser
 
 
@@ -475,6 +484,21 @@ def _cmd_identify(args: argparse.Namespace, invoked: str) -> None:
     print((args.out / "report.md").read_text())
 
 
+def _cmd_prediction(args: argparse.Namespace, invoked: str) -> None:
+    from benchmarks.real_runs import prediction
+
+    out = args.out or args.sweep
+    prediction(args.sweep, out, invoked)
+    print((out / "prediction.md").read_text())
+
+
+def _cmd_real_runs(args: argparse.Namespace, invoked: str) -> None:
+    from benchmarks.real_runs import default_paths, report
+
+    report(args.logs or default_paths(), args.out, args.replica, invoked)
+    print((args.out / "report.md").read_text())
+
+
 #: One function per sub-command, each ``(args, invoked command line) -> None``.
 COMMANDS = {
     "list": _cmd_list,
@@ -489,6 +513,8 @@ COMMANDS = {
     "replay": _cmd_replay,
     "calibrate": _cmd_calibrate,
     "identify": _cmd_identify,
+    "prediction": _cmd_prediction,
+    "real-runs": _cmd_real_runs,
 }
 
 

@@ -96,13 +96,13 @@ def _ones(v: np.ndarray) -> np.ndarray:
 
 
 MODELS: dict[str, Model] = {
-    "linear": Model("drag", ("c", "b"), lambda v, n: np.column_stack([_ones(v), v])),
+    "linear": Model("drag", ("c", "b"), lambda v, _n: np.column_stack([_ones(v), v])),
     "linear_quadratic": Model(
-        "drag", ("c", "b", "q"), lambda v, n: np.column_stack([_ones(v), v, np.abs(v) * v])
+        "drag", ("c", "b", "q"), lambda v, _n: np.column_stack([_ones(v), v, np.abs(v) * v])
     ),
-    "coulomb": Model("drag", ("c", "f"), lambda v, n: np.column_stack([_ones(v), np.sign(v)])),
+    "coulomb": Model("drag", ("c", "f"), lambda v, _n: np.column_stack([_ones(v), np.sign(v)])),
     "linear_coulomb": Model(
-        "drag", ("c", "b", "f"), lambda v, n: np.column_stack([_ones(v), v, np.sign(v)])
+        "drag", ("c", "b", "f"), lambda v, _n: np.column_stack([_ones(v), v, np.sign(v)])
     ),
     "thrust_shortfall": Model(
         "thrust shortfall", ("c", "k"), lambda v, n: np.column_stack([_ones(v), n])
