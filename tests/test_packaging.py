@@ -32,7 +32,7 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     for asset in ("bluerov2_heavy.xml", "open_water.xml", "pool.xml"):
         assert f"auv_gym/assets/{asset}" in names
     # The real pool recordings travel with their attribution.
-    for data in ("nominal/real_nogp1.txt", "nominal/rec11.txt", "README.md"):
+    for data in ("nominal/real_nogp1.txt", "nominal/rec11.txt", "learner/23.txt", "README.md"):
         assert f"benchmarks/data/pool-recording/{data}" in names
     for algo in ("sac", "ppo", "ppo-extras"):  # the RL policies are package data
         for name in ("policy.zip", "vecnormalize.pkl"):

@@ -61,3 +61,21 @@ def test_real_runs_cli(tmp_path):
     assert main(["real-runs", *logs, "--out", str(tmp_path / "o")]) == 0
     report = (tmp_path / "o" / "report.md").read_text()
     assert "Welch" in report and (tmp_path / "o" / "real_runs.png").is_file()
+
+
+def test_the_seventeen_shipped_runs():
+    # The recording README's facts: 4 nominal (mean 0.041), 11 DF-GP (mean 0.043), 2 single
+    # GP; Welch p = 0.88; the paper's pair is the worst nominal run against one DF-GP run.
+    from benchmarks.real_runs import default_paths
+
+    table = evidence(default_paths())
+    counts = table.method.value_counts()
+    assert (counts["nominal"], counts["df-gp"], counts["single-gp"]) == (4, 11, 2)
+    nominal = table.loc[table.method == "nominal", "closest_point_error"].to_numpy()
+    dfgp = table.loc[table.method == "df-gp", "closest_point_error"].to_numpy()
+    assert nominal.mean() == pytest.approx(0.041, abs=1e-3)
+    assert dfgp.mean() == pytest.approx(0.043, abs=1e-3)
+    assert welch(nominal, dfgp)["p"] == pytest.approx(0.88, abs=0.01)
+    paper = table.set_index("run").loc[["real_nogp1", "23"], "closest_point_error"]
+    assert paper.iloc[0] == nominal.max()
+    assert paper.iloc[1] == pytest.approx(0.0386, abs=5e-4)
