@@ -42,11 +42,13 @@ from auv_gym.params import get_params
 from benchmarks.metrics import path_error
 from benchmarks.pool_recording import (
     DATA_DIR,
+    RECDATA_DT,
     RECDATA_MASS,
     Recording,
     along_track,
     closest_point_error,
     load_recording,
+    recording_along_track,
     rotate,
 )
 from benchmarks.replay import from_steps
@@ -67,7 +69,6 @@ TARGETS = {
 #: The real nominal-MPC runs the calibration compares with.
 NOMINAL_RUNS = tuple(sorted((DATA_DIR / "nominal").glob("*.txt")))
 _SKIP = 5.0  # s of start-up left out of the disturbance features
-_REAL_DT = 0.1  # s, the recording's sampling period
 
 
 def disturbance_features(
@@ -111,12 +112,7 @@ def _circle_rate(recording: Recording) -> float:
 
 def recording_features(recording: Recording) -> dict[str, float]:
     """The calibration quantities of one real run."""
-    split = along_track(
-        recording.delta_world,
-        recording.velocity_world,
-        recording.position[:, :2],
-        recording.reference[:, :2].mean(axis=0),
-    )
+    split = recording_along_track(recording)
     return {
         "closest_point_error": closest_point_error(recording),
         **disturbance_features(
@@ -152,7 +148,7 @@ def _sim_run(scenario_name: str, seed: int, sensors: str | None):
 def _sim_features(steps: pd.DataFrame, base, context) -> tuple[dict[str, float], pd.DataFrame]:
     rows = from_steps(steps, context.params, base.control_period)
     # Sampled at the recording's 10 Hz, as its logger did (the residual depends on it).
-    rows = rows.iloc[:: max(1, round(_REAL_DT / base.control_period))]
+    rows = rows.iloc[:: max(1, round(RECDATA_DT / base.control_period))]
     trajectory = base.trajectory
     psi = rows["psi"].to_numpy()
     split = along_track(

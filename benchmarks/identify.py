@@ -58,6 +58,7 @@ __all__ = [
     "acceleration",
     "default_logs",
     "identify",
+    "linear_drag",
     "regressors",
     "select",
 ]
@@ -132,6 +133,12 @@ def _run(recording: Recording) -> _Run:
     needed = m["inertia"] * a - (m["linear"] + m["quadratic"] * np.abs(v)) * v
     keep = recording.time > SKIP
     return _Run(recording.name, recording.delta_body[keep], v[keep], needed[keep], a[keep])
+
+
+def linear_drag(recording: Recording) -> np.ndarray:
+    """The run's own fit of the ``linear`` model: ``b`` (2,) N s/m, body surge and sway."""
+    run = _run(recording)
+    return np.array([_fit(MODELS["linear"], [run], axis)[1] for axis in range(len(AXES))])
 
 
 def regressors(model: Model, run: _Run, axis: int) -> np.ndarray:

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -122,17 +123,17 @@ class Recording:
     def name(self) -> str:
         return Path(self.source).stem
 
-    @property
+    @cached_property
     def psi(self) -> np.ndarray:
         """Heading (n,) rad at every row (world x-y frame of the log)."""
         return self.heading.at(self.time)
 
-    @property
+    @cached_property
     def velocity_world(self) -> np.ndarray:
         """Horizontal velocity (n, 2) m/s, world: the body twist rotated by the heading."""
         return rotate(self.twist[:, :2], self.psi)
 
-    @property
+    @cached_property
     def delta_world(self) -> np.ndarray:
         """Measured disturbance (n, 2) N, world: ``R(psi) delta_body``."""
         return rotate(self.delta_body, self.psi)

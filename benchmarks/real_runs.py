@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmarks.identify import MODELS, _fit, _run
+from benchmarks.identify import linear_drag
 from benchmarks.pool_recording import (
     DATA_DIR,
     closest_point_error,
@@ -162,10 +162,9 @@ def evidence(paths: Sequence[Path]) -> pd.DataFrame:
     fits; world x-y frame of the log), linear drag b per body axis (N s/m; own fit of
     ``Delta = c + b v``), mean world-frame force along the travel (N)."""
     rows = []
-    linear = MODELS["linear"]
     for path in paths:
         rec = load_recording(path)
-        run = _run(rec)
+        b = linear_drag(rec)
         rows.append(
             {
                 "run": rec.name,
@@ -174,8 +173,8 @@ def evidence(paths: Sequence[Path]) -> pd.DataFrame:
                 "closest_point_error": closest_point_error(rec),
                 "heading_deg": float(np.degrees(np.median(np.unwrap(rec.heading.psi)))),
                 "heading_residual": float(np.median(rec.heading.residual)),
-                "b_surge": float(_fit(linear, [run], 0)[1]),
-                "b_sway": float(_fit(linear, [run], 1)[1]),
+                "b_surge": float(b[0]),
+                "b_sway": float(b[1]),
                 "force_along_track_N": float(recording_along_track(rec)[rec.time > 5.0, 0].mean()),
                 "paper": rec.name in PAPER_PAIR,
             }
