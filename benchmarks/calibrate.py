@@ -51,6 +51,7 @@ from benchmarks.pool_recording import (
     recording_along_track,
     rotate,
 )
+from benchmarks.provenance import report_line
 from benchmarks.replay import from_steps
 from benchmarks.runner import run_episode
 from benchmarks.scenarios import load_scenario
@@ -257,6 +258,7 @@ def _markdown(
     lines.append("|---|" + "---:|" * len(real.columns))
     for name, r in real.iterrows():
         lines.append(f"| {name} | " + " | ".join(f"{v:.4g}" for v in r) + " |")
+    lines += ["", report_line(command)]
     return "\n".join(lines) + "\n"
 
 

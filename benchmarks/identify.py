@@ -48,6 +48,7 @@ import pandas as pd
 from scipy.signal import savgol_filter
 
 from benchmarks.pool_recording import DATA_DIR, RECDATA_DT, Recording, load_recording
+from benchmarks.provenance import report_line
 from benchmarks.sweep import save_figure_atomic, write_atomic
 
 __all__ = [
@@ -361,6 +362,8 @@ def _markdown(result: dict, recordings: Sequence[Recording], command: str) -> st
         f"{acc['centripetal']:.3g} m/s^2 on the circle and a quantisation floor of "
         f"{acc['quantisation_floor']:.2g} m/s^2: the inertial part of n is small and noisy, "
         "so n is dominated by the model's drag D(v) v, itself a function of v.",
+        "",
+        report_line(command),
     ]
     return "\n".join(line for line in lines if line is not None) + "\n"
 

@@ -17,6 +17,7 @@ __all__ = [
     "git_commit",
     "package_versions",
     "provenance",
+    "report_line",
     "scenario_hash",
     "table_provenance",
 ]
@@ -106,3 +107,12 @@ def table_provenance(command: str) -> dict[str, str]:
         "commit": git_commit() or "unknown",
         "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
     }
+
+
+def report_line(command: str) -> str:
+    """One Markdown line a study's report ends with: command, commit, date and versions."""
+    built = table_provenance(command or " ".join(sys.argv))
+    versions = ", ".join(f"{k} {v}" for k, v in package_versions().items())
+    return (
+        f"Built by `{built['command']}` on commit {built['commit']}, {built['date']}; {versions}."
+    )

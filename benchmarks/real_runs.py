@@ -37,6 +37,7 @@ from benchmarks.pool_recording import (
     method_of,
     recording_along_track,
 )
+from benchmarks.provenance import report_line
 from benchmarks.sweep import save_figure_atomic, write_atomic
 
 __all__ = ["MAPPING", "PAPER_PAIR", "evidence", "prediction", "replica_errors", "welch"]
@@ -137,6 +138,7 @@ def _prediction_md(table: pd.DataFrame, sweep: Path, command: str) -> str:
             f"| {method} | {r.n:.0f} | {r['mean']:.4f} | {r.sd:.4f} | {r['min']:.4f} | "
             f"{r['max']:.4f} | {imp} |"
         )
+    lines += ["", report_line(command)]
     return "\n".join(line for line in lines if line is not None) + "\n"
 
 
@@ -292,6 +294,7 @@ def _report_md(
                             f"{100 * inside:.0f} %; real mean / predicted mean "
                             f"{real_e.mean() / e.mean():.2f}) | | | | | |"
                         )
+    lines += ["", report_line(command)]
     return "\n".join(line for line in lines if line is not None) + "\n"
 
 

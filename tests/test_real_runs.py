@@ -61,6 +61,7 @@ def test_real_runs_cli(tmp_path):
     assert main(["real-runs", *logs, "--out", str(tmp_path / "o")]) == 0
     report = (tmp_path / "o" / "report.md").read_text()
     assert "Welch" in report and (tmp_path / "o" / "real_runs.png").is_file()
+    assert "on commit" in report and "mujoco" in report  # traceable: commit and versions
 
 
 def test_the_seventeen_shipped_runs():
