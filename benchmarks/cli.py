@@ -263,6 +263,13 @@ def _parser() -> argparse.ArgumentParser:
         help="vehicle of each parallel env, in turn: 4 or 6 (thrusters + attitude hold)",
     )
     rl.add_argument(
+        "--scenes",
+        nargs="+",
+        choices=("water", "pool"),
+        default=["water"],
+        help="scene of each parallel env, in turn: open water or the pool-real env",
+    )
+    rl.add_argument(
         "--norm-reward",
         action="store_true",
         help="normalise rewards by the running return std (VecNormalize norm_reward)",
@@ -529,6 +536,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             norm_reward=args.norm_reward,
             frame_stack=args.frame_stack,
             dofs=tuple(args.dofs),
+            scenes=tuple(args.scenes),
         )
     )
 

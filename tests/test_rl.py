@@ -13,6 +13,7 @@ pytest.importorskip(
 import auv_gym  # noqa: F401
 from auv_gym.params import get_params
 from benchmarks.harness.runner import run_episode
+from benchmarks.harness.scenarios import load_scenario
 from benchmarks.rl.train import make_training_env, train
 from controllers.base import ControlContext
 from controllers.pd import PDController
@@ -94,17 +95,21 @@ def test_rl_summaries_record_which_policy_acted(tmp_path, short_scenario):
     assert summary["policy_sha256"] == digest[:16]
 
 
-@pytest.mark.parametrize("sensors", ["ideal", "bluerov2"])
-def test_training_env_steps_like_the_benchmark_env(sensors):
+@pytest.mark.parametrize(
+    ("sensors", "scene", "seed"),
+    [("ideal", "water", 7), ("bluerov2", "water", 7), (None, "pool", 3)],
+)
+def test_training_env_steps_like_the_benchmark_env(sensors, scene, seed):
     """The training env (random task, rescaled actions, alive bonus) is the benchmark env:
-    a plain ``gym.make`` env -- what a scenario's run builds -- given the task the training
-    env drew, its random generator at the episode's reset (initial offset, sensor noise) and
-    the same actions in N / Nm gives the same observations, rewards (less the bonus),
+    a plain ``gym.make`` env -- what a scenario's run builds: open water with the given
+    sensors, or the ``pool-real`` scenario's ``[env]`` -- given the task the training env
+    drew, its random generator at the episode's reset (initial offset, sensor noise) and the
+    same actions in N / Nm gives the same observations, rewards (less the bonus),
     terminations and truncation, step for step, over a whole 30 s episode."""
     import copy
 
     extras, bonus = ("disturbance", "acceleration", "action"), 1.0
-    train_env = make_training_env(7, extras, bonus, sensors)
+    train_env = make_training_env(seed, extras, bonus, sensors or "ideal", scene=scene)
     base = train_env.unwrapped
     captured = {}
     inner_reset = base.reset
@@ -115,15 +120,17 @@ def test_training_env_steps_like_the_benchmark_env(sensors):
         return inner_reset(seed=seed, options=options)
 
     base.reset = spy
-    obs, info = train_env.reset(seed=7)
+    obs, info = train_env.reset(seed=seed)
+    if scene == "pool":  # the scenario's keywords, as the harness passes them to gym.make
+        env_kwargs = load_scenario("pool-real").env_kwargs()
+        assert base.disturbance.tether() == env_kwargs["disturbance"].tether()  # same cable
+        assert base.dofs == 6 and base.measurement_delay == 1
+    else:
+        env_kwargs = {"sensors": sensors, "reset_noise_scale": 0.05}
+    env_kwargs.pop("trajectory_kwargs", None)
+    env_kwargs.update(trajectory=base.trajectory, disturbance=base.disturbance)
     bench = gym.make(
-        "auv_gym/BlueROV2-v1",
-        trajectory=base.trajectory,
-        disturbance=base.disturbance,
-        observation_extras=extras,
-        sensors=sensors,
-        reset_noise_scale=0.05,
-        max_episode_steps=600,
+        "auv_gym/BlueROV2-v1", observation_extras=extras, max_episode_steps=600, **env_kwargs
     )
     bench.reset(seed=0)
     bench.unwrapped.np_random = captured["rng"]
@@ -171,3 +178,34 @@ def test_frame_stacked_policy_sees_what_it_was_trained_on(tmp_path):
     actions = [log[["X", "Y", "Z", "Mz"]].to_numpy() for log in logs]
     assert np.all(np.isfinite(actions[0]))
     np.testing.assert_array_equal(actions[0], actions[1])
+
+
+@pytest.mark.parametrize("scene", ["water", "pool"])
+def test_training_tasks_never_draw_the_held_out_families(scene):
+    """The out-of-distribution split: over 100 task draws no training episode flies a helix
+    or meets a water current (the families of paper-sim-helix and current)."""
+    from auv_gym.disturbances import OceanCurrent, Sequence, Sum
+    from auv_gym.trajectories import Circle, Helix, Lemniscate
+    from benchmarks.rl.train import HELD_OUT
+
+    assert HELD_OUT == {"trajectory": ("helix",), "disturbance": ("current",)}
+
+    def leaves(d):
+        if isinstance(d, Sequence):
+            return [leaf for child in d.children for leaf in leaves(child)]
+        if isinstance(d, Sum):
+            return [leaf for part in d.parts for leaf in leaves(part)]
+        return [d]
+
+    env = make_training_env(0, scene=scene)
+    base = env.unwrapped
+    seen = set()
+    for _ in range(100):
+        env.reset()
+        assert isinstance(base.trajectory, (Lemniscate, Circle))
+        assert not isinstance(base.trajectory, Helix)
+        seen.add(type(base.trajectory).__name__)
+        parts = leaves(base.disturbance)
+        assert not any(isinstance(d, OceanCurrent) for d in parts)
+        assert all(np.allclose(d.sample(t, 0.05).current, 0.0) for d in parts for t in (0, 9))
+    assert seen == ({"Lemniscate", "Circle"} if scene == "water" else {"Circle"})

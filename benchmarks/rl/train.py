@@ -15,7 +15,14 @@ Actions are rescaled to [-1, 1] (``RescaleAction``), observations normalised by
 ``sensors`` lists the measurement model of each parallel env (cycled): ``"ideal"`` (the
 true state, the benchmark's paper-sim) or a preset of :mod:`auv_gym.sensors` (``"bluerov2"``:
 IMU, DVL, depth, AHRS and dead reckoning, as in paper-sim-sensors and the pool runs), so one
-policy learns from both.
+policy learns from both. ``scenes`` (cycled too) puts an env in open water (``"water"``) or
+in the pool (``"pool"``: the env of the ``pool-real`` scenario -- 6-DOF through the thrusters
+with the attitude hold, the physical cable tether to the wall, BlueROV2 sensors, one-step
+delay -- on random circles, with random force sequences on top in half the episodes).
+
+Held out of every training task (:data:`HELD_OUT`), so that the benchmark can score
+generalisation apart from fitting: the helix trajectory family (``paper-sim-helix``) and the
+water-current disturbance family (``current``).
 
 Hyperparameters (``hyperparams``): PPO uses SB3's defaults (rl-zoo3's ``mujoco-defaults``
 for Ant-v3/Swimmer-v3 are SB3's defaults with ``VecNormalize``) with ``n_steps`` 1024 per env
@@ -45,15 +52,29 @@ import gymnasium as gym
 import numpy as np
 
 import auv_gym  # noqa: F401
-from auv_gym.disturbances import CombinedSine, Disturbance, Sequence, Sine, SquareWave
+from auv_gym.disturbances import (
+    CombinedSine,
+    Disturbance,
+    Sequence,
+    Sine,
+    SquareWave,
+    Sum,
+)
 from auv_gym.trajectories import Circle, Lemniscate, Trajectory
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.provenance import provenance
 from benchmarks.harness.runner import base_env
+from benchmarks.harness.scenarios import load_scenario
 
-__all__ = ["RandomTask", "make_training_env", "train"]
+__all__ = ["HELD_OUT", "SCENES", "RandomTask", "make_training_env", "pool_env_kwargs", "train"]
 
 EPISODE_S = 30.0
+#: Scenes a training env can be in (``make_training_env(scene=...)``).
+SCENES = ("water", "pool")
+#: The scenario whose env the pool scene is (``[env]`` less its trajectory).
+POOL_SCENARIO = "pool-real"
+#: Families no training task draws: the benchmark's out-of-distribution split.
+HELD_OUT = {"trajectory": ("helix",), "disturbance": ("current",)}
 
 #: SAC hyperparameter sets (see the module docstring for their sources).
 SAC_HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -83,6 +104,9 @@ class RandomTask(gym.Wrapper):
     def __init__(self, env: gym.Env, alive_bonus: float = 0.0) -> None:
         super().__init__(env)
         self.alive_bonus = float(alive_bonus)
+        #: the env's physical tether (the pool's cable), kept in every task; None in water
+        disturbance = base_env(env).disturbance
+        self._tether = disturbance if disturbance.tether() is not None else None
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -95,39 +119,79 @@ class RandomTask(gym.Wrapper):
         if seed is not None:
             base.reset(seed=seed)  # seed the env's generator before drawing the task
         rng = base.np_random
-        cycles = 3.0
-        traj: Trajectory
-        if rng.random() < 0.5:
-            traj = Lemniscate(
-                a=rng.uniform(1.0, 2.0),
-                b=rng.uniform(0.4, 1.0),
-                omega=rng.uniform(0.1, 0.22),
-                cx=0.0,
-                cycles=cycles,
-            )
+        if self._tether is None:
+            traj, disturbance = _water_task(rng)
         else:
-            traj = Circle(
-                diameter=rng.uniform(0.6, 3.0), omega=rng.uniform(0.15, 0.4), cycles=cycles
-            )
-        segments: list[tuple[float, Disturbance]] = []
-        start = 0.0
-        while start < EPISODE_S:
-            amp = np.zeros(4)
-            amp[:2] = rng.uniform(-20.0, 20.0, 2)
-            kind = rng.integers(3)
-            period = rng.uniform(5.0, 25.0)
-            d: Disturbance
-            if kind == 0:
-                d = Sine(amp, period, phase=rng.uniform(0, 2 * np.pi))
-            elif kind == 1:
-                d = CombinedSine(amp / 2, periods=(period, period / 3), weights=(1.0, 0.5))
-            else:
-                d = SquareWave(amp / 1.5, period)
-            segments.append((start, d))
-            start += rng.uniform(8.0, 20.0)
-        base.set_task(trajectory=traj, disturbance=Sequence(segments))
+            traj, disturbance = _pool_task(rng, self._tether)
+        base.set_task(trajectory=traj, disturbance=disturbance)
         obs, info = self.env.reset(options=options)
         return obs, info
+
+
+def _force_sequence(rng: np.random.Generator, max_force: float) -> Sequence:
+    """Random sines, combined sines and square waves on x and y (amplitudes up to
+    ``max_force`` N, periods 5-25 s), switching every 8-20 s over the episode."""
+    segments: list[tuple[float, Disturbance]] = []
+    start = 0.0
+    while start < EPISODE_S:
+        amp = np.zeros(4)
+        amp[:2] = rng.uniform(-max_force, max_force, 2)
+        kind = rng.integers(3)
+        period = rng.uniform(5.0, 25.0)
+        d: Disturbance
+        if kind == 0:
+            d = Sine(amp, period, phase=rng.uniform(0, 2 * np.pi))
+        elif kind == 1:
+            d = CombinedSine(amp / 2, periods=(period, period / 3), weights=(1.0, 0.5))
+        else:
+            d = SquareWave(amp / 1.5, period)
+        segments.append((start, d))
+        start += rng.uniform(8.0, 20.0)
+    return Sequence(segments)
+
+
+def _water_task(rng: np.random.Generator) -> tuple[Trajectory, Disturbance]:
+    """Open water: a lemniscate or a circle of random size and speed, forces up to 20 N."""
+    cycles = 3.0
+    traj: Trajectory
+    if rng.random() < 0.5:
+        traj = Lemniscate(
+            a=rng.uniform(1.0, 2.0),
+            b=rng.uniform(0.4, 1.0),
+            omega=rng.uniform(0.1, 0.22),
+            cx=0.0,
+            cycles=cycles,
+        )
+    else:
+        traj = Circle(diameter=rng.uniform(0.6, 3.0), omega=rng.uniform(0.15, 0.4), cycles=cycles)
+    return traj, _force_sequence(rng, 20.0)
+
+
+def _pool_task(rng: np.random.Generator, tether: Disturbance) -> tuple[Trajectory, Disturbance]:
+    """The pool: a circle that the 3.1 m cable reaches (diameter 0.6-1.1 m about the pool's
+    centre, 0.8-1.2 m deep, either direction, any start angle and constant heading), the
+    cable, and in half the episodes forces up to 5 N on top."""
+    traj = Circle(
+        diameter=rng.uniform(0.6, 1.1),
+        omega=rng.uniform(0.15, 0.35),
+        depth=rng.uniform(0.8, 1.2),
+        direction=1 if rng.random() < 0.5 else -1,
+        start_angle=rng.uniform(0.0, 2 * np.pi),
+        psi0=rng.uniform(-np.pi, np.pi),
+        cycles=3.0,
+    )
+    if rng.random() < 0.5:
+        return traj, tether
+    return traj, Sum(tether, _force_sequence(rng, 5.0))
+
+
+def pool_env_kwargs() -> dict[str, Any]:
+    """``gym.make`` keywords of the pool scene: :data:`POOL_SCENARIO`'s ``[env]`` (its cable
+    object included) less the trajectory, which every task draws anew."""
+    kwargs = load_scenario(POOL_SCENARIO).env_kwargs()
+    kwargs.pop("trajectory", None)
+    kwargs.pop("trajectory_kwargs", None)
+    return kwargs
 
 
 def make_training_env(
@@ -137,22 +201,29 @@ def make_training_env(
     sensors: str = "ideal",
     frame_stack: int = 1,
     dofs: int = 4,
+    scene: str = "water",
 ) -> gym.Env:
     """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation,
     the measurements of ``sensors`` (``"ideal"`` or a preset of :mod:`auv_gym.sensors`) and,
     for ``frame_stack`` > 1, the last ``frame_stack`` observations oldest first (Gymnasium's
     ``FrameStackObservation``, padded with the reset observation, flattened); ``dofs=6``:
     the 6-DOF vehicle flown through its thrusters with the attitude hold (as in the pool
-    scenarios; the policy's action is the same body wrench)."""
+    scenarios; the policy's action is the same body wrench). ``scene="pool"``: the env of
+    :data:`POOL_SCENARIO` (:func:`pool_env_kwargs`; its sensors, vehicle, tether, delay and
+    reset noise -- ``sensors`` and ``dofs`` are not used there)."""
     if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
         raise UsageError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
+    if scene not in SCENES:
+        raise UsageError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
+    if scene == "pool":
+        kwargs = pool_env_kwargs()
+    else:
+        kwargs = {"reset_noise_scale": 0.05, "sensors": sensors, "dofs": dofs}
     env = gym.make(
         "auv_gym/BlueROV2-v1",
-        reset_noise_scale=0.05,
         max_episode_steps=round(EPISODE_S / 0.05),
         observation_extras=extras,
-        sensors=sensors,
-        dofs=dofs,
+        **kwargs,
     )
     env = RandomTask(env, alive_bonus)
     if frame_stack > 1:
@@ -162,6 +233,22 @@ def make_training_env(
     env = gym.wrappers.RescaleAction(env, -1.0, 1.0)  # type: ignore[arg-type]
     env.reset(seed=seed)
     return env
+
+
+def _env_layout(
+    envs: int, sensors: tuple[str, ...], dofs: tuple[int, ...], scenes: tuple[str, ...]
+) -> tuple[list[str], list[int], list[str]]:
+    """Each parallel env's sensors, vehicle and scene (each list cycled on its own); a pool
+    env's sensors and vehicle are the pool scenario's, recorded as such."""
+    kinds = [sensors[i % len(sensors)] for i in range(envs)]
+    vehicles = [dofs[i % len(dofs)] for i in range(envs)]
+    places = [scenes[i % len(scenes)] for i in range(envs)]
+    if "pool" in places:
+        pool = pool_env_kwargs()
+        for i, place in enumerate(places):
+            if place == "pool":
+                kinds[i], vehicles[i] = pool["sensors"], pool["dofs"]
+    return kinds, vehicles, places
 
 
 def train(
@@ -180,9 +267,10 @@ def train(
     norm_reward: bool = False,
     frame_stack: int = 1,
     dofs: tuple[int, ...] = (4,),
+    scenes: tuple[str, ...] = ("water",),
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts. The ``envs`` parallel
-    envs use ``sensors`` and ``dofs`` in turn."""
+    envs use ``sensors``, ``dofs`` and ``scenes`` in turn (each cycled on its own)."""
     if hyperparams not in SAC_HYPERPARAMS:
         raise UsageError(
             f"hyperparams must be one of {', '.join(SAC_HYPERPARAMS)}, got {hyperparams!r}"
@@ -191,6 +279,8 @@ def train(
         raise UsageError(f"hyperparams {hyperparams!r} is a SAC set; PPO uses SB3's (sb3)")
     if not sensors:
         raise UsageError("sensors must name at least one measurement model")
+    if not scenes or any(scene not in SCENES for scene in scenes):
+        raise UsageError(f"scenes must name one or more of {', '.join(SCENES)}, got {scenes!r}")
     from importlib.util import find_spec
 
     import stable_baselines3 as sb3
@@ -202,11 +292,17 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     # about 50 evaluations per run, at least 10,000 steps apart
     every = max(10_000, timesteps // 50) if eval_every is None else eval_every
-    kinds = [sensors[i % len(sensors)] for i in range(envs)]
-    vehicles = [dofs[i % len(dofs)] for i in range(envs)]
+    kinds, vehicles, places = _env_layout(envs, sensors, dofs, scenes)
     factories: list[Callable[[], gym.Env]] = [
         partial(
-            make_training_env, seed + i, extras, alive_bonus, kinds[i], frame_stack, vehicles[i]
+            make_training_env,
+            seed + i,
+            extras,
+            alive_bonus,
+            kinds[i],
+            frame_stack,
+            vehicles[i],
+            places[i],
         )
         for i in range(envs)
     ]
@@ -298,6 +394,8 @@ def train(
         "gradient_steps": gradient_steps,
         "sensors": kinds,
         "dofs": vehicles,
+        "scenes": places,
+        "held_out": HELD_OUT,
         "hyperparams": hyperparams,
         "norm_reward": norm_reward,
         "wall_s": wall,
