@@ -9,7 +9,7 @@
     auv-bench plot DIR
     auv-bench reproduce [--seeds N] [--jobs J] [--out DIR] [--force]
     auv-bench perf {env,mpc,estimators,acados,rl,sweep,all} [OPTIONS]
-    auv-bench study {convergence,ablations,measurement-noise,rl-validation} [OPTIONS]
+    auv-bench study {convergence,ablations,measurement-noise,rl-validation,rl-seeds} [OPTIONS]
     auv-bench demo [--dofs 4|6] [--seed K]
     auv-bench train-rl --algo {sac,ppo} [--timesteps N] [--seed S] [--envs J] [--out DIR]
     auv-bench video RUN_DIR [--out FILE] [--stride N] [--start S] [--duration S]
@@ -58,6 +58,7 @@ STUDIES: dict[str, str] = {
     "ablations": "benchmarks.studies.ablations",
     "measurement-noise": "benchmarks.studies.measurement_noise",
     "rl-validation": "benchmarks.studies.rl_validation",
+    "rl-seeds": "benchmarks.studies.rl_seeds",
 }
 #: The most seeds one sweep takes (``--seeds``, a scenario's ``seeds``).
 MAX_SEEDS = 10_000

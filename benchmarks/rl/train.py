@@ -415,13 +415,14 @@ def evaluate(
     frame_stack: int = 1,
     sensors: str = "ideal",
     dofs: int = 4,
+    scene: str = "water",
 ) -> float:
     """Mean return (the env's reward, no bonus) of the deterministic policy on ``episodes``
     fixed random tasks (seeds 10,000, 10,001, ...), measured by ``sensors``, vehicle
-    ``dofs``; ``vec`` normalises the observations as in training."""
+    ``dofs``, in ``scene``; ``vec`` normalises the observations as in training."""
     returns = []
     for k in range(episodes):
-        env = make_training_env(10_000 + k, extras, 0.0, sensors, frame_stack, dofs)
+        env = make_training_env(10_000 + k, extras, 0.0, sensors, frame_stack, dofs, scene)
         obs, _ = env.reset(seed=10_000 + k)
         total, done = 0.0, False
         while not done:

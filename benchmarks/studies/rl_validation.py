@@ -5,11 +5,13 @@
 Each ``DIR`` holds a policy of ``auv-bench train-rl`` (``policy.zip``, ``vecnormalize.pkl``,
 ``train.json``). Its deterministic return (the env's reward, no alive bonus) is measured on
 the same fixed random tasks (seeds 10,000 + k: trajectory and disturbance sequence as in
-training, never the benchmark scenarios) for two measurement/vehicle kinds -- exact
-measurements on the 4-DOF vehicle (the training curves' evaluation) and the BlueROV2 sensors
-on the 6-DOF vehicle with thrusters and attitude hold -- so that policies trained on
-different mixes are compared on the same ground. The policy with the best mean validation
-return is the one to commit.
+training, never the benchmark scenarios) for three measurement/vehicle kinds -- exact
+measurements on the 4-DOF vehicle (the training curves' evaluation), the BlueROV2 sensors
+on the 6-DOF vehicle with thrusters and attitude hold in open water, and the pool scene
+(``pool-real``'s env with its cable, on random circles) -- so that policies trained on
+different mixes are compared on the same ground. Of several training seeds of one family,
+the one with the median mean validation return is the one to ship (a typical seed, not
+the luckiest).
 """
 
 from __future__ import annotations
@@ -25,7 +27,13 @@ import numpy as np
 from benchmarks.harness.outputs import write_report
 from benchmarks.rl.train import evaluate
 
-KINDS = (("ideal", 4), ("bluerov2", 6))
+#: (sensors, dofs, scene) of each validation kind (the pool scene uses its scenario's own).
+KINDS = (("ideal", 4, "water"), ("bluerov2", 6, "water"), ("bluerov2", 6, "pool"))
+
+
+def kind_name(sensors: str, dofs: int, scene: str) -> str:
+    """The column name of a validation kind."""
+    return "pool-real env" if scene == "pool" else f"{sensors}, {dofs}-DOF"
 
 
 def validate(folder: Path, episodes: int = 3) -> dict[str, float]:
@@ -42,12 +50,18 @@ def validate(folder: Path, episodes: int = 3) -> dict[str, float]:
         vec = pickle.load(fh)
     extras = tuple(facts.get("observation_extras", ()))
     stack = int(facts.get("frame_stack", 1))
-    out = {
-        f"{sensors}, {dofs}-DOF": evaluate(model, vec, episodes, extras, stack, sensors, dofs)
-        for sensors, dofs in KINDS
-    }
+    out = {kind_name(*kind): evaluate(model, vec, episodes, extras, stack, *kind) for kind in KINDS}
     out["mean"] = float(np.mean(list(out.values())))
     return out
+
+
+def median_run(means: dict[str, float]) -> str:
+    """The run whose mean validation return is the median of ``means`` (run -> return); of
+    an even number, the lower middle one (the worse of the two typical runs)."""
+    if not means:
+        raise ValueError("means must hold at least one run")
+    ranked = sorted(means, key=lambda run: (means[run], run))
+    return ranked[(len(ranked) - 1) // 2]
 
 
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
@@ -63,20 +77,24 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
     rows = []
+    by_algo: dict[str, dict[str, float]] = {}
     for folder in args.dirs:
         facts = json.loads((folder / "train.json").read_text())
         scores = validate(folder, args.episodes)
+        by_algo.setdefault(facts["algo"], {})[str(folder)] = scores["mean"]
         rows.append(
             f"| {folder} | {facts['algo']} | {facts['timesteps']:,} | "
             + " | ".join(f"{v:.3f}" for v in scores.values())
             + " |"
         )
-    kinds = [f"{sensors}, {dofs}-DOF" for sensors, dofs in KINDS]
+    kinds = [kind_name(*kind) for kind in KINDS]
     write_report(
         "RL validation returns",
         f": {args.episodes} fixed random tasks per kind (seeds 10,000+), deterministic "
         "policy, the env's reward without the training bonus (0 is perfect tracking at zero "
-        "effort).",
+        "effort). Median run of each algorithm (the one to ship): "
+        + "; ".join(f"{algo}: `{median_run(m)}`" for algo, m in sorted(by_algo.items()))
+        + ".",
         ["policy", "algo", "steps", *(f"return ({k})" for k in kinds), "mean"],
         rows,
         args.out,

@@ -1,0 +1,378 @@
+"""RL policies judged over training seeds: every benchmark scenario, interval estimates.
+
+    auv-bench study rl-seeds POLICIES [--families ppo sac] [--scenarios ...] [--jobs 2]
+                             [--out results/rl-seeds]
+
+``POLICIES`` holds one folder per training run of ``auv-bench train-rl``, named
+``<family>-seed<k>`` (``ppo-seed0``, ``sac-seed100``, ...). Each training seed's policy flies
+every evaluation seed of every scenario as the method ``rl-<family>`` (the harness' own
+sweep, into ``OUT/runs/seed<k>/<scenario>``: resumable, provenance in every summary). The
+MPC rows are read from the committed sweeps ``results/<scenario>/runs`` (same scenario
+version, same evaluation seeds).
+
+Statistics (:mod:`benchmarks.report.aggregate`, the method of ``rliable``, Agarwal et al.
+2021): per scenario, the interquartile mean (IQM) of the trajectory error over all runs
+(an RL run is a training seed x evaluation seed pair; an MPC run an evaluation seed) with a
+95 % bootstrap interval; across scenarios, the IQM of the error normalised by no-gp's mean
+error on the same scenario, with the interval of a bootstrap stratified by scenario (the
+first :data:`AGGREGATE_SEEDS` evaluation seeds of each, so that every scenario weighs the
+same), and performance profiles (the fraction of runs whose normalised error is below tau).
+An episode that ended early scores :data:`ENDED_EARLY_SCORE` (the termination threshold),
+so a lost vehicle counts as the worst run, not as a short good one.
+
+Splits (:data:`SPLITS`): *in distribution* -- the task families, measurements and vehicle
+of the training tasks (:mod:`benchmarks.rl.train`); *held out* -- a family no training task
+draws (:data:`benchmarks.rl.train.HELD_OUT`: the helix, the water current); *shifted* --
+trained families, but a plant, tether model or sensor model the training never had.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from benchmarks.harness.errors import UsageError
+from benchmarks.harness.outputs import write_atomic
+from benchmarks.harness.provenance import report_line
+from benchmarks.harness.scenarios import load_scenario
+from benchmarks.harness.store import read_summary
+from benchmarks.report.aggregate import iqm, performance_profile, stratified_bootstrap_ci
+
+__all__ = [
+    "AGGREGATE_SEEDS",
+    "ENDED_EARLY_SCORE",
+    "MPC_METHODS",
+    "SPLITS",
+    "collect",
+    "discover",
+    "evaluate",
+    "main",
+    "scenario_rows",
+]
+
+#: How each scenario relates to the RL training distribution, and why.
+SPLITS: dict[str, tuple[str, str]] = {
+    "paper-sim": ("in", "lemniscate, force sequences, exact measurements"),
+    "paper-sim-nominal": ("in", "the published realisation of paper-sim"),
+    "paper-sim-sensors": ("in", "paper-sim with the BlueROV2 sensors"),
+    "pool-real": ("in", "the pool env itself, on its 1 m circle"),
+    "paper-sim-helix": ("held out", "helix trajectory family"),
+    "current": ("held out", "water-current disturbance family (and white sensor noise)"),
+    "mismatch": ("shifted", "plant of von Benzon 2022 (not Table I)"),
+    "pool-real-mismatch": ("shifted", "pool-real with the von Benzon 2022 plant"),
+    "pool-replica": ("shifted", "identified extra drag, no tether"),
+    "pool-tether": ("shifted", "force-model tether, white sensor noise"),
+    "pool-tether-passive": ("shifted", "pool-tether without the attitude hold"),
+}
+#: The MPC rows shown beside the RL rows.
+MPC_METHODS = ("no-gp", "mhe-mpc", "fast-agp", "df-gp", "oracle")
+#: Score (m) of an episode that ended early: the env's max_position_error.
+ENDED_EARLY_SCORE = 2.0
+#: Evaluation seeds per scenario in the cross-scenario aggregate (every scenario has >= 5).
+AGGREGATE_SEEDS = 5
+_SEED_DIR = re.compile(r"^(?P<family>[a-z0-9]+)-seed(?P<seed>\d+)$")
+
+
+def discover(policies: Path, families: Iterable[str]) -> dict[str, dict[int, Path]]:
+    """``{family: {training seed: folder}}`` of the ``<family>-seed<k>`` folders holding a
+    ``policy.zip``; a UsageError when a family has none."""
+    wanted = set(families)
+    found: dict[str, dict[int, Path]] = {f: {} for f in wanted}
+    for folder in sorted(policies.iterdir()) if policies.is_dir() else []:
+        match = _SEED_DIR.match(folder.name)
+        if match and match["family"] in wanted and (folder / "policy.zip").is_file():
+            found[match["family"]][int(match["seed"])] = folder
+    empty = sorted(f for f, seeds in found.items() if not seeds)
+    if empty:
+        raise UsageError(
+            f"{policies}: no <family>-seed<k>/policy.zip for {', '.join(empty)} "
+            "(train them with auv-bench train-rl --seed K --out DIR/<family>-seed<K>)"
+        )
+    return found
+
+
+def evaluate(
+    found: dict[str, dict[int, Path]], scenarios: Iterable[str], out: Path, jobs: int = 2
+) -> None:
+    """Run every training seed's policy on every scenario (missing runs only)."""
+    from benchmarks.harness.sweep import run_sweep
+
+    seeds = sorted({s for by_seed in found.values() for s in by_seed})
+    for seed in seeds:
+        layout = out / "policies" / f"seed{seed}"  # what AUV_GYM_RL_DIR points at
+        layout.mkdir(parents=True, exist_ok=True)
+        methods = []
+        for family, by_seed in sorted(found.items()):
+            if seed not in by_seed:
+                continue
+            link = layout / family
+            if link.is_symlink() or link.exists():
+                link.unlink()
+            link.symlink_to(by_seed[seed].resolve(), target_is_directory=True)
+            methods.append(f"rl-{family}")
+        saved = {k: os.environ.get(k) for k in ("AUV_GYM_RL_DIR", "AUV_GYM_TRUST_POLICIES")}
+        os.environ["AUV_GYM_RL_DIR"] = str(layout.resolve())
+        os.environ["AUV_GYM_TRUST_POLICIES"] = "1"  # our own training runs
+        try:
+            for name in scenarios:
+                scenario = load_scenario(name)
+                run_sweep(scenario, out / "runs" / f"seed{seed}" / name, methods, jobs=jobs)
+        finally:
+            for key, value in saved.items():
+                if value is None:
+                    os.environ.pop(key, None)
+                else:
+                    os.environ[key] = value
+
+
+def _score(summary: dict) -> float:
+    return ENDED_EARLY_SCORE if summary["terminated"] else float(summary["trajectory_error"])
+
+
+def collect(
+    found: dict[str, dict[int, Path]], scenarios: Iterable[str], out: Path, results: Path
+) -> pd.DataFrame:
+    """One row per run: scenario, method, training seed (-1 for MPC), evaluation seed,
+    score (m), ended_early. MPC runs come from ``results/<scenario>/runs``; a scenario
+    version that differs from the evaluated one is refused."""
+    rows = []
+    for name in scenarios:
+        digest = load_scenario(name).digest
+        for family, by_seed in sorted(found.items()):
+            for seed in sorted(by_seed):
+                folder = out / "runs" / f"seed{seed}" / name / "runs" / f"rl-{family}"
+                rows += _runs(folder, name, f"rl-{family}", seed, digest)
+        for method in MPC_METHODS:
+            rows += _runs(results / name / "runs" / method, name, method, -1, digest)
+    return pd.DataFrame(rows)
+
+
+def _runs(folder: Path, scenario: str, method: str, train_seed: int, digest: str) -> list[dict]:
+    rows = []
+    for run in sorted(folder.glob("seed*")):
+        summary = read_summary(run / "summary.json")
+        if summary is None:
+            continue
+        if summary["scenario_hash"] != digest:
+            raise UsageError(
+                f"{run}: scenario version {summary['scenario_hash']} is not the shipped "
+                f"{scenario} ({digest}); re-run that sweep"
+            )
+        rows.append(
+            {
+                "scenario": scenario,
+                "method": method,
+                "train_seed": train_seed,
+                "eval_seed": int(summary["seed"]),
+                "score": _score(summary),
+                "ended_early": bool(summary["terminated"]),
+            }
+        )
+    return rows
+
+
+def scenario_rows(runs: pd.DataFrame, reps: int = 2000) -> pd.DataFrame:
+    """Per scenario and method: runs, ended early, IQM [95 % CI] and mean of the score (m),
+    and whether the interval lies below no-gp's mean."""
+    out = []
+    for (scenario, method), group in runs.groupby(["scenario", "method"], sort=False):
+        scores = group["score"].to_numpy()
+        point, low, high = stratified_bootstrap_ci(scores, iqm, reps=reps)
+        out.append(
+            {
+                "scenario": scenario,
+                "method": method,
+                "training_seeds": int(group.loc[group.train_seed >= 0, "train_seed"].nunique()),
+                "runs": len(scores),
+                "ended_early": int(group["ended_early"].sum()),
+                "iqm": point,
+                "ci_low": low,
+                "ci_high": high,
+                "mean": float(scores.mean()),
+            }
+        )
+    table = pd.DataFrame(out)
+    nogp = table[table.method == "no-gp"].set_index("scenario")["mean"]
+    table["no_gp_mean"] = table["scenario"].map(nogp)
+    table["beats_no_gp"] = table["ci_high"] < table["no_gp_mean"]
+    return table
+
+
+def normalised(runs: pd.DataFrame) -> pd.DataFrame:
+    """``runs`` of the first :data:`AGGREGATE_SEEDS` evaluation seeds with ``normalised``:
+    the score over no-gp's mean score on that scenario (1 = no-gp, 0 = perfect)."""
+    kept = runs[runs.eval_seed < AGGREGATE_SEEDS].copy()
+    nogp = kept[kept.method == "no-gp"].groupby("scenario")["score"].mean()
+    kept["normalised"] = kept["score"] / kept["scenario"].map(nogp)
+    return kept
+
+
+def aggregate_rows(runs: pd.DataFrame, reps: int = 2000) -> pd.DataFrame:
+    """Per split and method: the IQM of the normalised score over its scenarios, with the
+    95 % interval of the bootstrap stratified by scenario."""
+    norm = normalised(runs)
+    norm["split"] = norm["scenario"].map(lambda s: SPLITS[s][0])
+    out = []
+    for (split, method), group in norm.groupby(["split", "method"], sort=False):
+        matrix = _matrix(group)
+        point, low, high = stratified_bootstrap_ci(matrix, iqm, reps=reps)
+        out.append(
+            {
+                "split": split,
+                "method": method,
+                "scenarios": matrix.shape[1],
+                "runs_per_scenario": matrix.shape[0],
+                "iqm": point,
+                "ci_low": low,
+                "ci_high": high,
+            }
+        )
+    return pd.DataFrame(out)
+
+
+def _matrix(group: pd.DataFrame) -> np.ndarray:
+    """(runs, scenarios) of the normalised score; each scenario's runs in a fixed order."""
+    columns = [
+        part.sort_values(["train_seed", "eval_seed"])["normalised"].to_numpy()
+        for _, part in group.groupby("scenario", sort=True)
+    ]
+    sizes = {len(c) for c in columns}
+    if len(sizes) != 1:
+        raise ValueError(f"unequal runs per scenario in {group['method'].iloc[0]}: {sizes}")
+    return np.column_stack(columns)
+
+
+def _interval(row: pd.Series, digits: int = 4) -> str:
+    return f"{row.iqm:.{digits}g} [{row.ci_low:.{digits}g}, {row.ci_high:.{digits}g}]"
+
+
+def write_tables(
+    table: pd.DataFrame, agg: pd.DataFrame, out: Path, command: str, facts: dict
+) -> str:
+    """The Markdown report (per-scenario table by split, the aggregate) and the CSVs."""
+    write_atomic(out / "scenarios.csv", table.to_csv(index=False))
+    write_atomic(out / "aggregate.csv", agg.to_csv(index=False))
+    lines = [
+        "# RL over training seeds",
+        "",
+        "Trajectory error [m] per scenario: interquartile mean over all runs (RL: training "
+        "seeds x evaluation seeds; MPC: evaluation seeds) with its 95 % bootstrap interval "
+        f"(`benchmarks.report.aggregate`, rliable's method); an episode that ended early "
+        f"scores {ENDED_EARLY_SCORE:g} m. *beats no-gp*: the interval lies below no-gp's "
+        "mean. Splits: *in* = the training task families; *held out* = a family no "
+        "training task draws; *shifted* = trained families on a plant, tether or sensor "
+        "model the training never had.",
+        "",
+    ]
+    for split in ("in", "held out", "shifted"):
+        names = [s for s in SPLITS if SPLITS[s][0] == split and s in set(table.scenario)]
+        if not names:
+            continue
+        lines += [f"## {split}", ""]
+        lines += [
+            "| scenario | method | training seeds | runs | ended early | IQM [95 % CI] | mean "
+            "| beats no-gp |",
+            "|---|---|---:|---:|---:|---|---:|---|",
+        ]
+        for name in names:
+            for _, row in table[table.scenario == name].iterrows():
+                beats = "-" if row.method == "no-gp" else ("yes" if row.beats_no_gp else "no")
+                seeds = row.training_seeds if row.method.startswith("rl-") else "-"
+                lines.append(
+                    f"| {name} ({SPLITS[name][1]}) | {row.method} | {seeds} | {row.runs} | "
+                    f"{row.ended_early} | {_interval(row)} | {row['mean']:.4g} | {beats} |"
+                )
+        lines.append("")
+    lines += [
+        "## Across scenarios",
+        "",
+        "Trajectory error over no-gp's mean error on the same scenario (1 = no-gp, "
+        f"0 = perfect), first {AGGREGATE_SEEDS} evaluation seeds of each scenario; IQM with "
+        "the 95 % interval of the bootstrap stratified by scenario.",
+        "",
+        "| split | method | scenarios | runs per scenario | normalised error IQM [95 % CI] |",
+        "|---|---|---:|---:|---|",
+    ]
+    for _, row in agg.iterrows():
+        lines.append(
+            f"| {row.split} | {row.method} | {row.scenarios} | {row.runs_per_scenario} | "
+            f"{_interval(row, 3)} |"
+        )
+    lines += [
+        "",
+        "![performance profiles](profiles.png)",
+        "",
+        "Training runs: " + ", ".join(f"`{k}`" for k in facts["policies"]) + ".",
+        "",
+        report_line(command),
+        "",
+    ]
+    text = "\n".join(lines)
+    write_atomic(out / "README.md", text)
+    return text
+
+
+def plot_profiles(runs: pd.DataFrame, path: Path) -> None:
+    """Performance profiles of the normalised error, one panel per split."""
+    from matplotlib.figure import Figure
+
+    norm = normalised(runs)
+    norm["split"] = norm["scenario"].map(lambda s: SPLITS[s][0])
+    splits = [s for s in ("in", "held out", "shifted") if s in set(norm.split)]
+    taus = np.logspace(-2, 1, 200)
+    fig = Figure(figsize=(4.2 * len(splits), 3.6))
+    for i, split in enumerate(splits):
+        ax = fig.add_subplot(1, len(splits), i + 1)
+        part = norm[norm.split == split]
+        for method, group in part.groupby("method", sort=False):
+            ax.plot(taus, performance_profile(_matrix(group), taus, False), label=method)
+        ax.set_xscale("log")
+        ax.set_xlabel("tau: error / no-gp's mean error")
+        ax.set_ylabel("fraction of runs below tau")
+        ax.set_title(split)
+        ax.grid(alpha=0.3)
+    fig.axes[-1].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = argparse.ArgumentParser(
+        prog=prog or "auv-bench study rl-seeds",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("policies", type=Path, help="folder of <family>-seed<k> runs")
+    parser.add_argument("--families", nargs="+", default=["ppo", "sac"])
+    parser.add_argument("--scenarios", nargs="+", default=list(SPLITS), choices=list(SPLITS))
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--results", type=Path, default=Path("results"), help="MPC sweeps")
+    parser.add_argument("--out", type=Path, default=Path("runs/rl-seeds-eval"))
+    parser.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
+    args = parser.parse_args(argv)
+    found = discover(args.policies, args.families)
+    evaluate(found, args.scenarios, args.out, args.jobs)
+    runs = collect(found, args.scenarios, args.out, args.results)
+    write_atomic(args.out / "runs.csv", runs.to_csv(index=False))
+    table = scenario_rows(runs, args.reps)
+    agg = aggregate_rows(runs, args.reps)
+    plot_profiles(runs, args.out / "profiles.png")
+    command = " ".join([prog or "auv-bench study rl-seeds", *(argv or sys.argv[1:])])
+    facts = {
+        "policies": sorted(p.name for by in found.values() for p in by.values()),
+    }
+    print(write_tables(table, agg, args.out, command, facts))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
