@@ -123,3 +123,34 @@ def test_the_shipped_seed_is_the_median_validation_run():
     assert median_run({"only": 1.0}) == "only"
     with pytest.raises(ValueError, match="at least one"):
         median_run({})
+
+
+@pytest.mark.slow
+def test_each_training_seed_flies_its_own_policy(tmp_path, short_scenario):
+    """Two policies filed as two training seeds of one family: every run of seed k records
+    the SHA-256 of seed k's policy file, and the environment is left as it was."""
+    import hashlib
+    import os
+    import shutil
+
+    pytest.importorskip("stable_baselines3")
+    from controllers.rl import POLICIES
+
+    for seed, shipped in ((0, "ppo"), (1, "ppo-extras")):
+        folder = tmp_path / "policies" / f"ppo-seed{seed}"
+        folder.mkdir(parents=True)
+        for name in ("policy.zip", "vecnormalize.pkl", "train.json"):
+            shutil.copy(POLICIES / shipped / name, folder / name)
+    path = short_scenario("short.toml", name="short", methods=("rl-ppo",), seeds=2)
+    before = {k: os.environ.get(k) for k in ("AUV_GYM_RL_DIR", "AUV_GYM_TRUST_POLICIES")}
+    found = rl_seeds.discover(tmp_path / "policies", ["ppo"])
+    rl_seeds.evaluate(found, [str(path)], tmp_path / "out", jobs=1)
+    assert {k: os.environ.get(k) for k in before} == before
+    for seed in (0, 1):
+        digest = hashlib.sha256((found["ppo"][seed] / "policy.zip").read_bytes()).hexdigest()
+        runs = tmp_path / "out" / "runs" / f"seed{seed}" / "short" / "runs" / "rl-ppo"
+        for k in (0, 1):
+            summary = json.loads((runs / f"seed{k}" / "summary.json").read_text())
+            assert summary["policy_sha256"] == digest[:16]
+    table = rl_seeds.collect(found, [str(path)], tmp_path / "out", tmp_path / "results")
+    assert len(table) == 4 and set(table.train_seed) == {0, 1}

@@ -32,7 +32,8 @@ import argparse
 import os
 import re
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -102,34 +103,41 @@ def evaluate(
     found: dict[str, dict[int, Path]], scenarios: Iterable[str], out: Path, jobs: int = 2
 ) -> None:
     """Run every training seed's policy on every scenario (missing runs only)."""
+    import tempfile
+
     from benchmarks.harness.sweep import run_sweep
 
     seeds = sorted({s for by_seed in found.values() for s in by_seed})
-    for seed in seeds:
-        layout = out / "policies" / f"seed{seed}"  # what AUV_GYM_RL_DIR points at
-        layout.mkdir(parents=True, exist_ok=True)
-        methods = []
-        for family, by_seed in sorted(found.items()):
-            if seed not in by_seed:
-                continue
-            link = layout / family
-            if link.is_symlink() or link.exists():
-                link.unlink()
-            link.symlink_to(by_seed[seed].resolve(), target_is_directory=True)
-            methods.append(f"rl-{family}")
-        saved = {k: os.environ.get(k) for k in ("AUV_GYM_RL_DIR", "AUV_GYM_TRUST_POLICIES")}
-        os.environ["AUV_GYM_RL_DIR"] = str(layout.resolve())
-        os.environ["AUV_GYM_TRUST_POLICIES"] = "1"  # our own training runs
-        try:
-            for name in scenarios:
-                scenario = load_scenario(name)
-                run_sweep(scenario, out / "runs" / f"seed{seed}" / name, methods, jobs=jobs)
-        finally:
-            for key, value in saved.items():
-                if value is None:
-                    os.environ.pop(key, None)
-                else:
-                    os.environ[key] = value
+    with tempfile.TemporaryDirectory(prefix="rl-seeds-") as tmp:
+        for seed in seeds:
+            layout = Path(tmp) / f"seed{seed}"  # what AUV_GYM_RL_DIR points at
+            layout.mkdir()
+            methods = []
+            for family, by_seed in sorted(found.items()):
+                if seed in by_seed:
+                    (layout / family).symlink_to(by_seed[seed].resolve(), True)
+                    methods.append(f"rl-{family}")
+            with _policies_from(layout):
+                for name in scenarios:
+                    scenario = load_scenario(name)  # a shipped name or a file
+                    out_dir = out / "runs" / f"seed{seed}" / scenario.name
+                    run_sweep(scenario, out_dir, methods, jobs=jobs, progress=False)
+
+
+@contextmanager
+def _policies_from(layout: Path) -> Iterator[None]:
+    """``rl-<family>`` loads ``layout/<family>`` (trusted: our own training runs) inside."""
+    keys = ("AUV_GYM_RL_DIR", "AUV_GYM_TRUST_POLICIES")
+    saved = {k: os.environ.get(k) for k in keys}
+    os.environ.update({keys[0]: str(layout), keys[1]: "1"})
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
 
 
 def _score(summary: dict) -> float:
@@ -143,8 +151,8 @@ def collect(
     score (m), ended_early. MPC runs come from ``results/<scenario>/runs``; a scenario
     version that differs from the evaluated one is refused."""
     rows = []
-    for name in scenarios:
-        digest = load_scenario(name).digest
+    for scenario in map(load_scenario, scenarios):
+        name, digest = scenario.name, scenario.digest
         for family, by_seed in sorted(found.items()):
             for seed in sorted(by_seed):
                 folder = out / "runs" / f"seed{seed}" / name / "runs" / f"rl-{family}"
