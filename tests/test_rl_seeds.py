@@ -95,6 +95,23 @@ def test_scenario_rows_iqm_by_hand_and_the_no_gp_rule():
     assert table.loc["rl-ppo", "ci_high"] <= 0.04 and table.loc["rl-ppo", "beats_no_gp"]
     assert table.loc["no-gp", "no_gp_mean"] == pytest.approx(0.15)
     assert not table.loc["no-gp", "beats_no_gp"]
+    assert table.loc["rl-ppo", "vs_learner"] == "-"  # no df-gp rows here
+    (line,) = rl_seeds.targets(table.reset_index())
+    assert "finishes every episode in 1 of 1" in line and "target met" in line
+
+
+def test_against_the_learner_only_disjoint_intervals_count():
+    base = {"scenario": "s", "training_seeds": 1, "runs": 5, "ended_early": 0, "mean": 0.0}
+    table = pd.DataFrame(
+        [
+            {**base, "method": "df-gp", "ci_low": 0.10, "ci_high": 0.20},
+            {**base, "method": "rl-a", "ci_low": 0.01, "ci_high": 0.09},
+            {**base, "method": "rl-b", "ci_low": 0.21, "ci_high": 0.30},
+            {**base, "method": "rl-c", "ci_low": 0.15, "ci_high": 0.25},
+        ]
+    )
+    verdicts = [rl_seeds._versus(table, row) for _, row in table.iterrows()]
+    assert verdicts == ["-", "better", "worse", "overlap"]
 
 
 def test_aggregate_normalises_by_no_gp_per_scenario_and_stratifies():

@@ -210,7 +210,48 @@ def scenario_rows(runs: pd.DataFrame, reps: int = 2000) -> pd.DataFrame:
     nogp = table[table.method == "no-gp"].set_index("scenario")["mean"]
     table["no_gp_mean"] = table["scenario"].map(nogp)
     table["beats_no_gp"] = table["ci_high"] < table["no_gp_mean"]
+    table["vs_learner"] = [_versus(table, row) for _, row in table.iterrows()]
     return table
+
+
+#: The MPC learner each row is compared with (the paper's method).
+LEARNER = "df-gp"
+
+
+def _versus(table: pd.DataFrame, row: pd.Series) -> str:
+    """``better`` / ``worse`` when ``row``'s interval lies wholly below / above
+    :data:`LEARNER`'s on the same scenario, ``overlap`` when they overlap, ``-`` without
+    that row (or for the learner itself)."""
+    ref = table[(table.scenario == row.scenario) & (table.method == LEARNER)]
+    if ref.empty or row.method == LEARNER:
+        return "-"
+    if row.ci_high < ref.ci_low.iloc[0]:
+        return "better"
+    if row.ci_low > ref.ci_high.iloc[0]:
+        return "worse"
+    return "overlap"
+
+
+def targets(table: pd.DataFrame) -> list[str]:
+    """Per RL method: in how many scenarios it finished every episode, beat no-gp (interval
+    below no-gp's mean), and fared against :data:`LEARNER`; the issue's target is every
+    scenario on the first two."""
+    lines = []
+    for method in sorted(m for m in set(table.method) if m.startswith("rl-")):
+        rows = table[table.method == method]
+        n = len(rows)
+        finished = int((rows.ended_early == 0).sum())
+        beats = int(rows.beats_no_gp.sum())
+        both = int(((rows.ended_early == 0) & rows.beats_no_gp).sum())
+        counts = rows.vs_learner.value_counts()
+        lines.append(
+            f"- `{method}`: finishes every episode in {finished} of {n} scenarios, beats "
+            f"no-gp in {beats} of {n}, both in {both} of {n} "
+            f"(target {'met' if both == n else 'not met'}); against {LEARNER}: better in "
+            f"{counts.get('better', 0)}, worse in {counts.get('worse', 0)}, intervals "
+            f"overlap in {counts.get('overlap', 0)}."
+        )
+    return lines
 
 
 def normalised(runs: pd.DataFrame) -> pd.DataFrame:
@@ -276,7 +317,10 @@ def write_tables(
         f"scores {ENDED_EARLY_SCORE:g} m. *beats no-gp*: the interval lies below no-gp's "
         "mean. Splits: *in* = the training task families; *held out* = a family no "
         "training task draws; *shifted* = trained families on a plant, tether or sensor "
-        "model the training never had.",
+        f"model the training never had. *vs {LEARNER}*: the RL interval wholly below "
+        "(better) or above (worse) the learner's, or overlapping.",
+        "",
+        *targets(table),
         "",
     ]
     for split in ("in", "held out", "shifted"):
@@ -286,8 +330,8 @@ def write_tables(
         lines += [f"## {split}", ""]
         lines += [
             "| scenario | method | training seeds | runs | ended early | IQM [95 % CI] | mean "
-            "| beats no-gp |",
-            "|---|---|---:|---:|---:|---|---:|---|",
+            f"| beats no-gp | vs {LEARNER} |",
+            "|---|---|---:|---:|---:|---|---:|---|---|",
         ]
         for name in names:
             for _, row in table[table.scenario == name].iterrows():
@@ -295,7 +339,8 @@ def write_tables(
                 seeds = row.training_seeds if row.method.startswith("rl-") else "-"
                 lines.append(
                     f"| {name} ({SPLITS[name][1]}) | {row.method} | {seeds} | {row.runs} | "
-                    f"{row.ended_early} | {_interval(row)} | {row['mean']:.4g} | {beats} |"
+                    f"{row.ended_early} | {_interval(row)} | {row['mean']:.4g} | {beats} | "
+                    f"{row.vs_learner} |"
                 )
         lines.append("")
     lines += [
