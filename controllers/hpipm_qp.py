@@ -1,7 +1,10 @@
-"""HPIPM called directly (``native/rti_qp.c``) for the RTI QP, with partial condensing split
-into a preparation (matrices) and a feedback (x0, vectors, IPM, expansion) phase, as acados
-does. :class:`controllers.mpc.NMPC` uses it for ``qp_solver="hpipm"``; the QP is the one it
-gives CasADi's HPIPM interface, in HPIPM's own stage layout.
+"""HPIPM called directly (``native/rti_qp.c``) for the RTI QP, with the elimination of dx_0
+and partial condensing split into a preparation (matrices) and a feedback (x0, vectors, IPM,
+expansion) phase, as acados does. :class:`controllers.mpc.NMPC` uses it for
+``qp_solver="hpipm"``; the QP is the one it gives CasADi's HPIPM interface, in HPIPM's own
+stage layout, with dx_0 (fixed by ``lbx = ubx``) substituted out before the IPM sees it, as
+acados' partial condensing does, and acados' initial barrier parameter
+(:data:`ACADOS_MU0`).
 
 The C wrapper and the CasADi-generated code of the QP data (the linearisation at the
 iterate) are built into one library at first use, against the ``libhpipm``/``libblasfeo`` and
@@ -23,10 +26,13 @@ import numpy as np
 
 from auv_gym._build import build_shared, compiler
 
-__all__ = ["MODES", "HpipmOcpQP", "available"]
+__all__ = ["ACADOS_MU0", "MODES", "HpipmOcpQP", "available"]
 
 #: HPIPM's presets, in the order of its ``enum hpipm_mode``.
 MODES = ("speed_abs", "speed", "balance", "robust")
+#: The initial barrier parameter acados gives HPIPM whatever the preset (see
+#: :meth:`HpipmOcpQP.create`).
+ACADOS_MU0 = 1.0
 _P = ctypes.POINTER(ctypes.c_double)
 
 
@@ -49,7 +55,7 @@ def _load(code: str) -> ctypes.CDLL | None:
         return None
     lib = ctypes.CDLL(str(path))
     lib.rti_qp_create.restype = ctypes.c_void_p
-    lib.rti_qp_create.argtypes = [ctypes.c_int] * 6 + [_P, _P]
+    lib.rti_qp_create.argtypes = [ctypes.c_int] * 6 + [ctypes.c_double, _P, _P]
     lib.rti_qp_free.restype = None
     lib.rti_qp_free.argtypes = [ctypes.c_void_p]
     lib.rti_qp_prepare.restype = ctypes.c_int
@@ -102,11 +108,21 @@ class HpipmOcpQP:
         cond_n: int,
         mode: str,
         iter_max: int,
+        mu0: float = ACADOS_MU0,
     ) -> HpipmOcpQP | None:
         """Generate ``prep``'s C code, build it with the wrapper (cached), and make the
         workspace: partial condensing to ``cond_n`` stages (``N`` or more: none), HPIPM preset
         ``mode`` (:data:`MODES`), ``iter_max`` IPM iterations; constant Hessian diagonals
-        ``q_diag`` ((N+1) nx) and ``r_diag`` (N nu). None when it cannot be built."""
+        ``q_diag`` ((N+1) nx) and ``r_diag`` (N nu). None when it cannot be built.
+
+        ``mu0`` overrides the preset's initial barrier parameter (HPIPM's presets: 10, ROBUST
+        100): the initial multipliers are ``mu0 / t`` for the initial slacks ``t``. The
+        default, :data:`ACADOS_MU0` = 1, is acados': its HPIPM interface sets it after every
+        preset (``ocp_qp_hpipm_opts_overwrite_mode_opts`` in acados/ocp_qp/ocp_qp_hpipm.c,
+        v0.2.2 and master alike). With dx_0 eliminated (see ``native/rti_qp.c``), as acados'
+        partial condensing eliminates it, mu0 = 1 makes the QPs of the ``paper-sim`` episode
+        take 2 iterations each, acados' count (with the preset's 10: 2 or 3; without the
+        elimination, 3 or 4 with 10 and 4 to 6 with 1)."""
         if not available() or prep.name() != "rti_prep_ocp":
             return None
         generator = ca.CodeGenerator("rti_prep_ocp.c", {"with_header": False})
@@ -125,6 +141,7 @@ class HpipmOcpQP:
             min(int(cond_n), N),
             MODES.index(mode),
             int(iter_max),
+            float(mu0),
             _ptr(q_diag),
             _ptr(r_diag),
         )

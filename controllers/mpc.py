@@ -40,10 +40,10 @@ import casadi as ca
 import numpy as np
 
 from auv_gym._build import build_shared, compiler
-from auv_gym._validation import choice, finite_array, integer
+from auv_gym._validation import choice, finite_array, integer, positive
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
-from controllers.hpipm_qp import HpipmOcpQP
+from controllers.hpipm_qp import ACADOS_MU0, HpipmOcpQP
 
 __all__ = ["NMPC", "MPCConfig", "RTISolver", "SolveResult"]
 
@@ -76,6 +76,10 @@ class MPCConfig:
         qp_cond_n: ``hpipm``: horizon after partial condensing (``N``: none; 20 as acados'
             examples; ``auv-bench perf acados`` compares acados at 5, 20 and full).
         hpipm_iter_max: HPIPM's iteration limit.
+        hpipm_mu0: ``hpipm``: the IPM's initial barrier parameter, in place of the preset's
+            (10 for ``speed_abs``); 1, as acados sets it after every preset
+            (:data:`controllers.hpipm_qp.ACADOS_MU0`, where it is cited), makes the QPs of
+            ``paper-sim`` take acados' 2 iterations. CasADi's interface keeps the preset's.
         codegen: compile the linearisation to C when a compiler exists (else CasADi's VM).
         abs_eps: smoothing of ``|.|`` in the model, ``sqrt(.^2 + abs_eps)``.
     """
@@ -92,6 +96,7 @@ class MPCConfig:
     qp_solver: str = "hpipm"
     qp_cond_n: int = 20
     hpipm_iter_max: int = 30
+    hpipm_mu0: float = ACADOS_MU0
     codegen: bool = True
     abs_eps: float = 1e-5
 
@@ -108,6 +113,7 @@ class MPCConfig:
         choice("MPCConfig.qp_solver", self.qp_solver, ("hpipm", "hpipm_casadi", "osqp"))
         integer("MPCConfig.qp_cond_n", self.qp_cond_n, 1)
         integer("MPCConfig.hpipm_iter_max", self.hpipm_iter_max, 1)
+        positive("MPCConfig.hpipm_mu0", self.hpipm_mu0)
 
 
 @dataclass
@@ -362,6 +368,7 @@ class NMPC:
             cfg.qp_cond_n,
             cfg.hpipm_mode,
             cfg.hpipm_iter_max,
+            cfg.hpipm_mu0,
         )
         if qp is None:
             warnings.warn(

@@ -137,13 +137,16 @@ needs_direct_hpipm = pytest.mark.skipif(
 )
 
 
-def _random_rti_qps(count: int, seed: int = 0):
-    """(x0, references, deltas) around a lemniscate: the data of random RTI QPs."""
+def _random_rti_qps(count: int, seed: int = 0, spread: float = 0.05):
+    """(x0, references, deltas) around a lemniscate: the data of random RTI QPs (x0 off the
+    reference by ``spread`` per component, standard deviation; from about 1 some inputs
+    hit their bounds)."""
     rng = np.random.default_rng(seed)
     trajectory = Lemniscate()
     for _ in range(count):
         refs = trajectory.preview(rng.uniform(0.0, 60.0), 100, 0.05)
-        yield refs[0] + rng.normal(0.0, 0.05, 8), refs, np.tile(rng.normal(0.0, 2.0, 4), (100, 1))
+        x0 = refs[0] + rng.normal(0.0, spread, 8)
+        yield x0, refs, np.tile(rng.normal(0.0, 2.0, 4), (100, 1))
 
 
 def _qp_step(config: MPCConfig, x0, refs, deltas):
@@ -171,6 +174,42 @@ def test_qp_solvers_solve_the_same_rti_qp():
             np.testing.assert_allclose(
                 step, reference, atol=1e-6 * max(1.0, np.abs(reference).max()), err_msg=name
             )
+
+
+@needs_direct_hpipm
+def test_direct_hpipm_takes_acados_two_iterations_with_osqps_step():
+    """acados' HPIPM (dx_0 eliminated, mu0 = 1) solves RTI QPs near the reference, those of
+    a tracking episode, in 2 iterations (test_direct_hpipm_iterations_equal_acados: the
+    same QPs through acados); the direct solver takes as many, and its step is OSQP's. With
+    the preset's mu0 (10) it takes 3: the setting acados overrides is what it saves."""
+    for x0, refs, deltas in _random_rti_qps(4, seed=7):
+        step, status, iters = _qp_step(MPCConfig(), x0, refs, deltas)
+        assert status == "ok" and iters == 2
+        reference, _, _ = _qp_step(MPCConfig(qp_solver="osqp"), x0, refs, deltas)
+        np.testing.assert_allclose(step, reference, atol=1e-6 * max(1.0, np.abs(reference).max()))
+        assert _qp_step(MPCConfig(hpipm_mu0=10.0), x0, refs, deltas)[2] == 3
+
+
+@needs_direct_hpipm
+def test_direct_hpipm_iterations_equal_acados(tmp_path):
+    """Where acados is installed (``make acados``): the first RTI step from the same state,
+    through acados (PARTIAL_CONDENSING_HPIPM, N_cond=20, SPEED_ABS) and through ours, takes
+    the same QP iterations and gives the same action, near the reference (2 iterations) and
+    far from it (x0 off by 1 and 3 per component: 3 to 10 iterations, u_0 at a bound once)."""
+    from controllers import acados_mpc
+
+    if acados_mpc.install() is None:
+        pytest.skip(acados_mpc.ENABLE_HINT)
+    low, high = wrench_limits(TABLE_I)
+    acados = acados_mpc.AcadosMPC(TABLE_I, 0.05, low, high, build_dir=tmp_path)
+    for spread in (0.05, 1.0, 3.0):
+        for x0, refs, deltas in _random_rti_qps(3, seed=11, spread=spread):
+            acados.reset()
+            theirs = acados.solve(x0, refs, deltas)
+            ours = NMPC(TABLE_I, 0.05, low, high).solve(x0, refs, deltas)
+            assert theirs.ok and ours.ok, spread
+            assert ours.qp_iterations == theirs.qp_iterations, spread
+            np.testing.assert_allclose(ours.u, theirs.u, atol=1e-8 * np.abs(high).max())
 
 
 @needs_direct_hpipm
