@@ -22,7 +22,7 @@ from controllers.measurement import Measurement
 from controllers.methods import MPCController
 from controllers.registry import make_method
 
-GOLDEN = Path(__file__).parent / "data" / "pipeline_c2b6317.npz"
+GOLDEN = Path(__file__).parent / "data" / "pipeline_b262757.npz"
 
 
 def _controller(authors, control_period: float = 0.05, estimator=None) -> MPCController:
@@ -153,7 +153,12 @@ def test_gp_data_fills_d1_at_nine_hertz():
 @pytest.mark.slow
 def test_every_switch_off_equals_the_pipeline_before_the_switches():
     """Actions and predictions of 13 s of paper-sim-nominal, seed 0, recorded at commit
-    c2b6317 (before controllers.authors existed)."""
+    c2b6317 (before controllers.authors existed), which this test held until b262757
+    (the direct HPIPM QP as acados': dx_0 eliminated, mu0 = 1) and re-recorded there: the
+    QP steps moved by ~1e-10 (no-gp's and last-delta's actions by 1.1e-10 and 2.6e-11,
+    within the tolerance), and the GP learners' first hyperparameter fit (CG, t = 10 s)
+    turns that into 7e-5 (gp-mpc) and 4.6e-4 N (df-gp) from step 201 on, as OSQP or
+    CasADi's HPIPM interface in place of the direct solver also do (gp-mpc: 3e-5, 7e-5)."""
     golden = np.load(GOLDEN)
     scenario = load_scenario("paper-sim-nominal")
     for method in ("no-gp", "gp-mpc", "df-gp", "last-delta"):
