@@ -130,9 +130,9 @@ def _rl_unavailable(policy: str, algo: str) -> str | None:
 #: The shipped RL policies (folder under controllers/policies): name, algorithm, colour, what
 #: it observes (results/rl/README.md has how each was trained).
 RL_POLICIES = (
-    ("sac", "sac", "#6b6ecf", "SAC, observation extras, trained with real sensors too"),
-    ("ppo", "ppo", "#b5cf6b", "PPO, the last 4 observations (frame stack)"),
-    ("ppo-extras", "ppo", "#8ca252", "PPO, observation extras (disturbance, acceleration)"),
+    ("sac", "sac", "#6b6ecf", "SAC, observation extras; open water and pool, median of 3 seeds"),
+    ("ppo", "ppo", "#b5cf6b", "PPO, last 4 observations; open water and pool, median of 3 seeds"),
+    ("ppo-extras", "ppo", "#8ca252", "PPO, observation extras; open water only (one seed)"),
 )
 
 
