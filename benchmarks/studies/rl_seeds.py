@@ -317,7 +317,7 @@ def write_tables(
         f"scores {ENDED_EARLY_SCORE:g} m. *beats no-gp*: the interval lies below no-gp's "
         "mean. Splits: *in* = the training task families; *held out* = a family no "
         "training task draws; *shifted* = trained families on a plant, tether or sensor "
-        f"model the training never had. *vs {LEARNER}*: the RL interval wholly below "
+        f"model the training never had. *vs {LEARNER}*: the row's interval wholly below "
         "(better) or above (worse) the learner's, or overlapping.",
         "",
         *targets(table),
