@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         lines,
         args.out,
         print,
-        command=" ".join(["auv-bench study ablations", *sys.argv[1:]]),
+        command=" ".join([prog or "auv-bench study ablations", *(argv or sys.argv[1:])]),
     )
     return 0
 

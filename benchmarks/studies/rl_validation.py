@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         rows,
         args.out,
         print,
-        command=" ".join(["auv-bench study rl-validation", *sys.argv[1:]]),
+        command=" ".join([prog or "auv-bench study rl-validation", *(argv or sys.argv[1:])]),
     )
     return 0
 
