@@ -360,7 +360,8 @@ def write_tables(
         )
     lines += [
         "",
-        "![performance profiles](profiles.png)",
+        "Performance profiles (the fraction of runs below each normalised error): "
+        "`profiles.png`.",
         "",
         "Training runs: " + ", ".join(f"`{k}`" for k in facts["policies"]) + ".",
         "",
