@@ -360,8 +360,7 @@ def write_tables(
         )
     lines += [
         "",
-        "Performance profiles (the fraction of runs below each normalised error): "
-        "`profiles.png`.",
+        "Performance profiles (the fraction of runs below each normalised error): `profiles.png`.",
         "",
         "Training runs: " + ", ".join(f"`{k}`" for k in facts["policies"]) + ".",
         "",
