@@ -32,9 +32,10 @@ import argparse
 import os
 import re
 import sys
-from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
+from collections.abc import Iterable
+from contextlib import AbstractContextManager
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pandas as pd
@@ -124,20 +125,11 @@ def evaluate(
                     run_sweep(scenario, out_dir, methods, jobs=jobs, progress=False)
 
 
-@contextmanager
-def _policies_from(layout: Path) -> Iterator[None]:
-    """``rl-<family>`` loads ``layout/<family>`` (trusted: our own training runs) inside."""
-    keys = ("AUV_GYM_RL_DIR", "AUV_GYM_TRUST_POLICIES")
-    saved = {k: os.environ.get(k) for k in keys}
-    os.environ.update({keys[0]: str(layout), keys[1]: "1"})
-    try:
-        yield
-    finally:
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+def _policies_from(layout: Path) -> AbstractContextManager:
+    """Inside: ``rl-<family>`` loads ``layout/<family>`` (trusted: our own training runs);
+    the environment is restored on exit (``unittest.mock.patch.dict``)."""
+    values = {"AUV_GYM_RL_DIR": str(layout), "AUV_GYM_TRUST_POLICIES": "1"}
+    return mock.patch.dict(os.environ, values)
 
 
 def _score(summary: dict) -> float:
@@ -256,10 +248,12 @@ def targets(table: pd.DataFrame) -> list[str]:
 
 def normalised(runs: pd.DataFrame) -> pd.DataFrame:
     """``runs`` of the first :data:`AGGREGATE_SEEDS` evaluation seeds with ``normalised``:
-    the score over no-gp's mean score on that scenario (1 = no-gp, 0 = perfect)."""
+    the score over no-gp's mean score on that scenario (1 = no-gp, 0 = perfect), and each
+    scenario's ``split`` (:data:`SPLITS`)."""
     kept = runs[runs.eval_seed < AGGREGATE_SEEDS].copy()
     nogp = kept[kept.method == "no-gp"].groupby("scenario")["score"].mean()
     kept["normalised"] = kept["score"] / kept["scenario"].map(nogp)
+    kept["split"] = kept["scenario"].map(lambda s: SPLITS[s][0])
     return kept
 
 
@@ -267,7 +261,6 @@ def aggregate_rows(runs: pd.DataFrame, reps: int = 2000) -> pd.DataFrame:
     """Per split and method: the IQM of the normalised score over its scenarios, with the
     95 % interval of the bootstrap stratified by scenario."""
     norm = normalised(runs)
-    norm["split"] = norm["scenario"].map(lambda s: SPLITS[s][0])
     out = []
     for (split, method), group in norm.groupby(["split", "method"], sort=False):
         matrix = _matrix(group)
@@ -377,7 +370,6 @@ def plot_profiles(runs: pd.DataFrame, path: Path) -> None:
     from matplotlib.figure import Figure
 
     norm = normalised(runs)
-    norm["split"] = norm["scenario"].map(lambda s: SPLITS[s][0])
     splits = [s for s in ("in", "held out", "shifted") if s in set(norm.split)]
     taus = np.logspace(-2, 1, 200)
     fig = Figure(figsize=(4.2 * len(splits), 3.6))
