@@ -266,9 +266,10 @@ def _parser() -> argparse.ArgumentParser:
     rl.add_argument(
         "--scenes",
         nargs="+",
-        choices=("water", "pool"),
+        choices=("water", "pool", "replica"),
         default=["water"],
-        help="scene of each parallel env, in turn: open water or the pool-real env",
+        help="scene of each parallel env, in turn: open water, the pool-real env or the "
+        "pool-replica env (identified drag, no cable)",
     )
     rl.add_argument(
         "--norm-reward",

@@ -97,15 +97,16 @@ def test_rl_summaries_record_which_policy_acted(tmp_path, short_scenario):
 
 @pytest.mark.parametrize(
     ("sensors", "scene", "seed"),
-    [("ideal", "water", 7), ("bluerov2", "water", 7), (None, "pool", 3)],
+    [("ideal", "water", 7), ("bluerov2", "water", 7), (None, "pool", 3), (None, "replica", 4)],
 )
 def test_training_env_steps_like_the_benchmark_env(sensors, scene, seed):
     """The training env (random task, rescaled actions, alive bonus) is the benchmark env:
     a plain ``gym.make`` env -- what a scenario's run builds: open water with the given
-    sensors, or the ``pool-real`` scenario's ``[env]`` -- given the task the training env
-    drew, its random generator at the episode's reset (initial offset, sensor noise) and the
-    same actions in N / Nm gives the same observations, rewards (less the bonus),
-    terminations and truncation, step for step, over a whole 30 s episode."""
+    sensors, or the ``[env]`` of the ``pool-real`` or ``pool-replica`` scenario (the drag
+    drawn at the reset alike) -- given the task the training env drew, its random generator
+    at the episode's reset (initial offset, sensor noise) and the same actions in N / Nm
+    gives the same observations, rewards (less the bonus), terminations and truncation, step
+    for step, over a whole 30 s episode."""
     import copy
 
     extras, bonus = ("disturbance", "acceleration", "action"), 1.0
@@ -125,6 +126,11 @@ def test_training_env_steps_like_the_benchmark_env(sensors, scene, seed):
         env_kwargs = load_scenario("pool-real").env_kwargs()
         assert base.disturbance.tether() == env_kwargs["disturbance"].tether()  # same cable
         assert base.dofs == 6 and base.measurement_delay == 1
+    elif scene == "replica":  # no cable; the drag drawn from the identified range per reset
+        env_kwargs = load_scenario("pool-replica").env_kwargs()
+        assert base.disturbance.tether() is None and base.dofs == 6
+        drag = info["unmodelled_damping"]
+        assert -87.48 <= drag["X_u"] <= -45.22 and -138.47 <= drag["Y_v"] <= -59.24
     else:
         env_kwargs = {"sensors": sensors, "reset_noise_scale": 0.05}
     env_kwargs.pop("trajectory_kwargs", None)
@@ -134,8 +140,9 @@ def test_training_env_steps_like_the_benchmark_env(sensors, scene, seed):
     )
     bench.reset(seed=0)
     bench.unwrapped.np_random = captured["rng"]
-    expected, _ = bench.reset()
+    expected, bench_info = bench.reset()
     np.testing.assert_array_equal(obs, expected)
+    assert bench_info["unmodelled_damping"] == info["unmodelled_damping"]
     low, high = bench.action_space.low, bench.action_space.high
     pilot = PDController(get_params("table_i"))  # keeps the vehicle on the path all episode
     for step in range(1, 1000):
@@ -180,7 +187,7 @@ def test_frame_stacked_policy_sees_what_it_was_trained_on(tmp_path):
     np.testing.assert_array_equal(actions[0], actions[1])
 
 
-@pytest.mark.parametrize("scene", ["water", "pool"])
+@pytest.mark.parametrize("scene", ["water", "pool", "replica"])
 def test_training_tasks_never_draw_the_held_out_families(scene):
     """The out-of-distribution split: over 100 task draws no training episode flies a helix
     or meets a water current (the families of paper-sim-helix and current)."""

@@ -15,10 +15,13 @@ Actions are rescaled to [-1, 1] (``RescaleAction``), observations normalised by
 ``sensors`` lists the measurement model of each parallel env (cycled): ``"ideal"`` (the
 true state, the benchmark's paper-sim) or a preset of :mod:`auv_gym.sensors` (``"bluerov2"``:
 IMU, DVL, depth, AHRS and dead reckoning, as in paper-sim-sensors and the pool runs), so one
-policy learns from both. ``scenes`` (cycled too) puts an env in open water (``"water"``) or
-in the pool (``"pool"``: the env of the ``pool-real`` scenario -- 6-DOF through the thrusters
+policy learns from both. ``scenes`` (cycled too) puts an env in open water (``"water"``), in
+the pool (``"pool"``: the env of the ``pool-real`` scenario -- 6-DOF through the thrusters
 with the attitude hold, the physical cable tether to the wall, BlueROV2 sensors, one-step
-delay -- on random circles, with random force sequences on top in half the episodes).
+delay) or in the pool replica (``"replica"``: the env of ``pool-replica`` -- the same vehicle
+and sensors, no cable, and the extra body-frame drag identified on the real runs, drawn anew
+by the env at every reset from the per-run fits' range); in both pool scenes on random
+circles, with random force sequences on top in half the episodes.
 
 Held out of every training task (:data:`HELD_OUT`), so that the benchmark can score
 generalisation apart from fitting: the helix trajectory family (``paper-sim-helix``) and the
@@ -59,6 +62,7 @@ from auv_gym.disturbances import (
     Sine,
     SquareWave,
     Sum,
+    Zero,
 )
 from auv_gym.trajectories import Circle, Lemniscate, Trajectory
 from benchmarks.harness.errors import UsageError
@@ -66,13 +70,21 @@ from benchmarks.harness.provenance import provenance
 from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import load_scenario
 
-__all__ = ["HELD_OUT", "SCENES", "RandomTask", "make_training_env", "pool_env_kwargs", "train"]
+__all__ = [
+    "HELD_OUT",
+    "SCENES",
+    "SCENE_SCENARIOS",
+    "RandomTask",
+    "make_training_env",
+    "scene_env_kwargs",
+    "train",
+]
 
 EPISODE_S = 30.0
 #: Scenes a training env can be in (``make_training_env(scene=...)``).
-SCENES = ("water", "pool")
-#: The scenario whose env the pool scene is (``[env]`` less its trajectory).
-POOL_SCENARIO = "pool-real"
+SCENES = ("water", "pool", "replica")
+#: The scenario whose env each pool scene is (``[env]`` less its trajectory).
+SCENE_SCENARIOS = {"pool": "pool-real", "replica": "pool-replica"}
 #: Families no training task draws: the benchmark's out-of-distribution split.
 HELD_OUT = {"trajectory": ("helix",), "disturbance": ("current",)}
 
@@ -101,12 +113,14 @@ class RandomTask(gym.Wrapper):
     terminates at a 2 m error) -- what the first PPO policy did. MuJoCo's locomotion tasks
     use the same device (``healthy_reward``)."""
 
-    def __init__(self, env: gym.Env, alive_bonus: float = 0.0) -> None:
+    def __init__(self, env: gym.Env, alive_bonus: float = 0.0, scene: str = "water") -> None:
         super().__init__(env)
+        if scene not in SCENES:
+            raise UsageError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
         self.alive_bonus = float(alive_bonus)
-        #: the env's physical tether (the pool's cable), kept in every task; None in water
-        disturbance = base_env(env).disturbance
-        self._tether = disturbance if disturbance.tether() is not None else None
+        self.scene = scene
+        #: the env's own disturbance (the pool's cable, or none), kept in every pool task
+        self._standing = base_env(env).disturbance
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -119,10 +133,10 @@ class RandomTask(gym.Wrapper):
         if seed is not None:
             base.reset(seed=seed)  # seed the env's generator before drawing the task
         rng = base.np_random
-        if self._tether is None:
+        if self.scene == "water":
             traj, disturbance = _water_task(rng)
         else:
-            traj, disturbance = _pool_task(rng, self._tether)
+            traj, disturbance = _pool_task(rng, self._standing)
         base.set_task(trajectory=traj, disturbance=disturbance)
         obs, info = self.env.reset(options=options)
         return obs, info
@@ -167,10 +181,11 @@ def _water_task(rng: np.random.Generator) -> tuple[Trajectory, Disturbance]:
     return traj, _force_sequence(rng, 20.0)
 
 
-def _pool_task(rng: np.random.Generator, tether: Disturbance) -> tuple[Trajectory, Disturbance]:
+def _pool_task(rng: np.random.Generator, standing: Disturbance) -> tuple[Trajectory, Disturbance]:
     """The pool: a circle that the 3.1 m cable reaches (diameter 0.6-1.1 m about the pool's
     centre, 0.8-1.2 m deep, either direction, any start angle and constant heading), the
-    cable, and in half the episodes forces up to 5 N on top."""
+    scene's ``standing`` disturbance (the cable; none in the replica), and in half the
+    episodes forces up to 5 N on top."""
     traj = Circle(
         diameter=rng.uniform(0.6, 1.1),
         omega=rng.uniform(0.15, 0.35),
@@ -181,14 +196,18 @@ def _pool_task(rng: np.random.Generator, tether: Disturbance) -> tuple[Trajector
         cycles=3.0,
     )
     if rng.random() < 0.5:
-        return traj, tether
-    return traj, Sum(tether, _force_sequence(rng, 5.0))
+        return traj, standing
+    forces = _force_sequence(rng, 5.0)
+    return traj, forces if isinstance(standing, Zero) else Sum(standing, forces)
 
 
-def pool_env_kwargs() -> dict[str, Any]:
-    """``gym.make`` keywords of the pool scene: :data:`POOL_SCENARIO`'s ``[env]`` (its cable
-    object included) less the trajectory, which every task draws anew."""
-    kwargs = load_scenario(POOL_SCENARIO).env_kwargs()
+def scene_env_kwargs(scene: str) -> dict[str, Any]:
+    """``gym.make`` keywords of a pool scene: its scenario's ``[env]``
+    (:data:`SCENE_SCENARIOS`; the cable object or the drag ranges included) less the
+    trajectory, which every task draws anew."""
+    if scene not in SCENE_SCENARIOS:
+        raise UsageError(f"scene must be one of {', '.join(SCENE_SCENARIOS)}, got {scene!r}")
+    kwargs = load_scenario(SCENE_SCENARIOS[scene]).env_kwargs()
     kwargs.pop("trajectory", None)
     kwargs.pop("trajectory_kwargs", None)
     return kwargs
@@ -208,15 +227,15 @@ def make_training_env(
     for ``frame_stack`` > 1, the last ``frame_stack`` observations oldest first (Gymnasium's
     ``FrameStackObservation``, padded with the reset observation, flattened); ``dofs=6``:
     the 6-DOF vehicle flown through its thrusters with the attitude hold (as in the pool
-    scenarios; the policy's action is the same body wrench). ``scene="pool"``: the env of
-    :data:`POOL_SCENARIO` (:func:`pool_env_kwargs`; its sensors, vehicle, tether, delay and
-    reset noise -- ``sensors`` and ``dofs`` are not used there)."""
+    scenarios; the policy's action is the same body wrench). ``scene="pool"`` or
+    ``"replica"``: the env of its scenario (:func:`scene_env_kwargs`; its sensors, vehicle,
+    tether or drag, delay and reset noise -- ``sensors`` and ``dofs`` are not used there)."""
     if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
         raise UsageError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
     if scene not in SCENES:
         raise UsageError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
-    if scene == "pool":
-        kwargs = pool_env_kwargs()
+    if scene in SCENE_SCENARIOS:
+        kwargs = scene_env_kwargs(scene)
     else:
         kwargs = {"reset_noise_scale": 0.05, "sensors": sensors, "dofs": dofs}
     env = gym.make(
@@ -225,7 +244,7 @@ def make_training_env(
         observation_extras=extras,
         **kwargs,
     )
-    env = RandomTask(env, alive_bonus)
+    env = RandomTask(env, alive_bonus, scene)
     if frame_stack > 1:
         env = gym.wrappers.FrameStackObservation(env, frame_stack)
         env = gym.wrappers.FlattenObservation(env)
@@ -239,15 +258,14 @@ def _env_layout(
     envs: int, sensors: tuple[str, ...], dofs: tuple[int, ...], scenes: tuple[str, ...]
 ) -> tuple[list[str], list[int], list[str]]:
     """Each parallel env's sensors, vehicle and scene (each list cycled on its own); a pool
-    env's sensors and vehicle are the pool scenario's, recorded as such."""
+    scene's sensors and vehicle are its scenario's, recorded as such."""
     kinds = [sensors[i % len(sensors)] for i in range(envs)]
     vehicles = [dofs[i % len(dofs)] for i in range(envs)]
     places = [scenes[i % len(scenes)] for i in range(envs)]
-    if "pool" in places:
-        pool = pool_env_kwargs()
-        for i, place in enumerate(places):
-            if place == "pool":
-                kinds[i], vehicles[i] = pool["sensors"], pool["dofs"]
+    for i, place in enumerate(places):
+        if place in SCENE_SCENARIOS:
+            kwargs = scene_env_kwargs(place)
+            kinds[i], vehicles[i] = kwargs["sensors"], kwargs["dofs"]
     return kinds, vehicles, places
 
 

@@ -69,7 +69,7 @@ SPLITS: dict[str, tuple[str, str]] = {
     "current": ("held out", "water-current disturbance family (and white sensor noise)"),
     "mismatch": ("shifted", "plant of von Benzon 2022 (not Table I)"),
     "pool-real-mismatch": ("shifted", "pool-real with the von Benzon 2022 plant"),
-    "pool-replica": ("shifted", "identified extra drag, no tether"),
+    "pool-replica": ("in", "the pool-replica env itself (identified drag), on its circle"),
     "pool-tether": ("shifted", "force-model tether, white sensor noise"),
     "pool-tether-passive": ("shifted", "pool-tether without the attitude hold"),
 }

@@ -5,11 +5,12 @@
 Each ``DIR`` holds a policy of ``auv-bench train-rl`` (``policy.zip``, ``vecnormalize.pkl``,
 ``train.json``). Its deterministic return (the env's reward, no alive bonus) is measured on
 the same fixed random tasks (seeds 10,000 + k: trajectory and disturbance sequence as in
-training, never the benchmark scenarios) for three measurement/vehicle kinds -- exact
+training, never the benchmark scenarios) for four measurement/vehicle kinds -- exact
 measurements on the 4-DOF vehicle (the training curves' evaluation), the BlueROV2 sensors
-on the 6-DOF vehicle with thrusters and attitude hold in open water, and the pool scene
-(``pool-real``'s env with its cable, on random circles) -- so that policies trained on
-different mixes are compared on the same ground. Of several training seeds of one family,
+on the 6-DOF vehicle with thrusters and attitude hold in open water, and the two pool
+scenes (``pool-real``'s env with its cable and ``pool-replica``'s with the identified drag,
+on random circles) -- so that policies trained on different mixes are compared on the same
+ground. Of several training seeds of one family,
 the one with the median mean validation return is the one to ship (a typical seed, not
 the luckiest).
 """
@@ -25,15 +26,22 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.harness.outputs import write_report
-from benchmarks.rl.train import evaluate
+from benchmarks.rl.train import SCENE_SCENARIOS, evaluate
 
 #: (sensors, dofs, scene) of each validation kind (the pool scene uses its scenario's own).
-KINDS = (("ideal", 4, "water"), ("bluerov2", 6, "water"), ("bluerov2", 6, "pool"))
+KINDS = (
+    ("ideal", 4, "water"),
+    ("bluerov2", 6, "water"),
+    ("bluerov2", 6, "pool"),
+    ("bluerov2", 6, "replica"),
+)
 
 
 def kind_name(sensors: str, dofs: int, scene: str) -> str:
     """The column name of a validation kind."""
-    return "pool-real env" if scene == "pool" else f"{sensors}, {dofs}-DOF"
+    if scene in SCENE_SCENARIOS:
+        return f"{SCENE_SCENARIOS[scene]} env"
+    return f"{sensors}, {dofs}-DOF"
 
 
 def validate(folder: Path, episodes: int = 3) -> dict[str, float]:
