@@ -162,7 +162,7 @@ class BlueROV2Env(gym.Env):
     | ``measurement_delay`` | 0 | observation delay in control steps |
     | ``control_period`` | 0.05 | s |
     | ``physics_timestep`` | None | s; None: 0.05 open water, 0.01 pool; at most the period |
-    | ``physics_backend`` | ``"auto"`` | ``"native"`` (compiled), ``"python"`` (reference) |
+    | ``physics_backend`` | ``"auto"`` | ``"native"`` (compiled plant and sensors), ``"python"`` |
     | ``preview_times`` | (0, 0.5, 1, 1.5) | s ahead for the tracking-error features |
     | ``reward_weights`` | see Rewards | dict with keys position, heading, effort |
     | ``max_position_error`` | 2.0 | m |
@@ -197,7 +197,10 @@ class BlueROV2Env(gym.Env):
       info ``measured_action``/``measurement_age``/``disturbance_realisation``, and
       disturbance specs with declared ranges. Since 2026-12-17: the pool's default physics
       step is 10 ms (was 5 ms; chosen by an accuracy study) and the plant is compiled
-      (``physics_backend``; the Python reference agrees to rounding).
+      (``physics_backend``; the Python reference agrees to rounding). Since 2026-12-18:
+      the physical sensor suite is compiled too (the same floats as its Python reference,
+      whose small products are now in a fixed order instead of BLAS's: measurements moved
+      by <= 1 ulp-level rounding, 4.4e-16 m on dead reckoning).
     """
 
     # An instance attribute with a class default, as gymnasium.Env declares it and its MuJoCo
@@ -293,7 +296,7 @@ class BlueROV2Env(gym.Env):
         self._measurements: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
         # the wrench applied over the interval that ended with each reading in _measurements
         self._measured_actions: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
-        self._sensors = SensorSuite(self.sensor_spec, self.params.g)
+        self._sensors = SensorSuite(self.sensor_spec, self.params.g, physics_backend)
 
     # ------------------------------------------------------------------ construction helpers
     @staticmethod

@@ -39,12 +39,15 @@ comparison), ``"bluerov2"`` (above).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from auv_gym._validation import choice, nonnegative, positive
-from auv_gym.hydrodynamics import cross3, rotation_matrix
+from auv_gym.native_sensors import NativeSensors
+from auv_gym.native_sensors import library as native_library
+from auv_gym.native_sensors import offsets as native_offsets
 
 __all__ = ["PRESETS", "DvlSpec", "ImuSpec", "SensorSpec", "SensorSuite", "make_sensor_spec"]
 
@@ -150,21 +153,61 @@ def make_sensor_spec(sensors: str | SensorSpec) -> SensorSpec:
         ) from None
 
 
+def _rotation(phi: float, theta: float, psi: float) -> list[float]:
+    """ZYX Euler angles (rad) -> body-to-NED rotation, row-major, as nine floats (the
+    entries of :func:`auv_gym.hydrodynamics.rotation_matrix`, through ``math``)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return [
+        cp * ct,
+        cp * st * sf - sp * cf,
+        cp * st * cf + sp * sf,
+        sp * ct,
+        sp * st * sf + cp * cf,
+        sp * st * cf - cp * sf,
+        -st,
+        ct * sf,
+        ct * cf,
+    ]
+
+
 class SensorSuite:
     """Runs a :class:`SensorSpec` over an episode (one instance per env).
 
     Call :meth:`reset` with the initial truth, then :meth:`measure` once per control period
     with the truth at its end. The truth is ``(eta, nu, nu_dot, v_world)``: pose
     ``[x, y, z, phi, theta, psi]``, body velocity ``[u, v, w, p, q, r]``, its derivative, and
-    the world-frame velocity (m/s); ``gravity`` is the world gravity vector (m/s^2).
+    the world-frame velocity (m/s); ``gravity`` is the world gravity (m/s^2, down).
+
+    ``backend``: ``"native"`` runs the physical suite's arithmetic compiled to C
+    (:mod:`auv_gym.native_sensors`; the same floats as the Python reference), ``"python"``
+    the reference, ``"auto"`` (default) the compiled one when it can be built -- or what
+    ``AUV_GYM_PHYSICS_BACKEND`` names, as for the plant. The random draws are the same on
+    both: one generator, one order (IMU 12 normals when the period is > 0; per DVL ensemble
+    due, a uniform for the dropout and 3 normals; depth and heading; per fix due, 2).
     """
 
-    def __init__(self, spec: SensorSpec, gravity: float) -> None:
+    def __init__(self, spec: SensorSpec, gravity: float, backend: str = "auto") -> None:
         self.spec = spec
         self.g = float(gravity)
-        self._gravity = np.array([0.0, 0.0, self.g])  # NED (m/s^2)
-        self._gravity.flags.writeable = False
         self.readings: dict[str, np.ndarray | float | bool] = {}
+        choice("backend", backend, ("auto", "native", "python"))
+        if backend == "auto":
+            backend = os.environ.get("AUV_GYM_PHYSICS_BACKEND", "auto") or "auto"
+            choice("AUV_GYM_PHYSICS_BACKEND", backend, ("auto", "native", "python"))
+        self._native: NativeSensors | None = None
+        if spec.kind == "physical" and backend != "python":
+            lib = native_library()
+            if lib is None and backend == "native":
+                raise RuntimeError(
+                    "backend='native' needs a C compiler and a writable build cache; use "
+                    "backend='python' or 'auto'"
+                )
+            if lib is not None:
+                self._native = NativeSensors(lib)
+        #: ``"native"`` or ``"python"``: the path the physical suite runs on
+        self.backend = "python" if self._native is None else "native"
 
     def reset(
         self,
@@ -176,16 +219,32 @@ class SensorSuite:
     ) -> np.ndarray:
         """Start an episode; returns the first navigation estimate (zero acceleration)."""
         self.rng = rng
-        self._accel_bias = np.zeros(3)
-        self._gyro_bias = np.zeros(3)
-        self._v_world = np.asarray(v_world, dtype=float).copy()
-        self._dvl = np.asarray(nu[:3], dtype=float).copy()
+        s = self.spec
+        self._accel_bias = [0.0, 0.0, 0.0]
+        self._gyro_bias = [0.0, 0.0, 0.0]
+        self._v_world = [float(v) for v in v_world]
+        self._dvl = [float(v) for v in nu[:3]]
         self._next_dvl = t
-        self._fix = np.asarray(eta[:2], dtype=float).copy()
+        self._fix = [float(v) for v in eta[:2]]
         self._next_fix = t
-        self._position = np.asarray(eta[:3], dtype=float).copy()
+        self._position = [float(v) for v in eta[:3]]
         self._r_prev: float | None = None
         self.readings = {}
+        if self._native is not None:
+            par, at = self._native.par, native_offsets()
+            par[:] = 0.0
+            par[at["ACCEL_BIAS_WALK"]] = s.imu.accel_bias_walk
+            par[at["GYRO_BIAS_WALK"]] = s.imu.gyro_bias_walk
+            par[at["ACCEL_NOISE_DENSITY"]] = s.imu.accel_noise_density
+            par[at["GYRO_NOISE_DENSITY"]] = s.imu.gyro_noise_density
+            par[at["G"]] = self.g
+            par[at["DVL_STD"]] = s.dvl.noise_std
+            par[at["DEPTH_STD"]] = s.depth_std
+            par[at["HEADING_STD"]] = s.heading_std
+            par[at["DEAD_RECKONING"]] = s.position == "dead_reckoning"
+            par[at["V_PREV"]] = self._v_world
+            par[at["DVL"]] = self._dvl
+            par[at["POSITION"]] = self._position
         return self.measure(eta, nu, np.zeros(6), v_world, 0.0, t)
 
     def measure(
@@ -199,18 +258,14 @@ class SensorSuite:
     ) -> np.ndarray:
         """Navigation estimate (12,) after a control period of ``dt`` s ending at ``t``."""
         kind = self.spec.kind
+        if kind == "physical":
+            if self._native is not None:
+                return self._physical_native(eta, nu, v_world, dt, t)
+            return self._physical(eta, nu, v_world, dt, t)
         exact = np.concatenate([eta[:3], nu[:3], [eta[5], nu[5]], nu_dot[[0, 1, 2, 5]]])
         if kind == "ideal":
             return exact
-        if kind == "white":
-            return self._white(exact, dt > 0)
-        return self._physical(
-            np.asarray(eta, dtype=float),
-            np.asarray(nu, dtype=float),
-            np.asarray(v_world, dtype=float),
-            dt,
-            t,
-        )
+        return self._white(exact, dt > 0)
 
     def _white(self, out: np.ndarray, with_acceleration: bool) -> np.ndarray:
         n, rng = self.spec.white, self.rng
@@ -223,64 +278,124 @@ class SensorSuite:
         out[8:12] += n.get("acceleration", 0.0) * rng.standard_normal(4)
         return out
 
+    def _draw_dvl(self, t: float) -> np.ndarray | None:
+        """The noise of the last DVL ensemble due by ``t`` (None if none fell due or all
+        dropped out): a new ensemble every 1/rate s, each a uniform (dropout) and 3 normals."""
+        s, rng, noise = self.spec.dvl, self.rng, None
+        while t + 1e-9 >= self._next_dvl:
+            self._next_dvl += 1.0 / s.rate
+            if rng.random() >= s.dropout:
+                noise = rng.standard_normal(3)
+        return noise
+
+    def _draw_fix(self, eta: np.ndarray, t: float) -> None:
+        """The external fix: a new one every 1/fix_rate s, held in between."""
+        s = self.spec
+        while t + 1e-9 >= self._next_fix:
+            self._next_fix += 1.0 / s.fix_rate
+            x, y = eta[:2].tolist()
+            nx, ny = self.rng.standard_normal(2).tolist()
+            self._fix = [x + s.fix_std * nx, y + s.fix_std * ny]
+
     def _physical(
         self, eta: np.ndarray, nu: np.ndarray, v_world: np.ndarray, dt: float, t: float
     ) -> np.ndarray:
-        s, rng = self.spec, self.rng
-        rot = rotation_matrix(*eta[3:])
-        gravity = self._gravity
+        """The reference: every expression in the order ``native/sensors.c`` follows."""
+        s, rng, g = self.spec, self.rng, self.g
+        _, _, z, phi, theta, psi = (float(v) for v in eta)
+        nu_l = [float(v) for v in nu]
+        vw = [float(v) for v in v_world]
+        r = _rotation(phi, theta, psi)
+        ab, gb = self._accel_bias, self._gyro_bias
         # IMU: average specific force over the period (delta-velocity), body frame at its end.
         if dt > 0:
-            a_mean = (v_world - self._v_world) / dt
-            self._accel_bias += s.imu.accel_bias_walk * math.sqrt(dt) * rng.standard_normal(3)
-            self._gyro_bias += s.imu.gyro_bias_walk * math.sqrt(dt) * rng.standard_normal(3)
-            f = (
-                rot.T @ (a_mean - gravity)
-                + self._accel_bias
-                + s.imu.accel_noise_density / math.sqrt(dt) * rng.standard_normal(3)
-            )
-            gyro = (
-                nu[3:]
-                + self._gyro_bias
-                + s.imu.gyro_noise_density / math.sqrt(dt) * rng.standard_normal(3)
-            )
+            n = rng.standard_normal(12).tolist()
+            sq = math.sqrt(dt)
+            w = [(vw[i] - self._v_world[i]) / dt - (g if i == 2 else 0.0) for i in range(3)]
+            for i in range(3):
+                ab[i] += s.imu.accel_bias_walk * sq * n[i]
+            for i in range(3):
+                gb[i] += s.imu.gyro_bias_walk * sq * n[3 + i]
+            f = [
+                r[j] * w[0]
+                + r[3 + j] * w[1]
+                + r[6 + j] * w[2]
+                + ab[j]
+                + s.imu.accel_noise_density / sq * n[6 + j]
+                for j in range(3)
+            ]
+            gyro = [
+                nu_l[3 + j] + gb[j] + s.imu.gyro_noise_density / sq * n[9 + j] for j in range(3)
+            ]
         else:
-            f = -rot.T @ gravity
-            gyro = nu[3:].copy()
-        self._v_world = v_world.copy()
+            f = [-r[6 + j] * g for j in range(3)]
+            gyro = nu_l[3:6]
+        self._v_world = vw
         # DVL: a new ensemble every 1/rate s (unless it drops out), held in between.
-        dvl_valid = False
-        while t + 1e-9 >= self._next_dvl:
-            self._next_dvl += 1.0 / s.dvl.rate
-            if rng.random() >= s.dvl.dropout:
-                self._dvl = nu[:3] + s.dvl.noise_std * rng.standard_normal(3)
-                dvl_valid = True
-        depth = eta[2] + s.depth_std * rng.standard_normal()
-        heading = eta[5] + s.heading_std * rng.standard_normal()
+        dvl_noise = self._draw_dvl(t)
+        if dvl_noise is not None:
+            self._dvl = [nu_l[i] + s.dvl.noise_std * float(dvl_noise[i]) for i in range(3)]
+        n_depth, n_heading = rng.standard_normal(2).tolist()
+        depth = z + s.depth_std * n_depth
+        heading = psi + s.heading_std * n_heading
         # Position: dead reckoning (DVL rotated by the AHRS attitude) or an external fix.
-        rot_hat = rotation_matrix(eta[3], eta[4], heading)
+        rh, d, p = _rotation(phi, theta, heading), self._dvl, self._position
         if s.position == "dead_reckoning":
-            self._position[:2] += dt * (rot_hat @ self._dvl)[:2]
+            p[0] += dt * (rh[0] * d[0] + rh[1] * d[1] + rh[2] * d[2])
+            p[1] += dt * (rh[3] * d[0] + rh[4] * d[1] + rh[5] * d[2])
         else:
-            while t + 1e-9 >= self._next_fix:
-                self._next_fix += 1.0 / s.fix_rate
-                self._fix = eta[:2] + s.fix_std * rng.standard_normal(2)
-            self._position[:2] = self._fix
-        self._position[2] = depth
+            self._draw_fix(eta, t)
+            p[0], p[1] = self._fix
+        p[2] = depth
         # Body acceleration d(nu)/dt from the specific force: f + R^T g - omega x v.
-        v_hat = self._dvl
-        accel = f + rot_hat.T @ gravity - cross3(gyro, v_hat)
+        cross = [
+            gyro[1] * d[2] - gyro[2] * d[1],
+            gyro[2] * d[0] - gyro[0] * d[2],
+            gyro[0] * d[1] - gyro[1] * d[0],
+        ]
+        accel = [f[i] + rh[6 + i] * g - cross[i] if dt > 0 else 0.0 for i in range(3)]
         r_dot = 0.0 if (self._r_prev is None or dt == 0) else (gyro[2] - self._r_prev) / dt
-        self._r_prev = float(gyro[2])
+        self._r_prev = gyro[2]
         self.readings = {
-            "imu_specific_force": f,
-            "gyro": gyro,
-            "dvl_velocity": v_hat.copy(),
-            "dvl_valid": dvl_valid,
-            "depth": float(depth),
-            "heading": float(heading),
+            "imu_specific_force": np.array(f),
+            "gyro": np.array(gyro),
+            "dvl_velocity": np.array(d),
+            "dvl_valid": dvl_noise is not None,
+            "depth": depth,
+            "heading": heading,
         }
-        out = np.concatenate(
-            [self._position, v_hat, [heading, gyro[2]], accel if dt > 0 else np.zeros(3), [r_dot]]
-        )
+        return np.array([*p, *d, heading, gyro[2], *accel, r_dot])
+
+    def _physical_native(
+        self, eta: np.ndarray, nu: np.ndarray, v_world: np.ndarray, dt: float, t: float
+    ) -> np.ndarray:
+        """:meth:`_physical` through the compiled twin: the draws here, the arithmetic in C."""
+        native, at = self._native, native_offsets()
+        assert native is not None
+        par, rng = native.par, self.rng
+        par[at["ETA"]] = eta
+        par[at["NU"]] = nu
+        par[at["V_WORLD"]] = v_world
+        par[at["DT"]] = dt
+        if dt > 0:
+            rng.standard_normal(out=par[at["N_IMU"]])
+        dvl_noise = self._draw_dvl(t)
+        par[at["DVL_UPDATE"]] = dvl_noise is not None
+        if dvl_noise is not None:
+            par[at["N_DVL"]] = dvl_noise
+        rng.standard_normal(out=par[at["N_DEPTH"].start : at["N_HEADING"].stop])
+        if self.spec.position != "dead_reckoning":
+            self._draw_fix(eta, t)
+            par[at["FIX"]] = self._fix
+        native.measure()
+        readings = par[at["F"].start : at["DVL_OUT"].stop].copy()  # fresh at every call
+        out = par[at["OUT"]].copy()
+        self.readings = {
+            "imu_specific_force": readings[0:3],
+            "gyro": readings[3:6],
+            "dvl_velocity": readings[6:9],
+            "dvl_valid": dvl_noise is not None,
+            "depth": float(out[2]),
+            "heading": float(out[6]),
+        }
         return out

@@ -80,6 +80,10 @@ ENV_CASES: dict[str, tuple[str, dict]] = {
         "auv_gym/BlueROV2Pool-v1",
         _POOL_REAL,
     ),
+    "  the same, Python plant and sensors (reference)": (
+        "auv_gym/BlueROV2Pool-v1",
+        {**_POOL_REAL, "physics_backend": "python"},
+    ),
     "  the same, 5 ms physics step (the former default)": (
         "auv_gym/BlueROV2Pool-v1",
         {**_POOL_REAL, "physics_timestep": 0.005},

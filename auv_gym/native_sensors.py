@@ -1,0 +1,123 @@
+"""The physical sensor suite's arithmetic compiled to C (``native/sensors.c``).
+
+:meth:`auv_gym.sensors.SensorSuite.measure` runs once per control step; with the BlueROV2
+suite its Python reference (``SensorSuite._physical``: two rotations, the IMU's delta
+velocity, dead reckoning, about thirty small-array operations) was a fifth of a pool step.
+The compiled twin does the same arithmetic in the same order -- built without
+floating-point contraction, the two agree to the bit, tested per measurement -- in one
+foreign call. The random draws stay in Python, from the env's numpy ``Generator`` in the
+reference's order, written into the suite's array.
+
+Built at first use with :func:`auv_gym._build.build_shared` (the cache of the compiled plant);
+without a C compiler the suite runs the Python reference (``backend="auto"``).
+
+Constants, state, inputs and outputs travel in one float64 array per suite whose layout,
+:data:`LAYOUT`, is the single definition: the C offsets are generated from it.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from functools import cache
+from importlib import resources
+
+import numpy as np
+
+from auv_gym._build import build_shared, compiler
+
+__all__ = ["LAYOUT", "NativeSensors", "library", "offsets"]
+
+#: Fields of the per-suite array (name, length); frames as in :mod:`auv_gym.sensors`.
+LAYOUT: tuple[tuple[str, int], ...] = (
+    # constants (SI)
+    ("ACCEL_BIAS_WALK", 1),
+    ("GYRO_BIAS_WALK", 1),
+    ("ACCEL_NOISE_DENSITY", 1),
+    ("GYRO_NOISE_DENSITY", 1),
+    ("G", 1),
+    ("DVL_STD", 1),
+    ("DEPTH_STD", 1),
+    ("HEADING_STD", 1),
+    ("DEAD_RECKONING", 1),  # 1: dead reckoning, 0: the external fix
+    # state carried between measurements
+    ("ACCEL_BIAS", 3),
+    ("GYRO_BIAS", 3),
+    ("V_PREV", 3),
+    ("DVL", 3),
+    ("POSITION", 3),
+    ("R_PREV", 1),
+    ("HAS_R_PREV", 1),
+    # inputs of one measurement: truth, period, and the normal draws
+    ("ETA", 6),
+    ("NU", 6),
+    ("V_WORLD", 3),
+    ("DT", 1),
+    ("DVL_UPDATE", 1),
+    ("FIX", 2),
+    ("N_IMU", 12),  # accel bias walk, gyro bias walk, accel noise, gyro noise (3 each)
+    ("N_DVL", 3),
+    ("N_DEPTH", 1),
+    ("N_HEADING", 1),
+    # outputs
+    ("F", 3),
+    ("GYRO", 3),
+    ("DVL_OUT", 3),
+    ("OUT", 12),
+)
+
+
+@cache
+def offsets() -> dict[str, slice]:
+    """Slice of each :data:`LAYOUT` field in the array."""
+    out, at = {}, 0
+    for name, size in LAYOUT:
+        out[name] = slice(at, at + size)
+        at += size
+    # the suite draws depth and heading noise in one call, and copies readings as one block
+    assert out["N_DEPTH"].stop == out["N_HEADING"].start
+    assert out["F"].stop == out["GYRO"].start and out["GYRO"].stop == out["DVL_OUT"].start
+    return out
+
+
+def _source() -> str:
+    header = "".join(f"#define S_{name} {s.start}\n" for name, s in offsets().items())
+    return header + (resources.files("auv_gym") / "native" / "sensors.c").read_text()
+
+
+@cache
+def library() -> ctypes.CDLL | None:
+    """The compiled library (built at first use), or None when it cannot be built."""
+    if compiler() is None:
+        return None  # the plant's library has warned already
+    flags = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-lm")
+    path = build_shared(_source(), "auv_gym_sensors", flags, fallback="the Python sensors")
+    if path is None:
+        return None
+    lib = ctypes.CDLL(str(path))
+    lib.auv_sensors.restype = None
+    lib.auv_sensors.argtypes = [ctypes.c_void_p]
+    return lib
+
+
+class NativeSensors:
+    """One suite's array and its foreign call; the suite fills the array (see LAYOUT)."""
+
+    def __init__(self, lib: ctypes.CDLL) -> None:
+        self.par = np.zeros(sum(size for _, size in LAYOUT))
+        self._call = lib.auv_sensors
+        self._ptr = ctypes.c_void_p(self.par.ctypes.data)
+
+    def measure(self) -> None:
+        """One measurement from the inputs in :attr:`par`."""
+        self._call(self._ptr)
+
+    def __getstate__(self) -> dict:
+        """Pickle / deepcopy (vector envs, SB3): the array; the call is rebound on load."""
+        return {"par": self.par.copy()}
+
+    def __setstate__(self, state: dict) -> None:
+        lib = library()
+        if lib is None:
+            raise RuntimeError("unpickling a compiled sensor suite needs the compiled library")
+        self.__init__(lib)  # type: ignore[misc]
+        self.par[:] = state["par"]
