@@ -18,7 +18,45 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["build_shared", "cache_dir", "compiler"]
+from auv_gym._validation import choice
+
+__all__ = [
+    "BACKENDS",
+    "build_shared",
+    "c_defines",
+    "cache_dir",
+    "compiler",
+    "layout_slices",
+    "resolve_backend",
+]
+
+#: What a compiled piece may run on: the compiled twin, the Python reference, or ``"auto"``.
+BACKENDS = ("auto", "native", "python")
+
+
+def resolve_backend(backend: str) -> str:
+    """``backend`` checked against :data:`BACKENDS`; ``"auto"`` becomes what
+    ``AUV_GYM_PHYSICS_BACKEND`` names (itself checked), ``"auto"`` when unset."""
+    choice("backend", backend, BACKENDS)
+    if backend == "auto":
+        backend = os.environ.get("AUV_GYM_PHYSICS_BACKEND", "auto") or "auto"
+        choice("AUV_GYM_PHYSICS_BACKEND", backend, BACKENDS)
+    return backend
+
+
+def layout_slices(layout: Sequence[tuple[str, int]]) -> dict[str, slice]:
+    """Slice of each ``(name, length)`` field of a flat float64 array, in order; a length of
+    0 marks a last field that runs to the end of the array."""
+    out, at = {}, 0
+    for name, size in layout:
+        out[name] = slice(at, at + size) if size else slice(at, None)
+        at += size
+    return out
+
+
+def c_defines(prefix: str, slices: dict[str, slice]) -> str:
+    """``#define <prefix><NAME> <offset>`` lines for a C source sharing the array layout."""
+    return "".join(f"#define {prefix}{name} {s.start}\n" for name, s in slices.items())
 
 
 def cache_dir() -> Path:

@@ -29,7 +29,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from auv_gym._build import build_shared, compiler
+from auv_gym._build import build_shared, c_defines, compiler, layout_slices
 
 __all__ = ["LAYOUT", "NativeStepper", "library", "offsets"]
 
@@ -90,10 +90,7 @@ OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED")
 @cache
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array (VERTEX_BODIES: to the end)."""
-    out, at = {}, 0
-    for name, size in LAYOUT:
-        out[name] = slice(at, at + size) if size else slice(at, None)
-        at += size
+    out = layout_slices(LAYOUT)
     # Plant._native_call writes the inputs and reads the outputs as one block each
     for block in (INPUTS, OUTPUTS):
         for a, b in pairwise(block):
@@ -102,7 +99,7 @@ def offsets() -> dict[str, slice]:
 
 
 def _source() -> str:
-    header = "".join(f"#define P_{name} {s.start}\n" for name, s in offsets().items())
+    header = c_defines("P_", offsets())
     header += f"/* mujoco {mujoco.__version__} */\n"
     code = (resources.files("auv_gym") / "native" / "plant.c").read_text()
     return header + code

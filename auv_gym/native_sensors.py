@@ -23,7 +23,7 @@ from importlib import resources
 
 import numpy as np
 
-from auv_gym._build import build_shared, compiler
+from auv_gym._build import build_shared, c_defines, compiler, layout_slices
 
 __all__ = ["LAYOUT", "NativeSensors", "library", "offsets"]
 
@@ -69,10 +69,7 @@ LAYOUT: tuple[tuple[str, int], ...] = (
 @cache
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array."""
-    out, at = {}, 0
-    for name, size in LAYOUT:
-        out[name] = slice(at, at + size)
-        at += size
+    out = layout_slices(LAYOUT)
     # the suite draws depth and heading noise in one call, and copies readings as one block
     assert out["N_DEPTH"].stop == out["N_HEADING"].start
     assert out["F"].stop == out["GYRO"].start and out["GYRO"].stop == out["DVL_OUT"].start
@@ -80,8 +77,10 @@ def offsets() -> dict[str, slice]:
 
 
 def _source() -> str:
-    header = "".join(f"#define S_{name} {s.start}\n" for name, s in offsets().items())
-    return header + (resources.files("auv_gym") / "native" / "sensors.c").read_text()
+    return (
+        c_defines("S_", offsets())
+        + (resources.files("auv_gym") / "native" / "sensors.c").read_text()
+    )
 
 
 @cache

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 import weakref
 
 import mujoco
@@ -54,6 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from auv_gym import hydrodynamics
+from auv_gym._build import BACKENDS, resolve_backend
 from auv_gym._validation import choice, finite_array, positive
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.hydrodynamics import (
@@ -88,7 +88,6 @@ __all__ = [
     "stability_speeds",
 ]
 
-BACKENDS = ("auto", "native", "python")
 _DOFS = (4, 6)
 _UNSTABLE = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -245,9 +244,7 @@ class Plant:
     def _native_stepper(self, backend: str) -> NativeStepper | None:
         """The compiled stepper with this plant's constants (see :data:`native_plant.LAYOUT`),
         or None for the Python path."""
-        if backend == "auto":
-            backend = os.environ.get("AUV_GYM_PHYSICS_BACKEND", "auto") or "auto"
-            choice("AUV_GYM_PHYSICS_BACKEND", backend, BACKENDS)
+        backend = resolve_backend(backend)
         if backend == "python":
             return None
         lib = native_library()

@@ -39,11 +39,11 @@ comparison), ``"bluerov2"`` (above).
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from auv_gym._build import resolve_backend
 from auv_gym._validation import choice, nonnegative, positive
 from auv_gym.native_sensors import NativeSensors
 from auv_gym.native_sensors import library as native_library
@@ -192,10 +192,7 @@ class SensorSuite:
         self.spec = spec
         self.g = float(gravity)
         self.readings: dict[str, np.ndarray | float | bool] = {}
-        choice("backend", backend, ("auto", "native", "python"))
-        if backend == "auto":
-            backend = os.environ.get("AUV_GYM_PHYSICS_BACKEND", "auto") or "auto"
-            choice("AUV_GYM_PHYSICS_BACKEND", backend, ("auto", "native", "python"))
+        backend = resolve_backend(backend)
         self._native: NativeSensors | None = None
         if spec.kind == "physical" and backend != "python":
             lib = native_library()
@@ -206,6 +203,16 @@ class SensorSuite:
                 )
             if lib is not None:
                 self._native = NativeSensors(lib)
+                par, at = self._native.par, native_offsets()
+                par[at["ACCEL_BIAS_WALK"]] = spec.imu.accel_bias_walk
+                par[at["GYRO_BIAS_WALK"]] = spec.imu.gyro_bias_walk
+                par[at["ACCEL_NOISE_DENSITY"]] = spec.imu.accel_noise_density
+                par[at["GYRO_NOISE_DENSITY"]] = spec.imu.gyro_noise_density
+                par[at["G"]] = self.g
+                par[at["DVL_STD"]] = spec.dvl.noise_std
+                par[at["DEPTH_STD"]] = spec.depth_std
+                par[at["HEADING_STD"]] = spec.heading_std
+                par[at["DEAD_RECKONING"]] = spec.position == "dead_reckoning"
         #: ``"native"`` or ``"python"``: the path the physical suite runs on
         self.backend = "python" if self._native is None else "native"
 
@@ -219,7 +226,6 @@ class SensorSuite:
     ) -> np.ndarray:
         """Start an episode; returns the first navigation estimate (zero acceleration)."""
         self.rng = rng
-        s = self.spec
         self._accel_bias = [0.0, 0.0, 0.0]
         self._gyro_bias = [0.0, 0.0, 0.0]
         self._v_world = [float(v) for v in v_world]
@@ -230,18 +236,9 @@ class SensorSuite:
         self._position = [float(v) for v in eta[:3]]
         self._r_prev: float | None = None
         self.readings = {}
-        if self._native is not None:
+        if self._native is not None:  # the state the C carries; the constants are set
             par, at = self._native.par, native_offsets()
-            par[:] = 0.0
-            par[at["ACCEL_BIAS_WALK"]] = s.imu.accel_bias_walk
-            par[at["GYRO_BIAS_WALK"]] = s.imu.gyro_bias_walk
-            par[at["ACCEL_NOISE_DENSITY"]] = s.imu.accel_noise_density
-            par[at["GYRO_NOISE_DENSITY"]] = s.imu.gyro_noise_density
-            par[at["G"]] = self.g
-            par[at["DVL_STD"]] = s.dvl.noise_std
-            par[at["DEPTH_STD"]] = s.depth_std
-            par[at["HEADING_STD"]] = s.heading_std
-            par[at["DEAD_RECKONING"]] = s.position == "dead_reckoning"
+            par[at["ACCEL_BIAS"].start : at["HAS_R_PREV"].stop] = 0.0
             par[at["V_PREV"]] = self._v_world
             par[at["DVL"]] = self._dvl
             par[at["POSITION"]] = self._position
