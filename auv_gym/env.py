@@ -26,7 +26,7 @@ from auv_gym.disturbances import (
 from auv_gym.dynamics import measured_delta
 from auv_gym.dynamics import rhs as model_rhs
 from auv_gym.params import get_params
-from auv_gym.plant import SCENES, Plant
+from auv_gym.plant import SCENES, Plant, Report
 from auv_gym.sensors import SensorSuite, make_sensor_spec
 from auv_gym.thrusters import wrench_limits
 from auv_gym.trajectories import Trajectory, make_trajectory
@@ -57,8 +57,8 @@ _SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.01}
 POOL_HALF_EXTENT = (1.5, 2.5)
 #: Bounds that keep a valid-looking value from overflowing the stepper or memory.
 MAX_SUBSTEPS = 100_000
+_ZERO4 = (0.0, 0.0, 0.0, 0.0)
 MAX_MEASUREMENT_DELAY = 1_000
-_ZERO6 = np.zeros(6)
 _REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
 #: Optional observation entries (``observation_extras``), 4 numbers each.
 OBSERVATION_EXTRAS = ("acceleration", "disturbance", "action")
@@ -255,7 +255,7 @@ class BlueROV2Env(gym.Env):
         self.disturbance = self._make_disturbance(disturbance, disturbance_kwargs)
         self.params = get_params(params)
         self.unmodelled_damping = self._damping_spec(unmodelled_damping)
-        self._mass_4dof = self.params.mass_4dof
+        self._mass_4dof_list = self.params.mass_4dof.tolist()
         timestep, n_sub = self._physics_step(scene, control_period, physics_timestep)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -526,15 +526,15 @@ class BlueROV2Env(gym.Env):
                 "physics_timestep raises the limit"
             )
         self.plant.forward()
-        kin = self.plant.kinematics()
+        kin = self.plant.report()
         refs = self._references()
         self._measurements.clear()
         self._measured_actions.clear()
-        meas = self._sensors.reset(noise_rng, kin[1], kin[2], self.plant.velocity_world)
+        meas = self._sensors.reset(noise_rng, kin.eta, kin.nu, kin.velocity_world)
         for _ in range(self.measurement_delay + 1):
             self._measurements.append(meas)
             self._measured_actions.append(np.zeros(4))
-        info = self._info(np.zeros(4), False, kin, refs[0], self._sample)
+        info = self._info([0.0] * 4, False, kin, kin.x8.tolist(), refs[0], self._sample)
         info["disturbance_realisation"] = self.disturbance.realisation()
         info["unmodelled_damping"] = damping
         if self.render_mode == "human":
@@ -569,7 +569,7 @@ class BlueROV2Env(gym.Env):
         if a.shape != (4,):
             raise ValueError(f"action must have shape (4,) [X, Y, Z, Mz], got {a.shape}")
         a_list = a.tolist()
-        if not all(math.isfinite(v) for v in a_list):  # each: a sum of huge values overflows
+        if not all(map(math.isfinite, a_list)):  # each: a sum of huge values overflows
             raise ValueError(f"action must be finite, got {a_list}")
         low, high = self._bounds
         applied_list = [min(max(v, lo), hi) for v, lo, hi in zip(a_list, low, high, strict=True)]
@@ -582,21 +582,22 @@ class BlueROV2Env(gym.Env):
         self._step_count += 1
         self.time = self._step_count * self.control_period
 
-        kin = self.plant.kinematics()
+        kin = self.plant.report()
         refs = self._references()
         self._measurements.append(
             self._sensors.measure(
-                kin[1], kin[2], kin[3], self.plant.velocity_world, self.control_period, self.time
+                kin.eta, kin.nu, kin.nu_dot, kin.velocity_world, self.control_period, self.time
             )
         )
         self._measured_actions.append(applied)
-        info = self._info(applied, clipped, kin, refs[0], sample)
+        x = kin.x8.tolist()
+        ref = refs[0]
+        info = self._info(applied_list, clipped, kin, x, ref, sample)
         self._sample = self.disturbance.sample(self.time, self.control_period)
-        reward, terms, e_pos = self._reward(kin[0], refs[0], applied_list)
-        psi = float(kin[0][6])
+        reward, terms, e_pos = self._reward(x, ref.tolist(), applied_list)
         info["reward_terms"] = terms
         info["position_error"] = e_pos
-        reason = self._termination_reason(e_pos + psi, e_pos, kin[0])
+        reason = self._termination_reason(e_pos + x[6], e_pos, x)
         terminated = reason is not None
         if terminated:
             info["termination_reason"] = reason
@@ -606,12 +607,13 @@ class BlueROV2Env(gym.Env):
         return self._observation(refs[1:]), reward, terminated, truncated, info
 
     def _reward(
-        self, state: np.ndarray, ref: np.ndarray, applied: list[float]
+        self, state: list[float], ref: list[float], applied: list[float]
     ) -> tuple[float, dict[str, float], float]:
         """``(reward, its terms, position error in m)`` after a step (see *Rewards*): the true
-        position and heading errors to the reference and the applied action's effort."""
-        x0, x1, x2, *_, psi, _ = state.tolist()
-        r0, r1, r2, *_, rpsi, _ = ref.tolist()
+        position and heading errors to the reference and the applied action's effort (the
+        true state x8, the reference and the applied wrench as lists)."""
+        x0, x1, x2, *_, psi, _ = state
+        r0, r1, r2, *_, rpsi, _ = ref
         e_pos = math.sqrt((r0 - x0) ** 2 + (r1 - x1) ** 2 + (r2 - x2) ** 2)
         e_psi = (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi
         effort = sum((v / hi) ** 2 for v, hi in zip(applied, self._bounds[1], strict=True))
@@ -623,14 +625,14 @@ class BlueROV2Env(gym.Env):
         }
         return terms["position"] + terms["heading"] + terms["effort"], terms, e_pos
 
-    def _termination_reason(self, state_sum: float, e_pos: float, state: np.ndarray) -> str | None:
-        """Why the episode must end after this step, or None."""
+    def _termination_reason(self, state_sum: float, e_pos: float, state: list[float]) -> str | None:
+        """Why the episode must end after this step, or None (the true state x8 as a list)."""
         if self.plant.failure is not None:
             return self.plant.failure
         if not math.isfinite(state_sum):
             return "state not finite"
         if self.scene == "pool":  # a closed volume: the model holds only inside the water
-            x, y, z = (float(v) for v in state[:3])
+            x, y, z = state[:3]
             if z < 0.0:
                 return (
                     f"left the water: depth {z:.3g} m above the surface (z = 0); the "
@@ -695,59 +697,63 @@ class BlueROV2Env(gym.Env):
 
     def _info(
         self,
-        applied: np.ndarray,
+        applied: list[float],
         clipped: bool,
-        kin: tuple,
+        kin: Report,
+        x: list[float],
         ref: np.ndarray,
         sample: DisturbanceSample,
     ) -> dict[str, Any]:
+        """The step's ``info`` (see *Info*) from the applied wrench, the plant's report
+        ``kin`` (its x8 also as the list ``x``), the reference at ``t`` and the sample held
+        over the step. Every array is fresh: nothing in it is the env's own state."""
         p = self.plant
-        x, eta, nu, nu_dot = kin
         # Ground-truth lumped disturbance: whatever makes the 4-DOF model (with the plant's own
         # parameters) reproduce the true acceleration -- applied profile, tether, current,
-        # roll/pitch coupling -- in N/Nm and m/s^2.
-        nominal = model_rhs(
-            x.tolist(),
-            applied.tolist(),
-            (0.0, 0.0, 0.0, 0.0),
-            self.params,
-            sin=math.sin,
-            cos=math.cos,
-            abs_=abs,
-        )
-        delta = self._mass_4dof * (nu_dot[[0, 1, 2, 5]] - np.array(nominal)[[3, 4, 5, 7]])
-        tether, tension = p.tether_load() if p.tether_spec is not None else (_ZERO6, 0.0)
-        return {
+        # roll/pitch coupling -- in N/Nm and m/s^2 (scalar products: numpy's elementwise
+        # arithmetic gives the same floats).
+        nominal = model_rhs(x, applied, _ZERO4, self.params, sin=math.sin, cos=math.cos, abs_=abs)
+        a0, a1, a2, _, _, a5 = kin.nu_dot.tolist()
+        m0, m1, m2, m3 = self._mass_4dof_list
+        delta = [
+            m0 * (a0 - nominal[3]),
+            m1 * (a1 - nominal[4]),
+            m2 * (a2 - nominal[5]),
+            m3 * (a5 - nominal[7]),
+        ]
+        meas = self._measurements[0].copy()  # measured_state and measured_acceleration
+        eta = kin.eta
+        info = {
             "time": self.time,
-            "state": x,
+            "state": kin.x8,
             "eta": eta,
-            "nu": nu,
-            "nu_dot": nu_dot,
-            "measured_state": self._measurements[0][:8].copy(),
+            "nu": kin.nu,
+            "nu_dot": kin.nu_dot,
+            "measured_state": meas[:8],
             "measurement_time": max(
                 0.0, self.time - (len(self._measurements) - 1) * self.control_period
             ),
-            "measured_acceleration": self._measurements[0][8:12].copy(),
+            "measured_acceleration": meas[8:12],
             "measured_action": self._measured_actions[0].copy(),
             "measurement_age": min(self._step_count, self.measurement_delay),
             "sensors": dict(self._sensors.readings),  # fresh arrays at every measurement
-            "delta": delta,
-            "delta_accel": delta / self._mass_4dof,
+            "delta": np.array(delta),
+            "delta_accel": np.array([delta[0] / m0, delta[1] / m1, delta[2] / m2, delta[3] / m3]),
             "disturbance_wrench": np.array(sample.wrench),
-            "tether_wrench": tether[[0, 1, 2, 5]],
+            "tether_wrench": kin.tether_wrench[[0, 1, 2, 5]],
             "current": np.array(sample.current),
             "reference": ref,
-            "action": applied,
+            "action": np.array(applied),
             "action_clipped": clipped,
             "roll": float(eta[3]),
             "pitch": float(eta[4]),
-            **(self._thruster_info() if p.thrusters else {}),
-            **(
-                {"tether_tension": tension, "tether_shape": p.tether_shape()}
-                if p.tether_spec is not None
-                else {}
-            ),
         }
+        if p.thrusters:
+            info |= self._thruster_info()
+        if p.tether_spec is not None:
+            info["tether_tension"] = kin.tether_tension
+            info["tether_shape"] = kin.tether_shape
+        return info
 
     def _thruster_info(self) -> dict[str, Any]:
         """Thrusts (8,) in N and the body wrench ``[X, Y, Z, K, M, N]`` they produce, at the end

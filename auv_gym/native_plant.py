@@ -67,7 +67,9 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("ANCHOR", 3),
     ("ATTACH_SITE", 1),
     ("VERTEX_DOF0", 1),
-    ("N_VERTICES", 1),
+    ("N_VERTICES", 1),  # the tether's vertex bodies (any tether: its shape; cable: drag)
+    ("N_PULLS", 1),
+    ("PULLS", 4),  # (tendon id, far site id) of each tendon pulling on the attachment
     # inputs held over a control step
     ("WRENCH", 6),
     ("CURRENT", 3),
@@ -78,6 +80,12 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("THRUST", 8),
     ("THRUST_WRENCH", 6),
     ("SATURATED", 1),
+    ("SPEED", 2),  # speed through the water (m/s), body-rate norm (rad/s): after auv_step
+    # auv_report: the last reported heading (in and out), then x8, eta, nu, nu_dot, the world
+    # velocity (29) and the tether's body wrench and tension (7); the tether's shape
+    # (3 (n + 2)) follows VERTEX_BODIES
+    ("PSI", 1),
+    ("REPORT", 36),
     ("VERTEX_BODIES", 0),
 )
 
@@ -132,10 +140,11 @@ def library() -> ctypes.CDLL | None:
     if path is None:
         return None
     lib = ctypes.CDLL(str(path))
-    for name in ("auv_step", "auv_forward"):
+    for name in ("auv_step", "auv_forward", "auv_report"):
         getattr(lib, name).restype = None
     lib.auv_step.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_int]
     lib.auv_forward.argtypes = [ctypes.c_void_p] * 3
+    lib.auv_report.argtypes = [ctypes.c_void_p] * 3
     return lib
 
 
@@ -143,9 +152,16 @@ class NativeStepper:
     """One plant's array and foreign calls; ``par`` is filled by the plant (see LAYOUT)."""
 
     def __init__(
-        self, lib: ctypes.CDLL, model: mujoco.MjModel, data: mujoco.MjData, n_vertices: int
+        self,
+        lib: ctypes.CDLL,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        n_vertices: int,
+        tether: bool = False,
     ) -> None:
-        self.par = np.zeros(offsets()["VERTEX_BODIES"].start + n_vertices)
+        # VERTEX_BODIES, then a tether's shape: anchor, n vertices, attachment (3 each)
+        self.shape_at = offsets()["VERTEX_BODIES"].start + n_vertices
+        self.par = np.zeros(self.shape_at + (3 * (n_vertices + 2) if tether else 0))
         self._lib = lib
         self._ptrs = (
             ctypes.c_void_p(model._address),
@@ -161,3 +177,7 @@ class NativeStepper:
     def forward(self) -> None:
         """``mj_forward`` with the hydrodynamics."""
         self._lib.auv_forward(*self._ptrs)
+
+    def report(self) -> None:
+        """The plant's report (kinematics, tether load and shape) into ``par``."""
+        self._lib.auv_report(*self._ptrs)

@@ -47,6 +47,7 @@ from __future__ import annotations
 import copy
 import math
 import weakref
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -99,6 +100,19 @@ CABLE_DRAG_HOLD = 0.01
 
 
 # Process-wide dispatch table: id(MjModel) -> plant. Weak values: a dropped plant unregisters.
+class Report(NamedTuple):
+    """The vehicle's motion and the tether's load after a step (:meth:`Plant.report`)."""
+
+    x8: np.ndarray  #: the 4-DOF state of eq. (10) ``[x, y, z, u, v, w, psi, r]``
+    eta: np.ndarray  #: NED pose ``[x, y, z, phi, theta, psi]`` (m, rad)
+    nu: np.ndarray  #: body FRD velocity ``[u, v, w, p, q, r]`` (m/s, rad/s)
+    nu_dot: np.ndarray  #: body acceleration ``d nu / dt`` (m/s^2, rad/s^2)
+    velocity_world: np.ndarray  #: world NED velocity of the CG (m/s)
+    tether_wrench: np.ndarray  #: the tether's body wrench about the CG (N, Nm); zeros without
+    tether_tension: float  #: its tension at the vehicle (N); 0 without
+    tether_shape: np.ndarray  #: its points (segments + 1, 3), NED (m); (0, 3) without
+
+
 _PLANTS: weakref.WeakValueDictionary[int, Plant] = weakref.WeakValueDictionary()
 
 
@@ -256,8 +270,8 @@ class Plant:
                 )
             return None
         t = self._tether
-        n_vertices = len(t.vertex_bodies) if t is not None and self._cable else 0
-        stepper = NativeStepper(lib, self.model, self.data, n_vertices)
+        n_vertices = len(t.vertex_bodies) if t is not None else 0
+        stepper = NativeStepper(lib, self.model, self.data, n_vertices, tether=t is not None)
         hold = self.attitude_hold
         c = self._coefficients
         fields = {
@@ -294,20 +308,27 @@ class Plant:
                 hold.i_max_roll,
                 hold.i_max_pitch,
             )
-        if n_vertices:
-            assert t is not None  # n_vertices > 0 only with a cable, i.e. with a tether
+        if t is not None:  # its shape and pull (auv_report)
+            fields |= {
+                "ANCHOR": t.spec.anchor,
+                "ATTACH_SITE": t.attach_site,
+                "N_VERTICES": n_vertices,
+                "N_PULLS": len(t.pulls),
+                "PULLS": [i for pull in t.pulls for i in pull] + [0] * (4 - 2 * len(t.pulls)),
+            }
+        if self._cable:  # its drag
+            assert t is not None  # a cable is a tether
             fields |= {
                 "DRAG_EVERY": self._drag_every,
                 "DRAG": t.drag,
-                "ANCHOR": t.spec.anchor,
-                "ATTACH_SITE": t.attach_site,
                 "VERTEX_DOF0": t.vertex_dofs.start,
-                "N_VERTICES": n_vertices,
-                "VERTEX_BODIES": t.vertex_bodies,
             }
         at = native_offsets()
         for name, value in fields.items():
             stepper.par[at[name]] = value
+        if n_vertices:  # VERTEX_BODIES runs to the shape's points
+            assert t is not None
+            stepper.par[at["VERTEX_BODIES"].start : stepper.shape_at] = t.vertex_bodies
         return stepper
 
     def _native_call(self, n_substeps: int | None) -> None:
@@ -505,6 +526,34 @@ class Plant:
             np.array([ud, vd, wd, pd, qd, rd]),
         )
 
+    def report(self) -> Report:
+        """Everything the env reads after a step, at once: :meth:`kinematics`,
+        :attr:`velocity_world`, :meth:`tether_load` and :meth:`tether_shape` (the same
+        values, the heading's branch advanced as :meth:`kinematics` advances it); the compiled
+        plant computes them in one foreign call. The arrays are fresh (views into one new
+        array, none shared with the plant)."""
+        native = self._native
+        if native is None:
+            x8, eta, nu, nu_dot = self.kinematics()
+            wrench, tension = self.tether_load()
+            return Report(
+                x8, eta, nu, nu_dot, self.velocity_world, wrench, tension, self.tether_shape()
+            )
+        par, at = native.par, native_offsets()
+        psi = at["PSI"].start
+        par[psi] = self._psi
+        native.report()
+        self._psi = float(par[psi])
+        rep = par[at["REPORT"]].copy()
+        if self._tether is None:
+            wrench, tension, shape = np.zeros(6), 0.0, np.zeros((0, 3))
+        else:
+            wrench, tension = rep[29:35], float(rep[35])
+            shape = par[native.shape_at :].reshape(-1, 3).copy()
+        return Report(
+            rep[0:8], rep[8:14], rep[14:20], rep[20:26], rep[26:29], wrench, tension, shape
+        )
+
     def _tether_pull_world(self) -> np.ndarray:
         """World force (3,) of the tether's tendons on the attachment (N)."""
         d, m, t = self.data, self.model, self._tether
@@ -634,6 +683,9 @@ class Plant:
                 f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
                 "state to the initial pose"
             )
+        elif self._native is not None:  # the compiled step computed divergence's inputs
+            speed, rate = self._native.par[native_offsets()["SPEED"]].tolist()
+            self.failure = self._beyond_limits(speed, rate)
         else:
             self.failure = self.divergence(self._current)
 
@@ -689,6 +741,11 @@ class Plant:
         cx, cy, cz = current or (0.0, 0.0, 0.0)
         speed = math.sqrt((vx - cx) ** 2 + (vy - cy) ** 2 + (vz - cz) ** 2)
         rate = math.sqrt(sum(w * w for w in rates))
+        return self._beyond_limits(speed, rate)
+
+    def _beyond_limits(self, speed: float, rate: float) -> str | None:
+        """:meth:`divergence` for a speed through the water (m/s) and a body-rate norm
+        (rad/s)."""
         if not (math.isfinite(speed) and math.isfinite(rate)):
             return "state not finite"
         if speed > self._v_limit:

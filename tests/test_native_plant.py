@@ -140,3 +140,48 @@ def test_without_a_compiler_auto_falls_back_to_python(monkeypatch):
         monkeypatch.undo()
         native_plant.library.cache_clear()
     assert native_plant.library() is not None  # the cache serves the other tests again
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_native_report_equals_the_python_methods(case):
+    """Plant.report through C gives the floats of kinematics(), velocity_world,
+    tether_load() and tether_shape(), and advances the heading's branch as kinematics() does;
+    the compiled step's speed and rate are divergence()'s. A steady yaw moment turns the
+    vehicle through several +-pi crossings, so the branch choice is exercised."""
+    kwargs = CASES[case]
+    plant = Plant(get_params("table_i"), backend="native", **kwargs)
+    n_sub = round(0.05 / kwargs["timestep"])
+    start = np.array([0.0, -0.5, 1.0, 0.0, 0.0, 3.0]) if "pool" in case else np.zeros(6)
+    plant.set_state(start, np.zeros(6))
+    rng = np.random.default_rng(3)
+    headings = []
+    at = native_plant.offsets()
+    for _ in range(150):
+        command = rng.normal([0.0, 0.0, 0.0, 0.0, 0.0, 12.0], [20.0, 20.0, 20.0, 0.0, 0.0, 3.0])
+        if kwargs["dofs"] == 4:
+            command = command[[0, 1, 2, 5]]
+        plant.set_inputs(command, current=rng.normal(0.0, 0.1, 3))
+        plant.step(n_sub)
+        assert plant.failure is None
+        before = plant._psi
+        report = plant.report()
+        after, plant._psi = plant._psi, before  # the Python methods from the same branch
+        x8, eta, nu, nu_dot = plant.kinematics()
+        assert plant._psi == after
+        wrench, tension = plant.tether_load()
+        expected = (x8, eta, nu, nu_dot, plant.velocity_world, wrench, tension)
+        for got, want in zip(report, (*expected, plant.tether_shape()), strict=True):
+            np.testing.assert_array_equal(got, want)
+        assert type(report.tether_tension) is float
+        vx, vy, vz, *rates = plant.data.qvel[plant._dof_adr : plant._dof_adr + plant.dofs]
+        cx, cy, cz = plant._current
+        speed, rate = plant._native.par[at["SPEED"]]
+        assert speed == np.sqrt((vx - cx) ** 2 + (vy - cy) ** 2 + (vz - cz) ** 2)
+        assert rate == np.sqrt(sum(w * w for w in rates))
+        headings.append(x8[6])
+    assert max(headings) - min(headings) > 2.5 * np.pi, "the heading never crossed +-pi"
+    if plant.tether_spec is not None:
+        assert report.tether_shape.shape == (plant.tether_spec.segments + 1, 3)
+        assert report.tether_tension > 0.0
+    report.x8[:] = np.nan  # fresh arrays: the plant's own state is untouched
+    assert np.isfinite(plant.report().x8).all()

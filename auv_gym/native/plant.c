@@ -252,6 +252,109 @@ static void advance_integral(const mjModel* m, mjData* d, double* P) {
   P[P_ATT_INT + 1] = i_pitch > I[4] ? I[4] : (i_pitch < -I[4] ? -I[4] : i_pitch);
 }
 
+/* Speed through the water and body-rate norm after a step (Plant.divergence's inputs). */
+static void motion(mjData* d, double* P) {
+  const mjtNum* qv = d->qvel + (int)P[P_DOF_ADR];
+  const double* c = P + P_CURRENT;
+  double vx = qv[0] - c[0], vy = qv[1] - c[1], vz = qv[2] - c[2];
+  /* Python's ** is libm's pow; sum() starts from 0 and adds left to right */
+  P[P_SPEED] = sqrt(pow(vx, 2.0) + pow(vy, 2.0) + pow(vz, 2.0));
+  double rates = 0.0;
+  if (P[P_DOFS] == 6.0) {
+    for (int i = 3; i < 6; i++) rates += qv[i] * qv[i];
+  } else {
+    rates += qv[3] * qv[3];
+  }
+  P[P_SPEED + 1] = sqrt(rates);
+}
+
+/* Plant.kinematics: x8, eta, nu, nu_dot into R[0:26], the world velocity into R[26:29];
+ * P_PSI is the last reported heading, updated as the Python method updates self._psi. */
+static void kinematics(const mjModel* m, mjData* d, double* P, double* R) {
+  int body = (int)P[P_BODY], j = (int)P[P_DOF_ADR];
+  const mjtNum* X = d->xmat + 9 * body;
+  double r00 = X[0], r01 = X[1], r02 = X[2], r10 = X[3], r11 = X[4], r12 = X[5];
+  double r20 = X[6], r21 = X[7], r22 = X[8];
+  const mjtNum* pos = d->xpos + 3 * body;
+  const mjtNum* qv = d->qvel + j;
+  const mjtNum* qa = d->qacc + j;
+  double p, q, r, pd, qd, rd, phi, theta, psi;
+  if (P[P_DOFS] == 6.0) {
+    p = qv[3], q = qv[4], r = qv[5];
+    pd = qa[3], qd = qa[4], rd = qa[5];
+    phi = atan2(r21, r22);
+    double s = r20 < 1.0 ? r20 : 1.0; /* Python's min(1.0, r20), then max(-1.0, .) */
+    s = s > -1.0 ? s : -1.0;
+    theta = -asin(s);
+    psi = atan2(r10, r00);
+    /* nearest branch to the last reported heading; nearbyint rounds half to even, as round */
+    psi += 2.0 * M_PI * nearbyint((P[P_PSI] - psi) / (2.0 * M_PI));
+    P[P_PSI] = psi;
+  } else {
+    p = q = pd = qd = 0.0;
+    r = qv[3], rd = qa[3];
+    phi = theta = 0.0;
+    psi = d->qpos[(int)P[P_QPOS_ADR] + 3];
+  }
+  double u = r00 * qv[0] + r10 * qv[1] + r20 * qv[2];
+  double v = r01 * qv[0] + r11 * qv[1] + r21 * qv[2];
+  double w = r02 * qv[0] + r12 * qv[1] + r22 * qv[2];
+  double ud = r00 * qa[0] + r10 * qa[1] + r20 * qa[2] - (q * w - r * v);
+  double vd = r01 * qa[0] + r11 * qa[1] + r21 * qa[2] - (r * u - p * w);
+  double wd = r02 * qa[0] + r12 * qa[1] + r22 * qa[2] - (p * v - q * u);
+  double out[29] = {pos[0], pos[1], pos[2], u,  v,  w,     psi,   r,     pos[0], pos[1],
+                    pos[2], phi,    theta,  psi, u, v,     w,     p,     q,      r,
+                    ud,     vd,     wd,     pd,  qd, rd,   qv[0], qv[1], qv[2]};
+  for (int i = 0; i < 29; i++) R[i] = out[i];
+}
+
+/* Plant.tether_load: the body wrench of the tether's pull about the CG into R[0:6], the
+ * tension into R[6]; and Plant.tether_shape's points (anchor, vertices, attachment) into S. */
+static void tether(const mjModel* m, mjData* d, double* P, double* R, double* S) {
+  int body = (int)P[P_BODY], attach = (int)P[P_ATTACH_SITE];
+  const mjtNum* s = d->site_xpos + 3 * attach;
+  double fx = 0.0, fy = 0.0, fz = 0.0;
+  for (int i = 0; i < (int)P[P_N_PULLS]; i++) {
+    int tendon = (int)P[P_PULLS + 2 * i], far = (int)P[P_PULLS + 2 * i + 1];
+    double stretch = d->ten_length[tendon] - m->tendon_lengthspring[2 * tendon + 1];
+    const mjtNum* f = d->site_xpos + 3 * far;
+    double vx = f[0] - s[0], vy = f[1] - s[1], vz = f[2] - s[2];
+    double dist = sqrt(vx * vx + vy * vy + vz * vz);
+    if (stretch > 0.0 && dist > 0.0) {
+      double k = m->tendon_stiffness[tendon] * stretch;
+      fx += k * vx / dist;
+      fy += k * vy / dist;
+      fz += k * vz / dist;
+    }
+  }
+  const mjtNum* X = d->xmat + 9 * body;
+  const mjtNum* c = d->xpos + 3 * body;
+  double ax = s[0] - c[0], ay = s[1] - c[1], az = s[2] - c[2];
+  double f0 = X[0] * fx + X[3] * fy + X[6] * fz;
+  double f1 = X[1] * fx + X[4] * fy + X[7] * fz;
+  double f2 = X[2] * fx + X[5] * fy + X[8] * fz;
+  double a0 = X[0] * ax + X[3] * ay + X[6] * az;
+  double a1 = X[1] * ax + X[4] * ay + X[7] * az;
+  double a2 = X[2] * ax + X[5] * ay + X[8] * az;
+  double out[7] = {f0, f1, f2, a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0,
+                   sqrt(fx * fx + fy * fy + fz * fz)};
+  for (int i = 0; i < 7; i++) R[i] = out[i];
+  int n = (int)P[P_N_VERTICES];
+  for (int c3 = 0; c3 < 3; c3++) {
+    S[c3] = P[P_ANCHOR + c3];
+    S[3 * (n + 1) + c3] = s[c3];
+  }
+  for (int i = 0; i < n; i++)
+    for (int c3 = 0; c3 < 3; c3++) S[3 * (i + 1) + c3] = d->xpos[3 * (int)P[P_VERTEX_BODIES + i] + c3];
+}
+
+/* Plant.report: kinematics and, with a tether, its load and shape, at the current data. */
+void auv_report(const mjModel* m, mjData* d, double* P) {
+  kinematics(m, d, P, P + P_REPORT);
+  if (P[P_N_PULLS] > 0.0)
+    tether(m, d, P, P + P_REPORT + 29, P + P_VERTEX_BODIES + (int)P[P_N_VERTICES]);
+}
+
 /* n physics steps holding the inputs in P, then mj_forward (Plant.step's loop). */
 void auv_step(const mjModel* m, mjData* d, double* P, int n) {
   mjfGeneric previous = mjcb_passive;
@@ -266,6 +369,7 @@ void auv_step(const mjModel* m, mjData* d, double* P, int n) {
     if (integral) advance_integral(m, d, P);
   }
   mj_forward(m, d);
+  motion(d, P);
   mjcb_passive = previous;
   g_par = outer;
 }
