@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import ctypes
 import itertools
 import math
 from collections import deque
@@ -14,6 +15,8 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from auv_gym import native_env
+from auv_gym._build import resolve_backend
 from auv_gym._validation import bounded, choice, integer
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.config import EnvConfig
@@ -25,6 +28,7 @@ from auv_gym.disturbances import (
 )
 from auv_gym.dynamics import measured_delta
 from auv_gym.dynamics import rhs as model_rhs
+from auv_gym.native_env import NativeObserver
 from auv_gym.params import get_params
 from auv_gym.plant import SCENES, Plant, Report
 from auv_gym.sensors import SensorSuite, make_sensor_spec
@@ -297,8 +301,27 @@ class BlueROV2Env(gym.Env):
         # the wrench applied over the interval that ended with each reading in _measurements
         self._measured_actions: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
         self._sensors = SensorSuite(self.sensor_spec, self.params.g, physics_backend)
+        self._observer = self._native_observer(physics_backend)
 
     # ------------------------------------------------------------------ construction helpers
+    def _native_observer(self, backend: str) -> NativeObserver | None:
+        """The compiled references, observation and reward (:mod:`auv_gym.native_env`), or
+        None for the Python methods (backend ``"python"``, or no compiler with ``"auto"``)."""
+        if resolve_backend(backend) == "python":
+            return None
+        lib = native_env.library()
+        if lib is None:
+            if resolve_backend(backend) == "native":
+                raise RuntimeError(
+                    "physics_backend='native' needs a C compiler and a writable build cache; "
+                    "use physics_backend='python' or 'auto'"
+                )
+            return None
+        w = self.reward_weights
+        return NativeObserver(
+            lib, self._ref_index, (w["position"], w["heading"], w["effort"]), self._a_high
+        )
+
     @staticmethod
     def _damping_spec(spec: Mapping[str, Any] | None) -> dict[str, float | tuple[float, float]]:
         """Validated ``unmodelled_damping``: name -> value or (low, high)."""
@@ -386,7 +409,7 @@ class BlueROV2Env(gym.Env):
         self._a_high = self.action_space.high.astype(np.float64)
         self._bounds = (self._a_low.tolist(), self._a_high.tolist())
         self._ref_offsets = np.concatenate([[0.0], self.preview_times])
-        self._ref_table, self._ref_index = self._reference_table()
+        self._set_reference_table()
         n_obs = 8 + 4 * self.preview_times.size + 4 * len(self.observation_extras)
         self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float64)
 
@@ -475,7 +498,7 @@ class BlueROV2Env(gym.Env):
             if not isinstance(trajectory, Trajectory):
                 raise ValueError(f"trajectory must be a Trajectory, got {type(trajectory)!r}")
             self.trajectory = trajectory
-            self._ref_table, self._ref_index = self._reference_table()
+            self._set_reference_table()
             self._path = trajectory.reference(np.linspace(0.0, trajectory.duration, 300))[:, :3]
 
     # ------------------------------------------------------------------ gym API
@@ -583,18 +606,27 @@ class BlueROV2Env(gym.Env):
         self.time = self._step_count * self.control_period
 
         kin = self.plant.report()
-        refs = self._references()
         self._measurements.append(
             self._sensors.measure(
-                kin.eta, kin.nu, kin.nu_dot, kin.velocity_world, self.control_period, self.time
+                kin.eta,
+                kin.nu,
+                kin.nu_dot,
+                kin.velocity_world,
+                self.control_period,
+                self.time,
+                kin.truth,
             )
         )
         self._measured_actions.append(applied)
         x = kin.x8.tolist()
-        ref = refs[0]
-        info = self._info(applied_list, clipped, kin, x, ref, sample)
+        if self._observer is not None:  # the compiled references, observation, reward
+            refs, obs, terms, reward, e_pos = self._observe_native(x, applied_list)
+        else:
+            refs = self._references()
+            reward, terms, e_pos = self._reward(x, refs[0].tolist(), applied_list)
+            obs = self._observation(refs[1:])
+        info = self._info(applied_list, clipped, kin, x, refs[0], sample)
         self._sample = self.disturbance.sample(self.time, self.control_period)
-        reward, terms, e_pos = self._reward(x, ref.tolist(), applied_list)
         info["reward_terms"] = terms
         info["position_error"] = e_pos
         reason = self._termination_reason(e_pos + x[6], e_pos, x)
@@ -604,7 +636,24 @@ class BlueROV2Env(gym.Env):
         truncated = (not terminated) and self.time >= self.trajectory.duration - 1e-9
         if self.render_mode == "human":
             self.render()
-        return self._observation(refs[1:]), reward, terminated, truncated, info
+        return obs, reward, terminated, truncated, info
+
+    def _observe_native(
+        self, x: list[float], applied: list[float]
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, float], float, float]:
+        """``(references, observation, reward terms, reward, position error)`` of the step
+        through the compiled twin of :meth:`_references`, :meth:`_observation` and
+        :meth:`_reward` (the true state ``x`` and the applied wrench as lists)."""
+        observer, k = self._observer, self._step_count
+        assert observer is not None
+        table = self._ref_address if k < self._ref_end else None
+        if table is None:
+            observer.refs[:] = self.trajectory.reference(self.time + self._ref_offsets)
+        refs, obs, out = observer.observe(table, k, [*self._measurements[0].tolist(), *x, *applied])
+        if self.observation_extras:
+            obs = np.concatenate((obs, self._observation_extras()))
+        terms = {"position": out[0], "heading": out[1], "effort": out[2]}
+        return refs, obs, terms, out[3], out[4]
 
     def _reward(
         self, state: list[float], ref: list[float], applied: list[float]
@@ -661,12 +710,19 @@ class BlueROV2Env(gym.Env):
             return None, index
         return self.trajectory.reference(np.arange(n) * self.control_period), index
 
+    def _set_reference_table(self) -> None:
+        """The reference table of the current trajectory, its address for the compiled
+        observation, and the first step whose rows it no longer holds."""
+        self._ref_table, self._ref_index = self._reference_table()
+        table = self._ref_table
+        self._ref_address = None if table is None else ctypes.c_void_p(table.ctypes.data)
+        self._ref_end = 0 if table is None else table.shape[0] - int(self._ref_index.max())
+
     def _references(self) -> np.ndarray:
         """Reference states (1 + P, 8) at ``t`` and ``t + preview_times``."""
-        rows = self._step_count + self._ref_index
         table = self._ref_table
-        if table is not None and rows[-1] < table.shape[0]:
-            return table[rows]
+        if table is not None and self._step_count < self._ref_end:
+            return table[self._step_count + self._ref_index]
         return self.trajectory.reference(self.time + self._ref_offsets)
 
     def _observation(self, refs: np.ndarray) -> np.ndarray:
@@ -685,6 +741,11 @@ class BlueROV2Env(gym.Env):
                 rz - x2,
                 (rpsi - psi + math.pi) % (2.0 * math.pi) - math.pi,
             )
+        return np.array(out + self._observation_extras())
+
+    def _observation_extras(self) -> list[float]:
+        """The ``observation_extras`` features, in their order (see *Observation Space*)."""
+        meas, out = self._measurements[0], []
         for extra in self.observation_extras:
             if extra == "acceleration":
                 out += meas[8:12].tolist()
@@ -693,7 +754,7 @@ class BlueROV2Env(gym.Env):
                 out += measured_delta(meas[:8], meas[8:12], applied, self._nominal).tolist()
             else:  # "action": the wrench applied over the last step
                 out += self._measured_actions[-1].tolist()  # newest: the last step's
-        return np.array(out)
+        return out
 
     def _info(
         self,
@@ -721,6 +782,7 @@ class BlueROV2Env(gym.Env):
             m2 * (a2 - nominal[5]),
             m3 * (a5 - nominal[7]),
         ]
+        both = np.array([*delta, delta[0] / m0, delta[1] / m1, delta[2] / m2, delta[3] / m3])
         meas = self._measurements[0].copy()  # measured_state and measured_acceleration
         eta = kin.eta
         info = {
@@ -737,10 +799,10 @@ class BlueROV2Env(gym.Env):
             "measured_action": self._measured_actions[0].copy(),
             "measurement_age": min(self._step_count, self.measurement_delay),
             "sensors": dict(self._sensors.readings),  # fresh arrays at every measurement
-            "delta": np.array(delta),
-            "delta_accel": np.array([delta[0] / m0, delta[1] / m1, delta[2] / m2, delta[3] / m3]),
+            "delta": both[:4],
+            "delta_accel": both[4:],
             "disturbance_wrench": np.array(sample.wrench),
-            "tether_wrench": kin.tether_wrench[[0, 1, 2, 5]],
+            "tether_wrench": kin.tether_wrench_4dof,
             "current": np.array(sample.current),
             "reference": ref,
             "action": np.array(applied),
@@ -748,22 +810,15 @@ class BlueROV2Env(gym.Env):
             "roll": float(eta[3]),
             "pitch": float(eta[4]),
         }
-        if p.thrusters:
-            info |= self._thruster_info()
+        if p.thrusters:  # thrusts (8,) in N and the body wrench [X, Y, Z, K, M, N] they produce
+            # at the end of the step, and whether any thruster hit its limit during the step
+            info["thruster_forces"] = kin.thrust
+            info["thrust_wrench"] = kin.thrust_wrench
+            info["thrusters_saturated"] = p.saturated_stages > 0
         if p.tether_spec is not None:
             info["tether_tension"] = kin.tether_tension
             info["tether_shape"] = kin.tether_shape
         return info
-
-    def _thruster_info(self) -> dict[str, Any]:
-        """Thrusts (8,) in N and the body wrench ``[X, Y, Z, K, M, N]`` they produce, at the end
-        of the step, and whether any thruster hit its limit during the step (6-DOF)."""
-        p = self.plant
-        return {
-            "thruster_forces": np.array(p.thrust),
-            "thrust_wrench": np.array(p.thrust_wrench),
-            "thrusters_saturated": p.saturated_stages > 0,
-        }
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
@@ -818,7 +873,13 @@ class BlueROV2Env(gym.Env):
         state = self.__dict__.copy()
         state["_renderer"] = None
         state["_viewer"] = None
+        state["_ref_address"] = None  # an address: rebuilt on load
         return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if self._ref_table is not None:
+            self._ref_address = ctypes.c_void_p(self._ref_table.ctypes.data)
 
     def close(self) -> None:
         self._closed = True

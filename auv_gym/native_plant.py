@@ -69,6 +69,7 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("VERTEX_DOF0", 1),
     ("N_VERTICES", 1),  # the tether's vertex bodies (any tether: its shape; cable: drag)
     ("N_PULLS", 1),
+    ("WARNINGS", 3),  # mjtWarning indices of the instabilities (Plant.step's failure)
     ("PULLS", 4),  # (tendon id, far site id) of each tendon pulling on the attachment
     # inputs held over a control step
     ("WRENCH", 6),
@@ -81,18 +82,20 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("THRUST_WRENCH", 6),
     ("SATURATED", 1),
     ("SPEED", 2),  # speed through the water (m/s), body-rate norm (rad/s): after auv_step
-    # auv_report: the last reported heading (in and out), then x8, eta, nu, nu_dot, the world
-    # velocity (29) and the tether's body wrench and tension (7); the tether's shape
-    # (3 (n + 2)) follows VERTEX_BODIES
+    ("UNSTABLE", 3),  # the WARNINGS' counts during auv_step
+    # the report of auv_step and auv_forward: the last reported heading (in and out), then
+    # x8, eta, nu, the world velocity, nu_dot (29), the tether's body wrench, its tension
+    # and its 4-DOF wrench [X, Y, Z, N] (11); the tether's shape (3 (n + 2)) follows
+    # VERTEX_BODIES
     ("PSI", 1),
-    ("REPORT", 36),
+    ("REPORT", 40),
     ("VERTEX_BODIES", 0),
 )
 
 
 #: The held inputs and the outputs, each contiguous in LAYOUT in this order.
 INPUTS = ("WRENCH", "CURRENT", "COMMAND", "F_COMMAND", "ATT_INT")
-OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED")
+OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED", "SPEED", "UNSTABLE", "PSI", "REPORT")
 
 
 @cache
@@ -132,6 +135,7 @@ def library() -> ctypes.CDLL | None:
         "-O2",
         "-ffp-contract=off",  # no fused multiply-add: the Python reference's rounding
         "-fno-fast-math",
+        "-fno-builtin-pow",  # gcc turns pow(x, 2.0) into x * x, Python's ** calls libm's pow
         f"-I{root / 'include'}",
         str(libs[0]),
         f"-Wl,-rpath,{root}",
@@ -140,11 +144,10 @@ def library() -> ctypes.CDLL | None:
     if path is None:
         return None
     lib = ctypes.CDLL(str(path))
-    for name in ("auv_step", "auv_forward", "auv_report"):
+    for name in ("auv_step", "auv_forward"):
         getattr(lib, name).restype = None
     lib.auv_step.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_int]
     lib.auv_forward.argtypes = [ctypes.c_void_p] * 3
-    lib.auv_report.argtypes = [ctypes.c_void_p] * 3
     return lib
 
 
@@ -161,6 +164,8 @@ class NativeStepper:
     ) -> None:
         # VERTEX_BODIES, then a tether's shape: anchor, n vertices, attachment (3 each)
         self.shape_at = offsets()["VERTEX_BODIES"].start + n_vertices
+        self.psi_at = offsets()["PSI"].start
+        self.report = offsets()["REPORT"]
         self.par = np.zeros(self.shape_at + (3 * (n_vertices + 2) if tether else 0))
         self._lib = lib
         self._ptrs = (
@@ -177,7 +182,3 @@ class NativeStepper:
     def forward(self) -> None:
         """``mj_forward`` with the hydrodynamics."""
         self._lib.auv_forward(*self._ptrs)
-
-    def report(self) -> None:
-        """The plant's report (kinematics, tether load and shape) into ``par``."""
-        self._lib.auv_report(*self._ptrs)

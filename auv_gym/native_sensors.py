@@ -105,6 +105,17 @@ class NativeSensors:
         self.par = np.zeros(sum(size for _, size in LAYOUT))
         self._call = lib.auv_sensors
         self._ptr = ctypes.c_void_p(self.par.ctypes.data)
+        at, par = offsets(), self.par
+        #: views of the per-measurement fields (the truth: ETA, NU, V_WORLD in one)
+        self.truth = par[at["ETA"].start : at["V_WORLD"].stop]
+        self.n_imu = par[at["N_IMU"]]
+        self.n_dvl = par[at["N_DVL"]]
+        self.n_depth_heading = par[at["N_DEPTH"].start : at["N_HEADING"].stop]
+        self.fix = par[at["FIX"]]
+        self.readings = slice(at["F"].start, at["DVL_OUT"].stop)
+        self.out = at["OUT"]
+        self.dt = at["DT"].start
+        self.dvl_update = at["DVL_UPDATE"].start
 
     def measure(self) -> None:
         """One measurement from the inputs in :attr:`par`."""

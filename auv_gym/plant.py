@@ -111,6 +111,10 @@ class Report(NamedTuple):
     tether_wrench: np.ndarray  #: the tether's body wrench about the CG (N, Nm); zeros without
     tether_tension: float  #: its tension at the vehicle (N); 0 without
     tether_shape: np.ndarray  #: its points (segments + 1, 3), NED (m); (0, 3) without
+    tether_wrench_4dof: np.ndarray  #: ``tether_wrench[[0, 1, 2, 5]]``, ``[X, Y, Z, N]``
+    thrust: np.ndarray  #: the thrusts (8,) of the last callback (N)
+    thrust_wrench: np.ndarray  #: the wrench they produce ``[X, Y, Z, K, M, N]`` (N, Nm)
+    truth: np.ndarray  #: ``eta``, ``nu`` and ``velocity_world`` in one array (15,)
 
 
 _PLANTS: weakref.WeakValueDictionary[int, Plant] = weakref.WeakValueDictionary()
@@ -297,6 +301,7 @@ class Plant:
             "ALLOCATION": ALLOCATION.ravel(),  # row-major (6, 8)
             "PINV_ROLL": ALLOCATION_PINV[:, 3],
             "PINV_PITCH": ALLOCATION_PINV[:, 4],
+            "WARNINGS": [int(w) for w in _UNSTABLE],
         }
         if self._gains is not None:
             fields["GAINS"] = self._gains
@@ -331,9 +336,11 @@ class Plant:
             stepper.par[at["VERTEX_BODIES"].start : stepper.shape_at] = t.vertex_bodies
         return stepper
 
-    def _native_call(self, n_substeps: int | None) -> None:
+    def _native_call(self, n_substeps: int | None) -> list[float]:
         """Hand the held inputs to the compiled stepper, run ``n_substeps`` physics steps and
-        ``mj_forward`` (None: only ``mj_forward``), and read its outputs back."""
+        ``mj_forward`` (None: only ``mj_forward``), and read its outputs back; returns the
+        speed through the water, the body-rate norm and the instability warnings' counts
+        (meaningful after a step)."""
         native = self._native
         if native is None:
             raise RuntimeError("Plant._native_call needs the compiled stepper (backend 'native')")
@@ -347,16 +354,19 @@ class Plant:
             *self.attitude_integral,
         ]
         par[at["SATURATED"].start] = self.saturated_stages
+        par[native.psi_at] = self._psi  # the report's heading branch
         if n_substeps is None:
             native.forward()
         else:
             native.step(n_substeps)
+        # THRUST, THRUST_WRENCH, SATURATED, SPEED, UNSTABLE are contiguous too
+        out = par[at["THRUST"].start : at["UNSTABLE"].stop].tolist()
         if self.thrusters:
-            out = par[at["THRUST"].start : at["SATURATED"].stop].tolist()  # contiguous too
             self.thrust, self.thrust_wrench = out[:8], out[8:14]
             self.saturated_stages = int(out[14])
         if self._integral:
             self.attitude_integral = par[at["ATT_INT"]].tolist()
+        return out[15:]
 
     def _cable_drag(self) -> None:
         """Quadratic drag on the cable's vertices (see :class:`CableSpec`): across and along
@@ -529,29 +539,50 @@ class Plant:
     def report(self) -> Report:
         """Everything the env reads after a step, at once: :meth:`kinematics`,
         :attr:`velocity_world`, :meth:`tether_load` and :meth:`tether_shape` (the same
-        values, the heading's branch advanced as :meth:`kinematics` advances it); the compiled
-        plant computes them in one foreign call. The arrays are fresh (views into one new
-        array, none shared with the plant)."""
+        values, the heading's branch advanced as :meth:`kinematics` advances it), as of the
+        last :meth:`step` or :meth:`forward`; the compiled plant computes them inside those
+        calls. The arrays are fresh (views into one new array, none shared with the plant)."""
         native = self._native
         if native is None:
             x8, eta, nu, nu_dot = self.kinematics()
             wrench, tension = self.tether_load()
             return Report(
-                x8, eta, nu, nu_dot, self.velocity_world, wrench, tension, self.tether_shape()
+                x8,
+                eta,
+                nu,
+                nu_dot,
+                self.velocity_world,
+                wrench,
+                tension,
+                self.tether_shape(),
+                wrench[[0, 1, 2, 5]],
+                np.array(self.thrust),
+                np.array(self.thrust_wrench),
+                np.concatenate((eta, nu, self.velocity_world)),
             )
         par, at = native.par, native_offsets()
-        psi = at["PSI"].start
-        par[psi] = self._psi
-        native.report()
-        self._psi = float(par[psi])
-        rep = par[at["REPORT"]].copy()
+        self._psi = float(par[native.psi_at])
+        first = at["THRUST"].start  # the outputs, the report (and the shape): one copy
+        block = par[first : None if self._tether is not None else at["REPORT"].stop].copy()
+        r = at["REPORT"].start - first
         if self._tether is None:
             wrench, tension, shape = np.zeros(6), 0.0, np.zeros((0, 3))
         else:
-            wrench, tension = rep[29:35], float(rep[35])
-            shape = par[native.shape_at :].reshape(-1, 3).copy()
+            wrench, tension = block[r + 29 : r + 35], float(block[r + 35])
+            shape = block[native.shape_at - first :].reshape(-1, 3)
         return Report(
-            rep[0:8], rep[8:14], rep[14:20], rep[20:26], rep[26:29], wrench, tension, shape
+            block[r : r + 8],
+            block[r + 8 : r + 14],
+            block[r + 14 : r + 20],
+            block[r + 23 : r + 29],
+            block[r + 20 : r + 23],
+            wrench,
+            tension,
+            shape,
+            block[r + 36 : r + 40] if self._tether is not None else np.zeros(4),
+            block[0:8],
+            block[8:14],
+            block[r + 8 : r + 23],
         )
 
     def _tether_pull_world(self) -> np.ndarray:
@@ -670,21 +701,21 @@ class Plant:
         If MuJoCo reports an instability (it then resets the state to the model's initial
         pose), :attr:`failure` names it; the state is then meaningless.
         """
-        for _, counter in self._unstable:  # mj_resetData zeroes them too, then counts anew
-            counter.number = 0
         self.saturated_stages = 0
-        if self._native is not None:
-            self._native_call(n_substeps)
+        if self._native is not None:  # it counts the warnings and computes divergence's inputs
+            speed, rate, *counts = self._native_call(n_substeps)
+            bad = [name for (name, _), n in zip(self._unstable, counts, strict=True) if n]
         else:
+            for _, counter in self._unstable:  # mj_resetData zeroes them too, then counts anew
+                counter.number = 0
             self._step_python(n_substeps)
-        bad = [name for name, counter in self._unstable if counter.number]
+            bad = [name for name, counter in self._unstable if counter.number]
         if bad:
             self.failure = (
                 f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
                 "state to the initial pose"
             )
-        elif self._native is not None:  # the compiled step computed divergence's inputs
-            speed, rate = self._native.par[native_offsets()["SPEED"]].tolist()
+        elif self._native is not None:
             self.failure = self._beyond_limits(speed, rate)
         else:
             self.failure = self.divergence(self._current)

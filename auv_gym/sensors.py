@@ -252,12 +252,15 @@ class SensorSuite:
         v_world: np.ndarray,
         dt: float,
         t: float,
+        truth: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Navigation estimate (12,) after a control period of ``dt`` s ending at ``t``."""
+        """Navigation estimate (12,) after a control period of ``dt`` s ending at ``t``;
+        ``truth``, optional: ``eta``, ``nu`` and ``v_world`` concatenated (15,) where the
+        caller has them so (the compiled suite copies them in one go)."""
         kind = self.spec.kind
         if kind == "physical":
             if self._native is not None:
-                return self._physical_native(eta, nu, v_world, dt, t)
+                return self._physical_native(eta, nu, v_world, dt, t, truth)
             return self._physical(eta, nu, v_world, dt, t)
         exact = np.concatenate([eta[:3], nu[:3], [eta[5], nu[5]], nu_dot[[0, 1, 2, 5]]])
         if kind == "ideal":
@@ -364,29 +367,35 @@ class SensorSuite:
         return np.array([*p, *d, heading, gyro[2], *accel, r_dot])
 
     def _physical_native(
-        self, eta: np.ndarray, nu: np.ndarray, v_world: np.ndarray, dt: float, t: float
+        self,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        v_world: np.ndarray,
+        dt: float,
+        t: float,
+        truth: np.ndarray | None = None,
     ) -> np.ndarray:
         """:meth:`_physical` through the compiled twin: the draws here, the arithmetic in C."""
-        native, at = self._native, native_offsets()
+        native = self._native
         assert native is not None
         par, rng = native.par, self.rng
-        par[at["ETA"]] = eta
-        par[at["NU"]] = nu
-        par[at["V_WORLD"]] = v_world
-        par[at["DT"]] = dt
+        if truth is None:
+            truth = np.concatenate((eta, nu, v_world))
+        native.truth[:] = truth
+        par[native.dt] = dt
         if dt > 0:
-            rng.standard_normal(out=par[at["N_IMU"]])
+            rng.standard_normal(out=native.n_imu)
         dvl_noise = self._draw_dvl(t)
-        par[at["DVL_UPDATE"]] = dvl_noise is not None
+        par[native.dvl_update] = dvl_noise is not None
         if dvl_noise is not None:
-            par[at["N_DVL"]] = dvl_noise
-        rng.standard_normal(out=par[at["N_DEPTH"].start : at["N_HEADING"].stop])
+            native.n_dvl[:] = dvl_noise
+        rng.standard_normal(out=native.n_depth_heading)
         if self.spec.position != "dead_reckoning":
             self._draw_fix(eta, t)
-            par[at["FIX"]] = self._fix
+            native.fix[:] = self._fix
         native.measure()
-        readings = par[at["F"].start : at["DVL_OUT"].stop].copy()  # fresh at every call
-        out = par[at["OUT"]].copy()
+        readings = par[native.readings].copy()  # fresh at every call
+        out = par[native.out].copy()
         self.readings = {
             "imu_specific_force": readings[0:3],
             "gyro": readings[3:6],

@@ -145,7 +145,7 @@ def test_without_a_compiler_auto_falls_back_to_python(monkeypatch):
 @pytest.mark.parametrize("case", list(CASES))
 def test_native_report_equals_the_python_methods(case):
     """Plant.report through C gives the floats of kinematics(), velocity_world,
-    tether_load() and tether_shape(), and advances the heading's branch as kinematics() does;
+    tether_load(), tether_shape() and the thrusts, and advances the heading's branch as kinematics() does;
     the compiled step's speed and rate are divergence()'s. A steady yaw moment turns the
     vehicle through several +-pi crossings, so the branch choice is exercised."""
     kwargs = CASES[case]
@@ -169,8 +169,13 @@ def test_native_report_equals_the_python_methods(case):
         x8, eta, nu, nu_dot = plant.kinematics()
         assert plant._psi == after
         wrench, tension = plant.tether_load()
-        expected = (x8, eta, nu, nu_dot, plant.velocity_world, wrench, tension)
-        for got, want in zip(report, (*expected, plant.tether_shape()), strict=True):
+        v_world = plant.velocity_world
+        expected = (
+            *(x8, eta, nu, nu_dot, v_world, wrench, tension, plant.tether_shape()),
+            *(wrench[[0, 1, 2, 5]], plant.thrust, plant.thrust_wrench),
+            np.concatenate((eta, nu, v_world)),
+        )
+        for got, want in zip(report, expected, strict=True):
             np.testing.assert_array_equal(got, want)
         assert type(report.tether_tension) is float
         vx, vy, vz, *rates = plant.data.qvel[plant._dof_adr : plant._dof_adr + plant.dofs]

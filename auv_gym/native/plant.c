@@ -268,7 +268,8 @@ static void motion(mjData* d, double* P) {
   P[P_SPEED + 1] = sqrt(rates);
 }
 
-/* Plant.kinematics: x8, eta, nu, nu_dot into R[0:26], the world velocity into R[26:29];
+/* Plant.kinematics: x8, eta, nu into R[0:20], the world velocity into R[20:23] (eta, nu and
+ * it contiguous: the sensor suite's inputs), nu_dot into R[23:29];
  * P_PSI is the last reported heading, updated as the Python method updates self._psi. */
 static void kinematics(const mjModel* m, mjData* d, double* P, double* R) {
   int body = (int)P[P_BODY], j = (int)P[P_DOF_ADR];
@@ -302,14 +303,14 @@ static void kinematics(const mjModel* m, mjData* d, double* P, double* R) {
   double ud = r00 * qa[0] + r10 * qa[1] + r20 * qa[2] - (q * w - r * v);
   double vd = r01 * qa[0] + r11 * qa[1] + r21 * qa[2] - (r * u - p * w);
   double wd = r02 * qa[0] + r12 * qa[1] + r22 * qa[2] - (p * v - q * u);
-  double out[29] = {pos[0], pos[1], pos[2], u,  v,  w,     psi,   r,     pos[0], pos[1],
-                    pos[2], phi,    theta,  psi, u, v,     w,     p,     q,      r,
-                    ud,     vd,     wd,     pd,  qd, rd,   qv[0], qv[1], qv[2]};
+  double out[29] = {pos[0], pos[1], pos[2], u,     v,     w,     psi, r,  pos[0], pos[1],
+                    pos[2], phi,    theta,  psi,   u,     v,     w,   p,  q,      r,
+                    qv[0],  qv[1],  qv[2],  ud,    vd,    wd,    pd,  qd, rd};
   for (int i = 0; i < 29; i++) R[i] = out[i];
 }
 
 /* Plant.tether_load: the body wrench of the tether's pull about the CG into R[0:6], the
- * tension into R[6]; and Plant.tether_shape's points (anchor, vertices, attachment) into S. */
+ * tension into R[6], the wrench's 4-DOF part into R[7:11]; and Plant.tether_shape's points (anchor, vertices, attachment) into S. */
 static void tether(const mjModel* m, mjData* d, double* P, double* R, double* S) {
   int body = (int)P[P_BODY], attach = (int)P[P_ATTACH_SITE];
   const mjtNum* s = d->site_xpos + 3 * attach;
@@ -336,9 +337,10 @@ static void tether(const mjModel* m, mjData* d, double* P, double* R, double* S)
   double a0 = X[0] * ax + X[3] * ay + X[6] * az;
   double a1 = X[1] * ax + X[4] * ay + X[7] * az;
   double a2 = X[2] * ax + X[5] * ay + X[8] * az;
-  double out[7] = {f0, f1, f2, a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0,
-                   sqrt(fx * fx + fy * fy + fz * fz)};
-  for (int i = 0; i < 7; i++) R[i] = out[i];
+  double mz = a0 * f1 - a1 * f0;
+  double out[11] = {f0, f1, f2, a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, mz,
+                    sqrt(fx * fx + fy * fy + fz * fz), f0, f1, f2, mz};
+  for (int i = 0; i < 11; i++) R[i] = out[i];
   int n = (int)P[P_N_VERTICES];
   for (int c3 = 0; c3 < 3; c3++) {
     S[c3] = P[P_ANCHOR + c3];
@@ -349,38 +351,50 @@ static void tether(const mjModel* m, mjData* d, double* P, double* R, double* S)
 }
 
 /* Plant.report: kinematics and, with a tether, its load and shape, at the current data. */
-void auv_report(const mjModel* m, mjData* d, double* P) {
+static void report(const mjModel* m, mjData* d, double* P) {
   kinematics(m, d, P, P + P_REPORT);
   if (P[P_N_PULLS] > 0.0)
     tether(m, d, P, P + P_REPORT + 29, P + P_VERTEX_BODIES + (int)P[P_N_VERTICES]);
 }
 
-/* n physics steps holding the inputs in P, then mj_forward (Plant.step's loop). */
+/* n physics steps holding the inputs in P, then mj_forward (Plant.step's loop), then the
+ * report. */
 void auv_step(const mjModel* m, mjData* d, double* P, int n) {
+  /* the instability warnings count anew (mj_resetData zeroes them too) */
+  for (int i = 0; i < 3; i++) d->warning[(int)P[P_WARNINGS + i]].number = 0;
   mjfGeneric previous = mjcb_passive;
   double* outer = g_par;
   g_par = P;
   mjcb_passive = passive_callback;
   int cable = P[P_CABLE] != 0.0, integral = P[P_INTEGRAL] != 0.0;
   int every = (int)P[P_DRAG_EVERY];
+  /* MuJoCo's sensors only report (nothing integrates them): evaluated once, in the final
+   * mj_forward, for the state the step leaves, instead of at every mj_step too */
+  mjModel* mutable_m = (mjModel*)m;
+  int flags = m->opt.disableflags;
+  mutable_m->opt.disableflags = flags | mjDSBL_SENSOR;
   for (int k = 0; k < n; k++) {
     if (cable && k % every == 0) cable_drag(m, d, P);
     mj_step(m, d);
     if (integral) advance_integral(m, d, P);
   }
+  mutable_m->opt.disableflags = flags;
   mj_forward(m, d);
+  for (int i = 0; i < 3; i++) P[P_UNSTABLE + i] = d->warning[(int)P[P_WARNINGS + i]].number;
   motion(d, P);
+  report(m, d, P);
   mjcb_passive = previous;
   g_par = outer;
 }
 
-/* mj_forward with this plant's hydrodynamics (Plant.forward). */
+/* mj_forward with this plant's hydrodynamics (Plant.forward), then the report. */
 void auv_forward(const mjModel* m, mjData* d, double* P) {
   mjfGeneric previous = mjcb_passive;
   double* outer = g_par;
   g_par = P;
   mjcb_passive = passive_callback;
   mj_forward(m, d);
+  report(m, d, P);
   mjcb_passive = previous;
   g_par = outer;
 }
