@@ -588,14 +588,19 @@ class BlueROV2Env(gym.Env):
         """
         if self._closed:
             raise RuntimeError("step() after close(): make a new environment")
-        a = np.asarray(action, dtype=float)
+        # float32 / float64 arrays as they are (their values are exact as Python floats)
+        fast = type(action) is np.ndarray and action.dtype.char in "fd"
+        a = action if fast else np.asarray(action, dtype=float)
         if a.shape != (4,):
             raise ValueError(f"action must have shape (4,) [X, Y, Z, Mz], got {a.shape}")
         a_list = a.tolist()
         if not all(map(math.isfinite, a_list)):  # each: a sum of huge values overflows
             raise ValueError(f"action must be finite, got {a_list}")
-        low, high = self._bounds
-        applied_list = [min(max(v, lo), hi) for v, lo, hi in zip(a_list, low, high, strict=True)]
+        low, high = self._bounds  # min(max(v, lo), hi), in conditionals
+        applied_list = [
+            hi if v > hi else (lo if v < lo else v)
+            for v, lo, hi in zip(a_list, low, high, strict=True)
+        ]
         clipped = applied_list != a_list
         applied = np.array(applied_list)
 
@@ -782,7 +787,9 @@ class BlueROV2Env(gym.Env):
             m2 * (a2 - nominal[5]),
             m3 * (a5 - nominal[7]),
         ]
-        both = np.array([*delta, delta[0] / m0, delta[1] / m1, delta[2] / m2, delta[3] / m3])
+        accel = [delta[0] / m0, delta[1] / m1, delta[2] / m2, delta[3] / m3]
+        # delta, delta_accel, action, disturbance_wrench, current: views of one fresh array
+        v = np.array([*delta, *accel, *applied, *sample.wrench.tolist(), *sample.current.tolist()])
         meas = self._measurements[0].copy()  # measured_state and measured_acceleration
         eta = kin.eta
         info = {
@@ -799,13 +806,13 @@ class BlueROV2Env(gym.Env):
             "measured_action": self._measured_actions[0].copy(),
             "measurement_age": min(self._step_count, self.measurement_delay),
             "sensors": dict(self._sensors.readings),  # fresh arrays at every measurement
-            "delta": both[:4],
-            "delta_accel": both[4:],
-            "disturbance_wrench": np.array(sample.wrench),
+            "delta": v[0:4],
+            "delta_accel": v[4:8],
+            "disturbance_wrench": v[12:16],
             "tether_wrench": kin.tether_wrench_4dof,
-            "current": np.array(sample.current),
+            "current": v[16:19],
             "reference": ref,
-            "action": np.array(applied),
+            "action": v[8:12],
             "action_clipped": clipped,
             "roll": float(eta[3]),
             "pitch": float(eta[4]),

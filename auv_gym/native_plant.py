@@ -70,6 +70,8 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("N_VERTICES", 1),  # the tether's vertex bodies (any tether: its shape; cable: drag)
     ("N_PULLS", 1),
     ("WARNINGS", 3),  # mjtWarning indices of the instabilities (Plant.step's failure)
+    ("QPOS_AT", 1),  # where the qpos of the last mj_forward is kept (the array's end)
+    ("FRESH", 1),  # 1 once an mj_forward has run and kept its qpos there
     ("PULLS", 4),  # (tendon id, far site id) of each tendon pulling on the attachment
     # inputs held over a control step
     ("WRENCH", 6),
@@ -77,25 +79,24 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("COMMAND", 6),
     ("F_COMMAND", 8),
     ("ATT_INT", 2),
+    ("PSI", 1),  # the last reported heading (in; out: the report's)
     # outputs
     ("THRUST", 8),
     ("THRUST_WRENCH", 6),
     ("SATURATED", 1),
     ("SPEED", 2),  # speed through the water (m/s), body-rate norm (rad/s): after auv_step
     ("UNSTABLE", 3),  # the WARNINGS' counts during auv_step
-    # the report of auv_step and auv_forward: the last reported heading (in and out), then
-    # x8, eta, nu, the world velocity, nu_dot (29), the tether's body wrench, its tension
-    # and its 4-DOF wrench [X, Y, Z, N] (11); the tether's shape (3 (n + 2)) follows
-    # VERTEX_BODIES
-    ("PSI", 1),
+    # the report of auv_step and auv_forward: x8, eta, nu, the world velocity, nu_dot (29),
+    # the tether's body wrench, its tension and its 4-DOF wrench [X, Y, Z, N] (11); the
+    # tether's shape (3 (n + 2)) follows VERTEX_BODIES
     ("REPORT", 40),
     ("VERTEX_BODIES", 0),
 )
 
 
 #: The held inputs and the outputs, each contiguous in LAYOUT in this order.
-INPUTS = ("WRENCH", "CURRENT", "COMMAND", "F_COMMAND", "ATT_INT")
-OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED", "SPEED", "UNSTABLE", "PSI", "REPORT")
+INPUTS = ("WRENCH", "CURRENT", "COMMAND", "F_COMMAND", "ATT_INT", "PSI")
+OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED", "SPEED", "UNSTABLE", "REPORT")
 
 
 @cache
@@ -162,11 +163,20 @@ class NativeStepper:
         n_vertices: int,
         tether: bool = False,
     ) -> None:
-        # VERTEX_BODIES, then a tether's shape: anchor, n vertices, attachment (3 each)
+        # VERTEX_BODIES, then a tether's shape (anchor, n vertices, attachment: 3 each), then
+        # the qpos of the last mj_forward
         self.shape_at = offsets()["VERTEX_BODIES"].start + n_vertices
-        self.psi_at = offsets()["PSI"].start
-        self.report = offsets()["REPORT"]
-        self.par = np.zeros(self.shape_at + (3 * (n_vertices + 2) if tether else 0))
+        qpos_at = self.shape_at + (3 * (n_vertices + 2) if tether else 0)
+        at = offsets()
+        self.psi_at = at["PSI"].start
+        self.report = at["REPORT"]
+        self.inputs = slice(at["WRENCH"].start, at["PSI"].stop)
+        self.outputs = slice(at["THRUST"].start, at["UNSTABLE"].stop)
+        self.saturated_at = at["SATURATED"].start
+        self.att_int = at["ATT_INT"]
+        self.par = np.zeros(qpos_at + model.nq)
+        self.par[at["QPOS_AT"]] = qpos_at
+        self.shape_end = qpos_at
         self._lib = lib
         self._ptrs = (
             ctypes.c_void_p(model._address),

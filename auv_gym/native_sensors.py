@@ -55,9 +55,9 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("DVL_UPDATE", 1),
     ("FIX", 2),
     ("N_IMU", 12),  # accel bias walk, gyro bias walk, accel noise, gyro noise (3 each)
-    ("N_DVL", 3),
     ("N_DEPTH", 1),
     ("N_HEADING", 1),
+    ("N_DVL", 3),
     # outputs
     ("F", 3),
     ("GYRO", 3),
@@ -70,8 +70,9 @@ LAYOUT: tuple[tuple[str, int], ...] = (
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array."""
     out = layout_slices(LAYOUT)
-    # the suite draws depth and heading noise in one call, and copies readings as one block
-    assert out["N_DEPTH"].stop == out["N_HEADING"].start
+    # the suite draws depth and heading noise in one call (and the IMU's with them when no
+    # DVL ensemble falls due between), and copies readings as one block
+    assert out["N_IMU"].stop == out["N_DEPTH"].start == out["N_HEADING"].start - 1
     assert out["F"].stop == out["GYRO"].start and out["GYRO"].stop == out["DVL_OUT"].start
     return out
 
@@ -111,6 +112,7 @@ class NativeSensors:
         self.n_imu = par[at["N_IMU"]]
         self.n_dvl = par[at["N_DVL"]]
         self.n_depth_heading = par[at["N_DEPTH"].start : at["N_HEADING"].stop]
+        self.n_imu_depth_heading = par[at["N_IMU"].start : at["N_HEADING"].stop]
         self.fix = par[at["FIX"]]
         self.readings = slice(at["F"].start, at["DVL_OUT"].stop)
         self.out = at["OUT"]

@@ -344,28 +344,28 @@ class Plant:
         native = self._native
         if native is None:
             raise RuntimeError("Plant._native_call needs the compiled stepper (backend 'native')")
-        par, at = native.par, native_offsets()
-        # WRENCH, CURRENT, COMMAND, F_COMMAND, ATT_INT are contiguous (one assignment)
-        par[at["WRENCH"].start : at["ATT_INT"].stop] = [
+        par = native.par
+        # WRENCH, CURRENT, COMMAND, F_COMMAND, ATT_INT, PSI are contiguous (one assignment)
+        par[native.inputs] = [
             *self._wrench,
             *self._current,
             *self._command,
             *self._f_command,
             *self.attitude_integral,
+            self._psi,  # the report's heading branch
         ]
-        par[at["SATURATED"].start] = self.saturated_stages
-        par[native.psi_at] = self._psi  # the report's heading branch
         if n_substeps is None:
+            par[native.saturated_at] = self.saturated_stages  # the step zeroes it itself
             native.forward()
         else:
             native.step(n_substeps)
         # THRUST, THRUST_WRENCH, SATURATED, SPEED, UNSTABLE are contiguous too
-        out = par[at["THRUST"].start : at["UNSTABLE"].stop].tolist()
+        out = par[native.outputs].tolist()
         if self.thrusters:
             self.thrust, self.thrust_wrench = out[:8], out[8:14]
             self.saturated_stages = int(out[14])
         if self._integral:
-            self.attitude_integral = par[at["ATT_INT"]].tolist()
+            self.attitude_integral = par[native.att_int].tolist()
         return out[15:]
 
     def _cable_drag(self) -> None:
@@ -563,7 +563,8 @@ class Plant:
         par, at = native.par, native_offsets()
         self._psi = float(par[native.psi_at])
         first = at["THRUST"].start  # the outputs, the report (and the shape): one copy
-        block = par[first : None if self._tether is not None else at["REPORT"].stop].copy()
+        block = par[first : native.shape_end if self._tether is not None else at["REPORT"].stop]
+        block = block.copy()
         r = at["REPORT"].start - first
         if self._tether is None:
             wrench, tension, shape = np.zeros(6), 0.0, np.zeros((0, 3))
@@ -700,6 +701,11 @@ class Plant:
 
         If MuJoCo reports an instability (it then resets the state to the model's initial
         pose), :attr:`failure` names it; the state is then meaningless.
+
+        The compiled step starts its first physics step from MuJoCo's velocity stage when the
+        qpos is the one its last ``mj_forward`` saw (the position stage would give the same
+        floats); after editing position-dependent *model* fields between steps, call
+        :meth:`forward`.
         """
         self.saturated_stages = 0
         if self._native is not None:  # it counts the warnings and computes divergence's inputs

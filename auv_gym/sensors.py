@@ -383,13 +383,18 @@ class SensorSuite:
             truth = np.concatenate((eta, nu, v_world))
         native.truth[:] = truth
         par[native.dt] = dt
-        if dt > 0:
-            rng.standard_normal(out=native.n_imu)
-        dvl_noise = self._draw_dvl(t)
+        # the draws in the reference's order: IMU, DVL ensembles due, depth and heading
+        if t + 1e-9 < self._next_dvl and dt > 0:  # none due: the 14 normals are consecutive
+            dvl_noise = None
+            rng.standard_normal(out=native.n_imu_depth_heading)
+        else:
+            if dt > 0:
+                rng.standard_normal(out=native.n_imu)
+            dvl_noise = self._draw_dvl(t)
+            if dvl_noise is not None:
+                native.n_dvl[:] = dvl_noise
+            rng.standard_normal(out=native.n_depth_heading)
         par[native.dvl_update] = dvl_noise is not None
-        if dvl_noise is not None:
-            native.n_dvl[:] = dvl_noise
-        rng.standard_normal(out=native.n_depth_heading)
         if self.spec.position != "dead_reckoning":
             self._draw_fix(eta, t)
             native.fix[:] = self._fix

@@ -145,9 +145,10 @@ def test_without_a_compiler_auto_falls_back_to_python(monkeypatch):
 @pytest.mark.parametrize("case", list(CASES))
 def test_native_report_equals_the_python_methods(case):
     """Plant.report through C gives the floats of kinematics(), velocity_world,
-    tether_load(), tether_shape() and the thrusts, and advances the heading's branch as kinematics() does;
-    the compiled step's speed and rate are divergence()'s. A steady yaw moment turns the
-    vehicle through several +-pi crossings, so the branch choice is exercised."""
+    tether_load(), tether_shape() and the thrusts, and advances the heading's branch as
+    kinematics() does; the compiled step's speed and rate are divergence()'s. A steady yaw
+    moment turns the vehicle through several +-pi crossings, so the branch choice is
+    exercised."""
     kwargs = CASES[case]
     plant = Plant(get_params("table_i"), backend="native", **kwargs)
     n_sub = round(0.05 / kwargs["timestep"])
@@ -190,3 +191,37 @@ def test_native_report_equals_the_python_methods(case):
         assert report.tether_tension > 0.0
     report.x8[:] = np.nan  # fresh arrays: the plant's own state is untouched
     assert np.isfinite(plant.report().x8).all()
+
+
+@pytest.mark.parametrize("case", ["6-DOF thrusters + hold", "pool, physical cable"])
+def test_first_step_from_the_velocity_stage_equals_mj_step(case):
+    """The compiled step's first physics step skips MuJoCo's position stage when the qpos is
+    the one its last mj_forward saw; against the same plant forced through mj_step (no saved
+    qpos), every integrated field is the same float -- also after the qpos is edited by hand
+    between steps, which must disable the skip."""
+    kwargs = CASES[case]
+    params = get_params("table_i")
+    skip, full = (Plant(params, backend="native", **kwargs) for _ in range(2))
+    n_sub = round(0.05 / kwargs["timestep"])
+    start = np.array([0.0, -0.5, 1.0, 0.0, 0.0, 0.3]) if "pool" in case else np.zeros(6)
+    fresh = native_plant.offsets()["FRESH"].start
+    rng = np.random.default_rng(5)
+    for plant in (skip, full):
+        plant.set_state(start, np.zeros(6))
+    for i in range(60):
+        command = rng.normal(0.0, [40.0, 40.0, 40.0, 0.0, 0.0, 10.0])
+        current = rng.normal(0.0, 0.1, 3)
+        nudge = rng.normal(0.0, 1e-2) if i % 10 == 9 else 0.0
+        for plant in (skip, full):
+            if nudge:  # a hand edit (a roll): the saved qpos no longer matches, and the
+                quat = plant.data.qpos[3:7]  # stale attitude would change the forces
+                quat[1] += nudge
+                quat /= np.linalg.norm(quat)
+            plant.set_inputs(command, current=current)
+        full._native.par[fresh] = 0.0
+        skip.step(n_sub)
+        full.step(n_sub)
+        for name in _FIELDS:
+            np.testing.assert_array_equal(getattr(skip.data, name), getattr(full.data, name))
+        np.testing.assert_array_equal(skip.thrust, full.thrust)
+        assert skip.failure == full.failure is None

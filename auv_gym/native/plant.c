@@ -13,6 +13,7 @@
  * and hand it this plant's array through a thread-local pointer, then restore what was there.
  */
 #include <math.h>
+#include <string.h>
 #include <mujoco/mujoco.h>
 
 static _Thread_local double* g_par = 0;
@@ -357,9 +358,34 @@ static void report(const mjModel* m, mjData* d, double* P) {
     tether(m, d, P, P + P_REPORT + 29, P + P_VERTEX_BODIES + (int)P[P_N_VERTICES]);
 }
 
+/* Keep the qpos of the mj_forward that just ran (see first_step). */
+static void keep_qpos(const mjModel* m, mjData* d, double* P) {
+  memcpy(P + (int)P[P_QPOS_AT], d->qpos, sizeof(mjtNum) * m->nq);
+  P[P_FRESH] = 1.0;
+}
+
+/* mj_step for the first physics step of a control step. Its mj_forward runs at the state
+ * that the previous call's mj_forward left, with new inputs: every position-dependent
+ * quantity (kinematics, inertia, collisions, constraints) would come out the same floats, so
+ * with RK4, and the qpos unchanged since (MuJoCo's checks may reset it), it starts from the
+ * velocity stage. The rest is mj_step's sequence: checks, forward, check, RK4. */
+static void first_step(const mjModel* m, mjData* d, double* P) {
+  if (m->opt.integrator != mjINT_RK4 || P[P_FRESH] == 0.0) {
+    mj_step(m, d);
+    return;
+  }
+  mj_checkPos(m, d);
+  mj_checkVel(m, d);
+  int same = memcmp(P + (int)P[P_QPOS_AT], d->qpos, sizeof(mjtNum) * m->nq) == 0;
+  mj_forwardSkip(m, d, same ? mjSTAGE_POS : mjSTAGE_NONE, 0);
+  mj_checkAcc(m, d);
+  mj_RungeKutta(m, d, 4);
+}
+
 /* n physics steps holding the inputs in P, then mj_forward (Plant.step's loop), then the
  * report. */
 void auv_step(const mjModel* m, mjData* d, double* P, int n) {
+  P[P_SATURATED] = 0.0; /* saturated stages during this step */
   /* the instability warnings count anew (mj_resetData zeroes them too) */
   for (int i = 0; i < 3; i++) d->warning[(int)P[P_WARNINGS + i]].number = 0;
   mjfGeneric previous = mjcb_passive;
@@ -375,11 +401,15 @@ void auv_step(const mjModel* m, mjData* d, double* P, int n) {
   mutable_m->opt.disableflags = flags | mjDSBL_SENSOR;
   for (int k = 0; k < n; k++) {
     if (cable && k % every == 0) cable_drag(m, d, P);
-    mj_step(m, d);
+    if (k == 0)
+      first_step(m, d, P);
+    else
+      mj_step(m, d);
     if (integral) advance_integral(m, d, P);
   }
   mutable_m->opt.disableflags = flags;
   mj_forward(m, d);
+  keep_qpos(m, d, P);
   for (int i = 0; i < 3; i++) P[P_UNSTABLE + i] = d->warning[(int)P[P_WARNINGS + i]].number;
   motion(d, P);
   report(m, d, P);
@@ -394,6 +424,7 @@ void auv_forward(const mjModel* m, mjData* d, double* P) {
   g_par = P;
   mjcb_passive = passive_callback;
   mj_forward(m, d);
+  keep_qpos(m, d, P);
   report(m, d, P);
   mjcb_passive = previous;
   g_par = outer;
