@@ -302,8 +302,22 @@ class BlueROV2Env(gym.Env):
         self._measured_actions: deque[np.ndarray] = deque(maxlen=measurement_delay + 1)
         self._sensors = SensorSuite(self.sensor_spec, self.params.g, physics_backend)
         self._observer = self._native_observer(physics_backend)
+        self._bind_observer()
 
     # ------------------------------------------------------------------ construction helpers
+    def _bind_observer(self) -> None:
+        """Let the compiled observation read the true state from the compiled plant's array
+        and, without a delay, the measurement from the compiled sensor suite's."""
+        if self._observer is None:
+            return
+        plant, sensors = self.plant._native, self._sensors._native
+        self._observer.bind(
+            (sensors.par, sensors.out.start)
+            if sensors is not None and self.measurement_delay == 0
+            else None,
+            (plant.par, plant.report.start, plant.report.start + 23) if plant is not None else None,
+        )
+
     def _native_observer(self, backend: str) -> NativeObserver | None:
         """The compiled references, observation and reward (:mod:`auv_gym.native_env`), or
         None for the Python methods (backend ``"python"``, or no compiler with ``"auto"``)."""
@@ -318,9 +332,8 @@ class BlueROV2Env(gym.Env):
                 )
             return None
         w = self.reward_weights
-        return NativeObserver(
-            lib, self._ref_index, (w["position"], w["heading"], w["effort"]), self._a_high
-        )
+        weights = (w["position"], w["heading"], w["effort"])
+        return NativeObserver(lib, self._ref_index, weights, self._a_high, self.params)
 
     @staticmethod
     def _damping_spec(spec: Mapping[str, Any] | None) -> dict[str, float | tuple[float, float]]:
@@ -557,7 +570,9 @@ class BlueROV2Env(gym.Env):
         for _ in range(self.measurement_delay + 1):
             self._measurements.append(meas)
             self._measured_actions.append(np.zeros(4))
-        info = self._info([0.0] * 4, False, kin, kin.x8.tolist(), refs[0], self._sample)
+        zero = [0.0] * 4
+        delta = self._delta(kin.x8.tolist(), zero, kin.nu_dot)
+        info = self._info(zero, False, kin, refs[0], self._sample, delta)
         info["disturbance_realisation"] = self.disturbance.realisation()
         info["unmodelled_damping"] = damping
         if self.render_mode == "human":
@@ -624,13 +639,16 @@ class BlueROV2Env(gym.Env):
         )
         self._measured_actions.append(applied)
         x = kin.x8.tolist()
-        if self._observer is not None:  # the compiled references, observation, reward
-            refs, obs, terms, reward, e_pos = self._observe_native(x, applied_list)
+        if self._observer is not None:  # compiled: references, observation, reward, Delta
+            refs, obs, terms, reward, e_pos, delta = self._observe_native(
+                x, applied_list, kin.nu_dot
+            )
         else:
             refs = self._references()
             reward, terms, e_pos = self._reward(x, refs[0].tolist(), applied_list)
             obs = self._observation(refs[1:])
-        info = self._info(applied_list, clipped, kin, x, refs[0], sample)
+            delta = self._delta(x, applied_list, kin.nu_dot)
+        info = self._info(applied_list, clipped, kin, refs[0], sample, delta)
         self._sample = self.disturbance.sample(self.time, self.control_period)
         info["reward_terms"] = terms
         info["position_error"] = e_pos
@@ -644,21 +662,30 @@ class BlueROV2Env(gym.Env):
         return obs, reward, terminated, truncated, info
 
     def _observe_native(
-        self, x: list[float], applied: list[float]
-    ) -> tuple[np.ndarray, np.ndarray, dict[str, float], float, float]:
-        """``(references, observation, reward terms, reward, position error)`` of the step
-        through the compiled twin of :meth:`_references`, :meth:`_observation` and
-        :meth:`_reward` (the true state ``x`` and the applied wrench as lists)."""
+        self, x: list[float], applied: list[float], nu_dot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, dict[str, float], float, float, list[float]]:
+        """``(references, observation, reward terms, reward, position error, Delta and
+        Delta / M)`` of the step through the compiled twin of :meth:`_references`,
+        :meth:`_observation`, :meth:`_reward` and :meth:`_delta` (the true state ``x`` and
+        the applied wrench as lists, the true body acceleration)."""
         observer, k = self._observer, self._step_count
         assert observer is not None
         table = self._ref_address if k < self._ref_end else None
         if table is None:
             observer.refs[:] = self.trajectory.reference(self.time + self._ref_offsets)
-        refs, obs, out = observer.observe(table, k, [*self._measurements[0].tolist(), *x, *applied])
+        meas_bound, x8_bound = observer.bound
+        refs, obs, out = observer.observe(
+            table,
+            k,
+            applied,
+            None if meas_bound else self._measurements[0],
+            None if x8_bound else x,
+            None if x8_bound else nu_dot,
+        )
         if self.observation_extras:
             obs = np.concatenate((obs, self._observation_extras()))
         terms = {"position": out[0], "heading": out[1], "effort": out[2]}
-        return refs, obs, terms, out[3], out[4]
+        return refs, obs, terms, out[3], out[4], out[5:13]
 
     def _reward(
         self, state: list[float], ref: list[float], applied: list[float]
@@ -761,25 +788,14 @@ class BlueROV2Env(gym.Env):
                 out += self._measured_actions[-1].tolist()  # newest: the last step's
         return out
 
-    def _info(
-        self,
-        applied: list[float],
-        clipped: bool,
-        kin: Report,
-        x: list[float],
-        ref: np.ndarray,
-        sample: DisturbanceSample,
-    ) -> dict[str, Any]:
-        """The step's ``info`` (see *Info*) from the applied wrench, the plant's report
-        ``kin`` (its x8 also as the list ``x``), the reference at ``t`` and the sample held
-        over the step. Every array is fresh: nothing in it is the env's own state."""
-        p = self.plant
-        # Ground-truth lumped disturbance: whatever makes the 4-DOF model (with the plant's own
-        # parameters) reproduce the true acceleration -- applied profile, tether, current,
-        # roll/pitch coupling -- in N/Nm and m/s^2 (scalar products: numpy's elementwise
-        # arithmetic gives the same floats).
+    def _delta(self, x: list[float], applied: list[float], nu_dot: np.ndarray) -> list[float]:
+        """Ground-truth lumped disturbance ``Delta`` (N, Nm) and ``Delta / M`` (m/s^2,
+        rad/s^2) on ``[x, y, z, psi]``: whatever makes the 4-DOF model (with the plant's own
+        parameters) reproduce the true acceleration -- applied profile, tether, current,
+        roll/pitch coupling (the true state x8 and the applied wrench as lists; scalar
+        products: numpy's elementwise arithmetic gives the same floats)."""
         nominal = model_rhs(x, applied, _ZERO4, self.params, sin=math.sin, cos=math.cos, abs_=abs)
-        a0, a1, a2, _, _, a5 = kin.nu_dot.tolist()
+        a0, a1, a2, _, _, a5 = nu_dot.tolist()
         m0, m1, m2, m3 = self._mass_4dof_list
         delta = [
             m0 * (a0 - nominal[3]),
@@ -787,9 +803,23 @@ class BlueROV2Env(gym.Env):
             m2 * (a2 - nominal[5]),
             m3 * (a5 - nominal[7]),
         ]
-        accel = [delta[0] / m0, delta[1] / m1, delta[2] / m2, delta[3] / m3]
+        return [*delta, delta[0] / m0, delta[1] / m1, delta[2] / m2, delta[3] / m3]
+
+    def _info(
+        self,
+        applied: list[float],
+        clipped: bool,
+        kin: Report,
+        ref: np.ndarray,
+        sample: DisturbanceSample,
+        delta: list[float],
+    ) -> dict[str, Any]:
+        """The step's ``info`` (see *Info*) from the applied wrench, the plant's report
+        ``kin``, the reference at ``t``, the sample held over the step and :meth:`_delta`'s
+        values. Every array is fresh: nothing in it is the env's own state."""
+        p = self.plant
         # delta, delta_accel, action, disturbance_wrench, current: views of one fresh array
-        v = np.array([*delta, *accel, *applied, *sample.wrench.tolist(), *sample.current.tolist()])
+        v = np.array([*delta, *applied, *sample.wrench.tolist(), *sample.current.tolist()])
         meas = self._measurements[0].copy()  # measured_state and measured_acceleration
         eta = kin.eta
         info = {
@@ -887,6 +917,7 @@ class BlueROV2Env(gym.Env):
         self.__dict__.update(state)
         if self._ref_table is not None:
             self._ref_address = ctypes.c_void_p(self._ref_table.ctypes.data)
+        self._bind_observer()  # the plant's and the suite's arrays are new ones
 
     def close(self) -> None:
         self._closed = True

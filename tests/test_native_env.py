@@ -1,9 +1,10 @@
-"""The compiled references, observation and reward (auv_gym/native/env.c) against the env's
-Python methods, to the bit.
+"""The compiled references, observation, reward and info's disturbance (auv_gym/native/env.c)
+against the env's Python methods, to the bit.
 
 After every step of a compiled env the Python reference (``_references``, ``_observation``,
-``_reward``) is evaluated on the same env state; the step's observation, reward, reward terms,
-position error and reference must be the same floats. Cases cover the reference table and the
+``_reward``, ``_delta``: the 4-DOF model of auv_gym.dynamics in Python floats) is evaluated on
+the same env state; the step's observation, reward, reward terms, position error, reference
+and ``delta`` / ``delta_accel`` must be the same floats. Cases cover the reference table and the
 trajectory's own evaluation (preview times off the control grid, and steps past the table's
 end), the observation extras with a measurement delay, the physical sensors, and headings
 through +-pi (where the wrapping's floored modulo matters).
@@ -56,6 +57,8 @@ def _check_step(env: gym.Env, action: np.ndarray) -> tuple:
     assert reward == want_reward and type(reward) is float
     assert info["reward_terms"] == want_terms
     assert info["position_error"] == want_e_pos
+    delta = u._delta(x, info["action"].tolist(), info["nu_dot"])
+    np.testing.assert_array_equal(np.concatenate((info["delta"], info["delta_accel"])), delta)
     return obs, reward, terminated, truncated, info
 
 
@@ -81,17 +84,21 @@ def test_compiled_observation_and_reward_equal_the_python_methods(case):
         assert env.unwrapped._step_count >= env.unwrapped._ref_end
 
 
-def test_copies_and_pickles_keep_stepping_alike():
-    env = gym.make("auv_gym/BlueROV2-v1", dofs=6)
+@pytest.mark.parametrize("sensors", ["ideal", "bluerov2"])
+def test_copies_and_pickles_keep_stepping_alike(sensors):
+    """A copy reads its own plant's and sensor suite's arrays (bound anew on load)."""
+    env = gym.make("auv_gym/BlueROV2-v1", dofs=6, sensors=sensors)
     env.reset(seed=2)
     action = np.array([10.0, -5.0, 3.0, 1.0])
     for _ in range(5):
         env.step(action)
     twins = [copy.deepcopy(env.unwrapped), pickle.loads(pickle.dumps(env.unwrapped))]
     for _ in range(5):
-        obs = env.step(action)[0]
+        obs, _, _, _, info = env.step(action)
         for twin in twins:
-            np.testing.assert_array_equal(twin.step(action)[0], obs)
+            twin_obs, _, _, _, twin_info = twin.step(action)
+            np.testing.assert_array_equal(twin_obs, obs)
+            np.testing.assert_array_equal(twin_info["delta"], info["delta"])
     for twin in twins:  # the copy reads its own reference table, not the original's
         assert twin._ref_address.value == twin._ref_table.ctypes.data
         assert twin._ref_table is not env.unwrapped._ref_table
@@ -113,3 +120,24 @@ def test_returned_arrays_are_fresh():
     info["reference"][:] = np.nan
     np.testing.assert_array_equal(env.unwrapped._ref_table, table)
     assert np.isfinite(env.step(np.zeros(4))[0]).all()
+
+
+def test_the_model_in_c_is_the_python_model():
+    """CasADi's C of dynamics.rhs, with the parameters as inputs, gives Python's floats for
+    random states and wrenches and for every published parameter set (through info's
+    Delta, which is M (nu_dot - f(x, u, 0)) on [x, y, z, psi])."""
+    from auv_gym.params import PARAMETER_SETS
+
+    rng = np.random.default_rng(11)
+    for name in PARAMETER_SETS:
+        env = gym.make("auv_gym/BlueROV2-v1", params=name).unwrapped
+        observer = env._observer
+        observer.bind(None, None)  # every input through the observer's own fields
+        env.reset(seed=0)
+        for _ in range(200):
+            x = (rng.normal(0.0, 1.0, 8) * rng.choice([1e-3, 1.0, 5.0])).tolist()
+            nu_dot = rng.normal(0.0, 1.0, 6)
+            applied = rng.normal(0.0, 40.0, 4).tolist()
+            meas = rng.normal(0.0, 1.0, 12)
+            *_, out = observer.observe(env._ref_address, 0, applied, meas, x, nu_dot)
+            assert out[5:13] == env._delta(x, applied, nu_dot), name
