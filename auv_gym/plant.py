@@ -692,7 +692,7 @@ class Plant:
             self._wrench = [a + b for a, b in zip(command, disturbance, strict=True)]
             return
         self._command = command
-        self._f_command = (ALLOCATION_PINV @ command).tolist()
+        self._f_command = ALLOCATION_PINV.dot(command).tolist()  # BLAS gemv, as ``@``
         self._wrench = disturbance
 
     def step(self, n_substeps: int = 1) -> None:

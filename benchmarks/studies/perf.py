@@ -114,8 +114,8 @@ def _timed_rollout(env: gym.Env, actions: np.ndarray, seed: int) -> float:
 
 def measure(
     cases: dict[str, tuple[str, dict]], steps: int, repeats: int, seed: int = 0
-) -> dict[str, float]:
-    """Median steps/s per case, with random actions at 20% of the bounds. The cases are
+) -> dict[str, list[float]]:
+    """Steps/s per case and repeat, with random actions at 20% of the bounds. The cases are
     interleaved within each repeat so that drifts in machine load hit all of them alike."""
     envs, actions = {}, {}
     rng = np.random.default_rng(seed)
@@ -134,31 +134,40 @@ def measure(
             rates[name].append(_timed_rollout(env, actions[name], seed + r))
     for env in envs.values():
         env.close()
-    return {name: statistics.median(values) for name, values in rates.items()}
+    return rates
+
+
+def _spread(values: list[float]) -> str:
+    """``median [min, max]`` to three digits."""
+    return f"{statistics.median(values):.3f} [{min(values):.3f}, {max(values):.3f}]"
 
 
 def run_env(
     steps: int, repeats: int, out: Path | None, echo: Callable[[str], None] = print
 ) -> dict[str, float]:
+    """The environment report; returns each case's median steps/s."""
     name, baseline = BASELINE
     # all interleaved, HalfCheetah too: machine-load drifts hit every case alike (the plant
     # installs its MuJoCo callback only inside its own calls, so HalfCheetah never sees it)
     rates = measure({name: baseline, **ENV_CASES}, steps, repeats)
     base, four = rates[name], rates[next(iter(ENV_CASES))]
-    rows = [
-        f"| {case} | {rate:,.0f} | {rate / base:.2f} | {rate / four:.2f} |"
+    rows = [  # ratios per repeat (the cases of one repeat ran back to back), then their spread
+        f"| {case} | {statistics.median(rate):,.0f} "
+        f"| {_spread([a / b for a, b in zip(rate, base, strict=True)])} "
+        f"| {_spread([a / b for a, b in zip(rate, four, strict=True)])} |"
         for case, rate in rates.items()
     ]
     write_report(
         "Environment speed",
-        f" ({steps} steps x {repeats} repeats, median; all cases interleaved in each "
-        "repeat; random actions at 20% of the bounds; one process).",
+        f" ({steps} steps x {repeats} repeats; all cases interleaved in each repeat; random "
+        "actions at 20% of the bounds; one process). steps/s: the median over the repeats; "
+        "ratios: the median [min, max] over the repeats of the ratio within each repeat.",
         ["environment", "steps/s", "ratio to HalfCheetah-v5", "ratio to dofs=4"],
         rows,
         out,
         echo,
     )
-    return rates
+    return {case: statistics.median(rate) for case, rate in rates.items()}
 
 
 def sweep_means(sweep: Path | None, key: str) -> dict[str, float]:
