@@ -72,6 +72,7 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("WARNINGS", 3),  # mjtWarning indices of the instabilities (Plant.step's failure)
     ("QPOS_AT", 1),  # where the qpos of the last mj_forward is kept (the array's end)
     ("FRESH", 1),  # 1 once an mj_forward has run and kept its qpos there
+    ("LIMITS", 2),  # the RK4-stable speed (m/s) and body rate (rad/s): Plant.divergence
     ("PULLS", 4),  # (tendon id, far site id) of each tendon pulling on the attachment
     # inputs held over a control step
     ("WRENCH", 6),
@@ -86,6 +87,7 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("SATURATED", 1),
     ("SPEED", 2),  # speed through the water (m/s), body-rate norm (rad/s): after auv_step
     ("UNSTABLE", 3),  # the WARNINGS' counts during auv_step
+    ("TROUBLE", 1),  # 1 if any counted, or the speed or rate is beyond LIMITS or not finite
     # the report of auv_step and auv_forward: x8, eta, nu, the world velocity, nu_dot (29),
     # the tether's body wrench, its tension and its 4-DOF wrench [X, Y, Z, N] (11); the
     # tether's shape (3 (n + 2)) follows VERTEX_BODIES
@@ -96,7 +98,7 @@ LAYOUT: tuple[tuple[str, int], ...] = (
 
 #: The held inputs and the outputs, each contiguous in LAYOUT in this order.
 INPUTS = ("WRENCH", "CURRENT", "COMMAND", "F_COMMAND", "ATT_INT", "PSI")
-OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED", "SPEED", "UNSTABLE", "REPORT")
+OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED", "SPEED", "UNSTABLE", "TROUBLE", "REPORT")
 
 
 @cache
@@ -171,7 +173,17 @@ class NativeStepper:
         self.psi_at = at["PSI"].start
         self.report = at["REPORT"]
         self.inputs = slice(at["WRENCH"].start, at["PSI"].stop)
-        self.outputs = slice(at["THRUST"].start, at["UNSTABLE"].stop)
+        self.outputs = slice(at["THRUST"].start, at["SATURATED"].stop)
+        self.trouble_at = at["TROUBLE"].start
+        # Plant.report: one copy of THRUST .. REPORT (.. the shape), then views of its fields
+        first, r = at["THRUST"].start, at["REPORT"].start - at["THRUST"].start
+        self.report_block = slice(first, qpos_at if tether else at["REPORT"].stop)
+        fields = [(r, 8), (r + 8, 6), (r + 14, 6), (r + 23, 6), (r + 20, 3)]  # (start, size)
+        self.report_views = [slice(a, a + n) for a, n in fields]
+        self.report_tail = [slice(0, 8), slice(8, 14), slice(r + 8, r + 23)]
+        self.report_tether = (slice(r + 29, r + 35), r + 35, slice(self.shape_at - first, None))
+        self.report_tether_4dof = slice(r + 36, r + 40)
+        self.status = slice(at["SPEED"].start, at["UNSTABLE"].stop)
         self.saturated_at = at["SATURATED"].start
         self.att_int = at["ATT_INT"]
         self.par = np.zeros(qpos_at + model.nq)

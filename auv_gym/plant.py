@@ -302,6 +302,7 @@ class Plant:
             "PINV_ROLL": ALLOCATION_PINV[:, 3],
             "PINV_PITCH": ALLOCATION_PINV[:, 4],
             "WARNINGS": [int(w) for w in _UNSTABLE],
+            "LIMITS": [self._v_limit, self._w_limit],
         }
         if self._gains is not None:
             fields["GAINS"] = self._gains
@@ -336,11 +337,9 @@ class Plant:
             stepper.par[at["VERTEX_BODIES"].start : stepper.shape_at] = t.vertex_bodies
         return stepper
 
-    def _native_call(self, n_substeps: int | None) -> list[float]:
+    def _native_call(self, n_substeps: int | None) -> None:
         """Hand the held inputs to the compiled stepper, run ``n_substeps`` physics steps and
-        ``mj_forward`` (None: only ``mj_forward``), and read its outputs back; returns the
-        speed through the water, the body-rate norm and the instability warnings' counts
-        (meaningful after a step)."""
+        ``mj_forward`` (None: only ``mj_forward``), and read its outputs back."""
         native = self._native
         if native is None:
             raise RuntimeError("Plant._native_call needs the compiled stepper (backend 'native')")
@@ -359,14 +358,12 @@ class Plant:
             native.forward()
         else:
             native.step(n_substeps)
-        # THRUST, THRUST_WRENCH, SATURATED, SPEED, UNSTABLE are contiguous too
-        out = par[native.outputs].tolist()
-        if self.thrusters:
+        if self.thrusters:  # THRUST, THRUST_WRENCH, SATURATED are contiguous too
+            out = par[native.outputs].tolist()
             self.thrust, self.thrust_wrench = out[:8], out[8:14]
             self.saturated_stages = int(out[14])
         if self._integral:
             self.attitude_integral = par[native.att_int].tolist()
-        return out[15:]
 
     def _cable_drag(self) -> None:
         """Quadratic drag on the cable's vertices (see :class:`CableSpec`): across and along
@@ -560,30 +557,31 @@ class Plant:
                 np.array(self.thrust_wrench),
                 np.concatenate((eta, nu, self.velocity_world)),
             )
-        par, at = native.par, native_offsets()
-        self._psi = float(par[native.psi_at])
-        first = at["THRUST"].start  # the outputs, the report (and the shape): one copy
-        block = par[first : native.shape_end if self._tether is not None else at["REPORT"].stop]
-        block = block.copy()
-        r = at["REPORT"].start - first
+        par = native.par
+        self._psi = par[native.psi_at].item()
+        block = par[native.report_block].copy()
+        x8, eta, nu, nu_dot, v_world = [block[s] for s in native.report_views]
+        thrust, thrust_wrench, truth = [block[s] for s in native.report_tail]
         if self._tether is None:
-            wrench, tension, shape = np.zeros(6), 0.0, np.zeros((0, 3))
+            wrench, tension, shape, wrench4 = np.zeros(6), 0.0, np.zeros((0, 3)), np.zeros(4)
         else:
-            wrench, tension = block[r + 29 : r + 35], float(block[r + 35])
-            shape = block[native.shape_at - first :].reshape(-1, 3)
+            at_wrench, at_tension, at_shape = native.report_tether
+            wrench, tension = block[at_wrench], block[at_tension].item()
+            shape = block[at_shape].reshape(-1, 3)
+            wrench4 = block[native.report_tether_4dof]
         return Report(
-            block[r : r + 8],
-            block[r + 8 : r + 14],
-            block[r + 14 : r + 20],
-            block[r + 23 : r + 29],
-            block[r + 20 : r + 23],
+            x8,
+            eta,
+            nu,
+            nu_dot,
+            v_world,
             wrench,
             tension,
             shape,
-            block[r + 36 : r + 40] if self._tether is not None else np.zeros(4),
-            block[0:8],
-            block[8:14],
-            block[r + 8 : r + 23],
+            wrench4,
+            thrust,
+            thrust_wrench,
+            truth,
         )
 
     def _tether_pull_world(self) -> np.ndarray:
@@ -681,11 +679,14 @@ class Plant:
         path): ``wrench4 = [X, Y, Z, Mz]`` commanded (N, Nm), ``current`` world NED (m/s),
         ``disturbance4`` the same layout as ``wrench4``, acting on the body directly."""
         self._current = current
-        dist = disturbance4 or (0.0, 0.0, 0.0, 0.0)
-        self._hold6(
-            [wrench4[0], wrench4[1], wrench4[2], 0.0, 0.0, wrench4[3]],
-            [dist[0], dist[1], dist[2], 0.0, 0.0, dist[3]],
-        )
+        x, y, z, mz = wrench4
+        dx, dy, dz, dmz = disturbance4 or (0.0, 0.0, 0.0, 0.0)
+        if self.thrusters:  # _hold6, written out (the hot path)
+            self._command = command = [x, y, z, 0.0, 0.0, mz]
+            self._f_command = ALLOCATION_PINV.dot(command).tolist()
+            self._wrench = [dx, dy, dz, 0.0, 0.0, dmz]
+        else:
+            self._hold6([x, y, z, 0.0, 0.0, mz], [dx, dy, dz, 0.0, 0.0, dmz])
 
     def _hold6(self, command: list[float], disturbance: list[float]) -> None:
         if not self.thrusters:  # the sum is the same float as numpy's (applied + wrench)
@@ -708,8 +709,13 @@ class Plant:
         :meth:`forward`.
         """
         self.saturated_stages = 0
-        if self._native is not None:  # it counts the warnings and computes divergence's inputs
-            speed, rate, *counts = self._native_call(n_substeps)
+        native = self._native
+        if native is not None:  # it counts the warnings and computes divergence's inputs
+            self._native_call(n_substeps)
+            if not native.par[native.trouble_at]:  # nothing counted, speed and rate inside
+                self.failure = None
+                return
+            speed, rate, *counts = native.par[native.status].tolist()
             bad = [name for (name, _), n in zip(self._unstable, counts, strict=True) if n]
         else:
             for _, counter in self._unstable:  # mj_resetData zeroes them too, then counts anew
@@ -721,7 +727,7 @@ class Plant:
                 f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
                 "state to the initial pose"
             )
-        elif self._native is not None:
+        elif native is not None:
             self.failure = self._beyond_limits(speed, rate)
         else:
             self.failure = self.divergence(self._current)

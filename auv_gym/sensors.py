@@ -257,10 +257,10 @@ class SensorSuite:
         """Navigation estimate (12,) after a control period of ``dt`` s ending at ``t``;
         ``truth``, optional: ``eta``, ``nu`` and ``v_world`` concatenated (15,) where the
         caller has them so (the compiled suite copies them in one go)."""
+        if self._native is not None:  # the compiled physical suite
+            return self._physical_native(eta, nu, v_world, dt, t, truth)
         kind = self.spec.kind
         if kind == "physical":
-            if self._native is not None:
-                return self._physical_native(eta, nu, v_world, dt, t, truth)
             return self._physical(eta, nu, v_world, dt, t)
         exact = np.concatenate([eta[:3], nu[:3], [eta[5], nu[5]], nu_dot[[0, 1, 2, 5]]])
         if kind == "ideal":
@@ -406,7 +406,7 @@ class SensorSuite:
             "gyro": readings[3:6],
             "dvl_velocity": readings[6:9],
             "dvl_valid": dvl_noise is not None,
-            "depth": float(out[2]),
-            "heading": float(out[6]),
+            "depth": out[2].item(),
+            "heading": out[6].item(),
         }
         return out

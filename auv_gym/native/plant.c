@@ -410,8 +410,15 @@ void auv_step(const mjModel* m, mjData* d, double* P, int n) {
   mutable_m->opt.disableflags = flags;
   mj_forward(m, d);
   keep_qpos(m, d, P);
-  for (int i = 0; i < 3; i++) P[P_UNSTABLE + i] = d->warning[(int)P[P_WARNINGS + i]].number;
+  double counted = 0.0;
+  for (int i = 0; i < 3; i++) {
+    P[P_UNSTABLE + i] = d->warning[(int)P[P_WARNINGS + i]].number;
+    counted += P[P_UNSTABLE + i];
+  }
   motion(d, P);
+  /* Plant.step reads the details only when there is trouble; NaN fails every comparison */
+  double speed = P[P_SPEED], rate = P[P_SPEED + 1];
+  P[P_TROUBLE] = counted > 0.0 || !(speed <= P[P_LIMITS]) || !(rate <= P[P_LIMITS + 1]);
   report(m, d, P);
   mjcb_passive = previous;
   g_par = outer;
