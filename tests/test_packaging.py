@@ -40,8 +40,11 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     for algo in ("sac", "ppo", "ppo-extras"):  # the RL policies are package data
         for name in ("policy.zip", "vecnormalize.pkl", "SHA256SUMS"):
             assert f"controllers/policies/{algo}/{name}" in names
-    # the C sources built at first use: the compiled plant, the RTI's HPIPM wrapper
-    assert "auv_gym/native/plant.c" in names and "controllers/native/rti_qp.c" in names
+    # the C sources built at first use: the compiled plant, sensor suite and env step, the
+    # RTI's HPIPM wrapper
+    for source in ("plant.c", "sensors.c", "env.c"):
+        assert f"auv_gym/native/{source}" in names
+    assert "controllers/native/rti_qp.c" in names
     for package in ("auv_gym", "controllers", "benchmarks"):  # typed packages (PEP 561)
         assert f"{package}/py.typed" in names
     # one version, written once in auv_gym/__init__.py; the MIT licence travels along
@@ -74,6 +77,7 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
         "env = gym.make('auv_gym/BlueROV2Pool-v1'); env.reset(seed=0)\n"
         "from auv_gym._build import compiler\n"
         "if compiler(): assert env.unwrapped.plant.backend == 'native', 'plant not compiled'\n"
+        "if compiler(): assert env.unwrapped._observer is not None, 'env step not compiled'\n"
         "print(auv_gym.__file__); print(asset_path('pool.xml'))\n"
     )
     out = subprocess.run(
