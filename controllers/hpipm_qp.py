@@ -17,6 +17,7 @@ None and the NMPC uses CasADi's interface.
 from __future__ import annotations
 
 import ctypes
+import time
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -88,6 +89,8 @@ class HpipmOcpQP:
         self._dx = np.zeros((N + 1, nx))
         self._du = np.zeros((N, nu))
         self._iters = ctypes.c_int(0)
+        #: wall time (ms) of the last foreign call (prepare or feedback), timed around it
+        self.c_ms = 0.0
         self._args = (
             handle,
             _ptr(self._dx0),
@@ -157,7 +160,10 @@ class HpipmOcpQP:
         ``urefs`` (N, nu) (row-major stage arrays = the column-major matrices ``prep``
         takes)."""
         arrays = [np.ascontiguousarray(a, dtype=float) for a in (X, U, D, refs, urefs)]
-        flag = self._lib.rti_qp_prepare(self._s, *(_ptr(a) for a in arrays))
+        pointers = [_ptr(a) for a in arrays]
+        start = time.perf_counter()
+        flag = self._lib.rti_qp_prepare(self._s, *pointers)
+        self.c_ms = (time.perf_counter() - start) * 1e3
         if flag:
             raise RuntimeError(f"rti_prep_ocp failed ({flag})")
 
@@ -174,7 +180,9 @@ class HpipmOcpQP:
         """Solve with ``dx_0 = dx0``: ``(dx (N+1, nx), du (N, nu), status, iterations)``;
         status 0 is success (HPIPM's ``enum hpipm_status``)."""
         self._dx0[:] = dx0
+        start = time.perf_counter()
         status = self._lib.rti_qp_feedback(*self._args)
+        self.c_ms = (time.perf_counter() - start) * 1e3
         return self._dx.copy(), self._du.copy(), status, self._iters.value
 
     def __del__(self) -> None:

@@ -388,6 +388,9 @@ class NMPC:
         #: whether the last RTI step used the data of :meth:`prepare` (its feedback phase
         #: only embedded x0 and solved the QP)
         self.used_preparation = False
+        #: with the direct HPIPM solver, the wall time (ms) inside its foreign calls in the
+        #: last :meth:`prepare` and the last :meth:`solve` (perf acados: ours C to C)
+        self.foreign_prepare_ms = self.foreign_feedback_ms = 0.0
 
     def _init(self, x0: np.ndarray, refs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Initialise the iterate from the references (its first state ``x0``); returns it."""
@@ -475,6 +478,7 @@ class NMPC:
         phase's wall time (ms); nothing is prepared before the first solve."""
         start = time.perf_counter()
         self._prepared = None
+        self.foreign_prepare_ms = 0.0
         refs = np.array(refs, dtype=float)
         deltas = self._deltas(delta)
         if self.X is None or not (np.all(np.isfinite(refs)) and np.all(np.isfinite(deltas))):
@@ -483,6 +487,7 @@ class NMPC:
         key = (X.copy(), U.copy(), refs, deltas.copy())
         if self._direct is not None:
             self._prepare_direct(self._direct, refs, deltas)
+            self.foreign_prepare_ms = self._direct.c_ms
             self._prepared = (key,)
             return (time.perf_counter() - start) * 1e3
         g, a, gap, lbx, ubx = self._prep(X.T, U.T, deltas.T, X[0], refs.T, self._u_refs(deltas).T)
@@ -546,10 +551,13 @@ class NMPC:
         iters = 0
         solvers: tuple[ca.Function, ...]
         if self._direct is not None:
+            foreign = 0.0
             if prepared is None:
                 self._prepare_direct(self._direct, refs, deltas)
+                foreign = self._direct.c_ms
             X, _ = self._iterate()
             dX, dU, code, iters = self._direct.feedback(x0 - X[0])
+            self.foreign_feedback_ms = foreign + self._direct.c_ms
             if code == 0 and math.isfinite(dX.sum() + dU.sum()):
                 return dX, dU, "ok", iters
             failures.append(f"hpipm: status {code}")

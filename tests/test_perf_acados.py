@@ -65,3 +65,10 @@ def test_ratio_spread_takes_acados_best_per_repeat_and_reports_min_median_max():
     assert "step: ours / acados' best = 0.50 / 1.20 / 2.00 (min / median / max over 3" in text
     assert "feedback: ours / acados' best = 0.60 / 1.00 / 1.00" in text
     assert "NOT met" in text and "was A in 2 of 3 repeats" in text
+    # ours' C calls only: ours' c_step / c_feedback against the same acados best, no verdict
+    runs["ours"] = [ep([9], [9], [0.8], [0.25]), ep([9], [9], [0.5], [0.5]), ep([9], [9], [3], [1])]
+    text = ratio_spread(runs, "ours", ours_keys=("c_step", "c_feedback"), goal=False)
+    # step: 0.8/2, 0.5/1, 3/1 -> 0.40 / 0.50 / 3.00; feedback: 0.25/0.5, 0.5/0.5, 1/1
+    assert "step: ours / acados' best = 0.40 / 0.50 / 3.00" in text
+    assert "feedback: ours / acados' best = 0.50 / 1.00 / 1.00" in text
+    assert "goal" not in text

@@ -42,6 +42,8 @@ SHIFTED = "our shifted iterate"
 PREVIOUS = "previous solution (acados default)"
 #: The goal of issue #25: ours / acados' best at most this, step and feedback, every repeat.
 GOAL_RATIO = 0.8
+#: What ours' second timing row measures.
+OURS_C = "C calls only (timed around the HPIPM wrapper's foreign calls)"
 
 
 def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
@@ -50,6 +52,7 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
     from benchmarks.harness.scenarios import scenario_env
     from controllers.base import ControlContext
     from controllers.methods import MPCController
+    from controllers.mpc import NMPC
 
     env = scenario_env(scenario)
     controller = MPCController(name="no-gp", solver=solver)
@@ -81,6 +84,9 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
         if hasattr(mpc, "c_feedback_ms") and hasattr(mpc, "c_prepare_ms"):  # acados' solver
             c_feedback.append(mpc.c_feedback_ms)
             c_step.append(mpc.c_feedback_ms + mpc.c_prepare_ms)
+        elif isinstance(mpc, NMPC) and mpc._direct is not None:  # ours: its foreign calls
+            c_feedback.append(mpc.foreign_feedback_ms)
+            c_step.append(mpc.foreign_feedback_ms + mpc.foreign_prepare_ms)
         obs, _, terminated, truncated, info = env.step(action)
         xy.append(info["eta"][:2])
         if terminated or truncated:
@@ -161,11 +167,13 @@ def run_acados(
             f"| {first:.1e} | {e['failures']} |"
         )
         timings = [("wall clock", e["step"], e["feedback"])]
-        if len(e["c_step"]):
+        if len(e["c_step"]) and name.startswith("acados"):
             timings = [
                 ("wall clock, through acados_template", e["step"], e["feedback"]),
                 ("acados' own timers (C only)", e["c_step"], e["c_feedback"]),
             ]
+        elif len(e["c_step"]):
+            timings.append((OURS_C, e["c_step"], e["c_feedback"]))
         for how, step_ms, fb_ms in timings:
             step, fb = float(np.median(step_ms)), float(np.median(fb_ms))
             rows.append(
@@ -185,6 +193,7 @@ def run_acados(
     wall_step = float(np.median(ours["step"])) / float(np.median(reference["step"]))
     wall_fb = float(np.median(ours["feedback"])) / float(np.median(reference["feedback"]))
     spread = ratio_spread(runs, ours_name)
+    c_to_c = ratio_spread(runs, ours_name, ours_keys=("c_step", "c_feedback"), goal=False)
     write_report(
         "NMPC speed: ours beside acados (same OCP, same process)",
         f": {n} closed-loop steps of `{scenario}` (seed 0, nominal MPC, N = 100, Ts = 0.05 s), "
@@ -194,7 +203,9 @@ def run_acados(
         f"(the same iterations as ours). **Ours / acados (C timers): {ratio_step:.2f} per "
         f"step, {ratio_fb:.2f} feedback latency; ours / acados through its Python interface "
         f"(wall clock): {wall_step:.2f} per step, {wall_fb:.2f} feedback.** Checks against "
-        f"ours: {verdict}. acados: {version()}.\n\n{spread}",
+        f"ours: {verdict}. acados: {version()}.\n\n{spread}\n\nC to C, for what stands "
+        f"in the way (ours {OURS_C}; not the goal's measure, which counts all our work):\n"
+        f"{c_to_c}",
         [
             "solver",
             "median ms/step",
@@ -216,20 +227,26 @@ def run_acados(
     return best
 
 
-def ratio_spread(runs: dict[str, list[dict]], ours_name: str) -> str:
+def ratio_spread(
+    runs: dict[str, list[dict]],
+    ours_name: str,
+    ours_keys: tuple[str, str] = ("step", "feedback"),
+    goal: bool = True,
+) -> str:
     """Ours against acados' best in each interleaved repeat: for every repeat, our median
-    ms (wall clock: all our work) over the smallest median of acados' C timers among its
-    configurations (:data:`ACADOS_COND_N` x both warm starts, and full condensing), for the
-    full step and for the feedback latency; min / median / max over the repeats, and how
-    often each configuration was acados' best."""
+    ms (``ours_keys``: the wall clock, all our work, by default) over the smallest median of
+    acados' C timers among its configurations (:data:`ACADOS_COND_N` x both warm starts,
+    and full condensing), for the full step and for the feedback latency; min / median /
+    max over the repeats, how often each configuration was acados' best, and (``goal``)
+    whether the goal holds."""
     acados = {name: eps for name, eps in runs.items() if name.startswith("acados")}
     lines: list[str] = []
     winners: dict[str, list[str]] = {"step": [], "feedback": []}
     ratios: dict[str, list[float]] = {"step": [], "feedback": []}
     for r, ours in enumerate(runs[ours_name]):
         for what, ours_key, c_key in (
-            ("step", "step", "c_step"),
-            ("feedback", "feedback", "c_feedback"),
+            ("step", ours_keys[0], "c_step"),
+            ("feedback", ours_keys[1], "c_feedback"),
         ):
             times = {name: float(np.median(eps[r][c_key])) for name, eps in acados.items()}
             fastest = min(times, key=times.__getitem__)
@@ -238,11 +255,15 @@ def ratio_spread(runs: dict[str, list[dict]], ours_name: str) -> str:
     for what in ("step", "feedback"):
         x = np.array(ratios[what])
         best = max(set(winners[what]), key=winners[what].count)
+        verdict = (
+            f"; goal <= {GOAL_RATIO} every repeat: {'met' if x.max() <= GOAL_RATIO else 'NOT met'}"
+            if goal
+            else ""
+        )
         lines.append(
             f"- **{what}: ours / acados' best = {x.min():.2f} / {np.median(x):.2f} / "
-            f"{x.max():.2f} (min / median / max over {len(x)} repeats); goal <= {GOAL_RATIO} "
-            f"every repeat: {'met' if x.max() <= GOAL_RATIO else 'NOT met'}.** acados' best "
-            f"was {best} in {winners[what].count(best)} of {len(x)} repeats."
+            f"{x.max():.2f} (min / median / max over {len(x)} repeats){verdict}.** acados' "
+            f"best was {best} in {winners[what].count(best)} of {len(x)} repeats."
         )
     return "\n".join(lines)
 
