@@ -166,7 +166,7 @@ class BlueROV2Env(gym.Env):
     | ``measurement_delay`` | 0 | observation delay in control steps |
     | ``control_period`` | 0.05 | s |
     | ``physics_timestep`` | None | s; None: 0.05 open water, 0.01 pool; at most the period |
-    | ``physics_backend`` | ``"auto"`` | ``"native"`` (compiled plant and sensors), ``"python"`` |
+    | ``physics_backend`` | ``"auto"`` | ``"native"`` (compiled step), ``"python"`` |
     | ``preview_times`` | (0, 0.5, 1, 1.5) | s ahead for the tracking-error features |
     | ``reward_weights`` | see Rewards | dict with keys position, heading, effort |
     | ``max_position_error`` | 2.0 | m |
@@ -204,7 +204,9 @@ class BlueROV2Env(gym.Env):
       (``physics_backend``; the Python reference agrees to rounding). Since 2026-12-18:
       the physical sensor suite is compiled too (the same floats as its Python reference,
       whose small products are now in a fixed order instead of BLAS's: measurements moved
-      by <= 1 ulp-level rounding, 4.4e-16 m on dead reckoning).
+      by <= 1 ulp-level rounding, 4.4e-16 m on dead reckoning); and so are the plant's
+      report, the references, the observation, the reward and ``info["delta"]``, with no
+      change to any value (``auv_gym.native_env``).
     """
 
     # An instance attribute with a class default, as gymnasium.Env declares it and its MuJoCo
