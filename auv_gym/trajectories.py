@@ -147,7 +147,7 @@ class Trajectory(ABC):
         t_arr = np.asarray(t, dtype=float)
         scalar = t_arr.ndim == 0
         t_flat = np.atleast_1d(t_arr).reshape(-1)
-        if not np.all(np.isfinite(t_flat)):
+        if not np.isfinite(t_flat).all():
             raise ValueError("t must be finite")
         pos, vel, acc = self.position_derivatives(t_flat)
         xd, yd = vel[:, 0], vel[:, 1]

@@ -89,6 +89,13 @@ class HpipmOcpQP:
         self._dx = np.zeros((N + 1, nx))
         self._du = np.zeros((N, nu))
         self._iters = ctypes.c_int(0)
+        # the preparation's inputs X, U, D, refs, urefs: copied into these, whose addresses
+        # are taken once (ctypes' data_as costs more than the copy)
+        self._inputs = [np.zeros(shape) for shape in ((N + 1, nx), (N, nu), (N, nu))] + [
+            np.zeros((N + 1, nx)),
+            np.zeros((N, nu)),
+        ]
+        self._input_ptrs = [_ptr(a) for a in self._inputs]
         #: wall time (ms) of the last foreign call (prepare or feedback), timed around it
         self.c_ms = 0.0
         self._args = (
@@ -159,10 +166,10 @@ class HpipmOcpQP:
         disturbances ``D`` (N, nu), references ``refs`` (N+1, nx) and control references
         ``urefs`` (N, nu) (row-major stage arrays = the column-major matrices ``prep``
         takes)."""
-        arrays = [np.ascontiguousarray(a, dtype=float) for a in (X, U, D, refs, urefs)]
-        pointers = [_ptr(a) for a in arrays]
+        for buffer, a in zip(self._inputs, (X, U, D, refs, urefs), strict=True):
+            np.copyto(buffer, a)  # the shapes above, or an error
         start = time.perf_counter()
-        flag = self._lib.rti_qp_prepare(self._s, *pointers)
+        flag = self._lib.rti_qp_prepare(self._s, *self._input_ptrs)
         self.c_ms = (time.perf_counter() - start) * 1e3
         if flag:
             raise RuntimeError(f"rti_prep_ocp failed ({flag})")

@@ -427,8 +427,10 @@ class NMPC:
         if delta is None:
             return self._no_delta
         delta = np.asarray(delta, dtype=float)
-        if delta.shape == (NU,):
-            return np.tile(delta, (self.N, 1))
+        if delta.shape == (NU,):  # held over the horizon (np.tile's values, without its cost)
+            held = np.empty((self.N, NU))
+            held[:] = delta
+            return held
         if delta.shape != (self.N, NU):
             raise ValueError(f"delta must have shape (4,) or ({self.N}, 4), got {delta.shape}")
         return delta
@@ -481,7 +483,8 @@ class NMPC:
         self.foreign_prepare_ms = 0.0
         refs = np.array(refs, dtype=float)
         deltas = self._deltas(delta)
-        if self.X is None or not (np.all(np.isfinite(refs)) and np.all(np.isfinite(deltas))):
+        # one sum, as in solve: a NaN or inf anywhere makes it non-finite
+        if self.X is None or not math.isfinite(refs.sum() + deltas.sum()):
             return 0.0
         X, U = self._iterate()
         key = (X.copy(), U.copy(), refs, deltas.copy())
