@@ -16,12 +16,14 @@ import shutil
 import subprocess
 import warnings
 from collections.abc import Sequence
+from itertools import pairwise
 from pathlib import Path
 
 from auv_gym._validation import choice
 
 __all__ = [
     "BACKENDS",
+    "PYTHON_ROUNDING_FLAGS",
     "build_shared",
     "c_defines",
     "cache_dir",
@@ -32,6 +34,14 @@ __all__ = [
 
 #: What a compiled piece may run on: the compiled twin, the Python reference, or ``"auto"``.
 BACKENDS = ("auto", "native", "python")
+
+#: Compiler flags of the compiled twins that must give their Python reference's floats.
+PYTHON_ROUNDING_FLAGS = (
+    "-O2",
+    "-ffp-contract=off",  # no fused multiply-add
+    "-fno-fast-math",
+    "-fno-builtin-pow",  # gcc turns pow(x, 2.0) into x * x; Python's ** calls libm's pow
+)
 
 
 def resolve_backend(backend: str) -> str:
@@ -44,13 +54,21 @@ def resolve_backend(backend: str) -> str:
     return backend
 
 
-def layout_slices(layout: Sequence[tuple[str, int]]) -> dict[str, slice]:
+def layout_slices(
+    layout: Sequence[tuple[str, int]], contiguous: Sequence[Sequence[str]] = ()
+) -> dict[str, slice]:
     """Slice of each ``(name, length)`` field of a flat float64 array, in order; a length of
-    0 marks a last field that runs to the end of the array."""
+    0 marks a last field that runs to the end of the array. Each group of ``contiguous``
+    names must follow one another in that order (read or written as one block); a layout
+    that breaks one raises ValueError."""
     out, at = {}, 0
     for name, size in layout:
         out[name] = slice(at, at + size) if size else slice(at, None)
         at += size
+    for block in contiguous:
+        for a, b in pairwise(block):
+            if out[a].stop != out[b].start:
+                raise ValueError(f"layout: {b} must follow {a} (they are one block)")
     return out
 
 

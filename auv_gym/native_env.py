@@ -28,7 +28,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from auv_gym._build import build_shared, c_defines, compiler, layout_slices
+from auv_gym._build import (
+    PYTHON_ROUNDING_FLAGS,
+    build_shared,
+    c_defines,
+    compiler,
+    layout_slices,
+)
 from auv_gym.dynamics import rhs
 from auv_gym.params import VehicleParams
 
@@ -79,11 +85,8 @@ LAYOUT: tuple[tuple[str, int], ...] = (
 @cache
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array (TAIL: to the end)."""
-    out = layout_slices(LAYOUT)
-    # the outputs are read as one block
-    assert out["TERMS"].stop == out["REWARD"].start == out["E_POS"].start - 1
-    assert out["E_POS"].stop == out["DELTA"].start and out["DELTA"].stop == out["DELTA_ACCEL"].start
-    return out
+    outputs = ("TERMS", "REWARD", "E_POS", "DELTA", "DELTA_ACCEL")  # read as one block
+    return layout_slices(LAYOUT, contiguous=(outputs,))
 
 
 class _SymbolicParams:
@@ -132,8 +135,7 @@ def library() -> ctypes.CDLL | None:
     """The compiled library (built at first use), or None when it cannot be built."""
     if compiler() is None:
         return None  # the plant's library has warned already
-    # -fno-builtin-pow: gcc turns pow(x, 2.0) into x * x, Python's ** calls libm's pow
-    flags = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-builtin-pow", "-lm")
+    flags = (*PYTHON_ROUNDING_FLAGS, "-lm")
     path = build_shared(_source(), "auv_gym_env", flags, fallback="the Python observation")
     if path is None:
         return None

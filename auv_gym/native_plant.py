@@ -23,13 +23,18 @@ import ctypes
 import warnings
 from functools import cache
 from importlib import resources
-from itertools import pairwise
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from auv_gym._build import build_shared, c_defines, compiler, layout_slices
+from auv_gym._build import (
+    PYTHON_ROUNDING_FLAGS,
+    build_shared,
+    c_defines,
+    compiler,
+    layout_slices,
+)
 
 __all__ = ["LAYOUT", "NativeStepper", "library", "offsets"]
 
@@ -104,12 +109,8 @@ OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED", "SPEED", "UNSTABLE", "TROUBLE
 @cache
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array (VERTEX_BODIES: to the end)."""
-    out = layout_slices(LAYOUT)
     # Plant._native_call writes the inputs and reads the outputs as one block each
-    for block in (INPUTS, OUTPUTS):
-        for a, b in pairwise(block):
-            assert out[a].stop == out[b].start, f"LAYOUT: {b} must follow {a}"
-    return out
+    return layout_slices(LAYOUT, contiguous=(INPUTS, OUTPUTS))
 
 
 def _source() -> str:
@@ -135,10 +136,7 @@ def library() -> ctypes.CDLL | None:
     if not libs:
         return None
     flags = (
-        "-O2",
-        "-ffp-contract=off",  # no fused multiply-add: the Python reference's rounding
-        "-fno-fast-math",
-        "-fno-builtin-pow",  # gcc turns pow(x, 2.0) into x * x, Python's ** calls libm's pow
+        *PYTHON_ROUNDING_FLAGS,
         f"-I{root / 'include'}",
         str(libs[0]),
         f"-Wl,-rpath,{root}",
@@ -188,7 +186,6 @@ class NativeStepper:
         self.att_int = at["ATT_INT"]
         self.par = np.zeros(qpos_at + model.nq)
         self.par[at["QPOS_AT"]] = qpos_at
-        self.shape_end = qpos_at
         self._lib = lib
         self._ptrs = (
             ctypes.c_void_p(model._address),

@@ -23,7 +23,13 @@ from importlib import resources
 
 import numpy as np
 
-from auv_gym._build import build_shared, c_defines, compiler, layout_slices
+from auv_gym._build import (
+    PYTHON_ROUNDING_FLAGS,
+    build_shared,
+    c_defines,
+    compiler,
+    layout_slices,
+)
 
 __all__ = ["LAYOUT", "NativeSensors", "library", "offsets"]
 
@@ -69,12 +75,11 @@ LAYOUT: tuple[tuple[str, int], ...] = (
 @cache
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array."""
-    out = layout_slices(LAYOUT)
     # the suite draws depth and heading noise in one call (and the IMU's with them when no
     # DVL ensemble falls due between), and copies readings as one block
-    assert out["N_IMU"].stop == out["N_DEPTH"].start == out["N_HEADING"].start - 1
-    assert out["F"].stop == out["GYRO"].start and out["GYRO"].stop == out["DVL_OUT"].start
-    return out
+    return layout_slices(
+        LAYOUT, contiguous=(("N_IMU", "N_DEPTH", "N_HEADING"), ("F", "GYRO", "DVL_OUT"))
+    )
 
 
 def _source() -> str:
@@ -89,7 +94,7 @@ def library() -> ctypes.CDLL | None:
     """The compiled library (built at first use), or None when it cannot be built."""
     if compiler() is None:
         return None  # the plant's library has warned already
-    flags = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-lm")
+    flags = (*PYTHON_ROUNDING_FLAGS, "-lm")
     path = build_shared(_source(), "auv_gym_sensors", flags, fallback="the Python sensors")
     if path is None:
         return None

@@ -99,7 +99,6 @@ _UNSTABLE = (
 CABLE_DRAG_HOLD = 0.01
 
 
-# Process-wide dispatch table: id(MjModel) -> plant. Weak values: a dropped plant unregisters.
 class Report(NamedTuple):
     """The vehicle's motion and the tether's load after a step (:meth:`Plant.report`)."""
 
@@ -117,6 +116,7 @@ class Report(NamedTuple):
     truth: np.ndarray  #: ``eta``, ``nu`` and ``velocity_world`` in one array (15,)
 
 
+# Process-wide dispatch table: id(MjModel) -> plant. Weak values: a dropped plant unregisters.
 _PLANTS: weakref.WeakValueDictionary[int, Plant] = weakref.WeakValueDictionary()
 
 
@@ -681,12 +681,7 @@ class Plant:
         self._current = current
         x, y, z, mz = wrench4
         dx, dy, dz, dmz = disturbance4 or (0.0, 0.0, 0.0, 0.0)
-        if self.thrusters:  # _hold6, written out (the hot path)
-            self._command = command = [x, y, z, 0.0, 0.0, mz]
-            self._f_command = ALLOCATION_PINV.dot(command).tolist()
-            self._wrench = [dx, dy, dz, 0.0, 0.0, dmz]
-        else:
-            self._hold6([x, y, z, 0.0, 0.0, mz], [dx, dy, dz, 0.0, 0.0, dmz])
+        self._hold6([x, y, z, 0.0, 0.0, mz], [dx, dy, dz, 0.0, 0.0, dmz])
 
     def _hold6(self, command: list[float], disturbance: list[float]) -> None:
         if not self.thrusters:  # the sum is the same float as numpy's (applied + wrench)

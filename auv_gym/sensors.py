@@ -278,11 +278,15 @@ class SensorSuite:
         out[8:12] += n.get("acceleration", 0.0) * rng.standard_normal(4)
         return out
 
+    def _dvl_due(self, t: float) -> bool:
+        """Whether a DVL ensemble falls due by ``t`` (s)."""
+        return t + 1e-9 >= self._next_dvl
+
     def _draw_dvl(self, t: float) -> np.ndarray | None:
         """The noise of the last DVL ensemble due by ``t`` (None if none fell due or all
         dropped out): a new ensemble every 1/rate s, each a uniform (dropout) and 3 normals."""
         s, rng, noise = self.spec.dvl, self.rng, None
-        while t + 1e-9 >= self._next_dvl:
+        while self._dvl_due(t):
             self._next_dvl += 1.0 / s.rate
             if rng.random() >= s.dropout:
                 noise = rng.standard_normal(3)
@@ -384,7 +388,7 @@ class SensorSuite:
         native.truth[:] = truth
         par[native.dt] = dt
         # the draws in the reference's order: IMU, DVL ensembles due, depth and heading
-        if t + 1e-9 < self._next_dvl and dt > 0:  # none due: the 14 normals are consecutive
+        if dt > 0 and not self._dvl_due(t):  # none due: the 14 normals are consecutive
             dvl_noise = None
             rng.standard_normal(out=native.n_imu_depth_heading)
         else:

@@ -72,3 +72,13 @@ def test_a_cache_others_could_write_is_refused_not_repaired(tmp_path, monkeypatc
     lib.chmod(0o666)  # a library others could have rewritten is not trusted either
     mpc._compile(_fun(), "probe")
     assert stat.S_IMODE(lib.stat().st_mode) & 0o022 == 0  # rebuilt, not loaded as found
+
+
+def test_layout_slices_checks_the_blocks_that_travel_as_one():
+    from auv_gym._build import layout_slices
+
+    layout = (("A", 2), ("B", 1), ("C", 3), ("TAIL", 0))
+    out = layout_slices(layout, contiguous=(("A", "B", "C"),))
+    assert (out["A"], out["C"], out["TAIL"]) == (slice(0, 2), slice(3, 6), slice(6, None))
+    with pytest.raises(ValueError, match="C must follow A"):
+        layout_slices(layout, contiguous=(("A", "C"),))
