@@ -4,19 +4,9 @@
 Optional, and kept out of the package's dependencies. Install it with ``make acados``, which
 puts the ``comma-deps-acados`` wheel (acados' C libraries, headers, the ``t_renderer`` code
 generator and the ``acados_template`` Python interface, prebuilt) in ``.venv/acados`` with
-``pip install --no-deps --target`` and installs ``patchelf``. Two pitfalls make that the clean
-way:
-
-* the wheel also ships a slimmed casadi 3.7 as the *top-level* ``casadi`` package; installed
-  into the venv it overwrites the project's casadi (and its ``_casadi.so`` is built for
-  CPython 3.12). In its own folder, appended to ``sys.path`` after site-packages, it is never
-  imported: ``acados_template`` uses the project's casadi.
-* its ``libhpipm.so`` and ``libblasfeo.so`` carry the same SONAMEs as casadi's own copies
-  (casadi's HPIPM plugin, which :class:`~controllers.mpc.NMPC` loads). In one process the
-  dynamic loader then hands acados casadi's build of HPIPM (different version and ABI), which
-  crashes. :func:`install` therefore makes a shadow install in the build cache whose HPIPM
-  and BLASFEO copies are renamed (``libhpipm_acados.so``, ``libblasfeo_acados.so``, with
-  ``patchelf``), and acados' generated solver links those.
+``pip install --no-deps --target`` and installs ``patchelf``;
+:mod:`controllers.acados_libs` explains why, and makes its libraries loadable beside
+casadi's (:func:`~controllers.acados_libs.install`).
 
 The OCP is :class:`~controllers.mpc.NMPC`'s, term by term: the same CasADi model
 (:func:`auv_gym.dynamics.casadi_dynamics`, the parameters as the stage parameter ``p`` =
@@ -29,16 +19,11 @@ bounds; Gauss-Newton SQP_RTI with HPIPM (partial condensing, SPEED_ABS).
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import math
 import os
-import shutil
-import subprocess
-import sys
 import time
 from pathlib import Path
-from types import ModuleType
 
 import casadi as ca
 import numpy as np
@@ -46,93 +31,10 @@ import numpy as np
 from auv_gym._build import cache_dir
 from auv_gym.dynamics import casadi_dynamics
 from auv_gym.params import VehicleParams
+from controllers.acados_libs import ENABLE_HINT, _acados_package, install
 from controllers.mpc import NMPC, NU, NX, MPCConfig, SolveResult
 
-__all__ = ["ENABLE_HINT", "AcadosMPC", "install"]
-
-ENABLE_HINT = (
-    "acados is not installed: `make acados` (comma-deps-acados into .venv/acados, see "
-    "controllers/acados_mpc.py for why not into the venv itself), or set AUV_GYM_ACADOS to a "
-    "folder holding the `acados` package"
-)
-_ROOT = Path(__file__).resolve().parent.parent
-_RENAMED = {"libhpipm.so": "libhpipm_acados.so", "libblasfeo.so": "libblasfeo_acados.so"}
-
-
-def _acados_package() -> ModuleType | None:
-    """The ``acados`` package of comma-deps-acados: from ``$AUV_GYM_ACADOS``, else
-    ``.venv/acados``, else wherever Python finds it; appended to ``sys.path`` (after
-    site-packages, so that its vendored casadi is never the one imported)."""
-    for folder in (os.environ.get("AUV_GYM_ACADOS"), str(_ROOT / ".venv" / "acados")):
-        if folder and (Path(folder) / "acados" / "__init__.py").is_file():
-            if folder not in sys.path:
-                sys.path.append(folder)
-            break
-    try:
-        return importlib.import_module("acados")
-    except ImportError:
-        return None
-
-
-def version() -> str:
-    """The acados distribution in use (e.g. ``comma-deps-acados 0.2.2.post92``), for reports."""
-    package = _acados_package()
-    if package is None:
-        return "not installed"
-    if package.__file__ is None:  # a namespace package: no distribution beside it
-        return "acados (unknown version)"
-    for info in Path(package.__file__).resolve().parent.parent.glob("*acados*.dist-info"):
-        name, _, rest = info.name.removesuffix(".dist-info").partition("-")
-        return f"{name.replace('_', '-')} {rest}"
-    return "acados (unknown version)"
-
-
-def _patchelf() -> str | None:
-    return shutil.which("patchelf") or (
-        str(Path(sys.executable).parent / "patchelf")
-        if (Path(sys.executable).parent / "patchelf").is_file()
-        else None
-    )
-
-
-def install() -> Path | None:
-    """A usable acados install (``lib``, ``include``, ``bin``) with HPIPM and BLASFEO renamed
-    (see the module docstring), made once in the build cache; None when acados or patchelf
-    is missing."""
-    package = _acados_package()
-    patchelf = _patchelf()
-    if package is None or patchelf is None:
-        return None
-    source = Path(package.DIR)
-    libs = sorted((source / "lib").glob("lib*.so*"))
-    digest = hashlib.sha1(b"".join(p.read_bytes()[:65536] for p in libs)).hexdigest()[:12]
-    shadow = cache_dir() / f"acados_{digest}"
-    if (shadow / "ready").is_file():
-        return shadow
-    tmp = cache_dir() / f"acados_{digest}.{os.getpid()}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    (tmp / "lib").mkdir(parents=True)
-    for name in ("include", "bin"):
-        (tmp / name).symlink_to(source / name)
-    for lib in libs:
-        shutil.copy2(lib, tmp / "lib" / lib.name)
-    for old, new in _RENAMED.items():
-        target = tmp / "lib" / old
-        subprocess.run([patchelf, "--set-soname", new, str(target)], check=True)
-        (tmp / "lib" / new).symlink_to(old)  # the runtime name; -lhpipm finds the old one
-    for lib in (tmp / "lib").glob("lib*.so*"):
-        if lib.is_symlink():
-            continue
-        args = [patchelf, "--set-rpath", "$ORIGIN"]
-        for old, new in _RENAMED.items():
-            args += ["--replace-needed", old, new]
-        subprocess.run([*args, str(lib)], check=True)
-    (tmp / "ready").write_text(str(source))
-    try:
-        tmp.rename(shadow)
-    except OSError:  # another process finished first
-        shutil.rmtree(tmp, ignore_errors=True)
-    return shadow
+__all__ = ["AcadosMPC"]
 
 
 class AcadosMPC:

@@ -12,6 +12,13 @@ headers that ship inside the casadi wheel (the same libraries casadi's plugin lo
 by hash (:func:`auv_gym._build.build_shared`): the preparation phase runs in C from the
 iterate's arrays to the condensed QP. Without a compiler :meth:`HpipmOcpQP.create` returns
 None and the NMPC uses CasADi's interface.
+
+Which BLASFEO (:data:`BLASFEO`): casadi's is BLASFEO's generic build (plain C, 4x4 kernels),
+portable, and the one every committed table was made with; ``"acados"`` runs the same HPIPM
+on the BLASFEO of the acados extra (``make acados``; built for AVX2 and FMA), the linear
+algebra acados itself uses (:func:`controllers.acados_libs.hpipm_on_acados_blasfeo`). The
+QP is the same; its floats differ by rounding (other kernels, other summation order), so
+closed loops with a learner drift apart at ~1e-5 relative over an episode.
 """
 
 from __future__ import annotations
@@ -27,13 +34,15 @@ import numpy as np
 
 from auv_gym._build import build_shared, compiler
 
-__all__ = ["ACADOS_MU0", "MODES", "HpipmOcpQP", "available"]
+__all__ = ["ACADOS_MU0", "BLASFEO", "MODES", "HpipmOcpQP", "available"]
 
 #: HPIPM's presets, in the order of its ``enum hpipm_mode``.
 MODES = ("speed_abs", "speed", "balance", "robust")
 #: The initial barrier parameter acados gives HPIPM whatever the preset (see
 #: :meth:`HpipmOcpQP.create`).
 ACADOS_MU0 = 1.0
+#: The BLASFEO builds HPIPM can run on: casadi's (the default) and the acados extra's.
+BLASFEO = ("casadi", "acados")
 _P = ctypes.POINTER(ctypes.c_double)
 
 
@@ -46,12 +55,26 @@ def available() -> bool:
     )
 
 
+def _libraries(blasfeo: str) -> tuple[Path, Path]:
+    """The HPIPM and BLASFEO libraries to link for ``blasfeo`` (:data:`BLASFEO`)."""
+    if blasfeo == "casadi":
+        root = Path(ca.__file__).resolve().parent
+        return root / "libhpipm.so", root / "libblasfeo.so"
+    if blasfeo == "acados":
+        from controllers.acados_libs import hpipm_on_acados_blasfeo
+
+        return hpipm_on_acados_blasfeo()
+    raise ValueError(f"blasfeo must be one of {BLASFEO}, got {blasfeo!r}")
+
+
 @cache
-def _load(code: str) -> ctypes.CDLL | None:
+def _load(code: str, blasfeo: str = "casadi") -> ctypes.CDLL | None:
     root = Path(ca.__file__).resolve().parent
-    libs = (root / "libhpipm.so", root / "libblasfeo.so")
-    flags = ("-O2", f"-I{root / 'include'}", *map(str, libs), f"-Wl,-rpath,{root}")
-    path = build_shared(code, "auv_gym_rti_qp", flags, fallback="CasADi's HPIPM interface")
+    libs = _libraries(blasfeo)
+    rpaths = [f"-Wl,-rpath,{folder}" for folder in dict.fromkeys(p.parent for p in libs)]
+    flags = ("-O2", f"-I{root / 'include'}", *map(str, libs), *rpaths)
+    tag = "auv_gym_rti_qp" if blasfeo == "casadi" else f"auv_gym_rti_qp_{blasfeo}"
+    path = build_shared(code, tag, flags, fallback="CasADi's HPIPM interface")
     if path is None:
         return None
     lib = ctypes.CDLL(str(path))
@@ -65,6 +88,8 @@ def _load(code: str) -> ctypes.CDLL | None:
     lib.rti_qp_data.argtypes = [ctypes.c_void_p, ctypes.c_int]
     lib.rti_qp_feedback.restype = ctypes.c_int
     lib.rti_qp_feedback.argtypes = [ctypes.c_void_p, _P, _P, _P, ctypes.POINTER(ctypes.c_int)]
+    lib.rti_qp_blasfeo.restype = None
+    lib.rti_qp_blasfeo.argtypes = [ctypes.c_char_p]
     return lib
 
 
@@ -119,6 +144,7 @@ class HpipmOcpQP:
         mode: str,
         iter_max: int,
         mu0: float = ACADOS_MU0,
+        blasfeo: str = "casadi",
     ) -> HpipmOcpQP | None:
         """Generate ``prep``'s C code, build it with the wrapper (cached), and make the
         workspace: partial condensing to ``cond_n`` stages (``N`` or more: none), HPIPM preset
@@ -132,14 +158,20 @@ class HpipmOcpQP:
         v0.2.2 and master alike). With dx_0 eliminated (see ``native/rti_qp.c``), as acados'
         partial condensing eliminates it, mu0 = 1 makes the QPs of the ``paper-sim`` episode
         take 2 iterations each, acados' count (with the preset's 10: 2 or 3; without the
-        elimination, 3 or 4 with 10 and 4 to 6 with 1)."""
+        elimination, 3 or 4 with 10 and 4 to 6 with 1).
+
+        ``blasfeo`` (:data:`BLASFEO`) picks the BLASFEO build HPIPM runs on; ``"acados"``
+        raises RuntimeError, naming what is missing, when the acados extra cannot serve it
+        (:func:`controllers.acados_libs.hpipm_on_acados_blasfeo`)."""
+        if blasfeo not in BLASFEO:
+            raise ValueError(f"blasfeo must be one of {BLASFEO}, got {blasfeo!r}")
         if not available() or prep.name() != "rti_prep_ocp":
             return None
         generator = ca.CodeGenerator("rti_prep_ocp.c", {"with_header": False})
         generator.add(prep)
         wrapper = (resources.files("controllers") / "native" / "rti_qp.c").read_text()
         version = ca.__version__  # type: ignore[attr-defined]  # casadi's stubs omit it
-        lib = _load(f"/* casadi {version} */\n" + generator.dump() + "\n" + wrapper)
+        lib = _load(f"/* casadi {version} */\n" + generator.dump() + "\n" + wrapper, blasfeo)
         if lib is None:
             return None
         q_diag = np.ascontiguousarray(q_diag, dtype=float)
@@ -158,6 +190,15 @@ class HpipmOcpQP:
         if not handle:
             raise MemoryError("HPIPM workspace allocation failed")
         return cls(lib, handle, N, nx, nu)
+
+    @property
+    def blasfeo_features(self) -> str:
+        """The instruction sets the BLASFEO in use was built for, as BLASFEO names them
+        (``"AVX2 FMA"``; ``"generic"`` for its plain-C build): read through the library's
+        own symbol resolution, so it names the build HPIPM really calls."""
+        features = ctypes.create_string_buffer(256)
+        self._lib.rti_qp_blasfeo(features)
+        return features.value.decode().strip() or "generic"
 
     def prepare(
         self, X: np.ndarray, U: np.ndarray, D: np.ndarray, refs: np.ndarray, urefs: np.ndarray

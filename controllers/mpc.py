@@ -43,7 +43,7 @@ from auv_gym._build import build_shared, compiler
 from auv_gym._validation import choice, finite_array, integer, positive
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
-from controllers.hpipm_qp import ACADOS_MU0, HpipmOcpQP
+from controllers.hpipm_qp import ACADOS_MU0, BLASFEO, HpipmOcpQP
 
 __all__ = ["NMPC", "MPCConfig", "RTISolver", "SolveResult"]
 
@@ -80,6 +80,11 @@ class MPCConfig:
             (10 for ``speed_abs``); 1, as acados sets it after every preset
             (:data:`controllers.hpipm_qp.ACADOS_MU0`, where it is cited), makes the QPs of
             ``paper-sim`` take acados' 2 iterations. CasADi's interface keeps the preset's.
+        blasfeo: ``hpipm``: the BLASFEO build HPIPM runs on -- ``"casadi"`` (casadi's
+            generic C build: portable, and every committed table's) or ``"acados"`` (the
+            acados extra's AVX2/FMA build, ``make acados``: the linear algebra acados uses,
+            about twice as fast here; the same QP, other rounding). An error, not a
+            fallback, when ``"acados"`` cannot be served.
         codegen: compile the linearisation to C when a compiler exists (else CasADi's VM).
         abs_eps: smoothing of ``|.|`` in the model, ``sqrt(.^2 + abs_eps)``.
     """
@@ -97,6 +102,7 @@ class MPCConfig:
     qp_cond_n: int = 20
     hpipm_iter_max: int = 30
     hpipm_mu0: float = ACADOS_MU0
+    blasfeo: str = "casadi"
     codegen: bool = True
     abs_eps: float = 1e-5
 
@@ -114,6 +120,13 @@ class MPCConfig:
         integer("MPCConfig.qp_cond_n", self.qp_cond_n, 1)
         integer("MPCConfig.hpipm_iter_max", self.hpipm_iter_max, 1)
         positive("MPCConfig.hpipm_mu0", self.hpipm_mu0)
+        choice("MPCConfig.blasfeo", self.blasfeo, BLASFEO)
+        if self.blasfeo != "casadi" and (self.qp_solver != "hpipm" or not self.codegen):
+            raise ValueError(
+                f"MPCConfig.blasfeo={self.blasfeo!r} needs the direct solver (qp_solver="
+                f"'hpipm', codegen=True), got qp_solver={self.qp_solver!r}, "
+                f"codegen={self.codegen}"
+            )
 
 
 @dataclass
@@ -297,7 +310,9 @@ class NMPC:
             self._direct = self._direct_solver(Xs, Us, Ds, refs, urefs, gx, gu)
         #: the QP path in use
         self.qp_backend = (
-            f"hpipm (direct, N_cond={min(cfg.qp_cond_n, N)})"
+            f"hpipm (direct, N_cond={min(cfg.qp_cond_n, N)}"
+            + ("" if cfg.blasfeo == "casadi" else f", BLASFEO {cfg.blasfeo}")
+            + ")"
             if self._direct is not None
             else ("osqp" if cfg.qp_solver == "osqp" else "hpipm_casadi")
         )
@@ -369,7 +384,13 @@ class NMPC:
             cfg.hpipm_mode,
             cfg.hpipm_iter_max,
             cfg.hpipm_mu0,
+            cfg.blasfeo,
         )
+        if qp is None and cfg.blasfeo != "casadi":
+            raise RuntimeError(
+                f"MPCConfig.blasfeo={cfg.blasfeo!r} needs the direct HPIPM solver, which needs "
+                "a C compiler and casadi's HPIPM files"
+            )
         if qp is None:
             warnings.warn(
                 "the direct HPIPM solver needs a C compiler and casadi's HPIPM files: "

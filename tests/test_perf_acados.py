@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 
 from benchmarks.studies import perf
-from controllers import acados_mpc
+from controllers import acados_libs, acados_mpc
 
 
 def test_perf_acados_without_acados_says_how_to_enable_it(monkeypatch, capsys, tmp_path):
-    monkeypatch.setattr(acados_mpc, "_acados_package", lambda: None)
+    monkeypatch.setattr(acados_libs, "_acados_package", lambda: None)
     assert perf._acados("paper-sim", 1, 1, tmp_path / "report.md") is False  # nothing run
     assert not (tmp_path / "report.md").exists()
     out = capsys.readouterr()
     assert "make acados" in out.out and "AUV_GYM_ACADOS" in out.out
-    assert acados_mpc.install() is None
+    assert acados_libs.install() is None
     with pytest.raises(RuntimeError, match="make acados"):
         acados_mpc.AcadosMPC(None, 0.05, None, None)
 
@@ -30,7 +30,7 @@ def test_renamed_libraries_are_the_ones_casadi_also_ships():
     import casadi
 
     root = Path(casadi.__file__).parent
-    for name in acados_mpc._RENAMED:
+    for name in acados_libs._RENAMED:
         assert (root / name).is_file(), f"casadi no longer ships {name}: rename list stale"
 
 

@@ -403,7 +403,7 @@ def run_estimators(
 def _acados(scenario: str, steps: int | None, repeats: int, out: Path | None) -> bool:
     """The side-by-side run with acados, or how to enable it (False) when it is missing."""
     from benchmarks.studies.perf_acados import available, run_acados
-    from controllers.acados_mpc import ENABLE_HINT
+    from controllers.acados_libs import ENABLE_HINT
 
     if not available():
         print(f"acados side by side skipped: {ENABLE_HINT}")

@@ -16,6 +16,9 @@ and, per repeat, ours against acados' best configuration of that repeat (the fas
 N_cond 5, 10, 20 with either warm start, and full condensing, by its C timers), reported as
 min / median / max over the repeats (:func:`ratio_spread`): a spread that says whether the
 ratio holds on the machine, not only on its best run.
+Ours is timed twice: as every table runs it (HPIPM on casadi's BLASFEO, the generic C
+build) and on the BLASFEO build acados links (``MPCConfig(blasfeo="acados")``, AVX2/FMA),
+so that the comparison can be read like for like; the report gives the spreads of both.
 Checks: the first RTI step from the same state agrees to 1e-6 (relative to its size) and
 the closed-loop trajectory errors agree within 1 %.
 """
@@ -44,6 +47,9 @@ PREVIOUS = "previous solution (acados default)"
 GOAL_RATIO = 0.8
 #: What ours' second timing row measures.
 OURS_C = "C calls only (timed around the HPIPM wrapper's foreign calls)"
+OURS = "ours: NMPC, HPIPM direct, N_cond=20 (default)"
+#: Ours on the BLASFEO build acados links (``MPCConfig.blasfeo = "acados"``): like for like.
+OURS_SAME_BLASFEO = "ours: NMPC, HPIPM direct, N_cond=20, on acados' BLASFEO (blasfeo='acados')"
 
 
 def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
@@ -107,16 +113,23 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
 
 
 def solvers() -> dict[str, Callable]:
-    """The solvers timed: ours (the default, and through CasADi's HPIPM interface), and
-    acados with the options measured."""
+    """The solvers timed: ours (the default; on acados' BLASFEO where this CPU runs it; and
+    through CasADi's HPIPM interface), and acados with the options measured."""
+    from controllers.acados_libs import hpipm_on_acados_blasfeo
     from controllers.acados_mpc import AcadosMPC
     from controllers.mpc import NMPC, MPCConfig
 
     def ours(config: MPCConfig) -> Callable:
         return lambda params, dt, low, high, _config: NMPC(params, dt, low, high, config)
 
+    try:
+        hpipm_on_acados_blasfeo()
+        same_blasfeo = {OURS_SAME_BLASFEO: ours(MPCConfig(blasfeo="acados"))}
+    except RuntimeError:  # this CPU cannot run acados' BLASFEO (then neither can acados)
+        same_blasfeo = {}
     return {
-        "ours: NMPC, HPIPM direct, N_cond=20 (default)": NMPC,
+        OURS: NMPC,
+        **same_blasfeo,
         "ours: NMPC, HPIPM through CasADi's interface (hpipm_casadi)": ours(
             MPCConfig(qp_solver="hpipm_casadi")
         ),
@@ -142,7 +155,7 @@ def run_acados(
 ) -> dict[str, dict]:
     """Time every solver of :func:`solvers` (see the module docstring); write the report."""
     from benchmarks.harness.outputs import write_report
-    from controllers.acados_mpc import version
+    from controllers.acados_libs import version
 
     table = solvers()
     runs: dict[str, list[dict]] = {name: [] for name in table}
@@ -153,7 +166,7 @@ def run_acados(
         name: min(episodes, key=lambda e: float(np.median(e["step"])))
         for name, episodes in runs.items()
     }
-    ours_name = next(iter(table))
+    ours_name = OURS
     ours = best[ours_name]
     reference = best[next(n for n in table if SHIFTED in n and "N_cond=20" in n)]
     ref_step = float(np.median(reference["c_step"]))
@@ -194,6 +207,17 @@ def run_acados(
     wall_fb = float(np.median(ours["feedback"])) / float(np.median(reference["feedback"]))
     spread = ratio_spread(runs, ours_name)
     c_to_c = ratio_spread(runs, ours_name, ours_keys=("c_step", "c_feedback"), goal=False)
+    if OURS_SAME_BLASFEO in runs:
+        label = "ours on acados' BLASFEO"
+        spread += (
+            "\n\nLike for like, ours on the BLASFEO build acados links (`MPCConfig(blasfeo="
+            "'acados')`: casadi's HPIPM relinked to the acados extra's AVX2/FMA BLASFEO; "
+            "the default is casadi's generic C build, the one every committed table was made "
+            "with):\n" + ratio_spread(runs, OURS_SAME_BLASFEO, label=label)
+        )
+        c_to_c += "\n" + ratio_spread(
+            runs, OURS_SAME_BLASFEO, ours_keys=("c_step", "c_feedback"), goal=False, label=label
+        )
     write_report(
         "NMPC speed: ours beside acados (same OCP, same process)",
         f": {n} closed-loop steps of `{scenario}` (seed 0, nominal MPC, N = 100, Ts = 0.05 s), "
@@ -232,13 +256,14 @@ def ratio_spread(
     ours_name: str,
     ours_keys: tuple[str, str] = ("step", "feedback"),
     goal: bool = True,
+    label: str = "ours",
 ) -> str:
     """Ours against acados' best in each interleaved repeat: for every repeat, our median
     ms (``ours_keys``: the wall clock, all our work, by default) over the smallest median of
     acados' C timers among its configurations (:data:`ACADOS_COND_N` x both warm starts,
     and full condensing), for the full step and for the feedback latency; min / median /
     max over the repeats, how often each configuration was acados' best, and (``goal``)
-    whether the goal holds."""
+    whether the goal holds; ``label`` names ``ours_name`` in the lines."""
     acados = {name: eps for name, eps in runs.items() if name.startswith("acados")}
     lines: list[str] = []
     winners: dict[str, list[str]] = {"step": [], "feedback": []}
@@ -261,7 +286,7 @@ def ratio_spread(
             else ""
         )
         lines.append(
-            f"- **{what}: ours / acados' best = {x.min():.2f} / {np.median(x):.2f} / "
+            f"- **{what}: {label} / acados' best = {x.min():.2f} / {np.median(x):.2f} / "
             f"{x.max():.2f} (min / median / max over {len(x)} repeats){verdict}.** acados' "
             f"best was {best} in {winners[what].count(best)} of {len(x)} repeats."
         )
@@ -270,6 +295,6 @@ def ratio_spread(
 
 def available() -> bool:
     """Whether acados (and patchelf) are installed for :func:`run_acados`."""
-    from controllers.acados_mpc import install
+    from controllers.acados_libs import install
 
     return install() is not None

@@ -10,8 +10,9 @@
  * the preparation runs without a single Python-level copy.
  *
  * Built at first use against the HPIPM and BLASFEO that ship with casadi (the libraries
- * casadi's own HPIPM plugin uses, so no second copy is loaded), cached by hash
- * (auv_gym._build). HPIPM: G. Frison and M. Diehl, "HPIPM: a high-performance quadratic
+ * casadi's own HPIPM plugin uses, so no second copy is loaded), or against a renamed copy of
+ * casadi's HPIPM relinked to acados' BLASFEO (MPCConfig.blasfeo, controllers/acados_libs.py),
+ * cached by hash (auv_gym._build). HPIPM: G. Frison and M. Diehl, "HPIPM: a high-performance quadratic
  * programming framework for model predictive control", IFAC-PapersOnLine 53(2), 2020.
  *
  * QP (one RTI step, in the deviations dx_k, du_k from the iterate):
@@ -28,6 +29,8 @@
 #include <hpipm_d_ocp_qp_red.h>
 #include <hpipm_d_ocp_qp_sol.h>
 #include <hpipm_d_part_cond.h>
+
+#include <blasfeo_processor_features.h>
 
 typedef struct {
   int N, N2, nx, nu;
@@ -234,3 +237,7 @@ int rti_qp_feedback(rti_qp *s, double *dx0, double *dx, double *du, int *iters) 
 
 /* The last preparation's QP data (0 A, 1 B, 2 b, 3 q, 4 r, 5 lbu, 6 ubu), for tests. */
 double *rti_qp_data(rti_qp *s, int which) { return which >= 0 && which < 7 ? s->out[which] : 0; }
+
+/* The instruction sets that the BLASFEO this library and its HPIPM resolved to was built for
+ * (" AVX2 FMA"; "" for BLASFEO's generic C build); features holds >= 64 chars. */
+void rti_qp_blasfeo(char *features) { blasfeo_processor_library_string(features); }
