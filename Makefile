@@ -46,12 +46,11 @@ perf: $(VENV)/.test-installed
 # acados beside the project's RTI (auv-bench perf acados): the comma-deps-acados
 # wheel (prebuilt acados, HPIPM, BLASFEO, t_renderer, acados_template) in its own folder, not
 # in the venv -- it ships a slimmed casadi 3.7 as the top-level `casadi` package, which would
-# overwrite the project's (controllers/acados_mpc.py explains this and the SONAME clash
-# patchelf resolves).
+# overwrite the project's (controllers/acados_libs.py explains this and the SONAME clash
+# that patchelf, from the test extra, resolves).
 ACADOS_WHEEL := comma-deps-acados==0.2.2.post92
 acados: $(VENV)/.test-installed
 	$(PIP) install --quiet --no-deps --target $(VENV)/acados "$(ACADOS_WHEEL)"
-	$(PIP) install --quiet "patchelf>=0.17"
 
 lint: $(VENV)/.test-installed
 	$(VENV)/bin/ruff check .

@@ -14,6 +14,7 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import warnings
 from collections.abc import Sequence
 from itertools import pairwise
@@ -89,6 +90,13 @@ def cache_dir() -> Path:
 def compiler() -> str | None:
     """The C compiler on PATH (``gcc``, else ``cc``), or None."""
     return shutil.which("gcc") or shutil.which("cc")
+
+
+def patchelf() -> str | None:
+    """``patchelf`` (edits the SONAME, dependencies and run path of a built library): on
+    PATH, else beside the running interpreter (where the PyPI wheel puts it), or None."""
+    beside = Path(sys.executable).parent / "patchelf"
+    return shutil.which("patchelf") or (str(beside) if beside.is_file() else None)
 
 
 def _ours_and_private(path: Path) -> bool:

@@ -16,16 +16,13 @@ Two pitfalls of that wheel shape this module:
   ``patchelf``), and acados' generated solver links those.
 
 The wheel's BLASFEO is built for ``X64_INTEL_HASWELL`` (AVX2 and FMA kernels), casadi's for
-``GENERIC`` (plain C). :func:`hpipm_on_acados_blasfeo` relinks a renamed copy of casadi's
-HPIPM against the former, so that :mod:`controllers.hpipm_qp` can run the project's own QP
-code on the same linear algebra acados uses (``MPCConfig.blasfeo = "acados"``). The two
-builds share ``blasfeo_common.h`` (panel-major storage, panel size 4); the function checks
-that, and that this CPU has the features the build needs, before anything runs on it.
+``GENERIC`` (plain C): :func:`blasfeo` hands the former to :mod:`controllers.blasfeo`, so
+that the project's own QP code can run on the linear algebra acados uses
+(``MPCConfig.blasfeo = "acados"``).
 """
 
 from __future__ import annotations
 
-import ctypes
 import hashlib
 import importlib
 import os
@@ -35,11 +32,9 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-import casadi as ca
+from auv_gym._build import cache_dir, patchelf
 
-from auv_gym._build import cache_dir
-
-__all__ = ["ENABLE_HINT", "hpipm_on_acados_blasfeo", "install", "version"]
+__all__ = ["ENABLE_HINT", "blasfeo", "install", "version"]
 
 ENABLE_HINT = (
     "acados is not installed: `make acados` (comma-deps-acados into .venv/acados, see "
@@ -78,21 +73,13 @@ def version() -> str:
     return "acados (unknown version)"
 
 
-def _patchelf() -> str | None:
-    return shutil.which("patchelf") or (
-        str(Path(sys.executable).parent / "patchelf")
-        if (Path(sys.executable).parent / "patchelf").is_file()
-        else None
-    )
-
-
 def install() -> Path | None:
     """A usable acados install (``lib``, ``include``, ``bin``) with HPIPM and BLASFEO renamed
     (see the module docstring), made once in the build cache; None when acados or patchelf
     is missing."""
     package = _acados_package()
-    patchelf = _patchelf()
-    if package is None or patchelf is None:
+    tool = patchelf()
+    if package is None or tool is None:
         return None
     source = Path(package.DIR)
     libs = sorted((source / "lib").glob("lib*.so*"))
@@ -109,12 +96,12 @@ def install() -> Path | None:
         shutil.copy2(lib, tmp / "lib" / lib.name)
     for old, new in _RENAMED.items():
         target = tmp / "lib" / old
-        subprocess.run([patchelf, "--set-soname", new, str(target)], check=True)
+        subprocess.run([tool, "--set-soname", new, str(target)], check=True)
         (tmp / "lib" / new).symlink_to(old)  # the runtime name; -lhpipm finds the old one
     for lib in (tmp / "lib").glob("lib*.so*"):
         if lib.is_symlink():
             continue
-        args = [patchelf, "--set-rpath", "$ORIGIN"]
+        args = [tool, "--set-rpath", "$ORIGIN"]
         for old, new in _RENAMED.items():
             args += ["--replace-needed", old, new]
         subprocess.run([*args, str(lib)], check=True)
@@ -126,70 +113,11 @@ def install() -> Path | None:
     return shadow
 
 
-#: The renamed copy of casadi's HPIPM that :func:`hpipm_on_acados_blasfeo` links against
-#: acados' BLASFEO (its own SONAME: it loads beside casadi's copy, never in its place).
-_HPIPM_RELINKED = "libhpipm_casadi_on_blasfeo_acados.so"
-
-
-def _blasfeo_header(folder: Path) -> list[str]:
-    """``blasfeo_common.h`` (the matrix and vector structs) without its blank lines."""
-    return [line for line in (folder / "blasfeo_common.h").read_text().splitlines() if line.strip()]
-
-
-def hpipm_on_acados_blasfeo() -> tuple[Path, Path]:
-    """casadi's own HPIPM (the version :mod:`controllers.hpipm_qp` is written for) relinked
-    against acados' BLASFEO: the paths of the two libraries to link, made once in the build
-    cache (a renamed copy of casadi's ``libhpipm.so`` whose BLASFEO dependency is the shadow
-    install's ``libblasfeo_acados.so``).
-
-    Raises:
-        RuntimeError: acados or patchelf is not installed (:data:`ENABLE_HINT`); the two
-            BLASFEO builds disagree on ``blasfeo_common.h`` (their data structures would
-            differ); or this CPU lacks an instruction set acados' BLASFEO is built for
-            (running it would stop the process with an illegal instruction).
-    """
+def blasfeo() -> tuple[Path, Path]:
+    """acados' BLASFEO in the shadow install (``libblasfeo_acados.so``) and the folder of
+    its headers, for :func:`controllers.blasfeo.hpipm_libraries`; RuntimeError
+    (:data:`ENABLE_HINT`) when acados or patchelf is missing."""
     shadow = install()
-    patchelf = _patchelf()
-    if shadow is None or patchelf is None:
+    if shadow is None:
         raise RuntimeError(ENABLE_HINT)
-    casadi_root = Path(ca.__file__).resolve().parent
-    blasfeo = shadow / "lib" / _RENAMED["libblasfeo.so"]
-    ours_h = casadi_root / "include"
-    theirs_h = shadow / "include" / "blasfeo" / "include"
-    if _blasfeo_header(ours_h) != _blasfeo_header(theirs_h):
-        raise RuntimeError(
-            f"casadi's BLASFEO ({ours_h}) and acados' ({theirs_h}) differ in "
-            "blasfeo_common.h: casadi's HPIPM cannot run on acados' BLASFEO; use "
-            "MPCConfig.blasfeo='casadi'"
-        )
-    lib = ctypes.CDLL(str(blasfeo))
-    needs = ctypes.create_string_buffer(256)
-    lib.blasfeo_processor_library_string(needs)
-    if not lib.blasfeo_processor_cpu_features(ctypes.byref(ctypes.c_int(0))):
-        raise RuntimeError(
-            f"acados' BLASFEO ({blasfeo}) needs{needs.value.decode()}, which this CPU lacks: "
-            "use MPCConfig.blasfeo='casadi'"
-        )
-    source = casadi_root / "libhpipm.so"
-    digest = hashlib.sha1(source.read_bytes() + str(shadow).encode()).hexdigest()[:12]
-    folder = cache_dir() / f"hpipm_on_blasfeo_acados_{digest}"
-    if not (folder / "ready").is_file():
-        tmp = cache_dir() / f"{folder.name}.{os.getpid()}.tmp"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir(parents=True)
-        target = tmp / _HPIPM_RELINKED
-        shutil.copy2(source, target)
-        needed = subprocess.run(
-            [patchelf, "--print-needed", str(target)], check=True, capture_output=True, text=True
-        ).stdout.split()
-        args = [patchelf, "--set-soname", _HPIPM_RELINKED, "--set-rpath", str(blasfeo.parent)]
-        for name in needed:
-            if name.startswith("libblasfeo"):
-                args += ["--replace-needed", name, blasfeo.name]
-        subprocess.run([*args, str(target)], check=True)
-        (tmp / "ready").write_text(f"{source}\n{blasfeo}\n")
-        try:
-            tmp.rename(folder)
-        except OSError:  # another process finished first
-            shutil.rmtree(tmp, ignore_errors=True)
-    return folder / _HPIPM_RELINKED, blasfeo
+    return shadow / "lib" / _RENAMED["libblasfeo.so"], shadow / "include" / "blasfeo" / "include"

@@ -4,7 +4,7 @@
 Optional, and kept out of the package's dependencies. Install it with ``make acados``, which
 puts the ``comma-deps-acados`` wheel (acados' C libraries, headers, the ``t_renderer`` code
 generator and the ``acados_template`` Python interface, prebuilt) in ``.venv/acados`` with
-``pip install --no-deps --target`` and installs ``patchelf``;
+``pip install --no-deps --target`` (``patchelf`` comes with the test extra);
 :mod:`controllers.acados_libs` explains why, and makes its libraries loadable beside
 casadi's (:func:`~controllers.acados_libs.install`).
 

@@ -13,12 +13,12 @@ by hash (:func:`auv_gym._build.build_shared`): the preparation phase runs in C f
 iterate's arrays to the condensed QP. Without a compiler :meth:`HpipmOcpQP.create` returns
 None and the NMPC uses CasADi's interface.
 
-Which BLASFEO (:data:`BLASFEO`): casadi's is BLASFEO's generic build (plain C, 4x4 kernels),
-portable, and the one every committed table was made with; ``"acados"`` runs the same HPIPM
-on the BLASFEO of the acados extra (``make acados``; built for AVX2 and FMA), the linear
-algebra acados itself uses (:func:`controllers.acados_libs.hpipm_on_acados_blasfeo`). The
-QP is the same; its floats differ by rounding (other kernels, other summation order), so
-closed loops with a learner drift apart at ~1e-5 relative over an episode.
+Which BLASFEO (:mod:`controllers.blasfeo`): casadi's is BLASFEO's generic build (plain C,
+4x4 kernels), portable, and the one every committed table was made with; ``"acados"`` (or
+the path of another build) runs the same HPIPM on the BLASFEO of the acados extra (``make
+acados``; built for AVX2 and FMA), the linear algebra acados itself uses. The QP is the
+same; its floats differ by rounding (other kernels, other summation order), so closed
+loops with a learner drift apart at ~1e-5 relative over an episode.
 """
 
 from __future__ import annotations
@@ -33,16 +33,15 @@ import casadi as ca
 import numpy as np
 
 from auv_gym._build import build_shared, compiler
+from controllers.blasfeo import check_choice, hpipm_libraries
 
-__all__ = ["ACADOS_MU0", "BLASFEO", "MODES", "HpipmOcpQP", "available"]
+__all__ = ["ACADOS_MU0", "MODES", "HpipmOcpQP", "available"]
 
 #: HPIPM's presets, in the order of its ``enum hpipm_mode``.
 MODES = ("speed_abs", "speed", "balance", "robust")
 #: The initial barrier parameter acados gives HPIPM whatever the preset (see
 #: :meth:`HpipmOcpQP.create`).
 ACADOS_MU0 = 1.0
-#: The BLASFEO builds HPIPM can run on: casadi's (the default) and the acados extra's.
-BLASFEO = ("casadi", "acados")
 _P = ctypes.POINTER(ctypes.c_double)
 
 
@@ -55,25 +54,13 @@ def available() -> bool:
     )
 
 
-def _libraries(blasfeo: str) -> tuple[Path, Path]:
-    """The HPIPM and BLASFEO libraries to link for ``blasfeo`` (:data:`BLASFEO`)."""
-    if blasfeo == "casadi":
-        root = Path(ca.__file__).resolve().parent
-        return root / "libhpipm.so", root / "libblasfeo.so"
-    if blasfeo == "acados":
-        from controllers.acados_libs import hpipm_on_acados_blasfeo
-
-        return hpipm_on_acados_blasfeo()
-    raise ValueError(f"blasfeo must be one of {BLASFEO}, got {blasfeo!r}")
-
-
 @cache
 def _load(code: str, blasfeo: str = "casadi") -> ctypes.CDLL | None:
     root = Path(ca.__file__).resolve().parent
-    libs = _libraries(blasfeo)
+    libs = hpipm_libraries(blasfeo)
     rpaths = [f"-Wl,-rpath,{folder}" for folder in dict.fromkeys(p.parent for p in libs)]
     flags = ("-O2", f"-I{root / 'include'}", *map(str, libs), *rpaths)
-    tag = "auv_gym_rti_qp" if blasfeo == "casadi" else f"auv_gym_rti_qp_{blasfeo}"
+    tag = "auv_gym_rti_qp" if blasfeo == "casadi" else f"auv_gym_rti_qp_{libs[0].stem}"
     path = build_shared(code, tag, flags, fallback="CasADi's HPIPM interface")
     if path is None:
         return None
@@ -160,11 +147,10 @@ class HpipmOcpQP:
         take 2 iterations each, acados' count (with the preset's 10: 2 or 3; without the
         elimination, 3 or 4 with 10 and 4 to 6 with 1).
 
-        ``blasfeo`` (:data:`BLASFEO`) picks the BLASFEO build HPIPM runs on; ``"acados"``
-        raises RuntimeError, naming what is missing, when the acados extra cannot serve it
-        (:func:`controllers.acados_libs.hpipm_on_acados_blasfeo`)."""
-        if blasfeo not in BLASFEO:
-            raise ValueError(f"blasfeo must be one of {BLASFEO}, got {blasfeo!r}")
+        ``blasfeo`` picks the BLASFEO build HPIPM runs on (:mod:`controllers.blasfeo`); any
+        but ``"casadi"`` raises RuntimeError, naming what is missing, when it cannot be
+        served (:func:`controllers.blasfeo.hpipm_libraries`)."""
+        check_choice("blasfeo", blasfeo)
         if not available() or prep.name() != "rti_prep_ocp":
             return None
         generator = ca.CodeGenerator("rti_prep_ocp.c", {"with_header": False})

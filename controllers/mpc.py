@@ -31,6 +31,7 @@ tracking). ``u_ref_mode="hover"`` gives the authors' cost, with our model's ``B 
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
 from dataclasses import dataclass
@@ -43,7 +44,8 @@ from auv_gym._build import build_shared, compiler
 from auv_gym._validation import choice, finite_array, integer, positive
 from auv_gym.dynamics import casadi_dynamics, rk4
 from auv_gym.params import VehicleParams
-from controllers.hpipm_qp import ACADOS_MU0, BLASFEO, HpipmOcpQP
+from controllers.blasfeo import check_choice as check_blasfeo
+from controllers.hpipm_qp import ACADOS_MU0, HpipmOcpQP
 
 __all__ = ["NMPC", "MPCConfig", "RTISolver", "SolveResult"]
 
@@ -80,11 +82,12 @@ class MPCConfig:
             (10 for ``speed_abs``); 1, as acados sets it after every preset
             (:data:`controllers.hpipm_qp.ACADOS_MU0`, where it is cited), makes the QPs of
             ``paper-sim`` take acados' 2 iterations. CasADi's interface keeps the preset's.
-        blasfeo: ``hpipm``: the BLASFEO build HPIPM runs on -- ``"casadi"`` (casadi's
-            generic C build: portable, and every committed table's) or ``"acados"`` (the
-            acados extra's AVX2/FMA build, ``make acados``: the linear algebra acados uses,
-            about twice as fast here; the same QP, other rounding). An error, not a
-            fallback, when ``"acados"`` cannot be served.
+        blasfeo: ``hpipm``: the BLASFEO build HPIPM runs on (:mod:`controllers.blasfeo`) --
+            ``"casadi"`` (casadi's generic C build: portable, and every committed table's),
+            ``"acados"`` (the acados extra's AVX2/FMA build, ``make acados``: the linear
+            algebra acados uses, about twice as fast here; the same QP, other rounding) or
+            the path of a BLASFEO shared library. An error, not a fallback, when it cannot
+            be served.
         codegen: compile the linearisation to C when a compiler exists (else CasADi's VM).
         abs_eps: smoothing of ``|.|`` in the model, ``sqrt(.^2 + abs_eps)``.
     """
@@ -120,7 +123,9 @@ class MPCConfig:
         integer("MPCConfig.qp_cond_n", self.qp_cond_n, 1)
         integer("MPCConfig.hpipm_iter_max", self.hpipm_iter_max, 1)
         positive("MPCConfig.hpipm_mu0", self.hpipm_mu0)
-        choice("MPCConfig.blasfeo", self.blasfeo, BLASFEO)
+        if isinstance(self.blasfeo, os.PathLike):  # a path: kept as the string it names
+            object.__setattr__(self, "blasfeo", os.fspath(self.blasfeo))
+        check_blasfeo("MPCConfig.blasfeo", self.blasfeo)
         if self.blasfeo != "casadi" and (self.qp_solver != "hpipm" or not self.codegen):
             raise ValueError(
                 f"MPCConfig.blasfeo={self.blasfeo!r} needs the direct solver (qp_solver="

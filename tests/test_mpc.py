@@ -212,51 +212,6 @@ def test_direct_hpipm_iterations_equal_acados(tmp_path):
             np.testing.assert_allclose(ours.u, theirs.u, atol=1e-8 * np.abs(high).max())
 
 
-def test_blasfeo_choice_is_checked():
-    """Only the direct solver runs on another BLASFEO: a name outside the list, or the choice
-    with CasADi's interface, OSQP or no code generation, is an error naming the setting."""
-    with pytest.raises(ValueError, match=r"MPCConfig\.blasfeo"):
-        MPCConfig(blasfeo="openblas")
-    for other in ({"qp_solver": "osqp"}, {"qp_solver": "hpipm_casadi"}, {"codegen": False}):
-        with pytest.raises(ValueError, match="needs the direct solver"):
-            MPCConfig(blasfeo="acados", **other)
-
-
-def test_acados_blasfeo_without_acados_says_how_to_enable_it(monkeypatch):
-    from controllers import acados_libs
-
-    monkeypatch.setattr(acados_libs, "_acados_package", lambda: None)
-    with pytest.raises(RuntimeError, match="make acados"):
-        acados_libs.hpipm_on_acados_blasfeo()
-
-
-@needs_direct_hpipm
-def test_direct_hpipm_on_acados_blasfeo_solves_the_same_qp():
-    """Where acados is installed: HPIPM on acados' BLASFEO (AVX2/FMA kernels) and on casadi's
-    (generic C), both loaded in one process and each bound to its own build (as the
-    libraries report it), take the same iterations to the same step as OSQP's; the two
-    HPIPM steps differ by rounding only."""
-    from controllers import acados_libs
-
-    if acados_libs.install() is None:
-        pytest.skip(acados_libs.ENABLE_HINT)
-    limits = wrench_limits(TABLE_I)
-    fast = NMPC(TABLE_I, 0.05, *limits, MPCConfig(blasfeo="acados"))
-    generic = NMPC(TABLE_I, 0.05, *limits, MPCConfig())
-    assert fast._direct is not None and generic._direct is not None
-    assert "AVX2" in fast._direct.blasfeo_features
-    assert generic._direct.blasfeo_features == "generic"
-    assert fast.qp_backend.endswith("BLASFEO acados)")
-    for x0, refs, deltas in _random_rti_qps(3, seed=7, spread=1.0):
-        steps = [_qp_step(c, x0, refs, deltas) for c in (MPCConfig(blasfeo="acados"), MPCConfig())]
-        reference, _, _ = _qp_step(MPCConfig(qp_solver="osqp"), x0, refs, deltas)
-        (on_acados, status_a, iters_a), (on_casadi, status_c, iters_c) = steps
-        assert status_a == status_c == "ok" and iters_a == iters_c
-        scale = max(1.0, np.abs(reference).max())
-        np.testing.assert_allclose(on_acados, reference, atol=1e-6 * scale)
-        np.testing.assert_allclose(on_acados, on_casadi, atol=1e-10 * scale)
-
-
 @needs_direct_hpipm
 def test_direct_qp_data_equal_casadi_evaluation():
     """The preparation runs CasADi's generated code inside the C wrapper: the QP data it

@@ -115,15 +115,15 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
 def solvers() -> dict[str, Callable]:
     """The solvers timed: ours (the default; on acados' BLASFEO where this CPU runs it; and
     through CasADi's HPIPM interface), and acados with the options measured."""
-    from controllers.acados_libs import hpipm_on_acados_blasfeo
     from controllers.acados_mpc import AcadosMPC
+    from controllers.blasfeo import hpipm_libraries
     from controllers.mpc import NMPC, MPCConfig
 
     def ours(config: MPCConfig) -> Callable:
         return lambda params, dt, low, high, _config: NMPC(params, dt, low, high, config)
 
     try:
-        hpipm_on_acados_blasfeo()
+        hpipm_libraries("acados")
         same_blasfeo = {OURS_SAME_BLASFEO: ours(MPCConfig(blasfeo="acados"))}
     except RuntimeError:  # this CPU cannot run acados' BLASFEO (then neither can acados)
         same_blasfeo = {}
