@@ -109,6 +109,8 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
         "path": path,
         "first": first,
         "failures": controller.failures,
+        # the instruction sets of the BLASFEO ours calls (read through its own resolution)
+        "blasfeo": getattr(getattr(mpc, "_direct", None), "blasfeo_features", None),
     }
 
 
@@ -206,6 +208,16 @@ def run_acados(
     wall_step = float(np.median(ours["step"])) / float(np.median(reference["step"]))
     wall_fb = float(np.median(ours["feedback"])) / float(np.median(reference["feedback"]))
     spread = ratio_spread(runs, ours_name)
+    builds = "BLASFEO under ours (the instruction sets its build needs, as the library "
+    builds += (
+        "reports them): "
+        + "; ".join(
+            f"{name.removeprefix('ours: NMPC, ')}: {e['blasfeo']}"
+            for name, e in best.items()
+            if e["blasfeo"] is not None
+        )
+        + "."
+    )
     c_to_c = ratio_spread(runs, ours_name, ours_keys=("c_step", "c_feedback"), goal=False)
     if OURS_SAME_BLASFEO in runs:
         label = "ours on acados' BLASFEO"
@@ -226,8 +238,8 @@ def run_acados(
         "Python `set`/`get`) for PARTIAL_CONDENSING_HPIPM N_cond=20 with our shifted iterate "
         f"(the same iterations as ours). **Ours / acados (C timers): {ratio_step:.2f} per "
         f"step, {ratio_fb:.2f} feedback latency; ours / acados through its Python interface "
-        f"(wall clock): {wall_step:.2f} per step, {wall_fb:.2f} feedback.** Checks against "
-        f"ours: {verdict}. acados: {version()}.\n\n{spread}\n\nC to C, for what stands "
+        f"(wall clock): {wall_step:.2f} per step, {wall_fb:.2f} feedback.** {builds} Checks "
+        f"against ours: {verdict}. acados: {version()}.\n\n{spread}\n\nC to C, for what stands "
         f"in the way (ours {OURS_C}; not the goal's measure, which counts all our work):\n"
         f"{c_to_c}",
         [
