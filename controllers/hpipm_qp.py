@@ -18,7 +18,8 @@ Which BLASFEO (:mod:`controllers.blasfeo`): casadi's is BLASFEO's generic build 
 the path of another build) runs the same HPIPM on the BLASFEO of the acados extra (``make
 acados``; built for AVX2 and FMA), the linear algebra acados itself uses. The QP is the
 same; its floats differ by rounding (other kernels, other summation order), so closed
-loops with a learner drift apart at ~1e-5 relative over an episode.
+loops with a learner drift apart: summaries of a ``paper-sim`` episode within 1e-5 to 2e-4
+relative (``docs/speed.md``).
 """
 
 from __future__ import annotations
