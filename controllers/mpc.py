@@ -513,7 +513,7 @@ class NMPC:
         if self.X is None or not math.isfinite(refs.sum() + deltas.sum()):
             return 0.0
         X, U = self._iterate()
-        key = (X.copy(), U.copy(), refs, deltas.copy())
+        key = self._inputs_key(refs, deltas)
         if self._direct is not None:
             self._prepare_direct(self._direct, refs, deltas)
             self.foreign_prepare_ms = self._direct.c_ms
@@ -529,19 +529,20 @@ class NMPC:
         X, U = self._iterate()
         direct.prepare(X, U, deltas, refs, self._u_refs(deltas))
 
+    def _inputs_key(self, refs: np.ndarray, deltas: np.ndarray) -> tuple:
+        """What the QP data depend on besides x0 -- the iterate, ``refs`` and ``deltas`` --
+        as their bytes (and shapes): equal keys mean the same inputs to the bit, so the
+        same QP (one copy and one comparison per array, cheaper than ``array_equal``)."""
+        X, U = self._iterate()
+        return tuple((a.shape, a.tobytes()) for a in (X, U, refs, deltas))
+
     def _prepared_for(self, refs: np.ndarray, deltas: np.ndarray) -> tuple | None:
         """:meth:`prepare`'s data if it was made for the current iterate, ``refs`` and
         ``deltas`` (consumed), else None."""
         prepared, self._prepared = self._prepared, None
         if prepared is None:
             return None
-        X, U, refs_p, deltas_p = prepared[0]
-        X_now, U_now = self._iterate()
-        same = all(
-            np.array_equal(p, q)
-            for p, q in ((X, X_now), (U, U_now), (refs_p, refs), (deltas_p, deltas))
-        )
-        return prepared if same else None
+        return prepared if prepared[0] == self._inputs_key(refs, deltas) else None
 
     def _assemble(
         self, x0: np.ndarray, refs: np.ndarray, deltas: np.ndarray, prepared: tuple | None
