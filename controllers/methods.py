@@ -116,6 +116,7 @@ class MPCController(Controller):
         self.name = name
         self.mpc: RTISolver | None = None
         self._mpc_key: tuple | None = None
+        self._preview: tuple[float, np.ndarray] | None = None
 
     def reset(self, context: ControlContext) -> None:
         super().reset(context)
@@ -147,6 +148,8 @@ class MPCController(Controller):
         # measured-delta: the accelerations of the last lag + 1 readings, oldest first
         lag = authors_.acceleration_lag_steps(self.authors, context.dt)
         self._accelerations: deque[np.ndarray] = deque(maxlen=lag + 1)
+        # the last preview and its start time: prepare() makes the next act()'s preview
+        self._preview = None
 
     def _episode(self) -> tuple[RTISolver, ControlContext]:
         """The MPC and the context that :meth:`reset` set."""
@@ -211,11 +214,16 @@ class MPCController(Controller):
 
     def references(self, t: float) -> np.ndarray:
         """The MPC's references (N + 1, 8) from time ``t`` (s): the trajectory's preview,
-        with zero velocities under ``zero-ref-velocity``."""
+        with zero velocities under ``zero-ref-velocity``. The last one is kept: the
+        preparation computes the preview from the next control instant, which the next
+        step asks for again (a copy of the same function of the same ``t``)."""
+        if self._preview is not None and self._preview[0] == t:
+            return self._preview[1].copy()
         mpc, context = self._episode()
         refs = context.trajectory.preview(t, mpc.N, context.dt)
         if "zero-ref-velocity" in self.switches:
             refs[:, [3, 4, 5, 7]] = 0.0  # u, v, w, r
+        self._preview = (t, refs.copy())
         return refs
 
     def prepare(self) -> float:

@@ -296,3 +296,23 @@ def test_a_qp_solver_that_raises_falls_back_to_the_shifted_plan():
     assert not result.ok
     assert "raised Problem in osqp_update_P_A" in result.status
     np.testing.assert_array_equal(result.u, np.clip(previous, nmpc.u_low, nmpc.u_high))
+
+
+def test_references_kept_for_the_next_step_are_copies_of_the_preview():
+    """The controller keeps its last preview (the preparation's is the next step's): asked
+    again for the same time it gives the trajectory's preview, unchanged by what a caller
+    wrote into an earlier result; for another time, that time's preview."""
+    env = gym.make("auv_gym/BlueROV2-v1", trajectory_kwargs={"cycles": 0.3})
+    controller = make_method("no-gp")
+    context = ControlContext.from_env(env)
+    controller.reset(context)
+    preview = context.trajectory.preview(0.5, controller.mpc.N, context.dt)
+    first = controller.references(0.5)
+    first[:] = np.nan
+    again = controller.references(0.5)
+    np.testing.assert_array_equal(again, preview)
+    again[:] = np.nan
+    np.testing.assert_array_equal(controller.references(0.5), preview)
+    later = context.trajectory.preview(0.55, controller.mpc.N, context.dt)
+    np.testing.assert_array_equal(controller.references(0.55), later)
+    assert not np.array_equal(later, preview)
