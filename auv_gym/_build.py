@@ -10,13 +10,14 @@ never load a partial file.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
 import subprocess
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from itertools import pairwise
 from pathlib import Path
 
@@ -73,6 +74,23 @@ def layout_slices(
     return out
 
 
+def load_twin(code: str, tag: str, entry: str, nargs: int, *, fallback: str) -> ctypes.CDLL | None:
+    """A compiled twin's library (``auv_gym/native``): ``code`` built with
+    :data:`PYTHON_ROUNDING_FLAGS` and libm, its entry point ``entry`` taking ``nargs``
+    pointers and returning nothing; None without a compiler (the plant's library has
+    warned) or when the build fails (``fallback``: see :func:`build_shared`)."""
+    if compiler() is None:
+        return None
+    path = build_shared(code, tag, (*PYTHON_ROUNDING_FLAGS, "-lm"), fallback=fallback)
+    if path is None:
+        return None
+    lib = ctypes.CDLL(str(path))
+    function = getattr(lib, entry)
+    function.restype = None
+    function.argtypes = [ctypes.c_void_p] * nargs
+    return lib
+
+
 def c_defines(prefix: str, slices: dict[str, slice]) -> str:
     """``#define <prefix><NAME> <offset>`` lines for a C source sharing the array layout."""
     return "".join(f"#define {prefix}{name} {s.start}\n" for name, s in slices.items())
@@ -121,6 +139,32 @@ def _private_dir(path: Path) -> bool:
     except OSError:
         return False
     return True
+
+
+def cache_folder(name: str, fill: Callable[[Path], None]) -> Path:
+    """The build cache's folder ``name``, made once: ``fill`` writes its contents into a
+    per-process temporary folder, renamed into place when done (a process that loses the
+    race keeps the winner's). RuntimeError when the cache is not a private writable folder
+    (what is loaded from it could be anyone's, as :func:`build_shared` refuses)."""
+    cache = cache_dir()
+    if not _private_dir(cache):
+        raise RuntimeError(
+            f"build cache {cache} is not a private writable folder (ours, writable by no one "
+            "else): set AUV_GYM_CACHE to another folder"
+        )
+    folder = cache / name
+    if (folder / "ready").is_file():
+        return folder
+    tmp = cache / f"{name}.{os.getpid()}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    fill(tmp)
+    (tmp / "ready").write_text("")
+    try:
+        tmp.rename(folder)
+    except OSError:  # another process finished first
+        shutil.rmtree(tmp, ignore_errors=True)
+    return folder
 
 
 def _sha256(path: Path) -> str:

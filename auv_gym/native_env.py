@@ -28,13 +28,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from auv_gym._build import (
-    PYTHON_ROUNDING_FLAGS,
-    build_shared,
-    c_defines,
-    compiler,
-    layout_slices,
-)
+from auv_gym._build import c_defines, layout_slices, load_twin
 from auv_gym.dynamics import rhs
 from auv_gym.params import VehicleParams
 
@@ -133,16 +127,7 @@ def _source() -> str:
 @cache
 def library() -> ctypes.CDLL | None:
     """The compiled library (built at first use), or None when it cannot be built."""
-    if compiler() is None:
-        return None  # the plant's library has warned already
-    flags = (*PYTHON_ROUNDING_FLAGS, "-lm")
-    path = build_shared(_source(), "auv_gym_env", flags, fallback="the Python observation")
-    if path is None:
-        return None
-    lib = ctypes.CDLL(str(path))
-    lib.auv_observe.restype = None
-    lib.auv_observe.argtypes = [ctypes.c_void_p] * 5
-    return lib
+    return load_twin(_source(), "auv_gym_env", "auv_observe", 5, fallback="the Python observation")
 
 
 class NativeObserver:

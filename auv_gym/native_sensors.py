@@ -23,13 +23,7 @@ from importlib import resources
 
 import numpy as np
 
-from auv_gym._build import (
-    PYTHON_ROUNDING_FLAGS,
-    build_shared,
-    c_defines,
-    compiler,
-    layout_slices,
-)
+from auv_gym._build import c_defines, layout_slices, load_twin
 
 __all__ = ["LAYOUT", "NativeSensors", "library", "offsets"]
 
@@ -92,16 +86,7 @@ def _source() -> str:
 @cache
 def library() -> ctypes.CDLL | None:
     """The compiled library (built at first use), or None when it cannot be built."""
-    if compiler() is None:
-        return None  # the plant's library has warned already
-    flags = (*PYTHON_ROUNDING_FLAGS, "-lm")
-    path = build_shared(_source(), "auv_gym_sensors", flags, fallback="the Python sensors")
-    if path is None:
-        return None
-    lib = ctypes.CDLL(str(path))
-    lib.auv_sensors.restype = None
-    lib.auv_sensors.argtypes = [ctypes.c_void_p]
-    return lib
+    return load_twin(_source(), "auv_gym_sensors", "auv_sensors", 1, fallback="the Python sensors")
 
 
 class NativeSensors:

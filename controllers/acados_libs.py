@@ -32,7 +32,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from auv_gym._build import cache_dir, patchelf
+from auv_gym._build import cache_folder, patchelf
 
 __all__ = ["ENABLE_HINT", "blasfeo", "install", "version"]
 
@@ -73,6 +73,26 @@ def version() -> str:
     return "acados (unknown version)"
 
 
+def _shadow(tmp: Path, source: Path, tool: str) -> None:
+    """Fill ``tmp`` with acados' install at ``source``: ``include`` and ``bin`` linked, the
+    libraries copied, HPIPM's and BLASFEO's renamed, every library pointed at its copies."""
+    (tmp / "lib").mkdir()
+    for name in ("include", "bin"):
+        (tmp / name).symlink_to(source / name)
+    for lib in sorted((source / "lib").glob("lib*.so*")):
+        shutil.copy2(lib, tmp / "lib" / lib.name)
+    for old, new in _RENAMED.items():
+        subprocess.run([tool, "--set-soname", new, str(tmp / "lib" / old)], check=True)
+        (tmp / "lib" / new).symlink_to(old)  # the runtime name; -lhpipm finds the old one
+    for lib in (tmp / "lib").glob("lib*.so*"):
+        if lib.is_symlink():
+            continue
+        args = [tool, "--set-rpath", "$ORIGIN"]
+        for old, new in _RENAMED.items():
+            args += ["--replace-needed", old, new]
+        subprocess.run([*args, str(lib)], check=True)
+
+
 def install() -> Path | None:
     """A usable acados install (``lib``, ``include``, ``bin``) with HPIPM and BLASFEO renamed
     (see the module docstring), made once in the build cache; None when acados or patchelf
@@ -84,33 +104,7 @@ def install() -> Path | None:
     source = Path(package.DIR)
     libs = sorted((source / "lib").glob("lib*.so*"))
     digest = hashlib.sha1(b"".join(p.read_bytes()[:65536] for p in libs)).hexdigest()[:12]
-    shadow = cache_dir() / f"acados_{digest}"
-    if (shadow / "ready").is_file():
-        return shadow
-    tmp = cache_dir() / f"acados_{digest}.{os.getpid()}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    (tmp / "lib").mkdir(parents=True)
-    for name in ("include", "bin"):
-        (tmp / name).symlink_to(source / name)
-    for lib in libs:
-        shutil.copy2(lib, tmp / "lib" / lib.name)
-    for old, new in _RENAMED.items():
-        target = tmp / "lib" / old
-        subprocess.run([tool, "--set-soname", new, str(target)], check=True)
-        (tmp / "lib" / new).symlink_to(old)  # the runtime name; -lhpipm finds the old one
-    for lib in (tmp / "lib").glob("lib*.so*"):
-        if lib.is_symlink():
-            continue
-        args = [tool, "--set-rpath", "$ORIGIN"]
-        for old, new in _RENAMED.items():
-            args += ["--replace-needed", old, new]
-        subprocess.run([*args, str(lib)], check=True)
-    (tmp / "ready").write_text(str(source))
-    try:
-        tmp.rename(shadow)
-    except OSError:  # another process finished first
-        shutil.rmtree(tmp, ignore_errors=True)
-    return shadow
+    return cache_folder(f"acados_{digest}", lambda tmp: _shadow(tmp, source, tool))
 
 
 def blasfeo() -> tuple[Path, Path]:

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from auv_gym._build import cache_dir, patchelf
+from auv_gym._build import cache_dir, cache_folder, patchelf
 
 __all__ = ["BUILTIN", "check_choice", "hpipm_libraries"]
 
@@ -90,10 +90,8 @@ def _check(lib: Path, headers: Path | None) -> None:
         )
     blasfeo = ctypes.CDLL(str(lib))
     try:
-        needs_cpu, needs_name = (
-            blasfeo.blasfeo_processor_cpu_features,
-            (blasfeo.blasfeo_processor_library_string),
-        )
+        needs_cpu = blasfeo.blasfeo_processor_cpu_features
+        needs_name = blasfeo.blasfeo_processor_library_string
     except AttributeError as exc:
         raise RuntimeError(f"{lib} is not a BLASFEO library ({exc})") from None
     needs = ctypes.create_string_buffer(256)
@@ -118,30 +116,23 @@ def _relinked(lib: Path, rename: bool) -> tuple[Path, Path]:
     source = _casadi_root() / "libhpipm.so"
     where = b"" if rename else str(lib).encode()  # not copied: HPIPM's run path names it
     digest = hashlib.sha1(source.read_bytes() + lib.read_bytes() + where).hexdigest()[:12]
-    folder = cache_dir() / f"hpipm_on_blasfeo_{digest}"
-    hpipm = folder / f"libhpipm_on_blasfeo_{digest}.so"
-    blasfeo = folder / f"libblasfeo_{digest}.so" if rename else lib
-    if (folder / "ready").is_file():
-        return hpipm, blasfeo
-    tmp = cache_dir() / f"{folder.name}.{os.getpid()}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    if rename:
-        shutil.copy2(lib, tmp / blasfeo.name)
-        _run(tool, "--set-soname", blasfeo.name, str(tmp / blasfeo.name))
-    target = tmp / hpipm.name
-    shutil.copy2(source, target)
-    args = [tool, "--set-soname", hpipm.name, "--set-rpath", str(blasfeo.parent)]
-    for name in _run(tool, "--print-needed", str(target)).split():
-        if name.startswith("libblasfeo"):
-            args += ["--replace-needed", name, blasfeo.name]
-    _run(*args, str(target))
-    (tmp / "ready").write_text(f"{source}\n{lib}\n")
-    try:
-        tmp.rename(folder)
-    except OSError:  # another process finished first
-        shutil.rmtree(tmp, ignore_errors=True)
-    return hpipm, blasfeo
+    name, hpipm = f"hpipm_on_blasfeo_{digest}", f"libhpipm_on_blasfeo_{digest}.so"
+    # where HPIPM will find its BLASFEO at run time: the renamed copy, or lib itself
+    blasfeo = cache_dir() / name / f"libblasfeo_{digest}.so" if rename else lib
+
+    def fill(tmp: Path) -> None:
+        if rename:
+            shutil.copy2(lib, tmp / blasfeo.name)
+            _run(tool, "--set-soname", blasfeo.name, str(tmp / blasfeo.name))
+        target = tmp / hpipm
+        shutil.copy2(source, target)
+        args = [tool, "--set-soname", hpipm, "--set-rpath", str(blasfeo.parent)]
+        for needed in _run(tool, "--print-needed", str(target)).split():
+            if needed.startswith("libblasfeo"):
+                args += ["--replace-needed", needed, blasfeo.name]
+        _run(*args, str(target))
+
+    return cache_folder(name, fill) / hpipm, blasfeo
 
 
 def hpipm_libraries(choice: str | os.PathLike[str]) -> tuple[Path, Path]:

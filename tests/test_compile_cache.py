@@ -82,3 +82,27 @@ def test_layout_slices_checks_the_blocks_that_travel_as_one():
     assert (out["A"], out["C"], out["TAIL"]) == (slice(0, 2), slice(3, 6), slice(6, None))
     with pytest.raises(ValueError, match="C must follow A"):
         layout_slices(layout, contiguous=(("A", "C"),))
+
+
+def test_cache_folder_is_made_once_and_refused_in_a_cache_others_could_write(tmp_path, monkeypatch):
+    """A cached folder (acados' shadow install, HPIPM relinked to another BLASFEO) is filled
+    once and then reused as it is; in a cache others could write it is neither made nor
+    handed out (whoever wrote there may have planted the libraries in it)."""
+    from auv_gym._build import cache_folder
+
+    folder = tmp_path / "cache"
+    monkeypatch.setenv("AUV_GYM_CACHE", str(folder))
+    calls = []
+
+    def fill(tmp):
+        calls.append(tmp)
+        (tmp / "lib.so").write_text("made")
+
+    made = cache_folder("probe", fill)
+    assert made == folder / "probe" and (made / "lib.so").read_text() == "made"
+    assert cache_folder("probe", fill) == made and len(calls) == 1
+    assert not list(folder.glob("*.tmp"))  # the temporary folder became the folder
+    folder.chmod(0o777)
+    with pytest.raises(RuntimeError, match="not a private writable folder"):
+        cache_folder("probe", fill)
+    folder.chmod(0o700)

@@ -208,15 +208,14 @@ def run_acados(
     wall_step = float(np.median(ours["step"])) / float(np.median(reference["step"]))
     wall_fb = float(np.median(ours["feedback"])) / float(np.median(reference["feedback"]))
     spread = ratio_spread(runs, ours_name)
-    builds = "BLASFEO under ours (the instruction sets its build needs, as the library "
-    builds += (
-        "reports them): "
-        + "; ".join(
-            f"{name.removeprefix('ours: NMPC, ')}: {e['blasfeo']}"
-            for name, e in best.items()
-            if e["blasfeo"] is not None
-        )
-        + "."
+    builds = "; ".join(
+        f"{name.removeprefix('ours: NMPC, ')}: {e['blasfeo']}"
+        for name, e in best.items()
+        if e["blasfeo"] is not None
+    )
+    builds = (
+        "BLASFEO under ours (the instruction sets its build needs, as the library reports "
+        f"them): {builds}."
     )
     c_to_c = ratio_spread(runs, ours_name, ours_keys=("c_step", "c_feedback"), goal=False)
     if OURS_SAME_BLASFEO in runs:
