@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from benchmarks.cli import main
-from benchmarks.studies.real_runs import evidence, prediction, welch
+from benchmarks.report.intervals import compare
+from benchmarks.studies.real_runs import evidence, prediction
 from tests.test_pool_recording import synthetic_log
 
 
@@ -19,9 +20,9 @@ def test_welch_against_the_formula():
     va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
     t = (b.mean() - a.mean()) / math.sqrt(va + vb)
     df = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
-    out = welch(a, b)
-    assert out["t"] == pytest.approx(t) and out["df"] == pytest.approx(df)
-    assert out["ci_lo"] < out["diff"] < out["ci_hi"]
+    out = compare(a, b)
+    assert out.t == pytest.approx(t) and out.df == pytest.approx(df)
+    assert out.bootstrap[0] < out.diff < out.bootstrap[1]
 
 
 def _fake_sweep(root, errors):
@@ -76,7 +77,7 @@ def test_the_seventeen_shipped_runs():
     dfgp = table.loc[table.method == "df-gp", "closest_point_error"].to_numpy()
     assert nominal.mean() == pytest.approx(0.041, abs=1e-3)
     assert dfgp.mean() == pytest.approx(0.043, abs=1e-3)
-    assert welch(nominal, dfgp)["p"] == pytest.approx(0.88, abs=0.01)
+    assert compare(nominal, dfgp).p == pytest.approx(0.88, abs=0.01)
     paper = table.set_index("run").loc[["real_nogp1", "23"], "closest_point_error"]
     assert paper.iloc[0] == nominal.max()
     assert paper.iloc[1] == pytest.approx(0.0386, abs=5e-4)

@@ -14,9 +14,12 @@ real nominal -> ``no-gp``, real DF-GP -> ``df-gp``, real single GP (constant wei
 ``real-runs`` reads every recording under DIR (default: the shipped ``nominal/`` and
 ``learner/``) and tabulates per run: the method (from the GP and weight columns), the
 paper's closest-point error (first 700 rows), the fitted heading, the linear body-frame drag
-``b`` per axis and the world-frame force along the travel. Nominal against learner runs:
-Welch's t-test and a bootstrap 95 % CI of the difference of means; the paper's pair
-(``real_nogp1`` vs ``23``) is marked. With ``--replica SWEEP`` it sets the prediction
+``b`` per axis and the world-frame force along the travel; per learner run and axis, what the
+GP fed the MPC (:mod:`benchmarks.studies.gp_channels`: a crossed channel is flagged). Nominal
+against learner runs: Welch, permutation and bootstrap 95 % intervals of the difference of
+means, Welch's test and the smallest difference the runs detect
+(:func:`benchmarks.report.intervals.compare`); the paper's pair (``real_nogp1`` vs ``23``)
+is marked. With ``--replica SWEEP`` it sets the prediction
 beside the real distributions (table and figure).
 """
 
@@ -31,6 +34,8 @@ import pandas as pd
 
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.harness.provenance import report_line
+from benchmarks.report.intervals import Comparison, compare
+from benchmarks.studies.gp_channels import channels, channels_md, plot_channels
 from benchmarks.studies.identify import linear_drag
 from benchmarks.studies.pool_recording import (
     DATA_DIR,
@@ -40,7 +45,14 @@ from benchmarks.studies.pool_recording import (
     recording_along_track,
 )
 
-__all__ = ["MAPPING", "PAPER_PAIR", "evidence", "prediction", "replica_errors", "welch"]
+__all__ = [
+    "MAPPING",
+    "PAPER_PAIR",
+    "comparison_line",
+    "evidence",
+    "prediction",
+    "replica_errors",
+]
 
 #: real-run method -> the replica methods that predict it (the first is the prediction).
 MAPPING = {"nominal": ("no-gp",), "df-gp": ("df-gp",), "single-gp": ("lambda-1.0", "gp-mpc")}
@@ -142,23 +154,6 @@ def _prediction_md(table: pd.DataFrame, sweep: Path, command: str) -> str:
     return "\n".join(line for line in lines if line is not None) + "\n"
 
 
-def welch(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
-    """Welch's two-sample t-test of mean(b) vs mean(a) and a bootstrap 95 % CI of
-    mean(b) - mean(a) (independent resampling of each group)."""
-    from scipy import stats
-
-    test = stats.ttest_ind(b, a, equal_var=False)
-    lo, hi = _bootstrap_mean_diff(a, b, np.random.default_rng(0), paired=False)
-    return {
-        "diff": float(b.mean() - a.mean()),
-        "t": float(test.statistic),
-        "df": float(test.df),
-        "p": float(test.pvalue),
-        "ci_lo": lo,
-        "ci_hi": hi,
-    }
-
-
 def evidence(paths: Sequence[Path]) -> pd.DataFrame:
     """Per recording: method, closest-point error (m), heading (deg, median of the window
     fits; world x-y frame of the log), linear drag b per body axis (N s/m; own fit of
@@ -195,20 +190,26 @@ def report(
     replica: Path | None = None,
     command: str = "",
 ) -> pd.DataFrame:
-    """Write ``runs.csv``, ``report.md`` and ``real_runs.png`` (and, with ``replica``, the
-    comparison with its prediction) into ``out``. Returns the per-run table."""
+    """Write ``runs.csv``, ``channels.csv``, ``report.md``, ``real_runs.png`` and
+    ``channels.png`` (and, with ``replica``, the comparison with its prediction) into
+    ``out``. Returns the per-run table."""
     table = evidence(paths)
+    per_axis = channels(paths)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "runs.csv", table.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out / "channels.csv", per_axis.to_csv(index=False, float_format="%.6g"))
     nominal = table.loc[table.method == "nominal", "closest_point_error"].to_numpy()
     tests = {
-        m: welch(nominal, table.loc[table.method == m, "closest_point_error"].to_numpy())
+        m: compare(nominal, table.loc[table.method == m, "closest_point_error"].to_numpy())
         for m in ("df-gp", "single-gp")
         if (table.method == m).sum() >= 2 and nominal.size >= 2
     }
     predicted = replica_errors(replica) if replica is not None else None
-    write_atomic(out / "report.md", _report_md(table, tests, predicted, replica, command))
+    text = _report_md(table, tests, predicted, replica, command, channels_md(per_axis))
+    write_atomic(out / "report.md", text)
     _plot(table, predicted, out / "real_runs.png")
+    if not per_axis.empty:
+        plot_channels(paths, per_axis, out / "channels.png")
     return table
 
 
@@ -219,10 +220,11 @@ def _group_line(name: str, e: np.ndarray) -> str:
 
 def _report_md(
     table: pd.DataFrame,
-    tests: dict[str, dict[str, float]],
+    tests: dict[str, Comparison],
     predicted: pd.DataFrame | None,
     replica: Path | None,
     command: str,
+    channel_lines: Sequence[str] = (),
 ) -> str:
     lines = [
         "# The real pool runs",
@@ -258,11 +260,8 @@ def _report_md(
         if e.size:
             lines.append(_group_line(f"real {m}", e))
     lines.append("")
-    for m, t in tests.items():
-        lines.append(
-            f"- {m} minus nominal: {t['diff']:+.4f} m, bootstrap 95 % CI [{t['ci_lo']:+.4f}, "
-            f"{t['ci_hi']:+.4f}]; Welch t = {t['t']:.2f} (df {t['df']:.1f}), p = {t['p']:.2f}."
-        )
+    for m, c in tests.items():
+        lines.append(f"- {m} minus nominal: {comparison_line(c, 'm')}")
     pair = table.set_index("run").reindex(list(PAPER_PAIR))["closest_point_error"]
     if pair.notna().all():
         worse = table.loc[table.method == "nominal", "closest_point_error"] >= pair.iloc[0]
@@ -275,7 +274,11 @@ def _report_md(
         assert replica is not None  # predicted is the replica's
         lines += [
             "",
-            f"## Predicted by `{Path(replica).name}` (committed before the learner runs were read)",
+            f"## Predicted by `{Path(replica).name}` (committed before the learner recordings "
+            "entered the repository)",
+            "",
+            "Git shows that the learner files were not in the repository before the prediction's "
+            "commit; it cannot show that they had not been read elsewhere.",
             "",
             "| group | n | mean [m] | sd [m] | min [m] | max [m] |",
             "|---|---:|---:|---:|---:|---:|",
@@ -295,8 +298,22 @@ def _report_md(
                             f"{100 * inside:.0f} %; real mean / predicted mean "
                             f"{real_e.mean() / e.mean():.2f}) | | | | | |"
                         )
-    lines += ["", report_line(command)]
+    lines += ["", *channel_lines, report_line(command)]
     return "\n".join(line for line in lines if line is not None) + "\n"
+
+
+def comparison_line(c: Comparison, unit: str) -> str:
+    """One sentence of a :class:`~benchmarks.report.intervals.Comparison` for a report."""
+
+    def iv(lo_hi: tuple[float, float]) -> str:
+        return f"[{lo_hi[0]:+.4f}, {lo_hi[1]:+.4f}]"
+
+    return (
+        f"{c.diff:+.4f} {unit} (n {c.n_b} vs {c.n_a}); 95 % intervals: Welch {iv(c.welch)}, "
+        f"permutation {iv(c.permutation)}, bootstrap {iv(c.bootstrap)} (too narrow at n < 10); "
+        f"Welch t = {c.t:.2f} (df {c.df:.1f}), p = {c.p:.2f}; the smallest difference these "
+        f"runs detect at 80 % power (two-sided Welch, alpha 0.05): {c.detectable:.4f} {unit}."
+    )
 
 
 def _plot(table: pd.DataFrame, predicted: pd.DataFrame | None, path: Path) -> None:
