@@ -59,6 +59,8 @@ STUDIES: dict[str, str] = {
     "measurement-noise": "benchmarks.studies.measurement_noise",
     "rl-validation": "benchmarks.studies.rl_validation",
     "rl-seeds": "benchmarks.studies.rl_seeds",
+    "flown-ablation": "benchmarks.studies.flown_ablation",
+    "flown-calibration": "benchmarks.studies.flown",
 }
 #: The most seeds one sweep takes (``--seeds``, a scenario's ``seeds``).
 MAX_SEEDS = 10_000

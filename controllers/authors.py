@@ -15,13 +15,23 @@ authors = ...`` (``benchmarks/scenarios/paper-sim-authors.toml``). Accepted spec
 ``{switches = <spec>, acceleration_lag_s = 0.1}`` that also sets the one numeric value a
 switch has (:func:`acceleration_lag`), for sensitivity studies.
 
+The **flown** switches (:data:`FLOWN_SWITCHES`, issue #35) are the real vehicle's pipeline
+in the pool (``abdelhakim96/mobula_ros1@84ccf52``, the commit of the pool recordings), which
+differs again from the simulation's: ``"flown"`` names the switches that acted on every real
+run (:data:`FLOWN`); ``sway-from-surge`` is the DF-GP runs' wiring alone (the two single-GP
+runs were wired correctly; ``benchmarks/studies/gp_channels.py`` shows it in the logs), so a
+scenario gives it to the DF-GP method only. ``"all"`` stays the simulation's set.
+
 Where each switch acts:
 
 * in :class:`controllers.methods.MPCController` (every MPC method, the nominal one too):
   ``unit-mismatch``, ``zero-z``, ``zero-ref-velocity``, ``hover-cost``, ``mpc-horizon``,
   ``measured-delta``, ``gp-rate``;
 * in :class:`controllers.estimators.GPEstimator` (the GP methods only): ``features``,
-  ``gp-data``.
+  ``gp-data``;
+* flown, in :class:`controllers.methods.MPCController`: ``flown-horizon``,
+  ``flown-reference``, ``flown-units``, ``imu-offsets``, ``flown-noise``, ``flown-gp-rate``
+  (GP estimators only), ``sway-from-surge``.
 """
 
 from __future__ import annotations
@@ -37,13 +47,25 @@ __all__ = [
     "AUTHORS_HOVER_Z",
     "AUTHORS_MASS",
     "AUTHORS_U_BOUNDS",
+    "FLOWN",
+    "FLOWN_DELTA_NOISE",
+    "FLOWN_GP_LATENCY",
+    "FLOWN_GP_RATE",
+    "FLOWN_HORIZON",
+    "FLOWN_MASS",
+    "FLOWN_MODEL_INERTIA",
+    "FLOWN_SWITCHES",
+    "FLOWN_U_BOUNDS",
     "GP_D1_RATE",
     "GP_LATENCY",
     "GP_RATE",
+    "IMU_OFFSETS",
     "SWITCHES",
     "Switch",
     "acceleration_lag",
     "acceleration_lag_steps",
+    "flown_unit_gain",
+    "imu_offset_force",
     "resolve",
 ]
 
@@ -164,12 +186,151 @@ SWITCHES: dict[str, Switch] = {
 }
 
 
+_REAL = "abdelhakim96/mobula_ros1@84ccf52 (the pool runs)"
+
+#: The real MPC (``bluerov2_nmpc``, compiled from ``solver/*.c``, ``CMakeLists.txt:48-51``):
+#: 50 stages (``solver/nmpc_common.h:64``, ``NMPC_N 50``) of 0.01 s (one RK4 step per stage,
+#: ``solver/nmpc_integrator.c:688``), run every 0.02 s (``src/nmpc_bluerov2_2D_main.cpp:15``,
+#: ``sampleTime = 0.02``): the horizon is 0.5 s and the model step half the control period.
+FLOWN_HORIZON = (50, 0.01)
+#: Its wrench bounds X, Y +-80 N, Z, Mz +-160 (``solver/nmpc_solver.c:1505-1508, 1705-1708``).
+FLOWN_U_BOUNDS = (80.0, 80.0, 160.0, 160.0)
+#: The mass the real feature generator divided the measured disturbance by
+#: (``gp_regression/src/feature_generator.cpp:23``, ``m = 13.4``) ...
+FLOWN_MASS = 13.4
+#: ... and the inertias of the real MPC's model, ``m - X_udot`` and ``m - Y_vdot`` (kg), the
+#: divisors of its surge and sway equations, to which the learned ``Delta / 13.4`` is added
+#: as an acceleration (``solver/nmpc_integrator.c:157-158``: ``/16.0 + od[0]``,
+#: ``/31.9 + od[1]``; the same 13.4, -2.6, -18.5 in ``feature_generator.cpp:23-28``).
+FLOWN_MODEL_INERTIA = (16.0, 31.9)
+#: The real GP node's loop (``gp_regression/launch/common_params.xml:3``, ``ros_loop_rate``
+#: 20 Hz) and the age of its features: one period, as in the simulation's node
+#: (:data:`GP_LATENCY`; ``gp_wind_regression.cpp`` is the same file). The recordings' 10 Hz
+#: rows cannot resolve either.
+FLOWN_GP_RATE = 20.0
+FLOWN_GP_LATENCY = 0.05
+#: Offsets (m/s^2) the real feature generator added to the x and y acceleration before
+#: forming the measured disturbance (``feature_generator.cpp:96``: ``msg->vector.x - 0.15,
+#: msg->vector.y + 0.15``). The code does not say whether they cancel a bias of the real
+#: IMU; the replica's IMU has none, so here they are an offset of the measured Delta.
+IMU_OFFSETS = (-0.15, 0.15)
+#: White noise (N, std, surge and sway) added to the replica's measured disturbance so that
+#: its part above 0.5 Hz has the std of the four nominal runs' logged disturbance (0.72 /
+#: 0.42 N against the replica's 0.14 / 0.21 N): results/flown-calibration/report.md, by
+#: ``auv-bench study flown-calibration`` on the nominal MPC's runs (the nominal MPC does not
+#: read the measured disturbance, so these runs do not depend on this value).
+FLOWN_DELTA_NOISE = (0.764, 0.394)
+
+
+def flown_unit_gain() -> tuple[float, float]:
+    """``(16.0 / 13.4, 31.9 / 13.4)`` = (1.194, 2.381): the factor by which the real MPC
+    over-applied the learned surge and sway force. It cancels a model acceleration
+    ``Delta / 13.4`` with thrust ``Delta M_ii / 13.4``; a consistent MPC would apply
+    ``Delta``."""
+    return (FLOWN_MODEL_INERTIA[0] / FLOWN_MASS, FLOWN_MODEL_INERTIA[1] / FLOWN_MASS)
+
+
+def imu_offset_force() -> tuple[float, float]:
+    """The offset (N) that :data:`IMU_OFFSETS` put into the real measured disturbance:
+    ``(m - X_udot) a_x`` and ``(m - Y_vdot) a_y`` of the feature generator's
+    ``feature_generator.cpp:153-165`` = (-2.4, +4.785) N."""
+    return (
+        FLOWN_MODEL_INERTIA[0] * IMU_OFFSETS[0],
+        FLOWN_MODEL_INERTIA[1] * IMU_OFFSETS[1],
+    )
+
+
+#: The real vehicle's pipeline, switch by switch (module docstring).
+FLOWN_SWITCHES: dict[str, Switch] = {
+    s.name: s
+    for s in (
+        Switch(
+            "flown-horizon",
+            "the MPC has 50 stages of 0.01 s (a 0.5 s horizon, the model step half of the "
+            "0.02 s control period: run at 50 Hz by the scenario's control_period = 0.02) "
+            "and bounds X, Y +-80 N, Z, Mz +-160; the references are previewed at the "
+            "0.01 s step and the delay compensation takes two model steps per period. The "
+            "warm start shifts one stage per solve (the real node called no shift)",
+            f"{_REAL}: bluerov2_nmpc/CMakeLists.txt:48-51, solver/nmpc_common.h:64, "
+            "solver/nmpc_integrator.c:688, solver/nmpc_solver.c:1505-1508, "
+            "src/nmpc_bluerov2_2D_main.cpp:15",
+        ),
+        Switch(
+            "flown-reference",
+            "every stage's reference is the current one (no preview over the horizon), "
+            "its velocity twice the world-frame reference velocity placed in the body-frame "
+            "u, v slots (the trajectory node rotated by an attitude it never received); "
+            "heading and yaw-rate references as ours",
+            f"{_REAL}: src/nmpc_bluerov2_2D.cpp:273-290 (set_reftrajectory: one reference "
+            "for all stages), src/nmpc_bluerov2_2D_main.cpp:378-385, "
+            "bluerov2_trajectory/src/trajectory.cpp:166-178 (d_theta_2: a two-step "
+            "difference over one step); the logged reference velocity of the four nominal "
+            "runs is 2.000 x the world-frame reference velocity, rotated by -0.14 deg "
+            "(benchmarks/studies/flown.py)",
+        ),
+        Switch(
+            "flown-units",
+            "the learned Delta / 13.4 is added as an acceleration to a model of inertia "
+            "16.0 (surge) and 31.9 kg (sway): the MPC applies 1.194x the learned surge "
+            "force and 2.381x the sway force",
+            f"{_REAL}: gp_regression/src/feature_generator.cpp:23-28, 153-165 (Fx_dist / m, "
+            "m = 13.4), bluerov2_nmpc/solver/nmpc_integrator.c:157-158",
+        ),
+        Switch(
+            "imu-offsets",
+            "the measured disturbance carries the feature generator's acceleration offsets "
+            "-0.15 / +0.15 m/s^2, i.e. -2.4 N surge and +4.785 N sway",
+            f"{_REAL}: gp_regression/src/feature_generator.cpp:96",
+        ),
+        Switch(
+            "flown-noise",
+            "white noise of 0.764 N (surge) and 0.394 N (sway) std on the measured "
+            "disturbance, drawn from the episode's seed: the real measured disturbance is "
+            "noisier above 0.5 Hz than the replica's (the code does not settle the level; "
+            "it is taken from the nominal runs only)",
+            "benchmarks/studies/flown.py on benchmarks/data/pool-recording/nominal/ "
+            "(results/flown-calibration/report.md)",
+        ),
+        Switch(
+            "flown-gp-rate",
+            "the GP runs in its own 20 Hz loop beside the 50 Hz MPC, each cycle predicting "
+            "from the measurement received one cycle (0.05 s) earlier",
+            f"{_REAL}: gp_regression/launch/common_params.xml:3 (ros_loop_rate 20), "
+            "gp_wind_regression.cpp",
+        ),
+        Switch(
+            "sway-from-surge",
+            "the MPC's sway disturbance input receives the surge prediction (the DF-GP "
+            "runs' wiring: the combiner published mu_x on /gp_disturb_reg/mu/y)",
+            f"{_REAL}: launch/bluerov2_nmpc.launch:11-12 (mu/x -> Fx, mu/y -> Fy); the "
+            "combiner is not in the repository; the eleven DF-GP recordings' column 26 "
+            "(mu/y) follows the measured surge disturbance, gain 0.88-0.96, and the two "
+            "single-GP runs' its own axis (results/real-runs/channels.csv)",
+        ),
+    )
+}
+#: The flown switches that acted on every real run (``"flown"`` in a spec).
+FLOWN = (
+    "flown-horizon",
+    "flown-reference",
+    "flown-units",
+    "imu-offsets",
+    "flown-noise",
+    "flown-gp-rate",
+)
+#: zero-z held on the real vehicle too (src/nmpc_bluerov2_2D_main.cpp:429, distFz zeros);
+#: it is the simulation's switch of the same name.
+_FLOWN_PRESET = (*FLOWN, "zero-z")
+
+
 def resolve(spec: str | Sequence[str] | Mapping[str, Any] | None) -> frozenset[str]:
-    """The switch names of an ``authors`` spec (see the module docstring).
+    """The switch names of an ``authors`` spec (see the module docstring): ``"all"`` adds
+    the simulation's switches, ``"flown"`` the real vehicle's (:data:`FLOWN` and
+    ``zero-z``).
 
     Raises:
-        ValueError: an unknown name, a ``-name`` without ``"all"`` before it, or a table
-            with keys other than ``switches`` and ``acceleration_lag_s``.
+        ValueError: an unknown name, a ``-name`` without ``"all"`` or ``"flown"`` before
+            it, or a table with keys other than ``switches`` and ``acceleration_lag_s``.
     """
     if spec is None:
         return frozenset()
@@ -188,13 +349,17 @@ def resolve(spec: str | Sequence[str] | Mapping[str, Any] | None) -> frozenset[s
             raise ValueError(f"authors: entries must be switch names, got {item!r}")
         if item == "all":
             chosen |= set(SWITCHES)
+        elif item == "flown":
+            chosen |= set(_FLOWN_PRESET)
         elif item == "none":
             continue
         elif item.startswith("-"):
             name = item[1:]
             _check(name)
             if not chosen:
-                raise ValueError(f"authors: {item!r} removes from nothing; put 'all' first")
+                raise ValueError(
+                    f"authors: {item!r} removes from nothing; put 'all' or 'flown' first"
+                )
             chosen.discard(name)
         else:
             _check(item)
@@ -219,7 +384,8 @@ def acceleration_lag_steps(spec: str | Sequence[str] | Mapping[str, Any] | None,
 
 
 def _check(name: str) -> None:
-    if name not in SWITCHES:
+    if name not in SWITCHES and name not in FLOWN_SWITCHES:
         raise ValueError(
-            f"authors: unknown switch {name!r}; switches: {', '.join(SWITCHES)}, or 'all'"
+            f"authors: unknown switch {name!r}; switches: {', '.join(SWITCHES)}, "
+            f"{', '.join(FLOWN_SWITCHES)}, or 'all' / 'flown'"
         )

@@ -25,6 +25,9 @@ class ControlContext:
         dt: control period (s).
         action_low, action_high: wrench bounds ``[X, Y, Z, Mz]`` (N, Nm) of the env.
         params: the controller's *model* parameters (may differ from the plant's).
+        seed: the episode's seed, for randomness of the controller's own (a simulated
+            fault such as ``controllers.authors``' ``flown-noise``); ``None``: not given
+            (such a controller then draws from seed 0).
     """
 
     trajectory: Trajectory
@@ -32,9 +35,12 @@ class ControlContext:
     action_low: np.ndarray
     action_high: np.ndarray
     params: VehicleParams
+    seed: int | None = None
 
     @classmethod
-    def from_env(cls, env: Any, params: VehicleParams | None = None) -> ControlContext:
+    def from_env(
+        cls, env: Any, params: VehicleParams | None = None, seed: int | None = None
+    ) -> ControlContext:
         """Context of a :class:`auv_gym.env.BlueROV2Env` (wrapped or not); the model parameters
         default to the plant's."""
         base = env.unwrapped
@@ -44,6 +50,7 @@ class ControlContext:
             action_low=np.asarray(base.action_space.low, dtype=float),
             action_high=np.asarray(base.action_space.high, dtype=float),
             params=params or base.params,
+            seed=seed,
         )
 
 

@@ -87,7 +87,8 @@ class MPCController(Controller):
         authors: the authors' switches (:mod:`controllers.authors`) this controller applies:
             ``unit-mismatch``, ``zero-z``, ``zero-ref-velocity``, ``hover-cost``,
             ``measured-delta`` and ``gp-rate`` (the last wraps a GP estimator in
-            :class:`~controllers.estimators.SampledEstimator`); the estimator's own
+            :class:`~controllers.estimators.SampledEstimator`), and the real vehicle's
+            ``flown-*``, ``imu-offsets`` and ``sway-from-surge``; the estimator's own
             switches are set by the builders below.
     """
 
@@ -112,6 +113,10 @@ class MPCController(Controller):
         estimator = estimator if estimator is not None else NoDisturbance()
         if "gp-rate" in self.switches and isinstance(estimator, GPEstimator):
             estimator = SampledEstimator(estimator, authors_.GP_RATE, authors_.GP_LATENCY)
+        if "flown-gp-rate" in self.switches and isinstance(estimator, GPEstimator):
+            estimator = SampledEstimator(
+                estimator, authors_.FLOWN_GP_RATE, authors_.FLOWN_GP_LATENCY
+            )
         self.estimator = estimator
         self.name = name
         self.mpc: RTISolver | None = None
@@ -126,6 +131,10 @@ class MPCController(Controller):
             tuple(context.action_low),
             tuple(context.action_high),
         )
+        # the MPC's model step: the control period, or the real MPC's 0.01 s (flown-horizon)
+        self._model_dt, self._substeps = context.dt, 1
+        if "flown-horizon" in self.switches:
+            self._model_dt, self._substeps = _flown_step(context.dt)
         if self.mpc is None or key != self._mpc_key:  # rebuilding costs ~0.1-1 s
             if "mpc-horizon" in self.switches:  # their compiled solver: 0.6 s, tighter bounds
                 self.config = dataclasses.replace(
@@ -133,8 +142,16 @@ class MPCController(Controller):
                     N=max(1, round(authors_.AUTHORS_HORIZON_S / context.dt)),
                     u_bounds=authors_.AUTHORS_U_BOUNDS,
                 )
+            if "flown-horizon" in self.switches:  # the real MPC: 50 x 0.01 s
+                self.config = dataclasses.replace(
+                    self.config, N=authors_.FLOWN_HORIZON[0], u_bounds=authors_.FLOWN_U_BOUNDS
+                )
             self.mpc = self.solver(
-                context.params, context.dt, context.action_low, context.action_high, self.config
+                context.params,
+                self._model_dt,
+                context.action_low,
+                context.action_high,
+                self.config,
             )
             self._mpc_key = key
         self.mpc.reset()
@@ -143,11 +160,16 @@ class MPCController(Controller):
         self._model_gain = np.ones(4)
         if "unit-mismatch" in self.switches:
             self._model_gain[:3] = np.asarray(context.params.mass_4dof)[:3] / authors_.AUTHORS_MASS
+        if "flown-units" in self.switches:  # the real MPC: Delta / 13.4 over 16.0, 31.9 kg
+            self._model_gain[:2] = authors_.flown_unit_gain()
         self._actions: deque[np.ndarray] = deque(maxlen=64)  # applied wrenches, newest last
         self._measurement: Measurement | None = None
         # measured-delta: the accelerations of the last lag + 1 readings, oldest first
         lag = authors_.acceleration_lag_steps(self.authors, context.dt)
         self._accelerations: deque[np.ndarray] = deque(maxlen=lag + 1)
+        # flown-noise: its own stream, from the episode's seed (0 when none is given)
+        seed = 0 if context.seed is None else context.seed
+        self._noise_rng = np.random.default_rng([seed, 35])
         # the last preview and its start time: prepare() makes the next act()'s preview
         self._preview = None
 
@@ -174,6 +196,11 @@ class MPCController(Controller):
         m = Measurement.from_info(info, context.params, truth=self.estimator.reads_truth)
         if "measured-delta" in self.switches:
             m = self._stale_acceleration(m)
+        if "imu-offsets" in self.switches:
+            m = self._add_force(m, authors_.imu_offset_force())
+        if "flown-noise" in self.switches:
+            noise = self._noise_rng.standard_normal(2)
+            m = self._add_force(m, np.asarray(authors_.FLOWN_DELTA_NOISE) * noise)
         self._measurement = m
         if m.interval_ended or self.estimator.reads_truth:  # no reading before the 1st step
             self.estimator.update(m)
@@ -203,11 +230,38 @@ class MPCController(Controller):
             ),
         )
 
+    def _add_force(self, m: Measurement, xy: Sequence[float]) -> Measurement:
+        """The measurement with ``xy`` (N, surge and sway) added to its measured disturbance
+        and the acceleration shifted by it over this model's inertia (still eq. (9)):
+        ``imu-offsets`` (:func:`~controllers.authors.imu_offset_force`, the real feature
+        generator's -0.15 / +0.15 m/s^2) and ``flown-noise``
+        (:data:`~controllers.authors.FLOWN_DELTA_NOISE` times a standard normal draw)."""
+        _, context = self._episode()
+        force = np.zeros(4)
+        force[:2] = xy
+        inertia = np.asarray(context.params.mass_4dof, dtype=float)
+        return dataclasses.replace(
+            m,
+            acceleration=np.asarray(m.acceleration) + force / inertia,
+            disturbance=np.asarray(m.disturbance) + force,
+        )
+
+    def wired(self, delta: np.ndarray) -> np.ndarray:
+        """The estimate as the MPC's disturbance inputs receive it (N, Nm): the estimate
+        itself, or under ``sway-from-surge`` with the surge estimate in the sway input (the
+        real DF-GP runs' wiring). The step log's ``delta_pred`` is this, like the real
+        recordings' GP columns (the topics the MPC read)."""
+        delta = np.array(delta, dtype=float)
+        if "sway-from-surge" in self.switches:
+            delta[1] = delta[0]
+        return delta
+
     def model_delta(self, delta: np.ndarray) -> np.ndarray:
         """The ``Delta`` (N, Nm) the MPC's model receives for an estimate ``delta``: the
-        estimate itself, unless authors' switches change it (``unit-mismatch`` scales x, y,
-        z by ``M_ii / m``, ``zero-z`` zeroes heave)."""
-        delta = np.asarray(delta, dtype=float) * self._model_gain
+        :meth:`wired` estimate, scaled and zeroed as authors' switches say
+        (``unit-mismatch`` scales x, y, z by ``M_ii / m``, ``flown-units`` x, y by
+        ``M_ii / 13.4`` of the real MPC, ``zero-z`` zeroes heave)."""
+        delta = self.wired(delta) * self._model_gain
         if "zero-z" in self.switches:
             delta[2] = 0.0
         return delta
@@ -220,9 +274,11 @@ class MPCController(Controller):
         if self._preview is not None and self._preview[0] == t:
             return self._preview[1].copy()
         mpc, context = self._episode()
-        refs = context.trajectory.preview(t, mpc.N, context.dt)
+        refs = context.trajectory.preview(t, mpc.N, self._model_dt)
         if "zero-ref-velocity" in self.switches:
             refs[:, [3, 4, 5, 7]] = 0.0  # u, v, w, r
+        if "flown-reference" in self.switches:
+            refs = _flown_reference(refs)
         self._preview = (t, refs.copy())
         return refs
 
@@ -252,7 +308,8 @@ class MPCController(Controller):
         # Delay compensation: predict the delayed measurement forward through the wrenches
         # applied since (the model with the current Delta estimate).
         for k in range(min(m.age, len(self._actions)) - 1, -1, -1):
-            x = np.asarray(mpc.f_d(x, self._applied(k), model_delta)).ravel()
+            for _ in range(self._substeps):  # model steps per control period
+                x = np.asarray(mpc.f_d(x, self._applied(k), model_delta)).ravel()
         result = mpc.solve(x, self.references(m.time), model_delta)
         self.failures += not result.ok
         self.stats = StepStats(
@@ -261,11 +318,37 @@ class MPCController(Controller):
             qp_iterations=result.qp_iterations,
             status=result.status,
             failed=not result.ok,
-            delta_pred=delta,
+            delta_pred=self.wired(delta),
             delta_var=var,
             extra=self.estimator.diagnostics(),
         )
         return result.u
+
+
+def _flown_step(control_period: float) -> tuple[float, int]:
+    """``flown-horizon``'s model step (s) and model steps per control period.
+
+    Raises:
+        ValueError: a control period that is not a whole number of 0.01 s steps."""
+    step = authors_.FLOWN_HORIZON[1]
+    substeps = round(control_period / step)
+    if substeps < 1 or abs(substeps * step - control_period) > 1e-9:
+        raise ValueError(
+            f"flown-horizon: the control period {control_period} s is not a whole number of "
+            f"the real MPC's {step} s steps (the pool runs: control_period = 0.02)"
+        )
+    return step, substeps
+
+
+def _flown_reference(refs: np.ndarray) -> np.ndarray:
+    """``flown-reference``: the first reference (8,) at every stage, its u, v replaced by
+    twice the world-frame reference velocity ``R(psi_ref) (u_ref, v_ref)`` (the real
+    trajectory node's output, which the MPC read as body-frame u, v)."""
+    first = np.array(refs[0], dtype=float)
+    c, s = math.cos(first[6]), math.sin(first[6])
+    u, v = first[3], first[4]
+    first[3], first[4] = 2.0 * (c * u - s * v), 2.0 * (s * u + c * v)
+    return np.tile(first, (refs.shape[0], 1))
 
 
 #: ASGP settings shared by the lambda-* and DF-GP methods. The authors' code used the current

@@ -40,7 +40,7 @@ def test_resolve_specs():
     assert resolve(["zero-z", "features"]) == {"zero-z", "features"}
     with pytest.raises(ValueError, match="unknown switch 'bogus'"):
         resolve(["bogus"])
-    with pytest.raises(ValueError, match="put 'all' first"):
+    with pytest.raises(ValueError, match="put 'all' or 'flown' first"):
         resolve(["-zero-z"])
 
 

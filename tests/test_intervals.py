@@ -90,3 +90,21 @@ def test_bad_groups_are_named():
         compare([1.0, np.nan], [1.0, 2.0])
     with pytest.raises(ValueError, match="cannot be detected"):
         runs_needed(0.0, 1.0, 1.0)
+
+
+def test_paired_permutation_interval_inverts_scipys_sign_flip_test():
+    from benchmarks.report.intervals import paired_permutation_interval
+
+    d = np.array([0.012, 0.018, -0.004, 0.025, 0.009, 0.015, 0.021, 0.003, 0.011, 0.017])
+
+    def p(c):
+        res = stats.permutation_test(
+            (d - c,), np.mean, permutation_type="samples", n_resamples=np.inf
+        )
+        return res.pvalue
+
+    lo, hi = paired_permutation_interval(d)
+    eps = 1e-6
+    assert p(lo + eps) > 0.05 and p(hi - eps) > 0.05
+    assert p(lo - eps) <= 0.05 and p(hi + eps) <= 0.05
+    assert lo < d.mean() < hi

@@ -51,7 +51,7 @@ def run_episode(
     ``thrusters_saturated``, on the last step of an episode that ended early its
     ``termination_reason``, and the controller's ``stats.extra`` (e.g. DF-GP ``eta_*``).
     """
-    context = context or ControlContext.from_env(env)
+    context = context or ControlContext.from_env(env, seed=seed)
     controller.reset(context)
     obs, info = env.reset(seed=seed)
     rows: list[dict[str, Any]] = []

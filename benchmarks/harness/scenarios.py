@@ -4,6 +4,8 @@ A scenario file has the tables::
 
     name = "paper-sim"                 # required, str
     description = "..."                # optional, str
+    post_hoc = "..."                   # optional: why it was built after the data that
+                                       # judge it were seen (every table it makes says so)
     [env]                              # keywords of auv_gym/BlueROV2-v1: the fields of
                                        # auv_gym.config.EnvConfig (see below)
     [controller]                       # optional: params = name of the controllers' model;
@@ -73,6 +75,7 @@ MAX_SEEDS = 10_000
 _TOP = {
     "name": str,
     "description": str,
+    "post_hoc": str,
     "env": dict,
     "controller": dict,
     "run": dict,
@@ -115,6 +118,9 @@ class Scenario:
     prediction_metric: str = "model"
     #: content hash of the exact bytes it was parsed from (``provenance.scenario_hash``)
     digest: str = ""
+    #: why the scenario is post hoc (built after the data that judge it were seen; every
+    #: table it makes says so), ``""`` for a scenario fixed before its validation data
+    post_hoc: str = ""
 
     def method_kwargs(self, method: str) -> dict[str, Any]:
         """Keyword options of ``method``'s builder: its ``[method.<name>]`` table, plus
@@ -349,6 +355,7 @@ def _parse(data: dict, source: str, digest: str = "") -> Scenario:
         controller_authors=controller.get("authors"),
         prediction_metric=metric,
         digest=digest,
+        post_hoc=data.get("post_hoc", ""),
     )
     try:  # build the env once, so that every bad [env] value fails here, not in a run
         gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs()).close()

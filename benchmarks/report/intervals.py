@@ -12,6 +12,8 @@ that compare few runs (the real pool runs, the replica against them) report all 
   the pooled values when there are at most :data:`EXACT_SPLITS`, else over a fixed
   Monte-Carlo set of splits);
 - :func:`bootstrap_interval`: the percentile bootstrap of each group resampled alone;
+- :func:`paired_permutation_interval`: for paired differences (seeds run under two
+  settings), the exact sign-flip interval;
 - :func:`welch_power`, :func:`runs_needed` and :func:`detectable_difference`: the power of
   the two-sided Welch test from the noncentral t distribution, the runs per group needed
   for a power, and the smallest difference a design detects with it.
@@ -34,6 +36,7 @@ __all__ = [
     "bootstrap_interval",
     "compare",
     "detectable_difference",
+    "paired_permutation_interval",
     "permutation_interval",
     "runs_needed",
     "welch_interval",
@@ -124,6 +127,42 @@ def permutation_interval(a, b, confidence: float = 0.95, seed: int = 0) -> tuple
         p = np.minimum(1.0, 2.0 * np.minimum((gap <= tol).mean(axis=1), (gap >= -tol).mean(axis=1)))
         accepted[chunk] = p > alpha
     inside = np.flatnonzero(accepted)
+    lo = -math.inf if inside[0] == 0 else float(points[inside[0] - 1])
+    hi = math.inf if inside[-1] == mids.size - 1 else float(points[inside[-1]])
+    return lo, hi
+
+
+def paired_permutation_interval(d, confidence: float = 0.95) -> tuple[float, float]:
+    """The hull of the shifts ``c`` for which the exact sign-flip test of ``mean(d - c) = 0``
+    (every one of the ``2^n`` sign vectors, ``n <= 16``; two-sided p = twice the smaller
+    one-sided p, as ``scipy.stats.permutation_test`` with ``permutation_type="samples"``)
+    has p > 1 - confidence. ``d``: paired differences. As :func:`permutation_interval`,
+    exact: flip ``s`` gives ``s . d - c s . 1``, which ties the observed ``sum(d) - c n``
+    at ``c = (sum(d) - s . d) / (n - s . 1)``; p is evaluated between those points.
+
+    Raises:
+        ValueError: fewer than 2 or more than 16 differences, or non-finite ones.
+    """
+    d = np.asarray(d, dtype=float).ravel()
+    n = d.size
+    if not 2 <= n <= 16:
+        raise ValueError(f"the exact sign-flip interval takes 2 to 16 differences, got {n}")
+    if not np.all(np.isfinite(d)):
+        raise ValueError("the values must be finite")
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=n)))  # (2^n, n)
+    sd, s1, total = signs @ d, signs.sum(axis=1), d.sum()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        points = (total - sd) / (n - s1)
+    points = np.unique(points[np.isfinite(points)])
+    gaps = np.diff(points)
+    pad = gaps.max() if gaps.size else 1.0
+    mids = np.concatenate([[points[0] - pad], points[:-1] + gaps / 2.0, [points[-1] + pad]])
+    tol = 1e-12 * (1.0 + np.abs(d).sum())
+    gap = (sd[None, :] - mids[:, None] * s1[None, :]) - (total - mids[:, None] * n)
+    p = np.minimum(1.0, 2.0 * np.minimum((gap <= tol).mean(axis=1), (gap >= -tol).mean(axis=1)))
+    inside = np.flatnonzero(p > 1.0 - confidence)
+    if inside.size == 0:
+        return math.nan, math.nan
     lo = -math.inf if inside[0] == 0 else float(points[inside[0] - 1])
     hi = math.inf if inside[-1] == mids.size - 1 else float(points[inside[-1]])
     return lo, hi

@@ -239,6 +239,7 @@ def to_markdown(
     lines = [
         f"# {scenario.name}: Table II",
         "",
+        *([f"**Post hoc**: {scenario.post_hoc}", ""] if scenario.post_hoc else []),
         f"{scenario.description}. Mean ± 95% confidence interval over {seeds} seeds; the "
         "paper's values in *italics* beside ours (`-`: not applicable or not reported). "
         "*Failures*: MPC steps that fell back to the previous plan; *runs ended early*: "

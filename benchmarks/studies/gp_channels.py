@@ -40,9 +40,11 @@ __all__ = [
     "AXES",
     "CROSSED_GAIN",
     "channel_rows",
+    "channel_stats",
     "channels",
     "channels_md",
     "plot_channels",
+    "replica_channels",
     "verdict",
 ]
 
@@ -70,7 +72,14 @@ def _corr(x: np.ndarray, y: np.ndarray) -> float:
 def channel_rows(recording: Recording) -> list[dict]:
     """One row per axis (surge, sway) of a recording with a GP in the loop (none for a
     nominal run): gains, intercept (N), correlations, next-sample RMSE (N), verdict."""
-    pred, meas = recording.gp_mean_body, recording.delta_body  # (n, 2) N, body frame
+    return channel_stats(
+        recording.name, method_of(recording), recording.gp_mean_body, recording.delta_body
+    )
+
+
+def channel_stats(run: str, method: str, pred: np.ndarray, meas: np.ndarray) -> list[dict]:
+    """:func:`channel_rows` of a prediction and a measured disturbance (n, 2) each (N, body
+    frame, surge and sway), one row per 0.1 s."""
     active = np.any(pred != 0.0, axis=1)
     if active.sum() < 10:
         return []
@@ -86,8 +95,8 @@ def channel_rows(recording: Recording) -> list[dict]:
         g_own, g_other = float(coef[1 + a]), float(coef[1 + o])
         rows.append(
             {
-                "run": recording.name,
-                "method": method_of(recording),
+                "run": run,
+                "method": method,
                 "axis": axis,
                 "rows": int(active.sum()),
                 "gain_own": g_own,
@@ -102,6 +111,34 @@ def channel_rows(recording: Recording) -> list[dict]:
             }
         )
     return rows
+
+
+def replica_channels(sweep: Path) -> pd.DataFrame:
+    """:func:`channel_stats` of every learner run of a sweep with step logs: the prediction
+    the MPC's inputs received (``delta_pred_*``, the :meth:`MPCController.wired` estimate)
+    against the measured disturbance rebuilt from the sensors
+    (:func:`benchmarks.studies.replay.from_steps`: without the controller's own
+    ``imu-offsets`` and ``flown-noise``), both sampled every 0.1 s as the recorder did."""
+    from auv_gym.params import get_params
+    from benchmarks.harness.scenarios import load_scenario
+    from benchmarks.studies.pool_recording import RECDATA_DT
+    from benchmarks.studies.replay import from_steps
+
+    scenario = load_scenario(Path(sweep) / "scenario.toml")
+    dt = float(scenario.env.get("control_period", 0.05))
+    params = get_params(scenario.controller_params or scenario.env.get("params", "table_i"))
+    every = max(1, round(RECDATA_DT / dt))
+    rows = []
+    for path in sorted(Path(sweep).glob("runs/*/seed*/steps.csv.gz")):
+        steps = pd.read_csv(path)
+        pred = steps[["delta_pred_x", "delta_pred_y"]].to_numpy()
+        if not np.any(pred):
+            continue  # no estimator
+        # row k of the replay is the measurement the controller acted on at step k
+        meas = from_steps(steps, params, dt)[["delta_x", "delta_y"]].to_numpy()
+        run = f"{path.parent.parent.name}/{path.parent.name}"
+        rows += channel_stats(run, path.parent.parent.name, pred[::every], meas[::every])
+    return pd.DataFrame(rows)
 
 
 def channels(paths: Sequence[Path]) -> pd.DataFrame:

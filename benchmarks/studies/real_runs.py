@@ -35,7 +35,12 @@ import pandas as pd
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.report.intervals import Comparison, compare
-from benchmarks.studies.gp_channels import channels, channels_md, plot_channels
+from benchmarks.studies.gp_channels import (
+    channels,
+    channels_md,
+    plot_channels,
+    replica_channels,
+)
 from benchmarks.studies.identify import linear_drag
 from benchmarks.studies.pool_recording import (
     DATA_DIR,
@@ -205,7 +210,10 @@ def report(
         if (table.method == m).sum() >= 2 and nominal.size >= 2
     }
     predicted = replica_errors(replica) if replica is not None else None
-    text = _report_md(table, tests, predicted, replica, command, channels_md(per_axis))
+    channel_lines = channels_md(per_axis)
+    if replica is not None:
+        channel_lines += _replica_channels_md(per_axis, replica)
+    text = _report_md(table, tests, predicted, replica, command, channel_lines)
     write_atomic(out / "report.md", text)
     _plot(table, predicted, out / "real_runs.png")
     if not per_axis.empty:
@@ -272,34 +280,101 @@ def _report_md(
         )
     if predicted is not None:
         assert replica is not None  # predicted is the replica's
-        lines += [
-            "",
-            f"## Predicted by `{Path(replica).name}` (committed before the learner recordings "
-            "entered the repository)",
-            "",
-            "Git shows that the learner files were not in the repository before the prediction's "
-            "commit; it cannot show that they had not been read elsewhere.",
-            "",
-            "| group | n | mean [m] | sd [m] | min [m] | max [m] |",
-            "|---|---:|---:|---:|---:|---:|",
-        ]
-        for real, methods in MAPPING.items():
-            real_e = table.loc[table.method == real, "closest_point_error"].to_numpy()
-            if real_e.size:
-                lines.append(_group_line(f"real {real}", real_e))
-            for m in methods:
-                e = predicted.loc[predicted.method == m, "error"].to_numpy()
-                if e.size:
-                    lines.append(_group_line(f"predicted {m}", e))
-                    if real_e.size:
-                        inside = np.mean((real_e >= e.min()) & (real_e <= e.max()))
-                        lines.append(
-                            f"| (real {real} inside the predicted {m} range: "
-                            f"{100 * inside:.0f} %; real mean / predicted mean "
-                            f"{real_e.mean() / e.mean():.2f}) | | | | | |"
-                        )
+        lines += ["", *_replica_md(table, predicted, replica)]
     lines += ["", *channel_lines, report_line(command)]
     return "\n".join(line for line in lines if line is not None) + "\n"
+
+
+def _replica_md(table: pd.DataFrame, predicted: pd.DataFrame, replica: Path) -> list[str]:
+    """The replica's section: per arm the real and replica distributions, then per arm the
+    real minus the replica with every interval and the +-30 % target."""
+    lines = [
+        *_replica_heading(replica),
+        "",
+        "| group | n | mean [m] | sd [m] | min [m] | max [m] |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    arms: list[str] = []
+    for real, methods in MAPPING.items():
+        real_e = table.loc[table.method == real, "closest_point_error"].to_numpy()
+        if real_e.size:
+            lines.append(_group_line(f"real {real}", real_e))
+        for m in methods:
+            e = predicted.loc[predicted.method == m, "error"].to_numpy()
+            if not e.size:
+                continue
+            lines.append(_group_line(f"predicted {m}", e))
+            if not real_e.size:
+                continue
+            inside = np.mean((real_e >= e.min()) & (real_e <= e.max()))
+            ratio = e.mean() / real_e.mean()
+            lines.append(
+                f"| (real {real} inside the predicted {m} range: {100 * inside:.0f} %; "
+                f"real mean / predicted mean {1 / ratio:.2f}) | | | | | |"
+            )
+            if real_e.size >= 2 and e.size >= 2:
+                arms.append(
+                    f"- real {real} minus {m}: {comparison_line(compare(e, real_e), 'm')} "
+                    f"Replica mean within +-30 % of the real mean: "
+                    f"{'yes' if abs(ratio - 1) <= 0.3 else 'no'} ({ratio:.2f} x)."
+                )
+    return [*lines, "", *arms]
+
+
+def _post_hoc(replica: Path) -> str:
+    """The replica sweep's ``post_hoc`` reason (``""``: a prediction)."""
+    from benchmarks.harness.scenarios import load_scenario
+
+    path = Path(replica) / "scenario.toml"
+    return load_scenario(path).post_hoc if path.is_file() else ""
+
+
+def _replica_heading(replica: Path) -> list[str]:
+    name = Path(replica).name
+    why = _post_hoc(replica)
+    if why:
+        return [f"## Compared with `{name}` (**post hoc**: {why})"]
+    return [
+        f"## Predicted by `{name}` (committed before the learner recordings entered the "
+        "repository)",
+        "",
+        "Git shows that the learner files were not in the repository before the prediction's "
+        "commit; it cannot show that they had not been read elsewhere.",
+    ]
+
+
+def _replica_channels_md(real: pd.DataFrame, replica: Path) -> list[str]:
+    """Per method and axis, the median gains and verdicts of the replica's learner runs
+    (:func:`~benchmarks.studies.gp_channels.replica_channels`) beside the real runs'."""
+    ours = replica_channels(replica)
+    if ours.empty:
+        return []
+    mapped = {m[0]: real_name for real_name, m in MAPPING.items()}
+    lines = [
+        f"### The same per axis in `{Path(replica).name}`",
+        "",
+        "Median over runs of the gains (prediction fed to the MPC against the measured "
+        "disturbance, body frame, 0.1 s samples) and the verdicts, beside the real runs the "
+        "method stands for.",
+        "",
+        "| source | axis | runs | gain own | gain other | verdicts |",
+        "|---|---|---:|---:|---:|---|",
+    ]
+    for method, group in ours.groupby("method", sort=False):
+        real_group = real[real.method == mapped.get(method, "")]
+        for axis in ("surge", "sway"):
+            for label, g in ((f"real {mapped.get(method, '?')}", real_group), (method, group)):
+                g = g[g.axis == axis]
+                if g.empty:
+                    continue
+                counts = g.verdict.value_counts()
+                lines.append(
+                    f"| {label} | {axis} | {len(g)} | {g.gain_own.median():.2f} | "
+                    f"{g.gain_other.median():.2f} | "
+                    + ", ".join(f"{n} {v}" for v, n in counts.items())
+                    + " |"
+                )
+    return [*lines, ""]
 
 
 def comparison_line(c: Comparison, unit: str) -> str:
@@ -310,7 +385,8 @@ def comparison_line(c: Comparison, unit: str) -> str:
 
     return (
         f"{c.diff:+.4f} {unit} (n {c.n_b} vs {c.n_a}); 95 % intervals: Welch {iv(c.welch)}, "
-        f"permutation {iv(c.permutation)}, bootstrap {iv(c.bootstrap)} (too narrow at n < 10); "
+        f"permutation {iv(c.permutation)}, bootstrap {iv(c.bootstrap)}"
+        f"{' (too narrow at n < 10)' if min(c.n_a, c.n_b) < 10 else ''}; "
         f"Welch t = {c.t:.2f} (df {c.df:.1f}), p = {c.p:.2f}; the smallest difference these "
         f"runs detect at 80 % power (two-sided Welch, alpha 0.05): {c.detectable:.4f} {unit}."
     )

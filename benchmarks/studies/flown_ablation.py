@@ -1,0 +1,278 @@
+"""Which fault of the flown pipeline does what: each switch removed alone from
+``pool-replica-flown`` and added alone to ``pool-replica`` (issue #35).
+
+    auv-bench study flown-ablation [--out runs/flown-ablation] [--seeds 10] [--jobs 2]
+                                   [--table-only]
+
+Two bases: **replica** (``pool-replica``: our pipeline, MPC N = 100 x 0.05 s at 20 Hz) and
+**flown** (``pool-replica-flown``: :data:`controllers.authors.FLOWN` and ``zero-z`` on every
+method, ``sway-from-surge`` on df-gp). The variants, each a scenario file
+``OUT/<variant>/scenario.toml`` swept like any scenario (resume, hashes, atomic files):
+
+* ``add-<switch>``: the replica + that switch on every method (``add-flown-horizon`` also
+  runs the loop at the real 50 Hz, which its 0.01 s model step needs);
+* ``remove-<switch>``: the flown base without it (``remove-flown-horizon`` is our MPC
+  again, N = 100 x 0.05 s at 20 Hz; ``remove-sway-from-surge`` is DF-GP wired correctly
+  with every other flown fault);
+* ``remove-wiring-and-units``: the flown base with DF-GP wired correctly and consistent
+  units (the counterfactual "DF-GP flown correctly": item 5 of the issue).
+
+``OUT/ablation.md`` / ``.csv``: per variant and method the closest-point error (m, world
+x-y, as the real runs are scored), mean over seeds, and the paired difference from the
+variant's base over the seeds both ran with a paired-t, a Welch and a sign-flip permutation
+95 % interval.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from benchmarks.harness.errors import UsageError
+from benchmarks.harness.grids import set_key
+from benchmarks.harness.outputs import write_atomic
+from benchmarks.harness.provenance import report_line
+from benchmarks.harness.scenarios import SCENARIO_DIR, load_scenario
+from benchmarks.harness.sweep import run_sweep
+from benchmarks.report.intervals import paired_permutation_interval, welch_interval
+from benchmarks.report.tables import load_results
+from controllers.authors import FLOWN
+
+__all__ = ["METHODS", "FlownVariant", "ablation_table", "paired_intervals", "run", "variants"]
+
+METHODS = ("no-gp", "df-gp", "lambda-1.0")
+_BASES = {"replica": "pool-replica", "flown": "pool-replica-flown"}
+_FLOWN_ALL = (*FLOWN, "zero-z")
+_WIRING = "sway-from-surge"
+
+
+@dataclass(frozen=True)
+class FlownVariant:
+    """One variant: its folder ``name``, its ``base``, the change (for the table), the
+    ``authors`` spec of every method, df-gp's own spec (None: the same) and the control
+    period (s)."""
+
+    name: str
+    base: str
+    change: str
+    authors: list[str] = field(default_factory=list)
+    dfgp_authors: list[str] | None = None
+    control_period: float = 0.05
+
+
+def _flown(without: tuple[str, ...] = (), wiring: bool = True) -> FlownVariant:
+    keep = [s for s in _FLOWN_ALL if s not in without]
+    period = 0.02 if "flown-horizon" in keep else 0.05
+    dfgp = [*keep, _WIRING] if wiring else None
+    return FlownVariant("", "flown", "", keep, dfgp, period)
+
+
+def variants() -> list[FlownVariant]:
+    """The two bases, the replica + each switch, the flown base - each switch, and the
+    flown base with DF-GP wired correctly and with consistent units."""
+    base = _flown()
+    out = [
+        FlownVariant("replica", "replica", "(base)"),
+        FlownVariant("flown", "flown", "(base)", base.authors, base.dfgp_authors, 0.02),
+    ]
+    for name in (*_FLOWN_ALL, _WIRING):
+        period = 0.02 if name == "flown-horizon" else 0.05
+        out.append(FlownVariant(f"add-{name}", "replica", f"+ {name}", [name], None, period))
+    for name in _FLOWN_ALL:
+        v = _flown(without=(name,))
+        out.append(
+            FlownVariant(
+                f"remove-{name}", "flown", f"- {name}", v.authors, v.dfgp_authors, v.control_period
+            )
+        )
+    v = _flown(wiring=False)
+    out.append(
+        FlownVariant(
+            f"remove-{_WIRING}",
+            "flown",
+            f"- {_WIRING} (DF-GP wired correctly)",
+            v.authors,
+            None,
+            v.control_period,
+        )
+    )
+    v = _flown(without=("flown-units",), wiring=False)
+    out.append(
+        FlownVariant(
+            "remove-wiring-and-units",
+            "flown",
+            f"- {_WIRING} - flown-units (DF-GP flown correctly)",
+            v.authors,
+            None,
+            0.02,
+        )
+    )
+    return out
+
+
+def _scenario_text(variant: FlownVariant, seeds: int) -> str:
+    import tomli_w
+
+    source = SCENARIO_DIR / f"{_BASES[variant.base]}.toml"
+    data = tomllib.loads(source.read_text())
+    data["name"] = f"flown-ablation.{variant.name}"
+    data["description"] = f"{_BASES[variant.base]} {variant.change}"
+    data["post_hoc"] = (
+        "part of the flown ablation (pool-replica-flown's switches), built after the real "
+        "learner runs had been read"
+    )
+    data.pop("method", None)
+    data.pop("controller", None)
+    set_key(data, "run.methods", list(METHODS))
+    set_key(data, "run.seeds", seeds)
+    set_key(data, "env.control_period", variant.control_period)
+    if variant.authors:
+        set_key(data, "controller.authors", list(variant.authors))
+    if variant.dfgp_authors is not None:
+        set_key(data, "method.df-gp.authors", list(variant.dfgp_authors))
+    return tomli_w.dumps(data)
+
+
+def run(out: Path, seeds: int = 10, jobs: int = 1, force: bool = False) -> None:
+    """Write every variant's scenario and sweep the missing runs (resumable)."""
+    for variant in variants():
+        path = out / variant.name / "scenario.toml"
+        text = _scenario_text(variant, seeds)
+        if not path.is_file() or path.read_text() != text:
+            if path.is_file() and not force and (path.parent / "runs").is_dir():
+                raise UsageError(
+                    f"{path} holds runs of another ablation setting; use --force or another --out"
+                )
+            write_atomic(path, text)
+        run_sweep(load_scenario(path), path.parent, jobs=jobs, force=force)
+
+
+def paired_intervals(d: np.ndarray) -> dict[str, tuple[float, float]]:
+    """95 % intervals of the mean of paired differences ``d`` (m): Student t and the exact
+    sign-flip permutation interval
+    (:func:`~benchmarks.report.intervals.paired_permutation_interval`)."""
+    d = np.asarray(d, dtype=float)
+    n = d.size
+    if n < 2:
+        return {"t": (math.nan, math.nan), "permutation": (math.nan, math.nan)}
+    half = stats.t.ppf(0.975, n - 1) * d.std(ddof=1) / math.sqrt(n)
+    perm = paired_permutation_interval(d) if n <= 16 else (math.nan, math.nan)
+    return {"t": (float(d.mean() - half), float(d.mean() + half)), "permutation": perm}
+
+
+def ablation_table(out: Path, command: str = "") -> pd.DataFrame:
+    """``OUT/ablation.csv`` and ``OUT/ablation.md`` from the variants' runs."""
+    results = {}
+    for variant in variants():
+        folder = out / variant.name
+        if list(folder.glob("runs/*/seed*/summary.json")):
+            results[variant.name] = load_results(folder)
+    if "replica" not in results or "flown" not in results:
+        raise FileNotFoundError(f"{out}: the two bases have not run yet")
+    rows = []
+    for variant in variants():
+        if variant.name not in results:
+            continue
+        for method in METHODS:
+            r = results[variant.name].query("method == @method").set_index("seed")
+            b = results[variant.base].query("method == @method").set_index("seed")
+            if r.empty:
+                continue
+            row: dict[str, Any] = {
+                "variant": variant.name,
+                "base": variant.base,
+                "change": variant.change,
+                "method": method,
+                "seeds": len(r),
+                "trajectory_error": float(r.trajectory_error.mean()),
+                "ended_early": int(r.terminated.sum()),
+            }
+            if variant.change != "(base)":
+                common = r.index.intersection(b.index)
+                d = (r.trajectory_error[common] - b.trajectory_error[common]).to_numpy()
+                iv = paired_intervals(d)
+                w = (
+                    welch_interval(b.trajectory_error, r.trajectory_error)
+                    if len(r) > 1 and len(b) > 1
+                    else (math.nan, math.nan)
+                )
+                row |= {
+                    "diff_vs_base": float(d.mean()) if d.size else math.nan,
+                    "t_lo": iv["t"][0],
+                    "t_hi": iv["t"][1],
+                    "perm_lo": iv["permutation"][0],
+                    "perm_hi": iv["permutation"][1],
+                    "welch_lo": w[0],
+                    "welch_hi": w[1],
+                }
+            rows.append(row)
+    table = pd.DataFrame(rows)
+    write_atomic(out / "ablation.csv", table.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out / "ablation.md", _markdown(table, command))
+    return table
+
+
+def _iv(lo: float, hi: float) -> str:
+    return "-" if math.isnan(lo) else f"[{lo:+.4f}, {hi:+.4f}]"
+
+
+def _markdown(table: pd.DataFrame, command: str) -> str:
+    lines = [
+        "# The flown pipeline, fault by fault (post hoc)",
+        "",
+        "**Post hoc**: every variant is built on `pool-replica-flown`, which was made after "
+        "the real learner runs had been read; values from the authors' code and the nominal "
+        "runs only.",
+        "",
+        "Bases: **replica** = `pool-replica` (our pipeline: MPC N = 100 x 0.05 s at 20 Hz); "
+        "**flown** = `pool-replica-flown` (the real vehicle's pipeline at mobula_ros1@84ccf52, "
+        "DF-GP's sway input fed the surge estimate). Closest-point error: mean x-y distance "
+        "to the reference circle (m, world frame), mean over seeds. *Δ vs base*: paired over "
+        "the seeds both ran, with the paired-t, the exact sign-flip permutation and the "
+        "Welch (unpaired) 95 % intervals.",
+        "",
+        "| variant | method | closest-point error [m] | Δ vs base [m] | paired t | "
+        "permutation | Welch | ended early |",
+        "|---|---|---:|---:|---|---|---|---:|",
+    ]
+    for r in table.itertuples():
+        diff = getattr(r, "diff_vs_base", math.nan)
+        has = isinstance(diff, float) and not math.isnan(diff)
+        lines.append(
+            f"| {r.variant} | {r.method} | {r.trajectory_error:.4f} | "
+            f"{f'{diff:+.4f}' if has else '-'} | "
+            f"{_iv(r.t_lo, r.t_hi) if has else '-'} | "
+            f"{_iv(r.perm_lo, r.perm_hi) if has else '-'} | "
+            f"{_iv(r.welch_lo, r.welch_hi) if has else '-'} | {r.ended_early} of {r.seeds} |"
+        )
+    lines += ["", report_line(command)]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line (module docstring)."""
+    parser = argparse.ArgumentParser(
+        prog=prog or "auv-bench study flown-ablation",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--out", type=Path, default=Path("runs/flown-ablation"))
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--force", action="store_true", help="replace runs of other settings")
+    parser.add_argument("--table-only", action="store_true", help="rebuild the table only")
+    args = parser.parse_args(argv)
+    if not args.table_only:
+        run(args.out, seeds=args.seeds, jobs=args.jobs, force=args.force)
+    words = ["auv-bench study flown-ablation", *(argv or [])]
+    ablation_table(args.out, " ".join(words))
+    print((args.out / "ablation.md").read_text())
+    return 0
