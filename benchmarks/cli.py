@@ -18,6 +18,7 @@
     auv-bench identify [LOG ...] [--out DIR]
     auv-bench prediction SWEEP [--out DIR]
     auv-bench real-runs [LOG ...] [--replica SWEEP] [--out DIR]
+    auv-bench power --sd SD_A SD_B (--diff D | --n N_A N_B) [--power P] [--alpha A]
     auv-bench authors-ablation [--seeds N] [--jobs J] [--out DIR] [--force] [--table-only]
 
 SCENARIO is a shipped name (``auv-bench list``) or a path to a TOML file. Every output goes
@@ -333,6 +334,28 @@ def _parser() -> argparse.ArgumentParser:
     real.add_argument("logs", nargs="*", type=Path, help="recdata files (default: all shipped)")
     real.add_argument("--replica", type=Path, help="a replica sweep to compare with")
     real.add_argument("--out", type=Path, default=Path("runs/real-runs"))
+    power = command(
+        "power",
+        help="runs per arm a two-arm test needs (two-sided Welch), or what n runs can detect",
+    )
+    power.add_argument(
+        "--sd",
+        type=float,
+        nargs=2,
+        required=True,
+        metavar=("SD_A", "SD_B"),
+        help="standard deviation of each arm (the unit of the difference)",
+    )
+    power.add_argument("--diff", type=float, help="the true difference to detect")
+    power.add_argument(
+        "--n",
+        type=int,
+        nargs=2,
+        metavar=("N_A", "N_B"),
+        help="runs per arm: print the smallest detectable difference",
+    )
+    power.add_argument("--power", type=float, default=0.8)
+    power.add_argument("--alpha", type=float, default=0.05)
     ablate = command("authors-ablation", help="each authors' switch added to ours / removed")
     ablate.add_argument("--seeds", type=_positive, default=5)
     ablate.add_argument("--jobs", type=_positive, default=1)
@@ -603,6 +626,33 @@ def _cmd_authors_ablation(args: argparse.Namespace, invoked: str) -> None:
     print((args.out / "ablation.md").read_text())
 
 
+def _cmd_power(args: argparse.Namespace, _invoked: str) -> None:
+    from benchmarks.report.intervals import detectable_difference, runs_needed
+
+    if (args.diff is None) == (args.n is None):
+        raise UsageError("give --diff (runs needed) or --n N_A N_B (detectable difference)")
+    if not (0.0 < args.power < 1.0 and 0.0 < args.alpha < 1.0):
+        raise UsageError("--power and --alpha must be in (0, 1)")
+    sd_a, sd_b = args.sd
+    how = f"two-sided Welch, alpha {args.alpha:g}, power {args.power:g}"
+    try:
+        if args.diff is not None:
+            n_a, n_b = runs_needed(args.diff, sd_a, sd_b, args.power, args.alpha)
+            print(
+                f"runs per arm to detect {args.diff:g} (sd {sd_a:g} / {sd_b:g}; {how}): "
+                f"{n_a} and {n_b}"
+            )
+        else:
+            n_a, n_b = args.n
+            d = detectable_difference(sd_a, sd_b, n_a, n_b, args.power, args.alpha)
+            print(
+                f"smallest difference {n_a} + {n_b} runs detect (sd {sd_a:g} / {sd_b:g}; "
+                f"{how}): {d:.4g}"
+            )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _cmd_real_runs(args: argparse.Namespace, invoked: str) -> None:
     from benchmarks.studies.real_runs import default_paths, report
 
@@ -628,6 +678,7 @@ COMMANDS = {
     "identify": _cmd_identify,
     "prediction": _cmd_prediction,
     "real-runs": _cmd_real_runs,
+    "power": _cmd_power,
     "authors-ablation": _cmd_authors_ablation,
 }
 

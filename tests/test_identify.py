@@ -81,3 +81,19 @@ def test_identify_cli_on_a_bad_log(tmp_path, capsys):
     assert main(["identify", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert str(bad) in err and err.count("\n") == 1
+
+
+def test_collinearity_on_a_circle_with_a_known_drag(tmp_path):
+    """Constant heading, a world force of -14 N along the travel at speed R |omega|: the body
+    velocity is a function of the position on the circle (R^2 1) and Delta = b v with
+    b = -14 / (R |omega|) N s/m on each body axis."""
+    from benchmarks.studies.identify import collinearity
+    from benchmarks.studies.pool_recording import load_recording
+    from tests.test_pool_recording import OMEGA, RADIUS, synthetic_log
+
+    synthetic_log(tmp_path / "c.txt", psi=lambda t: np.full_like(t, 2.1))
+    table = collinearity([load_recording(tmp_path / "c.txt")]).set_index("axis")
+    b = -14.0 / (RADIUS * abs(OMEGA))
+    for axis in ("surge", "sway"):
+        assert table.loc[axis, "r2_v_on_position"] > 0.99
+        assert table.loc[axis, "b_linear"] == pytest.approx(b, rel=0.02)

@@ -108,3 +108,12 @@ def test_paired_permutation_interval_inverts_scipys_sign_flip_test():
     assert p(lo + eps) > 0.05 and p(hi - eps) > 0.05
     assert p(lo - eps) <= 0.05 and p(hi + eps) <= 0.05
     assert lo < d.mean() < hi
+
+
+def test_power_command(capsys):
+    from benchmarks.cli import main
+
+    assert main(["power", "--sd", "1", "1", "--diff", "0.8"]) == 0
+    assert capsys.readouterr().out.rstrip().endswith(": 26 and 26")  # Cohen's table
+    assert main(["power", "--sd", "1", "1"]) == 2  # neither --diff nor --n
+    assert main(["power", "--sd", "1", "1", "--diff", "0.5", "--power", "1.5"]) == 2

@@ -239,7 +239,6 @@ def to_markdown(
     lines = [
         f"# {scenario.name}: Table II",
         "",
-        *([f"**Post hoc**: {scenario.post_hoc}", ""] if scenario.post_hoc else []),
         f"{scenario.description}. Mean ± 95% confidence interval over {seeds} seeds; the "
         "paper's values in *italics* beside ours (`-`: not applicable or not reported). "
         "*Failures*: MPC steps that fell back to the previous plan; *runs ended early*: "
@@ -269,6 +268,8 @@ def to_markdown(
         )
         lines[4] += " max abs roll [°] | max abs pitch [°] | tilted > 10° % | saturated % |"
         lines[5] += "---:|---:|---:|---:|"
+    if scenario.post_hoc:  # after the edits above, which address lines by position
+        lines[2:2] = [f"**Post hoc**: {scenario.post_hoc}.", ""]
     for r in table.itertuples():
         paper_pred = (
             "" if math.isnan(r.paper_prediction_error) else f" *({r.paper_prediction_error:.3g})*"

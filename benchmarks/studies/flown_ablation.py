@@ -46,7 +46,16 @@ from benchmarks.report.intervals import paired_permutation_interval, welch_inter
 from benchmarks.report.tables import load_results
 from controllers.authors import FLOWN
 
-__all__ = ["METHODS", "FlownVariant", "ablation_table", "paired_intervals", "run", "variants"]
+__all__ = [
+    "COUNTERFACTUALS",
+    "METHODS",
+    "FlownVariant",
+    "ablation_table",
+    "counterfactuals",
+    "paired_intervals",
+    "run",
+    "variants",
+]
 
 METHODS = ("no-gp", "df-gp", "lambda-1.0")
 _BASES = {"replica": "pool-replica", "flown": "pool-replica-flown"}
@@ -215,16 +224,103 @@ def ablation_table(out: Path, command: str = "") -> pd.DataFrame:
                 }
             rows.append(row)
     table = pd.DataFrame(rows)
+    cf = counterfactuals(out)
     write_atomic(out / "ablation.csv", table.to_csv(index=False, float_format="%.6g"))
-    write_atomic(out / "ablation.md", _markdown(table, command))
+    write_atomic(out / "counterfactual.csv", cf.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out / "ablation.md", _markdown(table, command, _counterfactual_md(cf)))
     return table
+
+
+#: The counterfactuals: DF-GP as the replica predicts it in the pool under each pipeline.
+COUNTERFACTUALS = {
+    "flown": "as flown (crossed wiring, flown units)",
+    "remove-sway-from-surge": "flown, DF-GP wired correctly",
+    "remove-wiring-and-units": "flown, DF-GP wired correctly with consistent units",
+    "replica": "our pipeline (pool-replica)",
+}
+
+
+def counterfactuals(out: Path) -> pd.DataFrame:
+    """Per counterfactual pipeline (:data:`COUNTERFACTUALS`): DF-GP minus no-gp (m), paired
+    over seeds with its paired-t and sign-flip intervals, and the real runs per arm a
+    two-sided Welch test (alpha 0.05) needs to detect it with 80 % power, with the
+    replica's standard deviations over seeds and with the real runs' (4 nominal, 11 DF-GP:
+    :func:`benchmarks.studies.real_runs.evidence`)."""
+    from benchmarks.report.intervals import runs_needed
+    from benchmarks.studies.real_runs import default_paths, evidence
+
+    real = evidence(default_paths())
+    sd_real = {
+        m: float(real.loc[real.method == m, "closest_point_error"].std(ddof=1))
+        for m in ("nominal", "df-gp")
+    }
+    rows = []
+    for name, what in COUNTERFACTUALS.items():
+        folder = out / name
+        if not list(folder.glob("runs/*/seed*/summary.json")):
+            continue
+        res = load_results(folder)
+        wide = res.pivot(index="seed", columns="method", values="trajectory_error")
+        both = wide[["no-gp", "df-gp"]].dropna()
+        d = (both["df-gp"] - both["no-gp"]).to_numpy()
+        iv = paired_intervals(d)
+        effect = float(d.mean())
+
+        def needed(sd_a: float, sd_b: float, effect: float = effect) -> str:
+            try:
+                n_a, n_b = runs_needed(effect, sd_a, sd_b)
+            except ValueError:
+                return "> 100000"
+            return f"{n_a} + {n_b}"
+
+        rows.append(
+            {
+                "pipeline": name,
+                "what": what,
+                "seeds": len(d),
+                "no_gp": float(both["no-gp"].mean()),
+                "df_gp": float(both["df-gp"].mean()),
+                "diff": effect,
+                "t_lo": iv["t"][0],
+                "t_hi": iv["t"][1],
+                "perm_lo": iv["permutation"][0],
+                "perm_hi": iv["permutation"][1],
+                "runs_replica_sd": needed(both["no-gp"].std(ddof=1), both["df-gp"].std(ddof=1)),
+                "runs_real_sd": needed(sd_real["nominal"], sd_real["df-gp"]),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _counterfactual_md(table: pd.DataFrame) -> list[str]:
+    if table.empty:
+        return []
+    lines = [
+        "## DF-GP in the pool, by pipeline: the counterfactual and the runs it needs",
+        "",
+        "DF-GP minus no-gp (closest-point error, m), paired over the seeds; the runs per arm "
+        "(nominal + DF-GP) a real test needs to detect that difference with a two-sided Welch "
+        "test at alpha 0.05 and 80 % power (`auv-bench power`), with the replica's standard "
+        "deviations over seeds and with the real runs' (nominal 4 runs, DF-GP 11).",
+        "",
+        "| pipeline | no-gp [m] | df-gp [m] | df-gp - no-gp [m] | paired t | permutation | "
+        "runs per arm (replica sd) | runs per arm (real sd) |",
+        "|---|---:|---:|---:|---|---|---:|---:|",
+    ]
+    for r in table.itertuples():
+        lines.append(
+            f"| {r.what} | {r.no_gp:.4f} | {r.df_gp:.4f} | {r.diff:+.4f} | "
+            f"{_iv(r.t_lo, r.t_hi)} | {_iv(r.perm_lo, r.perm_hi)} | {r.runs_replica_sd} | "
+            f"{r.runs_real_sd} |"
+        )
+    return [*lines, ""]
 
 
 def _iv(lo: float, hi: float) -> str:
     return "-" if math.isnan(lo) else f"[{lo:+.4f}, {hi:+.4f}]"
 
 
-def _markdown(table: pd.DataFrame, command: str) -> str:
+def _markdown(table: pd.DataFrame, command: str, extra: list[str] | None = None) -> str:
     lines = [
         "# The flown pipeline, fault by fault (post hoc)",
         "",
@@ -253,7 +349,7 @@ def _markdown(table: pd.DataFrame, command: str) -> str:
             f"{_iv(r.perm_lo, r.perm_hi) if has else '-'} | "
             f"{_iv(r.welch_lo, r.welch_hi) if has else '-'} | {r.ended_early} of {r.seeds} |"
         )
-    lines += ["", report_line(command)]
+    lines += ["", *(extra or []), report_line(command)]
     return "\n".join(lines) + "\n"
 
 

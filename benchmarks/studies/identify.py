@@ -267,6 +267,7 @@ def identify(
     chosen, verdict = select(loro_table) if len(runs) > 1 else ({}, "one run: no selection")
     accel = _acceleration_noise(runs)
     result = {
+        "collinearity": collinearity(recordings),
         "coefficients": coefficients,
         "per_run": per_run,
         "loro": loro_table,
@@ -283,6 +284,98 @@ def identify(
         write_atomic(out / "report.md", _markdown(result, recordings, command))
         _plot(runs, coefficients, out / "identify.png")
     return result
+
+
+def collinearity(recordings: Sequence[Recording]) -> pd.DataFrame:
+    """Per run and body axis, how far a velocity term and a position term can be told apart
+    on the circle: ``r2_v_on_position``, the R^2 of the body velocity on ``[1, cos phi,
+    sin phi]`` (``phi``: the angle of the measured position about the reference circle's
+    centre, world x-y frame; a tether pull that depends on where the vehicle is on the
+    circle is a function of ``phi``); ``r2_linear`` / ``b_linear``, the own fit of
+    ``c + b v``; ``r2_with_position`` / ``b_with_position``, the same with ``cos phi`` and
+    ``sin phi`` added. Rows after :data:`SKIP` s."""
+    rows = []
+    for rec in recordings:
+        keep = rec.time > SKIP
+        centre = rec.reference[:, :2].mean(axis=0)
+        offset = rec.position[keep, :2] - centre
+        phi = np.arctan2(offset[:, 1], offset[:, 0])
+        pos = np.column_stack([np.ones(phi.size), np.cos(phi), np.sin(phi)])
+        for axis, name in enumerate(AXES):
+            v, y = rec.twist[keep, axis], rec.delta_body[keep, axis]
+
+            def r2(x: np.ndarray, target: np.ndarray) -> tuple[float, np.ndarray]:
+                coef = np.linalg.lstsq(x, target, rcond=None)[0]
+                return float(1.0 - np.var(target - x @ coef) / np.var(target)), coef
+
+            r2_vp, _ = r2(pos, v)
+            r2_lin, lin = r2(np.column_stack([np.ones(v.size), v]), y)
+            r2_both, both = r2(np.column_stack([pos, v]), y)
+            rows.append(
+                {
+                    "run": rec.name,
+                    "axis": name,
+                    "r2_v_on_position": r2_vp,
+                    "r2_linear": r2_lin,
+                    "b_linear": float(lin[1]),
+                    "r2_with_position": r2_both,
+                    "b_with_position": float(both[3]),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def _across_runs_md(per_run: pd.DataFrame, coef: pd.DataFrame, col: pd.DataFrame) -> list[str]:
+    """The linear model's b: the within-run intervals beside the across-run one (Student t
+    over the per-run fits), and the collinearity of velocity and position."""
+    from scipy import stats
+
+    lines = [
+        "## Within-run and across-run intervals of b; velocity against position",
+        "",
+        "The block-bootstrap interval resamples 5 s blocks *within* runs and the run bootstrap "
+        "resamples four runs: both describe these runs, not the next one. Across runs: the "
+        "per-run own fits, their range and a Student-t 95 % interval over them (n = number of "
+        "runs).",
+        "",
+        "| axis | pooled b | CI blocks (within runs) | CI runs (bootstrap) | per-run b | "
+        "across-run t interval |",
+        "|---|---:|---|---|---|---|",
+    ]
+    for axis in AXES:
+        b = per_run[(per_run.model == "linear") & (per_run.axis == axis)].own_b.to_numpy()
+        row = coef[(coef.model == "linear") & (coef.axis == axis) & (coef.coefficient == "b")]
+        if row.empty or b.size < 2:
+            continue
+        r = row.iloc[0]
+        half = stats.t.ppf(0.975, b.size - 1) * b.std(ddof=1) / np.sqrt(b.size)
+        lines.append(
+            f"| {axis} | {r.value:.4g} | {_fmt_ci(r, 'block')} | {_fmt_ci(r, 'runs')} | "
+            f"{b.min():.4g} ... {b.max():.4g} | [{b.mean() - half:.4g}, {b.mean() + half:.4g}] |"
+        )
+    lines += [
+        "",
+        "On the circle the body velocity is nearly a function of where the vehicle is: R^2 of "
+        "v on (1, cos phi, sin phi), phi the position's angle about the circle's centre. A "
+        "linear drag b v and a position-dependent pull (a tether tied to one side) are then "
+        "nearly collinear; adding the position terms to c + b v:",
+        "",
+        "| run | axis | R^2 v on position | R^2 c + b v | b | R^2 with position | b with "
+        "position |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for r in col.itertuples():
+        lines.append(
+            f"| {r.run} | {r.axis} | {r.r2_v_on_position:.2f} | {r.r2_linear:.2f} | "
+            f"{r.b_linear:.4g} | {r.r2_with_position:.2f} | {r.b_with_position:.4g} |"
+        )
+    lines += [
+        "",
+        "These runs cannot tell a linear drag from a position-dependent pull: a test that "
+        "can needs other speeds, both directions and other headings (docs/pool-protocol.md).",
+        "",
+    ]
+    return lines
 
 
 def _acceleration_noise(runs: Sequence[_Run]) -> dict[str, float]:
@@ -348,8 +441,8 @@ def _markdown(result: dict, recordings: Sequence[Recording], command: str) -> st
             f"| {model} | {axis} | " + " | ".join(cells) + f" | {loro.loc[model, axis]:.3g} |"
         )
     shortfall = coef[(coef.model == "thrust_shortfall") & (coef.coefficient == "k")]
+    lines += ["", *_across_runs_md(per_run, coef, result["collinearity"])]
     lines += [
-        "",
         "## Verdict",
         "",
         *(f"- {axis}: **{model}**" for axis, model in result["chosen"].items()),
