@@ -23,12 +23,13 @@ from pathlib import Path
 
 from benchmarks.executors import make_executor
 from benchmarks.harness.errors import RunFailed, SweepError
+from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import scenario_hash
-from benchmarks.harness.scenarios import Scenario
+from benchmarks.harness.scenarios import Scenario, load_scenario
 from benchmarks.harness.store import held, pending_runs, read_summary, run_dir, run_finished
 from controllers.registry import METHODS
 
-__all__ = ["run_sweep"]
+__all__ = ["run_sweep", "sweep_variants"]
 
 
 #: How often a sweep looks whether runs another sweep holds are done (s).
@@ -226,3 +227,24 @@ def _available(methods: Iterable[str]) -> list[str]:
         else:
             out.append(m)
     return out
+
+
+def sweep_variants(
+    out: Path, variants: Iterable[tuple[str, str]], jobs: int = 1, force: bool = False
+) -> None:
+    """Sweep each ``(name, scenario text)`` into ``out / name`` (a study's variants of a
+    scenario, e.g. an ablation): the text is written as ``scenario.toml`` when it is new or
+    changed, then :func:`run_sweep` runs what is missing (resumable).
+
+    Raises:
+        SweepError: a folder holds runs of another text and ``force`` is not set.
+    """
+    for name, text in variants:
+        path = out / name / "scenario.toml"
+        if not path.is_file() or path.read_text() != text:
+            if path.is_file() and not force and (path.parent / "runs").is_dir():
+                raise SweepError(
+                    f"{path} holds runs of another ablation setting; use --force or another --out"
+                )
+            write_atomic(path, text)
+        run_sweep(load_scenario(path), path.parent, jobs=jobs, force=force)

@@ -29,12 +29,11 @@ from typing import Any
 
 import pandas as pd
 
-from benchmarks.harness.errors import UsageError
 from benchmarks.harness.grids import set_key
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
-from benchmarks.harness.scenarios import SCENARIO_DIR, load_scenario
-from benchmarks.harness.sweep import run_sweep
+from benchmarks.harness.scenarios import SCENARIO_DIR
+from benchmarks.harness.sweep import sweep_variants
 from benchmarks.report.tables import load_results, mean_ci
 from controllers.authors import SWITCHES
 
@@ -107,16 +106,8 @@ def _scenario_text(variant: AblationVariant, seeds: int) -> str:
 
 def run_ablation(out: Path, seeds: int = 5, jobs: int = 1, force: bool = False) -> None:
     """Write every variant's scenario and sweep the missing runs (resumable)."""
-    for variant in variants():
-        path = out / variant.name / "scenario.toml"
-        text = _scenario_text(variant, seeds)
-        if not path.is_file() or path.read_text() != text:
-            if path.is_file() and not force and (path.parent / "runs").is_dir():
-                raise UsageError(
-                    f"{path} holds runs of another ablation setting; use --force or another --out"
-                )
-            write_atomic(path, text)
-        run_sweep(load_scenario(path), path.parent, jobs=jobs, force=force)
+    texts = ((v.name, _scenario_text(v, seeds)) for v in variants())
+    sweep_variants(out, texts, jobs=jobs, force=force)
 
 
 def _paired(a: pd.Series, b: pd.Series) -> tuple[float, float]:

@@ -36,12 +36,11 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from benchmarks.harness.errors import UsageError
 from benchmarks.harness.grids import set_key
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
-from benchmarks.harness.scenarios import SCENARIO_DIR, load_scenario
-from benchmarks.harness.sweep import run_sweep
+from benchmarks.harness.scenarios import SCENARIO_DIR
+from benchmarks.harness.sweep import sweep_variants
 from benchmarks.report.intervals import paired_permutation_interval, welch_interval
 from benchmarks.report.tables import load_results
 from controllers.authors import FLOWN
@@ -152,16 +151,8 @@ def _scenario_text(variant: FlownVariant, seeds: int) -> str:
 
 def run(out: Path, seeds: int = 10, jobs: int = 1, force: bool = False) -> None:
     """Write every variant's scenario and sweep the missing runs (resumable)."""
-    for variant in variants():
-        path = out / variant.name / "scenario.toml"
-        text = _scenario_text(variant, seeds)
-        if not path.is_file() or path.read_text() != text:
-            if path.is_file() and not force and (path.parent / "runs").is_dir():
-                raise UsageError(
-                    f"{path} holds runs of another ablation setting; use --force or another --out"
-                )
-            write_atomic(path, text)
-        run_sweep(load_scenario(path), path.parent, jobs=jobs, force=force)
+    texts = ((v.name, _scenario_text(v, seeds)) for v in variants())
+    sweep_variants(out, texts, jobs=jobs, force=force)
 
 
 def paired_intervals(d: np.ndarray) -> dict[str, tuple[float, float]]:

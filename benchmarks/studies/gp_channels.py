@@ -230,27 +230,13 @@ def plot_channels(paths: Sequence[Path], table: pd.DataFrame, path: Path) -> Non
     for i, run in enumerate(shown):
         rec = load_recording(by_name[run])
         offset = 40.0 * i  # N: the two runs stacked
-        ts.plot(
-            rec.time,
-            rec.delta_body[:, 0] + offset,
-            color="C0",
-            lw=0.8,
-            label="measured surge" if i == 0 else None,
+        curves = (
+            (rec.delta_body[:, 0], {"color": "C0", "lw": 0.8}, "measured surge"),
+            (rec.delta_body[:, 1], {"color": "C1", "lw": 0.8}, "measured sway"),
+            (rec.gp_mean_body[:, 1], {"color": "k", "ls": "--", "lw": 1.0}, "sway prediction"),
         )
-        ts.plot(
-            rec.time,
-            rec.delta_body[:, 1] + offset,
-            color="C1",
-            lw=0.8,
-            label="measured sway" if i == 0 else None,
-        )
-        ts.plot(
-            rec.time,
-            rec.gp_mean_body[:, 1] + offset,
-            "k--",
-            lw=1.0,
-            label="sway prediction (col. 26)" if i == 0 else None,
-        )
+        for values, style, label in curves:
+            ts.plot(rec.time, values + offset, label=label if i == 0 else None, **style)
         ts.text(1.0, offset + 12.0, f"{run} ({method_of(rec)})", fontsize=8)
     ts.set_xlabel("time [s]")
     ts.set_ylabel("Delta, body frame [N] (runs offset by 40 N)")

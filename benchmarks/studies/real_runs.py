@@ -348,7 +348,11 @@ def _replica_channels_md(real: pd.DataFrame, replica: Path) -> list[str]:
     (:func:`~benchmarks.studies.gp_channels.replica_channels`) beside the real runs'."""
     ours = replica_channels(replica)
     if ours.empty:
-        return []
+        return [
+            f"(No learner step logs under `{replica}`: the replica's per-axis check needs "
+            "them; rerun its sweep, whose step logs are not committed.)",
+            "",
+        ]
     mapped = {m[0]: real_name for real_name, m in MAPPING.items()}
     lines = [
         f"### The same per axis in `{Path(replica).name}`",
