@@ -81,3 +81,19 @@ def test_the_seventeen_shipped_runs():
     paper = table.set_index("run").loc[["real_nogp1", "23"], "closest_point_error"]
     assert paper.iloc[0] == nominal.max()
     assert paper.iloc[1] == pytest.approx(0.0386, abs=5e-4)
+
+
+def test_a_post_hoc_replica_is_compared_not_predicted(tmp_path):
+    from benchmarks.harness.scenarios import SCENARIO_DIR
+    from benchmarks.studies.real_runs import report
+
+    for i, off in enumerate((0.03, 0.05)):
+        synthetic_log(tmp_path / f"n{i}.txt", offset=off)
+    sweep = tmp_path / "sweep"
+    _fake_sweep(sweep, {"no-gp": [0.04, 0.05, 0.06]})
+    for name, expect in (("pool-replica", "## Predicted by"), ("pool-replica-flown", "post hoc")):
+        (sweep / "scenario.toml").write_text((SCENARIO_DIR / f"{name}.toml").read_text())
+        report(sorted(tmp_path.glob("*.txt")), tmp_path / name, sweep)
+        text = (tmp_path / name / "report.md").read_text()
+        assert expect in text
+        assert ("| replica no-gp |" in text) == (name == "pool-replica-flown")

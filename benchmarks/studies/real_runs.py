@@ -215,7 +215,8 @@ def report(
         channel_lines += _replica_channels_md(per_axis, replica)
     text = _report_md(table, tests, predicted, replica, command, channel_lines)
     write_atomic(out / "report.md", text)
-    _plot(table, predicted, out / "real_runs.png")
+    post_hoc = replica is not None and bool(_post_hoc(replica))
+    _plot(table, predicted, out / "real_runs.png", post_hoc)
     if not per_axis.empty:
         plot_channels(paths, per_axis, out / "channels.png")
     return table
@@ -295,6 +296,7 @@ def _replica_md(table: pd.DataFrame, predicted: pd.DataFrame, replica: Path) -> 
         "|---|---:|---:|---:|---:|---:|",
     ]
     arms: list[str] = []
+    word = "replica" if _post_hoc(replica) else "predicted"
     for real, methods in MAPPING.items():
         real_e = table.loc[table.method == real, "closest_point_error"].to_numpy()
         if real_e.size:
@@ -303,14 +305,14 @@ def _replica_md(table: pd.DataFrame, predicted: pd.DataFrame, replica: Path) -> 
             e = predicted.loc[predicted.method == m, "error"].to_numpy()
             if not e.size:
                 continue
-            lines.append(_group_line(f"predicted {m}", e))
+            lines.append(_group_line(f"{word} {m}", e))
             if not real_e.size:
                 continue
             inside = np.mean((real_e >= e.min()) & (real_e <= e.max()))
             ratio = e.mean() / real_e.mean()
             lines.append(
-                f"| (real {real} inside the predicted {m} range: {100 * inside:.0f} %; "
-                f"real mean / predicted mean {1 / ratio:.2f}) | | | | | |"
+                f"| (real {real} inside the {word} {m} range: {100 * inside:.0f} %; "
+                f"real mean / {word} mean {1 / ratio:.2f}) | | | | | |"
             )
             if real_e.size >= 2 and e.size >= 2:
                 arms.append(
@@ -396,7 +398,9 @@ def comparison_line(c: Comparison, unit: str) -> str:
     )
 
 
-def _plot(table: pd.DataFrame, predicted: pd.DataFrame | None, path: Path) -> None:
+def _plot(
+    table: pd.DataFrame, predicted: pd.DataFrame | None, path: Path, post_hoc: bool = False
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -433,6 +437,7 @@ def _plot(table: pd.DataFrame, predicted: pd.DataFrame | None, path: Path) -> No
     ax.grid(alpha=0.3, axis="y")
     if not paper.empty:
         ax.legend(fontsize=8)
-    ax.set_title("Real pool runs (blue) and the replica's seeds (orange); bar: mean")
+    which = "the post-hoc replica's" if post_hoc else "the replica's"
+    ax.set_title(f"Real pool runs (blue) and {which} seeds (orange); bar: mean")
     fig.tight_layout()
     save_figure_atomic(fig, path, dpi=110)
