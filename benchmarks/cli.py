@@ -61,6 +61,7 @@ STUDIES: dict[str, str] = {
     "rl-validation": "benchmarks.studies.rl_validation",
     "rl-seeds": "benchmarks.studies.rl_seeds",
     "flown-ablation": "benchmarks.studies.flown_ablation",
+    "chatter-target": "benchmarks.studies.chatter",
     "flown-calibration": "benchmarks.studies.flown",
 }
 #: The most seeds one sweep takes (``--seeds``, a scenario's ``seeds``).

@@ -37,6 +37,8 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     # The real pool recordings travel with their attribution.
     for data in ("nominal/real_nogp1.txt", "nominal/rec11.txt", "learner/23.txt", "README.md"):
         assert f"benchmarks/data/pool-recording/{data}" in names
+    for data in ("lambda1_final.txt", "nogpnn.txt", "README.md"):  # the authors' simulations
+        assert f"benchmarks/data/authors-sim-recording/{data}" in names
     for algo in ("sac", "ppo", "ppo-extras"):  # the RL policies are package data
         for name in ("policy.zip", "vecnormalize.pkl", "SHA256SUMS"):
             assert f"controllers/policies/{algo}/{name}" in names

@@ -210,8 +210,10 @@ def _rows(path: Path) -> np.ndarray:
     return np.array(rows)
 
 
-def load_recording(path: str | Path) -> Recording:
-    """Read one ``recdata`` file (module docstring); RecordingError names file, line, column."""
+def load_recording(path: str | Path, mass: float = RECDATA_MASS) -> Recording:
+    """Read one ``recdata`` file (module docstring); RecordingError names file, line, column.
+    ``mass`` (kg): what the recorder divided the measured disturbance and the GP predictions
+    by (13.4 on the real vehicle; the simulation branch's 11.4 for its recordings)."""
     path = Path(path)
     raw = _rows(path)
     n = len(raw)
@@ -223,8 +225,8 @@ def load_recording(path: str | Path) -> Recording:
         position=position,
         reference_velocity=raw[:, 9:12] / 2.0,  # trajectory.cpp's two-sample difference
         twist=twist,
-        delta_body=raw[:, 28:30] * RECDATA_MASS,
-        gp_mean_body=raw[:, [27, 26]] * RECDATA_MASS,  # logged as mu_y, mu_x
+        delta_body=raw[:, 28:30] * mass,
+        gp_mean_body=raw[:, [27, 26]] * mass,  # logged as mu_y, mu_x
         weights=raw[:, 20:23],
         heading=estimate_heading(position[:, :2], twist[:, :2]),
     )

@@ -1,0 +1,220 @@
+"""The chatter of the authors' simulated measured disturbance: the calibration target of
+issue #36, fixed before any candidate mechanism is scored.
+
+    auv-bench study chatter-target [--out results/chatter-calibration]
+
+Their fixed-lambda runs' measured disturbance (``benchmarks/data/authors-sim-recording/``)
+chatters from the first GP prediction on; their nominal run does not. Per recording, on the
+x (surge) and y (sway) measured disturbance (N: the logged ``Delta / 11.4 kg`` times
+11.4 kg, body frame), :func:`chatter_stats` gives
+
+- ``hp_std_N``: the standard deviation of its part above :data:`HIGH_PASS_HZ` (2nd-order
+  Butterworth, zero phase) in :data:`WINDOW` s -- the disturbance itself is 6 sin(2 pi t /
+  10 s) N there, 0.1 Hz, so what is left is noise and chatter;
+- ``peak_hz``: the frequency of the largest power of that part in the window (Welch
+  periodogram, 64-sample segments at the logs' 10 Hz);
+- ``quiet_std_N``: the same std before the GP's first prediction (1 s to its start), and
+  ``chatters``: whether the window's std is at least :data:`CHATTER_FACTOR` times it;
+- ``onset_s`` (chattering runs only): the time after the first non-zero GP prediction at
+  which the high-pass signal's 1 s moving standard deviation first exceeds both half of
+  ``hp_std_N`` and :data:`CHATTER_FACTOR` times ``quiet_std_N``.
+
+:func:`target` turns them into the acceptance band that a candidate must meet
+(:data:`BAND`), written once, before any candidate runs, as ``target.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+from benchmarks.harness.outputs import write_atomic
+from benchmarks.harness.provenance import report_line
+from benchmarks.studies.pool_recording import RECDATA_DT, load_recording
+
+__all__ = [
+    "AUTHORS_SIM_DIR",
+    "BAND",
+    "CHATTER_FACTOR",
+    "HIGH_PASS_HZ",
+    "RECORDINGS",
+    "WINDOW",
+    "chatter_stats",
+    "signal_stats",
+    "target",
+]
+
+#: The authors' simulation recordings shipped with the package.
+AUTHORS_SIM_DIR = Path(__file__).resolve().parents[1] / "data" / "authors-sim-recording"
+#: Recording -> the method it stands for.
+RECORDINGS = {
+    "lambda1_final": "lambda-1.0",
+    "lambda8_final": "lambda-0.8",
+    "lambda6_final": "lambda-0.6",
+    "fastagp": "fast-agp",
+    "dft20": "df-gp",
+    "nogpnn": "no-gp",
+}
+SIM_MASS = 11.4  # kg: what the simulation branch's feature generator divided Delta by
+HIGH_PASS_HZ = 1.0
+WINDOW = (10.0, 30.0)
+ONSET_WINDOW_S = 1.0
+#: A run chatters when its high-pass std in the window is at least this many times the
+#: quiet std before the GP's first prediction. The recordings fall in two groups with a gap
+#: between them: 25-60x (the three lambdas, Fast-AGP's y) and 3-7x (DF-GP, Fast-AGP's x).
+CHATTER_FACTOR = 10.0
+#: The acceptance band of a candidate, per method and axis, against the recording's value:
+#: high-pass std within a factor 2; for the rows that chatter, the spectral peak inside
+#: [lowest, highest] of the recorded chattering rows' peaks on that axis, widened by
+#: 0.25 Hz, and the onset within 2 s; no-gp's high-pass std within a factor 2 of nogpnn's
+#: (the mechanism must not make the nominal MPC chatter).
+BAND = {"std_factor": 2.0, "peak_margin_hz": 0.25, "onset_s": 2.0, "no_gp_std_factor": 2.0}
+
+
+def signal_stats(
+    time: np.ndarray, values: np.ndarray, gp_start: float | None, dt: float = RECDATA_DT
+) -> dict[str, float]:
+    """:func:`chatter_stats` of one signal (N) sampled every ``dt`` s from ``time[0]``;
+    ``gp_start``: the first time the GP predicted (None: no GP)."""
+    sos = signal.butter(2, HIGH_PASS_HZ, btype="highpass", fs=1.0 / dt, output="sos")
+    high = signal.sosfiltfilt(sos, values)
+    window = (time >= WINDOW[0]) & (time < WINDOW[1])
+    std = float(np.std(high[window]))
+    freq, power = signal.welch(high[window], fs=1.0 / dt, nperseg=min(64, int(window.sum())))
+    peak = float(freq[np.argmax(power)])
+    onset, quiet, chatters = math.nan, math.nan, False
+    if gp_start is not None:
+        before = (time >= 1.0) & (time < gp_start)
+        quiet = float(np.std(high[before])) if before.sum() > 2 else math.nan
+        chatters = bool(std >= CHATTER_FACTOR * quiet)
+    if chatters:
+        n = max(2, round(ONSET_WINDOW_S / dt))
+        moving = pd.Series(high).rolling(n, center=True).std().to_numpy()
+        level = max(0.5 * std, CHATTER_FACTOR * quiet)
+        after = np.flatnonzero((time >= gp_start) & (moving > level))
+        if after.size:
+            onset = float(time[after[0]] - gp_start)
+    return {
+        "hp_std_N": std,
+        "peak_hz": peak,
+        "quiet_std_N": quiet,
+        "chatters": chatters,
+        "onset_s": onset,
+    }
+
+
+def chatter_stats(path: Path) -> list[dict]:
+    """Per axis (x, y) of one of the authors' simulation recordings: ``hp_std_N``,
+    ``peak_hz``, ``onset_s`` (module docstring) and ``gp_start_s``."""
+    rec = load_recording(path, mass=SIM_MASS)
+    active = np.flatnonzero(np.any(rec.gp_mean_body != 0.0, axis=1))
+    gp_start = float(rec.time[active[0]]) if active.size else None
+    rows = []
+    for axis, name in enumerate(("x", "y")):
+        stats = signal_stats(rec.time, rec.delta_body[:, axis], gp_start)
+        rows.append(
+            {
+                "recording": rec.name,
+                "method": RECORDINGS.get(rec.name, "?"),
+                "axis": name,
+                "gp_start_s": math.nan if gp_start is None else gp_start,
+                **stats,
+            }
+        )
+    return rows
+
+
+def target(folder: Path = AUTHORS_SIM_DIR) -> pd.DataFrame:
+    """The recorded figures and each one's acceptance band (:data:`BAND`)."""
+    table = pd.DataFrame(
+        [row for name in RECORDINGS for row in chatter_stats(folder / f"{name}.txt")]
+    )
+    peaks = table[table.chatters].groupby("axis").peak_hz.agg(["min", "max"])
+    table["std_lo"] = table.hp_std_N / BAND["std_factor"]
+    table["std_hi"] = table.hp_std_N * BAND["std_factor"]
+    table["peak_lo"] = table.axis.map(peaks["min"]) - BAND["peak_margin_hz"]
+    table["peak_hi"] = table.axis.map(peaks["max"]) + BAND["peak_margin_hz"]
+    table["onset_lo"] = (table.onset_s - BAND["onset_s"]).clip(lower=0.0)
+    table["onset_hi"] = table.onset_s + BAND["onset_s"]
+    return table
+
+
+def _markdown(table: pd.DataFrame, command: str) -> str:
+    lines = [
+        "# Chatter calibration target (issue #36), fixed before any candidate is scored",
+        "",
+        f"Command: `{command}`." if command else "",
+        "From the authors' simulation recordings (`benchmarks/data/authors-sim-recording/`, "
+        "mobula_ros1@916ee98): the measured disturbance (N, the logged Delta / 11.4 kg times "
+        f"11.4 kg, body x and y) above {HIGH_PASS_HZ:g} Hz (2nd-order Butterworth, zero "
+        f"phase) in {WINDOW[0]:g}-{WINDOW[1]:g} s: its std, the frequency of its largest "
+        "power (Welch, 64 samples at 10 Hz) and the onset after the first non-zero GP "
+        f"prediction (the {ONSET_WINDOW_S:g} s moving std first above half the window's "
+        "std). Module: `benchmarks/studies/chatter.py`.",
+        "",
+        "| recording | method | axis | GP from [s] | quiet std [N] | high-pass std [N] | "
+        "chatters | peak [Hz] | onset [s] | band: std [N] | band: peak [Hz] | band: onset [s] |",
+        "|---|---|---|---:|---:|---:|---|---:|---:|---|---|---|",
+    ]
+    for r in table.itertuples():
+        onset = "-" if math.isnan(r.onset_s) else f"{r.onset_s:.1f}"
+        band_onset = "-" if math.isnan(r.onset_s) else f"{r.onset_lo:.1f}-{r.onset_hi:.1f}"
+        band_peak = f"{r.peak_lo:.2f}-{r.peak_hi:.2f}" if r.chatters else "-"
+        gp = "-" if math.isnan(r.gp_start_s) else f"{r.gp_start_s:.1f}"
+        quiet = "-" if math.isnan(r.quiet_std_N) else f"{r.quiet_std_N:.2f}"
+        lines.append(
+            f"| {r.recording} | {r.method} | {r.axis} | {gp} | {quiet} | {r.hp_std_N:.2f} | "
+            f"{'yes' if r.chatters else 'no'} | {r.peak_hz:.2f} | {onset} | "
+            f"{r.std_lo:.2f}-{r.std_hi:.2f} | {band_peak} | {band_onset} |"
+        )
+    lines += [
+        "",
+        "## Acceptance (stated with this target, before any candidate runs)",
+        "",
+        "A candidate mechanism passes when, in the emulated pipeline (`paper-sim-authors` "
+        "with the candidate's switches, mean over >= 5 seeds), for every fixed-lambda row, "
+        "Fast-AGP and DF-GP on the x axis (the disturbed axis of Table II's prediction "
+        "error) and the y axis:",
+        "",
+        f"1. the high-pass std is inside the band (within {BAND['std_factor']:g}x of the "
+        "recording's);",
+        f"2. where the recording chatters (high-pass std >= {CHATTER_FACTOR:g}x its quiet "
+        "std before the GP's first prediction): the candidate chatters too, its spectral peak "
+        "is inside the recorded chattering rows' range on that axis, widened by "
+        f"{BAND['peak_margin_hz']:g} Hz,",
+        f"3. and its onset after the first GP prediction is within {BAND['onset_s']:g} s of "
+        "the recording's;",
+        f"4. no-gp's high-pass std stays within {BAND['no_gp_std_factor']:g}x of `nogpnn`'s.",
+        "",
+        "Calibration looks only at these figures, never at trajectory or prediction errors. "
+        "A candidate that passes is frozen as a scenario and committed before Table II is "
+        "scored with it; if none passes, the closest one is reported with its distance from "
+        "the band and nothing is scored as reproduced.",
+        "",
+        report_line(command),
+    ]
+    return "\n".join(line for line in lines if line is not None) + "\n"
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line (module docstring)."""
+    parser = argparse.ArgumentParser(
+        prog=prog or "auv-bench study chatter-target",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--out", type=Path, default=Path("runs/chatter-calibration"))
+    args = parser.parse_args(argv)
+    table = target()
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_atomic(args.out / "target.csv", table.to_csv(index=False, float_format="%.6g"))
+    words = ["auv-bench study chatter-target", *(argv or [])]
+    text = _markdown(table, " ".join(words))
+    write_atomic(args.out / "target.md", text)
+    print(text)
+    return 0
