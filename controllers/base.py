@@ -66,6 +66,9 @@ class StepStats:
         failed: whether this step fell back to the shifted previous plan.
         delta_pred: the disturbance ``Delta`` (N, N, N, Nm) the model used at the first stage.
         delta_var: its predictive variance (N^2, ...), NaN when not available.
+        delta_meas: the measured disturbance the estimator was given this step (N, N, N, Nm;
+            eq. (9) as this controller formed it, its switches included: what the authors'
+            recorder logged as the feature), NaN for a controller that measures none.
         extra: method-specific values to log (e.g. DF-GP weights ``eta_x_0``...).
     """
 
@@ -76,6 +79,7 @@ class StepStats:
     failed: bool = False
     delta_pred: np.ndarray = field(default_factory=lambda: np.zeros(4))
     delta_var: np.ndarray = field(default_factory=lambda: np.full(4, math.nan))
+    delta_meas: np.ndarray = field(default_factory=lambda: np.full(4, math.nan))
     extra: dict[str, float] = field(default_factory=dict)
 
 

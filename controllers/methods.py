@@ -320,6 +320,7 @@ class MPCController(Controller):
             failed=not result.ok,
             delta_pred=self.wired(delta),
             delta_var=var,
+            delta_meas=np.array(m.disturbance),
             extra=self.estimator.diagnostics(),
         )
         return result.u

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from benchmarks.studies.chatter import RECORDINGS, signal_stats, target
@@ -51,3 +52,28 @@ def test_the_target_of_the_authors_recordings():
     assert row.std_lo == pytest.approx(row.hp_std_N / 2) and row.std_hi == pytest.approx(
         2 * row.hp_std_N
     )
+
+
+def test_score_holds_a_candidate_to_every_band():
+    from benchmarks.studies.chatter import score
+
+    goal = target()
+    want = goal.set_index(["method", "axis"]).loc[("lambda-1.0", "x")]
+    base = {"method": "lambda-1.0", "axis": "x", "chatters": True}
+    on_target = [
+        {
+            **base,
+            "seed": s,
+            "hp_std_N": want.hp_std_N,
+            "peak_hz": want.peak_hz,
+            "onset_s": want.onset_s,
+            "quiet_std_N": 0.2,
+        }
+        for s in range(3)
+    ]
+    too_big = [{**r, "hp_std_N": 2.5 * want.hp_std_N} for r in on_target]
+    too_late = [{**r, "onset_s": want.onset_s + 3.0} for r in on_target]
+    calm = [{**r, "chatters": False, "onset_s": float("nan")} for r in on_target]
+    for rows, passes in ((on_target, True), (too_big, False), (too_late, False), (calm, False)):
+        got = score(pd.DataFrame(rows), goal).iloc[0]
+        assert got.passes == passes

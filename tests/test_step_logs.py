@@ -61,3 +61,27 @@ def test_a_changed_but_valid_log_is_caught_too(sweep):
     (folder / "steps.csv.gz").write_bytes(gzip.compress(text.replace("0.0", "0.1", 1).encode()))
     with pytest.raises(ValueError, match="truncated or changed"):
         read_steps(folder)
+
+
+def test_the_logged_measured_disturbance_is_what_the_replay_rebuilds():
+    """``delta_meas_*`` (what the estimator was given) against the measured disturbance that
+    :func:`benchmarks.studies.replay.from_steps` rebuilds from the logged measurement and
+    wrench (eq. (9), another code path), with a one-step delay and sensor noise."""
+    import gymnasium as gym
+    import numpy as np
+
+    import auv_gym  # noqa: F401
+    from benchmarks.harness.runner import run_episode
+    from benchmarks.studies.replay import from_steps
+    from controllers.registry import make_method
+
+    env = gym.make("auv_gym/BlueROV2-v1", sensors="white", measurement_delay=1)
+    steps = run_episode(env, make_method("lambda-1.0"), seed=3, max_steps=40)
+    rebuilt = from_steps(steps, env.unwrapped.params, env.unwrapped.control_period)
+    got = steps[["delta_meas_x", "delta_meas_y"]].to_numpy()[2:]
+    want = rebuilt[["delta_x", "delta_y"]].to_numpy()[2:]
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+    from controllers.pd import PDController
+
+    nominal = run_episode(env, PDController(), seed=3, max_steps=3)
+    assert nominal[["delta_meas_x"]].isna().all().all()  # a controller that measures none

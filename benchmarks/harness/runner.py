@@ -42,7 +42,9 @@ def run_episode(
     disturbance over the step ``delta_*`` (N), the same with respect to the controller's model
     ``delta_model_*`` (they differ only under model mismatch), the controller's prediction for
     the same
-    step ``delta_pred_*``/``delta_var_*`` (made at its start);
+    step ``delta_pred_*``/``delta_var_*`` (made at its start), the measured disturbance the
+    controller's estimator was given at that start ``delta_meas_*`` (N; NaN for a controller
+    that measures none);
     ``mpc_ms`` (the RTI step after the measurement: only the feedback phase when the
     preparation held), ``prepare_ms`` (the next step's preparation,
     :meth:`Controller.prepare`, done after the action), ``estimator_ms``, ``qp_iterations``,
@@ -91,6 +93,13 @@ def run_episode(
         )
         row.update(
             zip((f"delta_var_{a}" for a in AXES), np.asarray(stats.delta_var).tolist(), strict=True)
+        )
+        row.update(
+            zip(
+                (f"delta_meas_{a}" for a in AXES),
+                np.asarray(stats.delta_meas).tolist(),
+                strict=True,
+            )
         )
         row.update(
             mpc_ms=stats.mpc_ms,

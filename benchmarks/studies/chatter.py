@@ -2,6 +2,7 @@
 issue #36, fixed before any candidate mechanism is scored.
 
     auv-bench study chatter-target [--out results/chatter-calibration]
+    auv-bench study chatter-target --score SWEEP [--out DIR]
 
 Their fixed-lambda runs' measured disturbance (``benchmarks/data/authors-sim-recording/``)
 chatters from the first GP prediction on; their nominal run does not. Per recording, on the
@@ -20,7 +21,10 @@ x (surge) and y (sway) measured disturbance (N: the logged ``Delta / 11.4 kg`` t
   ``hp_std_N`` and :data:`CHATTER_FACTOR` times ``quiet_std_N``.
 
 :func:`target` turns them into the acceptance band that a candidate must meet
-(:data:`BAND`), written once, before any candidate runs, as ``target.md``.
+(:data:`BAND`), written once, before any candidate runs, as ``target.md``. ``--score SWEEP``
+measures the same on a candidate's runs (:func:`sweep_stats`: the measured disturbance its
+estimator was given, from the step logs) and says which bands hold (:func:`score`), into
+``DIR/score.md``.
 """
 
 from __future__ import annotations
@@ -45,7 +49,9 @@ __all__ = [
     "RECORDINGS",
     "WINDOW",
     "chatter_stats",
+    "score",
     "signal_stats",
+    "sweep_stats",
     "target",
 ]
 
@@ -144,6 +150,79 @@ def target(folder: Path = AUTHORS_SIM_DIR) -> pd.DataFrame:
     return table
 
 
+def sweep_stats(sweep: Path) -> pd.DataFrame:
+    """:func:`signal_stats` of every run of a sweep with step logs: the measured disturbance
+    its controller's estimator was given (``delta_meas_x``, ``delta_meas_y``, N), sampled
+    every 0.1 s as the authors' recorder did; the GP start is the first step with a
+    non-zero prediction."""
+    rows = []
+    for path in sorted(Path(sweep).glob("runs/*/seed*/steps.csv.gz")):
+        steps = pd.read_csv(path)
+        if "delta_meas_x" not in steps:
+            raise FileNotFoundError(f"{path}: no delta_meas columns (rerun the sweep)")
+        time = steps.time.to_numpy() - (steps.time.iloc[1] - steps.time.iloc[0])  # step start
+        every = max(1, round(RECDATA_DT / float(np.median(np.diff(time)))))
+        pick = slice(0, None, every)
+        pred = steps[["delta_pred_x", "delta_pred_y"]].to_numpy()
+        active = np.flatnonzero(np.any(pred != 0.0, axis=1))
+        gp_start = float(time[active[0]]) if active.size else None
+        method, seed = path.parent.parent.name, int(path.parent.name.removeprefix("seed"))
+        for axis in ("x", "y"):
+            values = np.nan_to_num(steps[f"delta_meas_{axis}"].to_numpy())
+            rows.append(
+                {
+                    "method": method,
+                    "seed": seed,
+                    "axis": axis,
+                    **signal_stats(time[pick], values[pick], gp_start),
+                }
+            )
+    if not rows:
+        raise FileNotFoundError(f"{sweep}: no runs/*/seed*/steps.csv.gz (run the sweep first)")
+    return pd.DataFrame(rows)
+
+
+def score(stats: pd.DataFrame, goal: pd.DataFrame) -> pd.DataFrame:
+    """Per method and axis of a candidate (:func:`sweep_stats`): the mean high-pass std,
+    the median peak and onset over seeds, the share of chattering seeds, and whether each
+    band of ``goal`` (:func:`target`) holds (``passes``: all that apply)."""
+    rows = []
+    for (method, axis), g in stats.groupby(["method", "axis"], sort=False):
+        want = goal[(goal.method == method) & (goal.axis == axis)]
+        if want.empty:
+            continue
+        w = want.iloc[0]
+        std = float(g.hp_std_N.mean())
+        peak = float(g.peak_hz.median())
+        onset = float(g.onset_s.median()) if g.onset_s.notna().any() else math.nan
+        chatters = float(g.chatters.mean())
+        factor = BAND["no_gp_std_factor"] if method == "no-gp" else BAND["std_factor"]
+        ok_std = w.hp_std_N / factor <= std <= w.hp_std_N * factor
+        if w.chatters:
+            ok_peak = bool(chatters >= 0.5 and w.peak_lo <= peak <= w.peak_hi)
+            ok_onset = bool(not math.isnan(onset) and w.onset_lo <= onset <= w.onset_hi)
+        else:
+            ok_peak = ok_onset = True
+        rows.append(
+            {
+                "method": method,
+                "axis": axis,
+                "seeds": len(g),
+                "hp_std_N": std,
+                "target_std_N": float(w.hp_std_N),
+                "peak_hz": peak,
+                "onset_s": onset,
+                "chatters_share": chatters,
+                "target_chatters": bool(w.chatters),
+                "std_ok": bool(ok_std),
+                "peak_ok": ok_peak,
+                "onset_ok": ok_onset,
+                "passes": bool(ok_std and ok_peak and ok_onset),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def _markdown(table: pd.DataFrame, command: str) -> str:
     lines = [
         "# Chatter calibration target (issue #36), fixed before any candidate is scored",
@@ -201,6 +280,32 @@ def _markdown(table: pd.DataFrame, command: str) -> str:
     return "\n".join(line for line in lines if line is not None) + "\n"
 
 
+def _score_markdown(result: pd.DataFrame, sweep: Path, command: str) -> str:
+    lines = [
+        f"# Chatter of `{sweep}` against the calibration target",
+        "",
+        "Per method and axis, mean over seeds of the measured disturbance's std above "
+        f"{HIGH_PASS_HZ:g} Hz in {WINDOW[0]:g}-{WINDOW[1]:g} s (N), median peak and onset, the "
+        "share of seeds that chatter, and which bands of `results/chatter-calibration/"
+        "target.md` hold.",
+        "",
+        "| method | axis | seeds | std [N] | target [N] | peak [Hz] | onset [s] | chatters | "
+        "std | peak | onset | pass |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---|---|---|---|",
+    ]
+    yes = {True: "yes", False: "**no**"}
+    for r in result.itertuples():
+        onset = "-" if math.isnan(r.onset_s) else f"{r.onset_s:.1f}"
+        lines.append(
+            f"| {r.method} | {r.axis} | {r.seeds} | {r.hp_std_N:.2f} | {r.target_std_N:.2f} | "
+            f"{r.peak_hz:.2f} | {onset} | {100 * r.chatters_share:.0f} % | {yes[r.std_ok]} | "
+            f"{yes[r.peak_ok]} | {yes[r.onset_ok]} | {yes[r.passes]} |"
+        )
+    passed = bool(result.passes.all()) if len(result) else False
+    lines += ["", f"Every row passes: {'yes' if passed else 'no'}.", "", report_line(command)]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """The study's command line (module docstring)."""
     parser = argparse.ArgumentParser(
@@ -209,11 +314,19 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--out", type=Path, default=Path("runs/chatter-calibration"))
+    parser.add_argument("--score", type=Path, metavar="SWEEP", help="score a candidate sweep")
     args = parser.parse_args(argv)
     table = target()
     args.out.mkdir(parents=True, exist_ok=True)
-    write_atomic(args.out / "target.csv", table.to_csv(index=False, float_format="%.6g"))
     words = ["auv-bench study chatter-target", *(argv or [])]
+    if args.score is not None:
+        result = score(sweep_stats(args.score), table)
+        write_atomic(args.out / "score.csv", result.to_csv(index=False, float_format="%.6g"))
+        text = _score_markdown(result, args.score, " ".join(words))
+        write_atomic(args.out / "score.md", text)
+        print(text)
+        return 0
+    write_atomic(args.out / "target.csv", table.to_csv(index=False, float_format="%.6g"))
     text = _markdown(table, " ".join(words))
     write_atomic(args.out / "target.md", text)
     print(text)
