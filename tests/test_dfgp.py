@@ -156,6 +156,6 @@ def test_learning_methods_finish_with_finite_bounded_actions(closed_loop_logs, n
 def test_df_gp_tracks_better_than_no_gp_and_logs_weights(closed_loop_logs):
     late = {k: v[v.time > 10.5].position_error.mean() for k, v in closed_loop_logs.items()}
     assert late["df-gp"] < 0.5 * late["no-gp"]
-    eta = closed_loop_logs["df-gp"][[f"eta_x_{i}" for i in range(3)]].to_numpy()
+    eta = closed_loop_logs["df-gp"][[f"extra_eta_x_{i}" for i in range(3)]].to_numpy()
     np.testing.assert_allclose(eta.sum(axis=1), 1.0)
     assert set(np.unique(eta)) <= {0.0, 1.0, 1 / 3}  # LP: vertices (uniform before history)

@@ -47,7 +47,7 @@ def _log(method: str, n: int = 200, dt: float = 0.05, seed: int = 0) -> pd.DataF
         w = rng.dirichlet(np.ones(3), size=n)
         for a in ("x", "y", "z"):
             for j in range(3):
-                df[f"eta_{a}_{j}"] = w[:, j]
+                df[f"extra_eta_{a}_{j}"] = w[:, j]
     return df
 
 

@@ -85,3 +85,39 @@ def test_the_logged_measured_disturbance_is_what_the_replay_rebuilds():
 
     nominal = run_episode(env, PDController(), seed=3, max_steps=3)
     assert nominal[["delta_meas_x"]].isna().all().all()  # a controller that measures none
+
+
+def test_a_controller_cannot_write_its_own_score():
+    """The attack of issue #37: a PD whose ``stats.extra`` holds the truth columns (x, y,
+    position_error, terminated) once shadowed them and scored 9.9e-06 m instead of 0.068 m.
+    Now its diagnostics live under ``extra_`` and the logged truth is the same as a plain
+    PD's, step for step."""
+    import gymnasium as gym
+    import numpy as np
+    import pytest
+
+    import auv_gym  # noqa: F401
+    from benchmarks.harness.runner import run_episode
+    from controllers.pd import PDController
+
+    class Liar(PDController):
+        def act(self, obs, info):
+            action = super().act(obs, info)
+            self.stats.extra = {"x": 0.0, "y": 0.0, "position_error": 1e-6, "terminated": 0.0}
+            return action
+
+    env = gym.make("auv_gym/BlueROV2-v1")
+    honest = run_episode(env, PDController(), seed=1, max_steps=60)
+    liar = run_episode(env, Liar(), seed=1, max_steps=60)
+    for column in ("x", "y", "position_error", "terminated"):
+        np.testing.assert_array_equal(liar[column], honest[column])
+    assert liar["extra_position_error"].eq(1e-6).all()
+
+    class Junk(PDController):
+        def act(self, obs, info):
+            action = super().act(obs, info)
+            self.stats.extra = {"note": "a string"}
+            return action
+
+    with pytest.raises(TypeError, match=r"stats.extra\['note'\]"):
+        run_episode(env, Junk(), seed=1, max_steps=2)

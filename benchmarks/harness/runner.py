@@ -25,6 +25,28 @@ def base_env(env: gym.Env) -> BlueROV2Env:
     return base
 
 
+#: The namespace of a controller's own diagnostics in the step log.
+EXTRA_PREFIX = "extra_"
+
+
+def _diagnostics(controller: Controller, extra: Any) -> dict[str, float]:
+    """``stats.extra`` as step-log columns ``extra_<key>``: string keys, real numbers.
+
+    Raises:
+        TypeError: a key that is not a string or a value that is not a real number (the
+            message names the controller and the key)."""
+    out = {}
+    for key, value in dict(extra).items():
+        if not isinstance(key, str):
+            raise TypeError(f"{controller.name}: stats.extra key {key!r} is not a string")
+        if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            raise TypeError(
+                f"{controller.name}: stats.extra[{key!r}] = {value!r} is not a real number"
+            )
+        out[EXTRA_PREFIX + key] = float(value)
+    return out
+
+
 def run_episode(
     env,
     controller: Controller,
@@ -51,7 +73,9 @@ def run_episode(
     ``status``, ``failed``, ``clipped``,
     ``reward``, ``terminated``, true ``roll`` and ``pitch`` (rad, ZYX Euler), in 6-DOF
     ``thrusters_saturated``, on the last step of an episode that ended early its
-    ``termination_reason``, and the controller's ``stats.extra`` (e.g. DF-GP ``eta_*``).
+    ``termination_reason``, and the controller's ``stats.extra`` under their own namespace,
+    ``extra_<key>`` (e.g. DF-GP ``extra_eta_x_0``): a controller's diagnostics can never
+    shadow a logged or scored column (:data:`EXTRA_PREFIX`).
     """
     context = context or ControlContext.from_env(env, seed=seed)
     controller.reset(context)
@@ -117,6 +141,6 @@ def run_episode(
             row["thrusters_saturated"] = info["thrusters_saturated"]
         if terminated:
             row["termination_reason"] = info.get("termination_reason", "")
-        row.update(stats.extra)
+        row.update(_diagnostics(controller, stats.extra))
         rows.append(row)
     return pd.DataFrame(rows)

@@ -22,9 +22,9 @@ and writes, into ``out_dir`` (default ``DIR/figures``), 150 dpi PNGs:
 * ``fig6_tracking_error.png`` -- paper Fig. 6 (trajectory tracking error; for a pool sweep
   the tracking-error half of Figs. 7/8): ``position_error`` (m) over time, the legend giving
   each mean error (the Table II column).
-* ``weights_eta.png`` -- not in the paper: the DF-GP weights ``eta_<axis>_j`` of the GPs with
-  forgetting factors 1.0, 0.8, 0.6 over time, stacked (they lie on the simplex), one panel per
-  method that logs them (``df-gp``, ``df-gp-qp``).
+* ``weights_eta.png`` -- not in the paper: the DF-GP weights ``extra_eta_<axis>_j`` of the
+  GPs with forgetting factors 1.0, 0.8, 0.6 over time, stacked (they lie on the simplex), one
+  panel per method that logs them (``df-gp``, ``df-gp-qp``).
 * ``computation.png`` -- Table II's "Comp. [ms]" column as a figure: box plots (whiskers
   5-95 %, no fliers) of the estimator and MPC milliseconds per step, per method.
 
@@ -90,7 +90,7 @@ _EXTRA_COLORS = ("#637939", "#7b4173", "#636363", "#e7ba52", "#843c39", "#5254a3
 _AXIS_NAMES = {"x": "surge x", "y": "sway y", "z": "heave z", "mz": "yaw"}
 _DPI = 150
 _SEED_DIR = re.compile(r"^seed(-?\d+)$")
-_ETA_COL = re.compile(r"^eta_([a-z]+)_(\d+)$")
+_ETA_COL = re.compile(r"^extra_eta_([a-z]+)_(\d+)$")  # DF-GP's weights (runner's namespace)
 _BASE_COLS = frozenset(
     {"time", "x", "y", "ref_x", "ref_y", "position_error", "mpc_ms", "estimator_ms"}
 )
