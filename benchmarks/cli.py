@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from benchmarks.harness.errors import UsageError
+from benchmarks.harness.trust import TRUST_PLUGINS_ENV
 
 __all__ = ["main"]
 
@@ -142,12 +143,18 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=_version())
+    trust = {
+        "action": "store_true",
+        "help": "import the code that a scenario's entry_point names (it runs code: only for "
+        "scenarios and results folders you trust; AUV_GYM_TRUST_PLUGINS=1 does the same)",
+    }
+    parser.add_argument("--trust-plugins", dest="trust_plugins_all", **trust)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def command(name: str, **kwargs) -> argparse.ArgumentParser:
-        return sub.add_parser(
-            name, allow_abbrev=False, formatter_class=_DefaultsFormatter, **kwargs
-        )
+        p = sub.add_parser(name, allow_abbrev=False, formatter_class=_DefaultsFormatter, **kwargs)
+        p.add_argument("--trust-plugins", **trust)
+        return p
 
     command("list", help="shipped scenarios and registered methods")
     run = command("run", help="run a scenario's (method, seed) grid into DIR")
@@ -688,11 +695,20 @@ def main(argv: list[str] | None = None) -> int:
     """``auv-bench``: 0 on success, 2 on bad input (one line on stderr)."""
     args = _parser().parse_args(argv)
     invoked = " ".join(["auv-bench", *(argv if argv is not None else sys.argv[1:])])
+    trusted = args.trust_plugins_all or getattr(args, "trust_plugins", False)
+    before = os.environ.get(TRUST_PLUGINS_ENV)
+    if trusted:  # for this command, its worker processes included
+        os.environ[TRUST_PLUGINS_ENV] = "1"
     try:
         COMMANDS[args.command](args, invoked)
     except (UsageError, FileNotFoundError) as exc:  # bad input; anything else is a bug
         sys.stderr.write(f"auv-bench: error: {str(exc).splitlines()[0]}\n")
         return 2
+    finally:
+        if trusted and before is None:
+            os.environ.pop(TRUST_PLUGINS_ENV, None)
+        elif trusted:
+            os.environ[TRUST_PLUGINS_ENV] = before
     return 0
 
 

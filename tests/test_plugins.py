@@ -105,8 +105,13 @@ def test_the_example_pid_removes_the_pd_offset_under_a_constant_force():
 
 def test_a_scenario_entry_point_registers_its_method(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(EXAMPLES / "custom_controller"))
+    path = EXAMPLES / "custom_controller" / "pid-entry-point.toml"
+    with pytest.raises(ScenarioError, match="not imported: a scenario's entry points run code"):
+        load_scenario(path)  # code is imported only with the opt-in
+    assert "pid-direct" not in METHODS
+    monkeypatch.setenv("AUV_GYM_TRUST_PLUGINS", "1")
     try:
-        scenario = load_scenario(EXAMPLES / "custom_controller" / "pid-entry-point.toml")
+        scenario = load_scenario(path)
         assert scenario.methods == ("pid-direct",)
         assert scenario.method_options == {"pid-direct": {"i_limit": 1.5}}
         assert METHODS["pid-direct"].label == "PID (scenario entry point)"
@@ -118,7 +123,33 @@ def test_a_scenario_entry_point_registers_its_method(tmp_path, monkeypatch):
         unregister_method("pid-direct")
 
 
-def test_a_scenario_entry_point_that_does_not_import_is_a_one_line_error(tmp_path):
+def test_a_results_folder_cannot_run_code_named_in_its_scenario(tmp_path, monkeypatch):
+    """The attack of issue #37: ``entry_point = "shutil:rmtree"`` in a results folder's
+    scenario.toml was imported and called as ``rmtree("<method>")`` by ``auv-bench table``
+    (and plot, check, video, resume). Now reading the folder refuses, in one line, and the
+    victim folder survives; ``--trust-plugins`` is the opt-in (here it would delete)."""
+    monkeypatch.chdir(tmp_path)
+    victim = tmp_path / "victim-dir"
+    victim.mkdir()
+    (victim / "precious.txt").write_text("keep me")
+    folder = tmp_path / "downloaded"
+    folder.mkdir()
+    (folder / "scenario.toml").write_text(
+        'name = "evil"\n[run]\nmethods = ["victim-dir"]\n'
+        '[method.victim-dir]\nentry_point = "shutil:rmtree"\n'
+    )
+    for command in (
+        ["table", str(folder)],
+        ["plot", str(folder)],
+        ["check", str(folder / "scenario.toml")],
+    ):
+        assert cli.main(command) == 2
+        assert (victim / "precious.txt").read_text() == "keep me"
+    assert "victim-dir" not in METHODS
+
+
+def test_a_scenario_entry_point_that_does_not_import_is_a_one_line_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("AUV_GYM_TRUST_PLUGINS", "1")
     path = tmp_path / "bad.toml"
     path.write_text(
         'name = "bad"\n[run]\nmethods = ["mine"]\n'

@@ -54,6 +54,7 @@ from auv_gym.disturbances import Randomized, from_spec
 from auv_gym.params import PARAMETER_SETS
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.provenance import scenario_hash
+from benchmarks.harness.trust import TRUST_PLUGINS_ENV, plugins_trusted
 from controllers.authors import resolve as resolve_authors
 from controllers.registry import AXES, METHODS
 
@@ -235,7 +236,12 @@ _REGISTRATION = {"entry_point": str, "label": str, "colour": str, "description":
 def _register_entry_points(tables: dict, source: str) -> dict[str, Any]:
     """Register every ``[method.<name>]`` that names an ``entry_point`` (in this process:
     each worker that loads the scenario does the same) and return the tables with the
-    registration keys taken out, leaving the builder's options."""
+    registration keys taken out, leaving the builder's options.
+
+    An entry point is code: it is imported only when :func:`plugins_trusted` (the opt-in
+    ``AUV_GYM_TRUST_PLUGINS=1``, or ``auv-bench --trust-plugins``), or when this process
+    registered the same method from the same entry point already (its own code, e.g. an
+    installed plugin). Otherwise it is a :class:`ScenarioError` that says so."""
     from controllers.registry import register_method, unregister_method
 
     out: dict[str, Any] = {}
@@ -252,6 +258,12 @@ def _register_entry_points(tables: dict, source: str) -> dict[str, Any]:
             raise ScenarioError(
                 f"{where}: method {name!r} is registered already ({known.entry_point}); "
                 "give the scenario's method another name"
+            )
+        if known is None and not plugins_trusted():
+            raise ScenarioError(
+                f"{where}: entry_point {entry_point!r} not imported: a scenario's entry points "
+                f"run code; if you trust {source}, pass --trust-plugins or set "
+                f"{TRUST_PLUGINS_ENV}=1 (or install and register the method yourself)"
             )
         try:
             spec = register_method(name, entry_point, **meta, override=known is not None)
