@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -57,6 +58,8 @@ def _sweep(root: Path, methods: tuple[str, ...], seeds: tuple[int, ...] = (0,)) 
             d = root / "runs" / m / f"seed{k}"
             d.mkdir(parents=True)
             _log(m, seed=k).to_csv(d / "steps.csv.gz", compression="gzip", index=False)
+            # a finished run: its summary names its method and seed (the store's rule)
+            (d / "summary.json").write_text(json.dumps({"method": m, "seed": k}))
     return root
 
 

@@ -30,7 +30,8 @@ def _fake_sweep(root, errors):
         for seed, e in enumerate(values):
             d = root / "runs" / method / f"seed{seed}"
             d.mkdir(parents=True)
-            (d / "summary.json").write_text(json.dumps({"trajectory_error": e}))
+            summary = {"method": method, "seed": seed, "trajectory_error": e}
+            (d / "summary.json").write_text(json.dumps(summary))
 
 
 def test_prediction_of_a_known_sweep(tmp_path):

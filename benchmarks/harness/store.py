@@ -13,7 +13,9 @@ import hashlib
 import json
 import math
 import os
+import re
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +25,13 @@ from benchmarks.harness.errors import RunFailed, SweepError, UsageError
 from benchmarks.harness.outputs import write_atomic
 
 __all__ = [
+    "MAX_SUMMARY_BYTES",
+    "SEED_FOLDER",
     "STEPS_SHA256",
+    "StoredRun",
     "begin_run",
     "claim",
+    "finished_runs",
     "held",
     "pending_runs",
     "read_steps",
@@ -58,13 +64,97 @@ def _json(obj: dict) -> str:
 STEPS_SHA256 = "steps.csv.gz.sha256"
 
 
+#: The largest summary a reader opens (bytes): a summary is a few kB.
+MAX_SUMMARY_BYTES = 1 << 20
+#: A run folder's name: ``seed<k>``, ``k`` written canonically (no sign, no leading zero),
+#: so that a copy ``seed01`` of ``seed1`` is not a second run.
+SEED_FOLDER = re.compile(r"seed(0|[1-9][0-9]*)")
+
+
 def read_summary(path: Path) -> dict | None:
-    """A run's summary, or None when it is missing or unreadable (then the run is not done)."""
+    """A run's summary, or None when it is missing or unreadable (then the run is not done).
+    Only a regular file (no symlink, no FIFO or device: a read would block or leave the
+    folder) of at most :data:`MAX_SUMMARY_BYTES` is read."""
     try:
+        if path.is_symlink() or not path.is_file():
+            return None
+        if path.stat().st_size > MAX_SUMMARY_BYTES:
+            return None
         data = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
     return data if isinstance(data, dict) and "method" in data else None
+
+
+@dataclass(frozen=True)
+class StoredRun:
+    """A finished run as the store read it: its ``method``, ``seed``, ``folder`` and the
+    ``summary`` (a dict) that names both."""
+
+    method: str
+    seed: int
+    folder: Path
+    summary: dict
+
+
+def _checked_run(folder: Path, method: str, seed: int, expected: str | None) -> StoredRun | None:
+    """:func:`finished_runs`' checks of one run folder (None: not finished)."""
+    path = folder / "summary.json"
+    if not path.exists() and not path.is_symlink():
+        return None
+    data = read_summary(path)
+    if data is None:
+        raise UsageError(f"{path}: unreadable summary (not a regular JSON file)")
+    if data.get("method") != method or data.get("seed") != seed:
+        raise UsageError(
+            f"{path}: says method {data.get('method')!r} seed {data.get('seed')!r}, "
+            f"but its folder is {method}/seed{seed}"
+        )
+    found = data.get("scenario_hash")
+    if expected is not None and found is not None and found != expected:
+        raise UsageError(
+            f"{path}: a run of scenario version {found}, but the folder's scenario.toml is "
+            f"{expected} (a mixed folder)"
+        )
+    if not steps_intact(folder):
+        raise UsageError(f"{folder / 'steps.csv.gz'}: not the step log recorded with the run")
+    return StoredRun(method, seed, folder, data)
+
+
+def finished_runs(sweep: Path, method: str | None = None) -> list[StoredRun]:
+    """The one checked reader of a sweep folder's runs (tables, figures, studies).
+
+    A run is ``runs/<method>/seed<k>/`` (:data:`SEED_FOLDER`: ``seed01``, ``seed1.bak`` and
+    other copies are not runs), a real folder inside the sweep (no symlink), whose summary
+    (:func:`read_summary`) names the same method and seed and, when the sweep holds its
+    ``scenario.toml``, the hash of that file; and whose step log, if present, is the one
+    recorded with it. ``method`` limits the list to one method.
+
+    Raises:
+        UsageError: a summary that contradicts its folder, the sweep's scenario or its step
+            log (one line naming the file).
+    """
+    root = Path(sweep) / "runs"
+    if not root.is_dir() or root.is_symlink():
+        return []
+    scenario = Path(sweep) / "scenario.toml"
+    expected = None
+    if scenario.is_file() and not scenario.is_symlink():
+        expected = hashlib.sha256(scenario.read_bytes()).hexdigest()[:16]
+    runs = []
+    for method_dir in sorted(root.iterdir()):
+        if method_dir.is_symlink() or not method_dir.is_dir():
+            continue
+        if method is not None and method_dir.name != method:
+            continue
+        for folder in sorted(method_dir.iterdir()):
+            match = SEED_FOLDER.fullmatch(folder.name)
+            if match is None or folder.is_symlink() or not folder.is_dir():
+                continue
+            run = _checked_run(folder, method_dir.name, int(match.group(1)), expected)
+            if run is not None:
+                runs.append(run)
+    return runs
 
 
 #: Run folder -> the open file whose OS lock (``flock``) this process holds for it.
@@ -188,9 +278,16 @@ def read_steps(folder: Path, **read_csv: Any) -> pd.DataFrame:
 
 
 def run_finished(folder: Path) -> bool:
-    """A run is done when its summary is readable and its step log, if any, is the one
-    recorded with it (the one predicate of resume, claiming and waiting)."""
-    return read_summary(folder / "summary.json") is not None and steps_intact(folder)
+    """A run is done when its summary is readable, names the method and seed of its folder
+    (``runs/<method>/seed<k>``: a copied run is not done) and its step log, if any, is the
+    one recorded with it (the one predicate of resume, claiming and waiting)."""
+    data = read_summary(folder / "summary.json")
+    match = SEED_FOLDER.fullmatch(folder.name)
+    if data is None or match is None or folder.is_symlink():
+        return False
+    if data.get("method") != folder.parent.name or data.get("seed") != int(match.group(1)):
+        return False
+    return steps_intact(folder)
 
 
 def pending_runs(out: Path, methods: Iterable[str], seeds: Iterable[int]) -> list[tuple[str, int]]:

@@ -47,7 +47,6 @@ Command line: ``python -m benchmarks.report.figures DIR [--out OUT] [--seed K] [
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import re
 from collections.abc import Iterable, Sequence
@@ -89,7 +88,6 @@ def _colour(name: str) -> str | None:
 _EXTRA_COLORS = ("#637939", "#7b4173", "#636363", "#e7ba52", "#843c39", "#5254a3")
 _AXIS_NAMES = {"x": "surge x", "y": "sway y", "z": "heave z", "mz": "yaw"}
 _DPI = 150
-_SEED_DIR = re.compile(r"^seed(-?\d+)$")
 _ETA_COL = re.compile(r"^extra_eta_([a-z]+)_(\d+)$")  # DF-GP's weights (runner's namespace)
 _BASE_COLS = frozenset(
     {"time", "x", "y", "ref_x", "ref_y", "position_error", "mpc_ms", "estimator_ms"}
@@ -100,15 +98,6 @@ _BASE_COLS = frozenset(
 def _order_key(name: str) -> tuple[int, str]:
     order = tuple(METHODS)
     return (order.index(name), "") if name in order else (len(order), name)
-
-
-def _seed_dirs(method_dir: Path) -> dict[int, Path]:
-    out = {}
-    for d in method_dir.iterdir():
-        m = _SEED_DIR.match(d.name)
-        if m and (d / "steps.csv.gz").is_file():
-            out[int(m.group(1))] = d / "steps.csv.gz"
-    return out
 
 
 def load_runs(sweep_dir: Path, seed: int | None = None, axis: str = "x") -> dict[str, pd.DataFrame]:
@@ -125,25 +114,25 @@ def load_runs(sweep_dir: Path, seed: int | None = None, axis: str = "x") -> dict
         m = _ETA_COL.match(c)
         return c in wanted or (m is not None and m.group(1) == axis)
 
-    logs = {}
-    for method_dir in sorted(
-        (d for d in runs_dir.iterdir() if d.is_dir()), key=lambda d: _order_key(d.name)
-    ):
-        seeds = _seed_dirs(method_dir)
-        if not seeds:
-            continue
-        chosen = seed if seed is not None else min(seeds)
-        path = seeds.get(chosen)
-        if path is None:
-            continue
-        from benchmarks.harness.store import read_steps
+    from benchmarks.harness.store import finished_runs, read_steps
 
-        df = read_steps(path.parent, usecols=usecol)  # a damaged log is an error, not a gap
+    # the checked store: finished runs (their summary names method and seed) with a log
+    by_method: dict[str, dict[int, Path]] = {}
+    for run in finished_runs(Path(sweep_dir)):
+        if (run.folder / "steps.csv.gz").is_file():
+            by_method.setdefault(run.method, {})[run.seed] = run.folder
+    logs = {}
+    for method in sorted(by_method, key=_order_key):
+        seeds = by_method[method]
+        chosen = seed if seed is not None else min(seeds)
+        if chosen not in seeds:
+            continue
+        df = read_steps(seeds[chosen], usecols=usecol)  # a damaged log is an error, not a gap
         if len(df) and "time" in df.columns:
             df = df.apply(pd.to_numeric, errors="coerce")
             df = df.sort_values("time", kind="stable").reset_index(drop=True)
             df.attrs["seed"] = chosen
-            logs[method_dir.name] = df
+            logs[method] = df
     return logs
 
 
@@ -424,11 +413,10 @@ def model_mass(sweep_dir: Path) -> tuple[float, float, float, float]:
     added mass) of a sweep, as its summaries record it (``model_mass_4dof``; the same divisor
     as the tables' prediction error). Sweeps made before it was recorded: the folder's
     ``scenario.toml`` (its ``[controller]`` params, else its plant's)."""
-    for summary in sorted(Path(sweep_dir).glob("runs/*/seed*/summary.json")):
-        try:
-            value = json.loads(summary.read_text()).get("model_mass_4dof")
-        except (OSError, ValueError):
-            continue
+    from benchmarks.harness.store import finished_runs
+
+    for run in finished_runs(Path(sweep_dir)):
+        value = run.summary.get("model_mass_4dof")
         if value is not None:
             return _four(value)
     from auv_gym.params import get_params

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import sys
 from pathlib import Path
 
@@ -24,37 +23,17 @@ from benchmarks.harness.metrics import TILT_LIMIT_DEG
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import scenario_hash, table_provenance
 from benchmarks.harness.scenarios import Scenario, describe_randomness, load_scenario, paper_value
+from benchmarks.harness.store import finished_runs
 
 __all__ = ["build_table", "load_results", "mean_ci", "run_summaries"]
 
 
-_SEED_DIR = re.compile(r"seed(\d+)")
-
-
 def run_summaries(sweep: Path) -> list[tuple[Path, dict]]:
-    """The finished runs of a sweep folder: ``(summary path, summary)`` for every
-    ``runs/<method>/seed<int>/summary.json`` (other folders, e.g. a ``seed1.bak`` copy, are
-    not runs). A summary that cannot be read, or whose method and seed are not its path's,
-    is an error naming the file."""
-    out = []
-    for summary in sorted((sweep / "runs").glob("*/seed*/summary.json")):
-        match = _SEED_DIR.fullmatch(summary.parent.name)
-        if match is None:
-            continue
-        try:
-            row = json.loads(summary.read_text())
-        except (OSError, UnicodeDecodeError, ValueError) as exc:
-            raise UsageError(f"{summary}: unreadable summary ({exc})") from None
-        if not isinstance(row, dict):
-            raise UsageError(f"{summary}: a summary must be a JSON object")
-        method, seed = summary.parent.parent.name, int(match.group(1))
-        if row.get("method") != method or row.get("seed") != seed:
-            raise UsageError(
-                f"{summary}: says method {row.get('method')!r} seed {row.get('seed')!r}, "
-                f"but its folder is {method}/seed{seed}"
-            )
-        out.append((summary, row))
-    return out
+    """The finished runs of a sweep folder as ``(summary path, summary)``, read through the
+    one checked store (:func:`benchmarks.harness.store.finished_runs`: canonical
+    ``seed<k>`` folders only, each summary naming its method, seed and the folder's
+    scenario hash)."""
+    return [(run.folder / "summary.json", run.summary) for run in finished_runs(sweep)]
 
 
 def load_results(sweep: Path) -> pd.DataFrame:

@@ -39,6 +39,7 @@ from scipy import signal
 
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
+from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.studies.pool_recording import RECDATA_DT, load_recording
 
 __all__ = [
@@ -156,17 +157,17 @@ def sweep_stats(sweep: Path) -> pd.DataFrame:
     every 0.1 s as the authors' recorder did; the GP start is the first step with a
     non-zero prediction."""
     rows = []
-    for path in sorted(Path(sweep).glob("runs/*/seed*/steps.csv.gz")):
-        steps = pd.read_csv(path)
+    for run in finished_runs(Path(sweep)):
+        steps = read_steps(run.folder)
         if "delta_meas_x" not in steps:
-            raise FileNotFoundError(f"{path}: no delta_meas columns (rerun the sweep)")
+            raise FileNotFoundError(f"{run.folder}: no delta_meas columns (rerun the sweep)")
         time = steps.time.to_numpy() - (steps.time.iloc[1] - steps.time.iloc[0])  # step start
         every = max(1, round(RECDATA_DT / float(np.median(np.diff(time)))))
         pick = slice(0, None, every)
         pred = steps[["delta_pred_x", "delta_pred_y"]].to_numpy()
         active = np.flatnonzero(np.any(pred != 0.0, axis=1))
         gp_start = float(time[active[0]]) if active.size else None
-        method, seed = path.parent.parent.name, int(path.parent.name.removeprefix("seed"))
+        method, seed = run.method, run.seed
         for axis in ("x", "y"):
             values = np.nan_to_num(steps[f"delta_meas_{axis}"].to_numpy())
             rows.append(

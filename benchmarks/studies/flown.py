@@ -124,17 +124,19 @@ def replica_noise(sweep: Path, method: str = "no-gp") -> pd.DataFrame:
     scenario = load_scenario(sweep / "scenario.toml")
     dt = float(scenario.env.get("control_period", 0.05))
     params = get_params(scenario.controller_params or scenario.env.get("params", "table_i"))
-    logs = sorted((sweep / "runs" / method).glob("seed*/steps.csv.gz"))
-    if not logs:
-        raise FileNotFoundError(f"no step logs under {sweep / 'runs' / method} (run the sweep)")
+    from benchmarks.harness.store import finished_runs, read_steps
+
+    runs = finished_runs(Path(sweep), method)
+    if not runs:
+        raise FileNotFoundError(f"no finished {method} runs under {sweep} (run the sweep)")
     every = max(1, round(RECDATA_DT / dt))
     rows = []
-    for path in logs:
-        replay = from_steps(pd.read_csv(path), params, dt).iloc[::every]
+    for run in runs:
+        replay = from_steps(read_steps(run.folder), params, dt).iloc[::every]
         w = _window(replay.time.to_numpy())
         hp = high_pass_std(replay[["delta_x", "delta_y"]].to_numpy()[w], dt * every)
         rows.append(
-            {"run": f"{method}/{path.parent.name}", "hp_std_surge_N": hp[0], "hp_std_sway_N": hp[1]}
+            {"run": f"{method}/seed{run.seed}", "hp_std_surge_N": hp[0], "hp_std_sway_N": hp[1]}
         )
     return pd.DataFrame(rows)
 

@@ -128,16 +128,20 @@ def replica_channels(sweep: Path) -> pd.DataFrame:
     dt = float(scenario.env.get("control_period", 0.05))
     params = get_params(scenario.controller_params or scenario.env.get("params", "table_i"))
     every = max(1, round(RECDATA_DT / dt))
+    from benchmarks.harness.store import finished_runs, read_steps
+
     rows = []
-    for path in sorted(Path(sweep).glob("runs/*/seed*/steps.csv.gz")):
-        steps = pd.read_csv(path)
+    for run in finished_runs(Path(sweep)):
+        if not (run.folder / "steps.csv.gz").is_file():
+            continue  # step logs are not committed
+        steps = read_steps(run.folder)
         pred = steps[["delta_pred_x", "delta_pred_y"]].to_numpy()
         if not np.any(pred):
             continue  # no estimator
         # row k of the replay is the measurement the controller acted on at step k
         meas = from_steps(steps, params, dt)[["delta_x", "delta_y"]].to_numpy()
-        run = f"{path.parent.parent.name}/{path.parent.name}"
-        rows += channel_stats(run, path.parent.parent.name, pred[::every], meas[::every])
+        name = f"{run.method}/seed{run.seed}"
+        rows += channel_stats(name, run.method, pred[::every], meas[::every])
     return pd.DataFrame(rows)
 
 

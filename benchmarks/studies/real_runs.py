@@ -25,7 +25,6 @@ beside the real distributions (table and figure).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -34,6 +33,7 @@ import pandas as pd
 
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.harness.provenance import report_line
+from benchmarks.harness.store import finished_runs
 from benchmarks.report.intervals import Comparison, compare
 from benchmarks.studies.gp_channels import (
     channels,
@@ -68,16 +68,10 @@ N_BOOT = 10_000
 
 def replica_errors(sweep: Path) -> pd.DataFrame:
     """Per (method, seed) the closest-point error (m) of a sweep's summaries."""
-    rows = []
-    for summary in sorted(Path(sweep).glob("runs/*/seed*/summary.json")):
-        data = json.loads(summary.read_text())
-        rows.append(
-            {
-                "method": summary.parent.parent.name,
-                "seed": int(summary.parent.name.removeprefix("seed")),
-                "error": float(data["trajectory_error"]),
-            }
-        )
+    rows = [
+        {"method": run.method, "seed": run.seed, "error": float(run.summary["trajectory_error"])}
+        for run in finished_runs(Path(sweep))
+    ]
     if not rows:
         raise FileNotFoundError(f"{sweep}: no runs/*/seed*/summary.json (run the sweep first)")
     return pd.DataFrame(rows)

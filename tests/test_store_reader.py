@@ -1,0 +1,96 @@
+"""The one checked reader of runs (benchmarks.harness.store.finished_runs), attacked the
+ways issue #37 found: copied seeds, a FIFO summary, a symlink out of the folder, a mixed
+folder, a step log without its run."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+
+import pytest
+
+from benchmarks.harness.errors import UsageError
+from benchmarks.harness.provenance import scenario_hash
+from benchmarks.harness.store import finished_runs
+from benchmarks.report.tables import run_summaries
+
+SCENARIO = b'name = "s"\n'
+
+
+def _run(root, method, seed, **extra):
+    d = root / "runs" / method / f"seed{seed}"
+    d.mkdir(parents=True)
+    summary = {"method": method, "seed": seed, "scenario_hash": scenario_hash(SCENARIO)}
+    (d / "summary.json").write_text(json.dumps(summary | extra))
+    return d
+
+
+@pytest.fixture
+def sweep(tmp_path):
+    (tmp_path / "scenario.toml").write_bytes(SCENARIO)
+    for seed in (0, 1):
+        _run(tmp_path, "no-gp", seed, trajectory_error=0.04 + 0.01 * seed)
+    return tmp_path
+
+
+def test_copies_of_a_seed_are_not_more_seeds(sweep):
+    # seed01 / seed001 / seed1.bak copies of seed1 once turned "0 of 2" into "0 of 4"
+    for copy in ("seed01", "seed001", "seed1.bak", "seed-1", "seed+1"):
+        shutil.copytree(sweep / "runs/no-gp/seed1", sweep / "runs/no-gp" / copy)
+    runs = finished_runs(sweep)
+    assert [(r.method, r.seed) for r in runs] == [("no-gp", 0), ("no-gp", 1)]
+    assert len(run_summaries(sweep)) == 2
+
+
+def test_a_fifo_summary_is_refused_without_blocking(sweep):
+    fifo = sweep / "runs/no-gp/seed2"
+    fifo.mkdir()
+    os.mkfifo(fifo / "summary.json")
+    signal.signal(signal.SIGALRM, lambda *_: pytest.fail("the reader blocked on a FIFO"))
+    signal.alarm(5)
+    try:
+        with pytest.raises(UsageError, match="not a regular JSON file"):
+            finished_runs(sweep)
+    finally:
+        signal.alarm(0)
+
+
+def test_a_symlink_out_of_the_folder_is_not_a_run(sweep, tmp_path_factory):
+    elsewhere = tmp_path_factory.mktemp("elsewhere")
+    outside = _run(elsewhere, "no-gp", 7)
+    (sweep / "runs/no-gp/seed7").symlink_to(outside, target_is_directory=True)
+    (sweep / "runs/df-gp").symlink_to(elsewhere / "runs/no-gp", target_is_directory=True)
+    assert [r.seed for r in finished_runs(sweep)] == [0, 1]
+
+
+def test_a_mixed_folder_and_a_misnamed_summary_are_errors(sweep):
+    _run(sweep, "df-gp", 0)
+    summary = sweep / "runs/df-gp/seed0/summary.json"
+    data = json.loads(summary.read_text())
+    summary.write_text(json.dumps(data | {"scenario_hash": "0123456789abcdef"}))
+    with pytest.raises(UsageError, match="a mixed folder"):
+        finished_runs(sweep)
+    summary.write_text(json.dumps(data | {"seed": 3}))
+    with pytest.raises(UsageError, match="its folder is df-gp/seed0"):
+        finished_runs(sweep)
+
+
+def test_a_step_log_without_its_run_is_not_a_run(sweep):
+    # plot once mapped a seed00 folder holding only a foreign step log to seed 0
+    foreign = sweep / "runs/gp-mpc/seed0"
+    foreign.mkdir(parents=True)
+    (foreign / "steps.csv.gz").write_bytes(b"not a run")
+    assert {r.method for r in finished_runs(sweep)} == {"no-gp"}
+    from benchmarks.report.figures import load_runs
+
+    assert load_runs(sweep) == {}  # no run has a step log
+
+
+def test_resume_does_not_skip_a_copied_run(sweep):
+    from benchmarks.harness.store import pending_runs
+
+    # a copy of seed0's files into seed2's folder once made resume skip seed 2
+    shutil.copytree(sweep / "runs/no-gp/seed0", sweep / "runs/no-gp/seed2")
+    assert pending_runs(sweep, ["no-gp"], [0, 1, 2]) == [("no-gp", 2)]
