@@ -26,6 +26,7 @@ from scipy.signal import welch
 
 from auv_gym.params import get_params
 from benchmarks.harness.scenarios import load_scenario
+from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.studies.replay import from_steps
 from controllers.authors import acceleration_lag_steps
 from controllers.estimators import measured_disturbance
@@ -47,16 +48,22 @@ RECORDED_STD = {
 }
 
 
+def _step_logs(sweep: Path, method: str) -> list[pd.DataFrame]:
+    """The step logs of ``method``'s finished runs, through the checked store."""
+    runs = [r for r in finished_runs(Path(sweep), method) if (r.folder / "steps.csv.gz").is_file()]
+    if not runs:
+        raise FileNotFoundError(f"no step logs under {Path(sweep) / 'runs' / method}")
+    return [read_steps(r.folder) for r in runs]
+
+
 def measurement_noise(
     sweep: Path, method: str = "no-gp", params: str = "table_i", dt: float = 0.05
 ) -> dict[str, float]:
     """Mean over seeds of the per-axis error std (N) and the median-power frequency (Hz)."""
-    logs = sorted((sweep / "runs" / method).glob("seed*/steps.csv.gz"))
-    if not logs:
-        raise FileNotFoundError(f"no step logs under {sweep / 'runs' / method}")
+    logs = _step_logs(sweep, method)
     stds, half = [], []
-    for path in logs:
-        rows = from_steps(pd.read_csv(path), get_params(params), dt)
+    for steps in logs:
+        rows = from_steps(steps, get_params(params), dt)
         rows = rows[rows.time > 1.0]
         err = rows[["delta_x", "delta_y"]].to_numpy() - rows[["truth_x", "truth_y"]].to_numpy()
         stds.append(err.std(axis=0))
@@ -79,12 +86,10 @@ def authors_noise(sweep: Path, method: str) -> list[tuple[float, float]]:
     dt = float(scenario.env.get("control_period", 0.05))
     params = get_params(scenario.controller_params or scenario.env.get("params", "table_i"))
     lag = acceleration_lag_steps(scenario.controller_authors, dt)
-    logs = sorted((sweep / "runs" / method).glob("seed*/steps.csv.gz"))
-    if not logs:
-        raise FileNotFoundError(f"no step logs under {sweep / 'runs' / method}")
+    logs = _step_logs(sweep, method)
     per_seed = []
-    for path in logs:
-        rows = from_steps(pd.read_csv(path), params, dt)
+    for steps in logs:
+        rows = from_steps(steps, params, dt)
         x = rows[["x", "y", "z", "u", "v", "w", "psi", "r"]].to_numpy()
         acc = rows[["udot", "vdot", "wdot", "rdot"]].to_numpy()
         wrench = rows[["X", "Y", "Z", "Mz"]].to_numpy()
