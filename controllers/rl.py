@@ -65,6 +65,18 @@ def policy_files(folder: Path) -> dict[str, str]:
     }
 
 
+def check_policy_trust(folder: Path, trust: bool | None = None) -> None:
+    """Refuse to load the policy in ``folder`` unless it is a shipped one matching its
+    pinned hashes or the caller opted in (``trust=True``, or ``AUV_GYM_TRUST_POLICIES=1``
+    when ``trust`` is None). Every loader of a policy folder calls this first.
+
+    Raises:
+        PermissionError: not shipped and not trusted (loading would unpickle its files).
+        ValueError: a shipped policy whose files do not match its ``SHA256SUMS``.
+    """
+    _check_trust(Path(folder), policy_files(Path(folder)), trust)
+
+
 def _check_trust(folder: Path, files: dict[str, str], trust: bool | None) -> None:
     """A shipped policy must match its pinned ``SHA256SUMS``; any other needs the opt-in."""
     pinned_path = folder / "SHA256SUMS"

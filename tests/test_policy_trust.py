@@ -56,3 +56,47 @@ def test_every_file_of_the_policy_is_hashed():
     controller = rl.RLController("sac")
     assert set(controller.policy_files) == {"policy.zip", "vecnormalize.pkl", "train.json"}
     assert controller.policy_sha256 == controller.policy_files["policy.zip"][:16]
+
+
+def _hostile_policy(folder):
+    """A policy folder whose vecnormalize.pkl runs code when unpickled (it writes a file)."""
+    import pickle
+
+    folder.mkdir(parents=True)
+    marker = folder.parent / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    (folder / "vecnormalize.pkl").write_bytes(pickle.dumps(Payload()))
+    (folder / "policy.zip").write_bytes(b"PK\x05\x06" + bytes(18))
+    (folder / "train.json").write_text('{"algo": "ppo", "timesteps": 1}')
+    return marker
+
+
+def test_rl_validation_does_not_unpickle_a_study_folder_without_the_opt_in(tmp_path):
+    # the attack of issue #37: `study rl-validation DIR` called pickle.load directly
+    from benchmarks.studies import rl_validation
+
+    marker = _hostile_policy(tmp_path / "evil")
+    with pytest.raises(SystemExit) as stop:
+        rl_validation.main([str(tmp_path / "evil")])
+    assert stop.value.code == 2 and not marker.exists()
+
+
+def test_rl_seeds_no_longer_grants_trust_itself(tmp_path, monkeypatch):
+    # the attack of issue #37: `study rl-seeds` forced AUV_GYM_TRUST_POLICIES=1
+    from benchmarks.studies import rl_seeds
+
+    monkeypatch.delenv("AUV_GYM_TRUST_POLICIES", raising=False)
+    marker = _hostile_policy(tmp_path / "policies" / "ppo-seed0")
+    with pytest.raises(SystemExit) as stop:
+        rl_seeds.main(
+            [str(tmp_path / "policies"), "--families", "ppo", "--out", str(tmp_path / "o")]
+        )
+    assert stop.value.code == 2 and not marker.exists()
+    with rl_seeds._policies_from(tmp_path / "policies"):
+        import os
+
+        assert os.environ.get("AUV_GYM_TRUST_POLICIES") is None

@@ -126,10 +126,10 @@ def evaluate(
 
 
 def _policies_from(layout: Path) -> AbstractContextManager:
-    """Inside: ``rl-<family>`` loads ``layout/<family>`` (trusted: our own training runs);
-    the environment is restored on exit (``unittest.mock.patch.dict``)."""
-    values = {"AUV_GYM_RL_DIR": str(layout), "AUV_GYM_TRUST_POLICIES": "1"}
-    return mock.patch.dict(os.environ, values)
+    """Inside: ``rl-<family>`` loads ``layout/<family>``; the environment is restored on exit
+    (``unittest.mock.patch.dict``). Loading those policies still needs the user's opt-in
+    (``AUV_GYM_TRUST_POLICIES=1``, which ``--trust-policies`` sets): nothing here grants it."""
+    return mock.patch.dict(os.environ, {"AUV_GYM_RL_DIR": str(layout)})
 
 
 def _score(summary: dict) -> float:
@@ -403,8 +403,23 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--results", type=Path, default=Path("results"), help="MPC sweeps")
     parser.add_argument("--out", type=Path, default=Path("runs/rl-seeds-eval"))
     parser.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
+    parser.add_argument(
+        "--trust-policies",
+        action="store_true",
+        help="load POLICIES' pickles (they can run code: only policies you trained)",
+    )
     args = parser.parse_args(argv)
     found = discover(args.policies, args.families)
+    trusted = args.trust_policies or os.environ.get("AUV_GYM_TRUST_POLICIES") == "1"
+    if not trusted:
+        parser.exit(
+            2,
+            f"{parser.prog}: error: the policies under {args.policies} are pickles (SB3's "
+            "files and vecnormalize.pkl can run code when loaded); pass --trust-policies "
+            "if you trained them, or set AUV_GYM_TRUST_POLICIES=1\n",
+        )
+    if args.trust_policies:
+        os.environ["AUV_GYM_TRUST_POLICIES"] = "1"  # this process and its sweep's workers
     evaluate(found, args.scenarios, args.out, args.jobs)
     runs = collect(found, args.scenarios, args.out, args.results)
     write_atomic(args.out / "runs.csv", runs.to_csv(index=False))

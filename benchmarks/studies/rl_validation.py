@@ -44,8 +44,13 @@ def kind_name(sensors: str, dofs: int, scene: str) -> str:
     return f"{sensors}, {dofs}-DOF"
 
 
-def validate(folder: Path, episodes: int = 3) -> dict[str, float]:
-    """Validation return per kind (``"<sensors>, <dofs>-DOF"``) and their mean."""
+def validate(folder: Path, episodes: int = 3, trust: bool | None = None) -> dict[str, float]:
+    """Validation return per kind (``"<sensors>, <dofs>-DOF"``) and their mean. The policy
+    is unpickled only after :func:`controllers.rl.check_policy_trust` (``trust``: the
+    opt-in; None reads ``AUV_GYM_TRUST_POLICIES``)."""
+    from controllers.rl import check_policy_trust
+
+    check_policy_trust(folder, trust)  # before anything unpickles
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -83,12 +88,20 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("dirs", nargs="+", type=Path)
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    parser.add_argument(
+        "--trust-policies",
+        action="store_true",
+        help="load these folders' pickles (they can run code: only policies you trained)",
+    )
     args = parser.parse_args(argv)
     rows = []
     by_algo: dict[str, dict[str, float]] = {}
     for folder in args.dirs:
         facts = json.loads((folder / "train.json").read_text())
-        scores = validate(folder, args.episodes)
+        try:
+            scores = validate(folder, args.episodes, trust=args.trust_policies or None)
+        except PermissionError as exc:
+            parser.exit(2, f"{parser.prog}: error: {exc} (or pass --trust-policies)\n")
         by_algo.setdefault(facts["algo"], {})[str(folder)] = scores["mean"]
         rows.append(
             f"| {folder} | {facts['algo']} | {facts['timesteps']:,} | "
