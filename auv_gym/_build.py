@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -141,11 +142,42 @@ def _private_dir(path: Path) -> bool:
     return True
 
 
+def _manifest(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``folder`` but ``ready`` (relative path -> hex digest)."""
+    return {
+        str(p.relative_to(folder)): _sha256(p)
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name != "ready"
+    }
+
+
+def _intact(folder: Path) -> bool:
+    """A made cache folder as it was made: it, every folder and file in it ours and writable
+    by no one else (no symlink), and each file the one its ``ready`` manifest hashed."""
+    try:
+        if folder.is_symlink() or not _ours_and_private(folder):
+            return False
+        for p in folder.rglob("*"):
+            if p.is_symlink() or not _ours_and_private(p):
+                return False
+        recorded = json.loads((folder / "ready").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(recorded, dict) and recorded == _manifest(folder)
+
+
 def cache_folder(name: str, fill: Callable[[Path], None]) -> Path:
     """The build cache's folder ``name``, made once: ``fill`` writes its contents into a
-    per-process temporary folder, renamed into place when done (a process that loses the
-    race keeps the winner's). RuntimeError when the cache is not a private writable folder
-    (what is loaded from it could be anyone's, as :func:`build_shared` refuses)."""
+    per-process temporary folder (0700, its files made user-only), which is hashed into its
+    ``ready`` manifest and renamed into place (a process that loses the race keeps the
+    winner's). A folder is handed out again only while :func:`_intact` (ours, private and
+    every file the one hashed); any other is removed and made again, never loaded.
+
+    Raises:
+        RuntimeError: the cache is not a private writable folder (what is loaded from it
+            could be anyone's, as :func:`build_shared` refuses), or a changed folder cannot
+            be removed.
+    """
     cache = cache_dir()
     if not _private_dir(cache):
         raise RuntimeError(
@@ -153,13 +185,31 @@ def cache_folder(name: str, fill: Callable[[Path], None]) -> Path:
             "else): set AUV_GYM_CACHE to another folder"
         )
     folder = cache / name
-    if (folder / "ready").is_file():
-        return folder
+    if folder.exists() or folder.is_symlink():
+        if (folder / "ready").is_file() and _intact(folder):
+            return folder
+        # changed since it was made, not private, or from an older version without a
+        # manifest: nothing in it is loaded; it is made again from our own sources
+        try:
+            if folder.is_symlink() or not folder.is_dir():
+                folder.unlink()
+            else:
+                shutil.rmtree(folder)
+        except OSError as exc:
+            raise RuntimeError(
+                f"build cache folder {folder} is not as it was made and cannot be removed "
+                f"({exc}): delete it or set AUV_GYM_CACHE to another folder"
+            ) from None
     tmp = cache / f"{name}.{os.getpid()}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
+    tmp.mkdir(mode=0o700)
+    tmp.chmod(0o700)  # whatever the umask
     fill(tmp)
-    (tmp / "ready").write_text("")
+    for p in tmp.rglob("*"):
+        if not p.is_symlink():
+            p.chmod(0o700 if p.is_dir() else (p.stat().st_mode & 0o700) | 0o400)
+    (tmp / "ready").write_text(json.dumps(_manifest(tmp), sort_keys=True))
+    (tmp / "ready").chmod(0o600)
     try:
         tmp.rename(folder)
     except OSError:  # another process finished first

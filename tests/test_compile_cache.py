@@ -3,6 +3,8 @@ when it cannot be used."""
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
 import stat
 
@@ -106,3 +108,38 @@ def test_cache_folder_is_made_once_and_refused_in_a_cache_others_could_write(tmp
     with pytest.raises(RuntimeError, match="not a private writable folder"):
         cache_folder("probe", fill)
     folder.chmod(0o700)
+
+
+def test_a_cache_folder_is_private_under_any_umask_and_checked_before_reuse(tmp_path, monkeypatch):
+    """The attack of issue #37: under ``umask 000`` the relinked-HPIPM folder was created
+    0777, and any folder with a ``ready`` file was trusted, so a planted library ran. Now the
+    folder and its files are user-only whatever the umask, and a folder whose files changed
+    (or that others could write) is made again, not loaded."""
+    from auv_gym._build import cache_folder
+
+    monkeypatch.setenv("AUV_GYM_CACHE", str(tmp_path / "cache"))
+
+    def fill(tmp):
+        (tmp / "lib.so").write_text("ours")
+        (tmp / "sub").mkdir()
+        (tmp / "sub" / "dep.so").write_text("ours too")
+
+    old = os.umask(0)
+    try:
+        made = cache_folder("relinked", fill)
+    finally:
+        os.umask(old)
+    for p in (made, made / "lib.so", made / "sub", made / "sub" / "dep.so"):
+        assert not stat.S_IMODE(p.stat().st_mode) & 0o077, p
+    # planted: a changed library, then a folder opened to others
+    (made / "lib.so").chmod(0o600)
+    (made / "lib.so").write_text("planted")
+    again = cache_folder("relinked", fill)
+    assert (again / "lib.so").read_text() == "ours"
+    again.chmod(0o777)
+    third = cache_folder("relinked", fill)
+    assert not stat.S_IMODE(third.stat().st_mode) & 0o077
+    # an old-style folder (an empty ready file, no manifest) is made again too
+    (third / "ready").chmod(0o600)
+    (third / "ready").write_text("")
+    assert json.loads((cache_folder("relinked", fill) / "ready").read_text())["lib.so"]

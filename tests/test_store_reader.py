@@ -51,7 +51,7 @@ def test_a_fifo_summary_is_refused_without_blocking(sweep):
     signal.signal(signal.SIGALRM, lambda *_: pytest.fail("the reader blocked on a FIFO"))
     signal.alarm(5)
     try:
-        with pytest.raises(UsageError, match="not a regular JSON file"):
+        with pytest.raises(UsageError, match="not a regular file"):
             finished_runs(sweep)
     finally:
         signal.alarm(0)
@@ -70,7 +70,7 @@ def test_a_mixed_folder_and_a_misnamed_summary_are_errors(sweep):
     summary = sweep / "runs/df-gp/seed0/summary.json"
     data = json.loads(summary.read_text())
     summary.write_text(json.dumps(data | {"scenario_hash": "0123456789abcdef"}))
-    with pytest.raises(UsageError, match="a mixed folder"):
+    with pytest.raises(UsageError, match="would label them with another scenario"):
         finished_runs(sweep)
     summary.write_text(json.dumps(data | {"seed": 3}))
     with pytest.raises(UsageError, match="its folder is df-gp/seed0"):

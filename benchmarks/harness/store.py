@@ -97,6 +97,21 @@ class StoredRun:
     summary: dict
 
 
+def _why_unreadable(path: Path) -> str:
+    """Why :func:`read_summary` gave None for an existing ``path`` (one phrase)."""
+    if path.is_symlink() or not path.is_file():
+        return "not a regular file (a symlink, FIFO or device is not read)"
+    if path.stat().st_size > MAX_SUMMARY_BYTES:
+        return f"larger than {MAX_SUMMARY_BYTES} bytes: not a summary"
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        return f"unreadable summary ({exc})"
+    if not isinstance(data, dict):
+        return "a summary must be a JSON object"
+    return "a summary must name its method"
+
+
 def _checked_run(folder: Path, method: str, seed: int, expected: str | None) -> StoredRun | None:
     """:func:`finished_runs`' checks of one run folder (None: not finished)."""
     path = folder / "summary.json"
@@ -104,7 +119,7 @@ def _checked_run(folder: Path, method: str, seed: int, expected: str | None) -> 
         return None
     data = read_summary(path)
     if data is None:
-        raise UsageError(f"{path}: unreadable summary (not a regular JSON file)")
+        raise UsageError(f"{path}: {_why_unreadable(path)}")
     if data.get("method") != method or data.get("seed") != seed:
         raise UsageError(
             f"{path}: says method {data.get('method')!r} seed {data.get('seed')!r}, "
@@ -113,8 +128,9 @@ def _checked_run(folder: Path, method: str, seed: int, expected: str | None) -> 
     found = data.get("scenario_hash")
     if expected is not None and found is not None and found != expected:
         raise UsageError(
-            f"{path}: a run of scenario version {found}, but the folder's scenario.toml is "
-            f"{expected} (a mixed folder)"
+            f"{path}: a run of scenario hash {found}, but the folder's scenario.toml has "
+            f"{expected}: a reader would label them with another scenario (a mixed folder); "
+            "rerun with --force"
         )
     if not steps_intact(folder):
         raise UsageError(f"{folder / 'steps.csv.gz'}: not the step log recorded with the run")

@@ -21,7 +21,7 @@ from scipy import stats
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.metrics import TILT_LIMIT_DEG
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import scenario_hash, table_provenance
+from benchmarks.harness.provenance import table_provenance
 from benchmarks.harness.scenarios import Scenario, describe_randomness, load_scenario, paper_value
 from benchmarks.harness.store import finished_runs
 
@@ -60,14 +60,7 @@ def load_results(sweep: Path) -> pd.DataFrame:
             f"{sweep} mixes runs of {len(hashes)} scenario versions (hashes "
             f"{', '.join(sorted(str(h) for h in hashes))}); rerun with --force"
         )
-    label = sweep / "scenario.toml"
-    label_hash = scenario_hash(label.read_bytes()) if label.is_file() else None
-    if label_hash is not None and hashes != {label_hash}:
-        raise UsageError(
-            f"{sweep}: its runs are of scenario hash {next(iter(hashes))} but its "
-            f"scenario.toml has {label_hash}: the table would label them with another "
-            "scenario; rerun with --force"
-        )
+    # a run whose hash is not the folder's scenario.toml's: finished_runs refuses it
     return pd.DataFrame(rows)
 
 
