@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 from benchmarks import cli
+from benchmarks.harness import runner
 
 #: the short scenario of these tests: 5 s of lemniscate with the paper disturbance
 SHORT = {
@@ -24,7 +25,7 @@ SHORT = {
     "seeds": 2,
 }
 #: wall-clock columns of a step log (not deterministic, like a summary's provenance)
-TIMING_COLUMNS = ["mpc_ms", "prepare_ms", "estimator_ms"]
+TIMING_COLUMNS = list(runner.TIMING_COLUMNS)
 
 
 def test_without_the_extra_the_ray_executor_says_how_to_install_it(

@@ -143,9 +143,10 @@ def test_the_shipped_seed_is_the_median_validation_run():
 
 
 @pytest.mark.slow
-def test_each_training_seed_flies_its_own_policy(tmp_path, short_scenario):
+def test_each_training_seed_flies_its_own_policy(tmp_path, short_scenario, monkeypatch):
     """Two policies filed as two training seeds of one family: every run of seed k records
-    the SHA-256 of seed k's policy file, and the environment is left as it was."""
+    the SHA-256 of seed k's policy file, and the environment is left as it was. Loading
+    them needs the user's opt-in (the study grants none itself)."""
     import hashlib
     import os
     import shutil
@@ -159,6 +160,7 @@ def test_each_training_seed_flies_its_own_policy(tmp_path, short_scenario):
         for name in ("policy.zip", "vecnormalize.pkl", "train.json"):
             shutil.copy(POLICIES / shipped / name, folder / name)
     path = short_scenario("short.toml", name="short", methods=("rl-ppo",), seeds=2)
+    monkeypatch.setenv("AUV_GYM_TRUST_POLICIES", "1")  # the opt-in: we made these folders
     before = {k: os.environ.get(k) for k in ("AUV_GYM_RL_DIR", "AUV_GYM_TRUST_POLICIES")}
     found = rl_seeds.discover(tmp_path / "policies", ["ppo"])
     rl_seeds.evaluate(found, [str(path)], tmp_path / "out", jobs=1)

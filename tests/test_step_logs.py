@@ -121,3 +121,26 @@ def test_a_controller_cannot_write_its_own_score():
 
     with pytest.raises(TypeError, match=r"stats.extra\['note'\]"):
         run_episode(env, Junk(), seed=1, max_steps=2)
+
+
+def test_the_harness_times_every_controller_itself():
+    """A controller that reports 0 ms for a step that takes at least 5 ms (it sleeps) is
+    logged with the time the harness measured around ``act``."""
+    import time
+
+    import gymnasium as gym
+
+    import auv_gym  # noqa: F401
+    from benchmarks.harness.runner import run_episode
+    from controllers.pd import PDController
+
+    class Slow(PDController):
+        def act(self, obs, info):
+            time.sleep(0.005)
+            action = super().act(obs, info)
+            self.stats.mpc_ms = 0.0  # its own account
+            return action
+
+    log = run_episode(gym.make("auv_gym/BlueROV2-v1"), Slow(), seed=0, max_steps=5)
+    assert (log.act_ms >= 5.0).all() and (log.mpc_ms == 0.0).all()
+    assert (log.prepare_ms >= 0.0).all()

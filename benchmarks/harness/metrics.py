@@ -136,6 +136,10 @@ def summarise(
         reasons = log["termination_reason"].dropna()
         metrics["termination_reason"] = str(reasons.iloc[-1]) if len(reasons) else ""
     timing = {
+        # timed by the harness (act and prepare), then the controller's own breakdown
+        "act_ms_mean": float(log["act_ms"].mean()) if "act_ms" in log else math.nan,
+        "act_ms_p99": float(np.percentile(log["act_ms"], 99)) if "act_ms" in log else math.nan,
+        "prepare_ms_mean": float(log["prepare_ms"].mean()) if "prepare_ms" in log else math.nan,
         "estimator_ms_mean": float(log["estimator_ms"].mean()),
         "estimator_ms_p99": float(np.percentile(log["estimator_ms"], 99)),
         "mpc_ms_mean": float(log["mpc_ms"].mean()),

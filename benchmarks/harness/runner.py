@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import gymnasium as gym
@@ -25,6 +26,8 @@ def base_env(env: gym.Env) -> BlueROV2Env:
     return base
 
 
+#: The step log's wall-clock columns (ms): they differ between two runs of one seed.
+TIMING_COLUMNS = ("act_ms", "mpc_ms", "prepare_ms", "estimator_ms")
 #: The namespace of a controller's own diagnostics in the step log.
 EXTRA_PREFIX = "extra_"
 
@@ -67,9 +70,11 @@ def run_episode(
     step ``delta_pred_*``/``delta_var_*`` (made at its start), the measured disturbance the
     controller's estimator was given at that start ``delta_meas_*`` (N; NaN for a controller
     that measures none);
-    ``mpc_ms`` (the RTI step after the measurement: only the feedback phase when the
-    preparation held), ``prepare_ms`` (the next step's preparation,
-    :meth:`Controller.prepare`, done after the action), ``estimator_ms``, ``qp_iterations``,
+    ``act_ms`` (the wall time of :meth:`Controller.act`, timed by the harness), ``mpc_ms``
+    (the controller's own account of its RTI step after the measurement: only the feedback
+    phase when the preparation held), ``prepare_ms`` (the wall time of the next step's
+    preparation, :meth:`Controller.prepare`, done after the action, timed by the harness),
+    ``estimator_ms`` (the controller's own account), ``qp_iterations``,
     ``status``, ``failed``, ``clipped``,
     ``reward``, ``terminated``, true ``roll`` and ``pitch`` (rad, ZYX Euler), in 6-DOF
     ``thrusters_saturated``, on the last step of an episode that ended early its
@@ -84,9 +89,13 @@ def run_episode(
     done = False
     while not done and (max_steps is None or len(rows) < max_steps):
         seen = info  # what the controller acts on: the measurement of the last step
+        start = time.perf_counter()  # the harness times every controller itself
         action = controller.act(obs, info)
+        act_ms = (time.perf_counter() - start) * 1e3
         stats = controller.stats
-        prepare_ms = controller.prepare()  # the next step's preparation, while the plant moves
+        start = time.perf_counter()
+        controller.prepare()  # the next step's preparation, while the plant moves
+        prepare_ms = (time.perf_counter() - start) * 1e3
         obs, reward, terminated, truncated, info = env.step(action)
         done = terminated or truncated
         row = {"time": info["time"], "meas_time": seen["measurement_time"]}
@@ -126,6 +135,7 @@ def run_episode(
             )
         )
         row.update(
+            act_ms=act_ms,
             mpc_ms=stats.mpc_ms,
             prepare_ms=prepare_ms,
             estimator_ms=stats.estimator_ms,

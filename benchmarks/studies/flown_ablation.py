@@ -344,6 +344,13 @@ def _markdown(table: pd.DataFrame, command: str, extra: list[str] | None = None)
     return "\n".join(lines) + "\n"
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError("must be >= 1")
+    return value
+
+
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """The study's command line (module docstring)."""
     parser = argparse.ArgumentParser(
@@ -352,8 +359,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--out", type=Path, default=Path("runs/flown-ablation"))
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--seeds", type=_positive, default=10)
+    parser.add_argument("--jobs", type=_positive, default=1)
     parser.add_argument("--force", action="store_true", help="replace runs of other settings")
     parser.add_argument("--table-only", action="store_true", help="rebuild the table only")
     args = parser.parse_args(argv)
