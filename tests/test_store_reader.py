@@ -94,3 +94,20 @@ def test_resume_does_not_skip_a_copied_run(sweep):
     # a copy of seed0's files into seed2's folder once made resume skip seed 2
     shutil.copytree(sweep / "runs/no-gp/seed0", sweep / "runs/no-gp/seed2")
     assert pending_runs(sweep, ["no-gp"], [0, 1, 2]) == [("no-gp", 2)]
+
+
+def test_a_force_sweep_does_not_reach_through_a_symlink(tmp_path, short_scenario):
+    """A symlinked method folder in a sweep folder once let ``--force`` delete the runs it
+    pointed at; a sweep now refuses a folder with a symlink in its runs."""
+    from benchmarks.harness.errors import SweepError
+    from benchmarks.harness.scenarios import load_scenario
+    from benchmarks.harness.sweep import run_sweep
+
+    elsewhere = _run(tmp_path / "elsewhere", "no-gp", 0)
+    out = tmp_path / "out"
+    (out / "runs").mkdir(parents=True)
+    (out / "runs" / "no-gp").symlink_to(elsewhere.parent, target_is_directory=True)
+    scenario = load_scenario(short_scenario("short.toml", name="short", methods=("no-gp",)))
+    with pytest.raises(SweepError, match="is a symlink"):
+        run_sweep(scenario, out, force=True, progress=False)
+    assert (elsewhere / "summary.json").is_file()

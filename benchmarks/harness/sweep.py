@@ -54,13 +54,39 @@ def _finish_skipped(
             time.sleep(_HELD_POLL_S)
 
 
+def _run_folders(out: Path) -> list[Path]:
+    """Every ``runs/<method>/<folder>`` of a sweep folder, refusing a symlink anywhere on
+    the way: a sweep writes (and ``--force`` deletes) inside its own folder only.
+
+    Raises:
+        SweepError: ``runs`` or something in it is a symlink.
+    """
+    root = out / "runs"
+    if root.is_symlink():
+        raise SweepError(f"{root} is a symlink: a sweep folder holds its own runs")
+    if not root.is_dir():
+        return []
+    folders = []
+    for method_dir in sorted(root.iterdir()):
+        if method_dir.is_symlink():
+            raise SweepError(f"{method_dir} is a symlink: a sweep folder holds its own runs")
+        if not method_dir.is_dir():
+            continue
+        for folder in sorted(method_dir.iterdir()):
+            if folder.is_symlink():
+                raise SweepError(f"{folder} is a symlink: a sweep folder holds its own runs")
+            if folder.is_dir():
+                folders.append(folder)
+    return folders
+
+
 def _check_folder(out: Path, current_hash: str, force: bool) -> None:
     """Refuse (or with ``force`` remove) runs of another scenario version in ``out``."""
     stale = []
-    for summary in sorted((out / "runs").glob("*/seed*/summary.json")):
-        data = read_summary(summary)
+    for folder in _run_folders(out):
+        data = read_summary(folder / "summary.json")
         if data is not None and data.get("scenario_hash") != current_hash:
-            stale.append(summary.parent)
+            stale.append(folder)
     if not stale:
         return
     if not force:

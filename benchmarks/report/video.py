@@ -26,7 +26,7 @@ import auv_gym  # noqa: F401  (registers the environments)
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import load_scenario
-from benchmarks.harness.store import read_steps
+from benchmarks.harness.store import finished_runs, read_steps
 
 __all__ = ["render_run"]
 
@@ -72,6 +72,16 @@ def render_run(
             )
     if stride < 1:
         raise UsageError(f"stride must be >= 1, got {stride}")
+    # through the checked store: a finished run whose summary names this folder's method,
+    # seed and the sweep's scenario hash (a copied or mislabelled folder is refused)
+    sweep, method = run_dir.parent.parent.parent, run_dir.parent.name
+    stored = {run.folder.name: run for run in finished_runs(sweep, method)}
+    run = stored.get(run_dir.name)
+    if run is None or run.folder.resolve() != run_dir.resolve():
+        raise UsageError(
+            f"{run_dir} is not a finished run of {sweep} (runs/<method>/seed<k> with a "
+            "summary naming them)"
+        )
     log = read_steps(run_dir)
     end = math.inf if duration is None else start + duration
     log = log[(log.time >= start) & (log.time <= end)].iloc[::stride]
@@ -81,7 +91,7 @@ def render_run(
     # the env gives the plant, scene and reference; the frames come from our own renderer
     env = gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs())
     base = base_env(env)
-    env.reset(seed=int(run_dir.name.removeprefix("seed") or 0))
+    env.reset(seed=run.seed)
     renderer = mujoco.Renderer(base.plant.model, height, width)
     frames = []
     try:
