@@ -242,6 +242,7 @@ def _parser() -> argparse.ArgumentParser:
     rl.add_argument("--seed", type=int, default=0)
     rl.add_argument("--envs", type=_positive, default=1)
     rl.add_argument("--out", type=Path, help="default runs/rl/ALGO")
+    rl.add_argument("--force", action="store_true", help="train into a folder that has files")
     rl.add_argument(
         "--train-freq",
         type=_positive,
@@ -551,6 +552,12 @@ def _cmd_demo(args: argparse.Namespace, _invoked: str) -> None:
 
 
 def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
+    out = args.out or DEFAULT_OUT / "rl" / args.algo
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
+        raise UsageError(
+            f"{out} exists and is not empty (a policy trained there would replace its "
+            "files): pass --force or another --out"
+        )
     try:
         from benchmarks.rl.train import train
     except ImportError as exc:
@@ -561,7 +568,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             args.timesteps,
             args.seed,
             args.envs,
-            args.out or DEFAULT_OUT / "rl" / args.algo,
+            out,
             extras=tuple(args.extras),
             alive_bonus=args.alive_bonus,
             train_freq=args.train_freq,

@@ -111,3 +111,29 @@ def test_a_force_sweep_does_not_reach_through_a_symlink(tmp_path, short_scenario
     with pytest.raises(SweepError, match="is a symlink"):
         run_sweep(scenario, out, force=True, progress=False)
     assert (elsewhere / "summary.json").is_file()
+
+
+def test_outputs_follow_the_umask(tmp_path):
+    """Atomic writes once left every output 0600 (the temporary file's mode)."""
+    import stat
+
+    from benchmarks.harness.outputs import write_atomic
+
+    old = os.umask(0o022)
+    try:
+        write_atomic(tmp_path / "a.md", "x")
+        os.umask(0o077)
+        write_atomic(tmp_path / "b.md", "x")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "a.md").stat().st_mode) == 0o644
+    assert stat.S_IMODE((tmp_path / "b.md").stat().st_mode) == 0o600
+
+
+def test_train_rl_refuses_a_folder_with_files(tmp_path, capsys):
+    from benchmarks import cli
+
+    (tmp_path / "policy.zip").write_bytes(b"someone's policy")
+    assert cli.main(["train-rl", "--out", str(tmp_path), "--timesteps", "10"]) == 2
+    assert "pass --force" in capsys.readouterr().err
+    assert (tmp_path / "policy.zip").read_bytes() == b"someone's policy"
