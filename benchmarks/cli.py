@@ -159,7 +159,12 @@ def _parser() -> argparse.ArgumentParser:
     command("list", help="shipped scenarios and registered methods")
     run = command("run", help="run a scenario's (method, seed) grid into DIR")
     run.add_argument("scenario", help="shipped name or path to a .toml file")
-    run.add_argument("--methods", nargs="+", help="subset of the scenario's methods")
+    run.add_argument(
+        "--methods",
+        nargs="+",
+        help="subset of the scenario's methods; 'all' adds the installed plugins to a "
+        "scenario that names none (its default: the built-in methods)",
+    )
     run.add_argument(
         "--seeds",
         type=_seeds,
@@ -374,6 +379,12 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _all_methods() -> tuple[str, ...]:
+    from controllers.registry import METHODS
+
+    return tuple(METHODS)
+
+
 def _run(
     scenario_name,
     methods,
@@ -390,9 +401,14 @@ def _run(
     from benchmarks.harness.scenarios import load_scenario
 
     scenario = load_scenario(scenario_name)
+    if methods == ["all"]:  # the opt-in to the plugins, for a scenario that names no methods
+        from controllers.registry import METHODS
+
+        methods = list(scenario.methods if scenario.methods_given else METHODS)
     if methods and len(set(methods)) != len(methods):
         raise UsageError(f"--methods names a method twice: {' '.join(methods)}")
-    unknown = [m for m in methods or [] if m not in scenario.methods]
+    allowed = scenario.methods if scenario.methods_given else _all_methods()
+    unknown = [m for m in methods or [] if m not in allowed]
     if unknown:
         raise UsageError(
             f"methods {unknown} are not in scenario {scenario.name!r} "

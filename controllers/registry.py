@@ -249,6 +249,12 @@ class _MethodRegistry(Mapping[str, MethodSpec]):
         if not self._discovered:
             self.discover()
 
+    @property
+    def builtin(self) -> tuple[str, ...]:
+        """The built-in methods' names, in the registry's order (what a scenario without
+        ``[run] methods`` runs: installing a plugin changes no shipped scenario's runs)."""
+        return tuple(name for name in self._specs if name in self._builtin)
+
     def discover(self) -> list[str]:
         """Register the methods of the installed packages' entry points (group
         :data:`ENTRY_POINT_GROUP`) not registered yet; returns their names. Runs by itself

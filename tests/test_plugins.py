@@ -242,3 +242,26 @@ def test_each_gust_carries_the_raised_cosine_impulse():
     assert len(gusts._starts) > 5
     np.testing.assert_allclose(impulse, expected, atol=0.05)
     assert np.all(impulse[2:] == 0.0)  # only X and Y gust by default
+
+
+def test_a_plugin_changes_no_shipped_scenario_unless_asked(tmp_path):
+    """Issue #37: a scenario that names no methods ran every registered method, so
+    installing a plugin added runs to a shipped scenario. Now its default is the built-in
+    methods; ``--methods all`` is the opt-in."""
+    spec = register_method("my-pd-plugin", lambda _name: PDController())
+    try:
+        paper = load_scenario("paper-sim")
+        assert "my-pd-plugin" not in paper.methods
+        assert paper.methods == METHODS.builtin and len(paper.methods) == 15
+        out = tmp_path / "o"
+        path = tmp_path / "short.toml"
+        path.write_text(
+            'name = "short"\n[env]\ntrajectory = "lemniscate"\n'
+            "trajectory_kwargs = { cycles = 0.01 }\n[run]\nseeds = 1\n"
+        )
+        argv = ["run", str(path), "--methods", "my-pd-plugin", "--out", str(out), "--jobs", "1"]
+        assert cli.main(argv) == 0
+        assert (out / "runs" / "my-pd-plugin" / "seed0" / "summary.json").is_file()
+        assert spec.name in cli._all_methods()
+    finally:
+        unregister_method("my-pd-plugin")

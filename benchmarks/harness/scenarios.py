@@ -11,8 +11,9 @@ A scenario file has the tables::
     [controller]                       # optional: params = name of the controllers' model;
                                        # authors = the authors' switches every MPC method
                                        # applies ("all", or a list; controllers.authors)
-    [run]                              # methods (registry names; omitted: all of them, in
-                                       # the registry's order), seeds (int >= 1),
+    [run]                              # methods (registry names; omitted: the built-in
+                                       # ones, in the registry's order; `auv-bench run
+                                       # --methods all` adds the plugins), seeds (int >= 1),
                                        # disturbed_axes (subset of x, y, z, mz),
                                        # prediction_metric ("model": ours, default;
                                        # "paper": the authors', benchmarks.harness.metrics)
@@ -119,6 +120,8 @@ class Scenario:
     prediction_metric: str = "model"
     #: content hash of the exact bytes it was parsed from (``provenance.scenario_hash``)
     digest: str = ""
+    #: whether ``[run] methods`` named the methods (else: the built-in ones)
+    methods_given: bool = True
     #: why the scenario is post hoc (built after the data that judge it were seen; every
     #: table it makes says so), ``""`` for a scenario fixed before its validation data
     post_hoc: str = ""
@@ -210,9 +213,10 @@ def _choice(value: str | None, allowed: Iterable[Any], where: str, what: str) ->
 
 
 def _parse_run(run: dict, source: str) -> tuple[tuple[str, ...], int, tuple[str, ...]]:
-    """``[run]``: methods (default all), seeds (>= 1), disturbed axes."""
+    """``[run]``: methods (default the built-in ones: a plugin joins a scenario only by
+    name), seeds (>= 1), disturbed axes."""
     _check_table(run, _RUN, f"{source} [run]")
-    methods = tuple(run.get("methods", list(METHODS)))
+    methods = tuple(run.get("methods", METHODS.builtin))
     if not methods:
         raise ScenarioError(f"{source} [run]: methods must name at least one method")
     for m in methods:
@@ -368,6 +372,7 @@ def _parse(data: dict, source: str, digest: str = "") -> Scenario:
         prediction_metric=metric,
         digest=digest,
         post_hoc=data.get("post_hoc", ""),
+        methods_given="methods" in data.get("run", {}),
     )
     try:  # build the env once, so that every bad [env] value fails here, not in a run
         gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs()).close()
