@@ -137,3 +137,42 @@ def test_train_rl_refuses_a_folder_with_files(tmp_path, capsys):
     assert cli.main(["train-rl", "--out", str(tmp_path), "--timesteps", "10"]) == 2
     assert "pass --force" in capsys.readouterr().err
     assert (tmp_path / "policy.zip").read_bytes() == b"someone's policy"
+
+
+def test_a_hanging_controller_is_a_failed_run_with_its_reason(tmp_path, short_scenario):
+    """Issue #37: a plugin that hangs in act() stalled the sweep for ever. With
+    ``[run] timeout_s = 2`` the run fails after 2 s with a reason that says so."""
+    import time as _time
+
+    from benchmarks import cli
+    from controllers.pd import PDController
+    from controllers.registry import register_method, unregister_method
+
+    class Hang(PDController):
+        def act(self, obs, info):
+            _time.sleep(60)
+            return super().act(obs, info)
+
+    register_method("hang-pd", lambda _name: Hang())
+    try:
+        path = short_scenario("hang.toml", name="hang", methods=("hang-pd",), seeds=1)
+        text = path.read_text().replace("[run]\n", "[run]\ntimeout_s = 2\n")
+        path.write_text(text)
+        start = _time.perf_counter()
+        out = tmp_path / "o"
+        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 2
+        assert _time.perf_counter() - start < 30
+        error = (out / "runs" / "hang-pd" / "seed0" / "error.txt").read_text()
+        assert "RunTimeout" in error and "timeout of 2 s" in error
+    finally:
+        unregister_method("hang-pd")
+
+
+def test_a_bad_timeout_fails_at_load(tmp_path):
+    from benchmarks.harness.scenarios import ScenarioError, load_scenario
+
+    for bad in ("0", "-1", "true", "inf"):
+        path = tmp_path / "t.toml"
+        path.write_text(f'name = "t"\n[run]\ntimeout_s = {bad}\n')
+        with pytest.raises(ScenarioError, match="timeout_s"):
+            load_scenario(path)

@@ -9,7 +9,7 @@ catching bad values keeps working.
 
 from __future__ import annotations
 
-__all__ = ["RunFailed", "ScenarioChanged", "SweepError", "UsageError"]
+__all__ = ["RunFailed", "RunTimeout", "ScenarioChanged", "SweepError", "UsageError"]
 
 
 class UsageError(ValueError):
@@ -22,6 +22,10 @@ class SweepError(UsageError):
 
 class ScenarioChanged(SweepError):
     """A run's scenario file is not the version its sweep owns the folder for."""
+
+
+class RunTimeout(RuntimeError):
+    """A run ran past its scenario's ``[run] timeout_s`` (a failed run, with this reason)."""
 
 
 class RunFailed(RuntimeError):

@@ -7,20 +7,24 @@ from __future__ import annotations
 import gzip
 import hashlib
 import json
+import signal
 import sys
+import threading
 import time
 import traceback
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import gymnasium as gym
 
 import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.params import get_params
-from benchmarks.harness.errors import ScenarioChanged
+from benchmarks.harness.errors import RunTimeout, ScenarioChanged
 from benchmarks.harness.metrics import summarise
 from benchmarks.harness.provenance import provenance
 from benchmarks.harness.runner import base_env, run_episode
-from benchmarks.harness.scenarios import load_scenario_text
+from benchmarks.harness.scenarios import Scenario, load_scenario_text
 from benchmarks.harness.store import (
     STEPS_SHA256,
     _json,
@@ -93,6 +97,34 @@ def compute_run(
             f"{scenario_path} changed during the sweep (hash {scenario.digest}, the sweep's "
             f"{expected_hash}); rerun the sweep"
         )
+    with time_limit(scenario.timeout_s, f"run {method} seed {seed}"):
+        return _compute(scenario, method, seed)
+
+
+@contextmanager
+def time_limit(seconds: float | None, what: str) -> Iterator[None]:
+    """Raise :class:`RunTimeout` in this (main) thread if the block runs past ``seconds``
+    (wall clock, ``SIGALRM``: it interrupts a controller stuck in Python code or a sleep).
+    No limit for ``None``, off the main thread or where ``setitimer`` is missing."""
+    usable = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    if seconds is None or not usable:
+        yield
+        return
+
+    def expired(_signum: int, _frame: object) -> None:
+        raise RunTimeout(f"{what} ran past its timeout of {seconds:g} s ([run] timeout_s)")
+
+    previous = signal.signal(signal.SIGALRM, expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _compute(scenario: Scenario, method: str, seed: int) -> dict[str, bytes]:
+    """:func:`compute_run` of a parsed scenario."""
     spec = METHODS[method]
     pin_threads()
     start = time.perf_counter()

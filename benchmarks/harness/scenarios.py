@@ -16,7 +16,8 @@ A scenario file has the tables::
                                        # --methods all` adds the plugins), seeds (int >= 1),
                                        # disturbed_axes (subset of x, y, z, mz),
                                        # prediction_metric ("model": ours, default;
-                                       # "paper": the authors', benchmarks.harness.metrics)
+                                       # "paper": the authors', benchmarks.harness.metrics),
+                                       # timeout_s (wall-clock limit of one run, s)
     [paper]                            # optional: the paper's values per method
                                        # { prediction, trajectory, comp_ms }
     [method.df-gp]                     # optional, per method: options of its builder
@@ -86,7 +87,13 @@ _TOP = {
     "grid": dict,
 }
 _CONTROLLER = {"params": str, "authors": (str, list, dict)}
-_RUN = {"methods": list, "seeds": int, "disturbed_axes": list, "prediction_metric": str}
+_RUN = {
+    "methods": list,
+    "seeds": int,
+    "disturbed_axes": list,
+    "prediction_metric": str,
+    "timeout_s": (int, float),
+}
 PREDICTION_METRICS = ("model", "paper")
 _PAPER = {"prediction": float, "trajectory": float, "comp_ms": float}
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*(\.[A-Za-z0-9_-]+)*")
@@ -120,6 +127,8 @@ class Scenario:
     prediction_metric: str = "model"
     #: content hash of the exact bytes it was parsed from (``provenance.scenario_hash``)
     digest: str = ""
+    #: wall-clock limit of one run (s; ``[run] timeout_s``): a run past it is a failed run
+    timeout_s: float | None = None
     #: whether ``[run] methods`` named the methods (else: the built-in ones)
     methods_given: bool = True
     #: why the scenario is post hoc (built after the data that judge it were seen; every
@@ -355,6 +364,9 @@ def _parse(data: dict, source: str, digest: str = "") -> Scenario:
     method_tables = _register_entry_points(data.get("method", {}), source)
     methods, seeds, axes = _parse_run(data.get("run", {}), source)
     metric = data.get("run", {}).get("prediction_metric", "model")
+    timeout = data.get("run", {}).get("timeout_s")
+    if timeout is not None and (isinstance(timeout, bool) or not 0 < timeout < math.inf):
+        raise ScenarioError(f"{source} [run]: timeout_s must be a time in s > 0, got {timeout!r}")
     _choice(metric, PREDICTION_METRICS, f"{source} [run]", "prediction_metric")
     scenario = Scenario(
         name=data["name"],
@@ -373,6 +385,7 @@ def _parse(data: dict, source: str, digest: str = "") -> Scenario:
         digest=digest,
         post_hoc=data.get("post_hoc", ""),
         methods_given="methods" in data.get("run", {}),
+        timeout_s=None if timeout is None else float(timeout),
     )
     try:  # build the env once, so that every bad [env] value fails here, not in a run
         gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs()).close()
