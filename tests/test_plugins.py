@@ -6,6 +6,7 @@ then swept, listed and tabled like the built-ins."""
 from __future__ import annotations
 
 import importlib
+import json
 import sys
 import tomllib
 from pathlib import Path
@@ -265,3 +266,28 @@ def test_a_plugin_changes_no_shipped_scenario_unless_asked(tmp_path):
         assert spec.name in cli._all_methods()
     finally:
         unregister_method("my-pd-plugin")
+
+
+def test_a_plugin_run_records_where_its_code_came_from(tmp_path):
+    """Issue #37: provenance named no plugin. A run of a third-party method now records its
+    entry point and the distribution (and version) that ships it."""
+    from benchmarks.harness.provenance import plugin_provenance
+
+    numpy_ep = plugin_provenance("numpy.linalg:norm")
+    assert numpy_ep["distribution"] == "numpy" and numpy_ep["version"][0].isdigit()
+    assert plugin_provenance("no_such_module_xyz:build")["distribution"] == "-"
+    register_method("my-pd-prov", lambda _name: PDController())
+    try:
+        path = tmp_path / "short.toml"
+        path.write_text(
+            'name = "short"\n[env]\ntrajectory = "lemniscate"\n'
+            'trajectory_kwargs = { cycles = 0.01 }\n[run]\nseeds = 1\nmethods = ["my-pd-prov"]\n'
+        )
+        out = tmp_path / "o"
+        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
+        summary = json.loads((out / "runs/my-pd-prov/seed0/summary.json").read_text())
+        assert "test_plugins:" in summary["plugin"]["entry_point"]  # the builder itself
+        builtin = load_scenario("paper-sim")  # built-in runs carry no plugin record
+        assert builtin.methods[0] in METHODS.builtin
+    finally:
+        unregister_method("my-pd-prov")

@@ -22,7 +22,7 @@ import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.params import get_params
 from benchmarks.harness.errors import RunTimeout, ScenarioChanged
 from benchmarks.harness.metrics import summarise
-from benchmarks.harness.provenance import provenance
+from benchmarks.harness.provenance import plugin_provenance, provenance
 from benchmarks.harness.runner import base_env, run_episode
 from benchmarks.harness.scenarios import Scenario, load_scenario_text
 from benchmarks.harness.store import (
@@ -158,6 +158,10 @@ def _compute(scenario: Scenario, method: str, seed: int) -> dict[str, bytes]:
             else {}
         ),
         "provenance": provenance(),
+        # a third-party method: where its code came from
+        **(
+            {"plugin": plugin_provenance(spec.entry_point)} if method not in METHODS.builtin else {}
+        ),
     }
     steps = gzip.compress(log.to_csv(index=False, float_format="%.9g").encode(), mtime=0)
     return {

@@ -16,6 +16,7 @@ __all__ = [
     "code_version",
     "git_commit",
     "package_versions",
+    "plugin_provenance",
     "provenance",
     "report_line",
     "scenario_hash",
@@ -113,6 +114,29 @@ def provenance(scenario_text: str | bytes | None = None) -> dict[str, object]:
     if scenario_text is not None:
         out["scenario_hash"] = scenario_hash(scenario_text)
     return out
+
+
+def plugin_provenance(entry_point: object) -> dict[str, str]:
+    """Where a third-party method's code came from: its entry point (``module:function``,
+    or the builder's qualified name for one registered as a callable), the installed
+    distribution that ships its top-level module and that distribution's version
+    (``"-"`` for code from no installed distribution, e.g. a scenario's module on
+    ``PYTHONPATH``)."""
+    from importlib import metadata
+
+    if callable(entry_point):
+        module = getattr(entry_point, "__module__", "") or ""
+        name = f"{module}:{getattr(entry_point, '__qualname__', repr(entry_point))}"
+    else:
+        name = str(entry_point)
+        module = name.split(":", 1)[0]
+    dists = metadata.packages_distributions().get(module.split(".", 1)[0], [])
+    dist = dists[0] if dists else "-"
+    try:
+        version = metadata.version(dist) if dists else "-"
+    except metadata.PackageNotFoundError:
+        version = "-"
+    return {"entry_point": name, "distribution": dist, "version": version}
 
 
 def table_provenance(command: str) -> dict[str, str]:
