@@ -49,13 +49,15 @@ __version__ = "0.1.0"
 
 #: Keyword arguments of ``auv_gym/BlueROV2Pool-v1``: tether anchor on the y = -2.5 m wall,
 #: 1 m deep, 2.5 m long, so it is taut over the part of the circle farthest from the wall.
+#: The tether is one spec (``disturbance``), not a name plus ``disturbance_kwargs``: Gymnasium
+#: merges a caller's keywords key by key, so ``gym.make(id, disturbance="paper")`` replaces
+#: the whole spec instead of handing the tether's anchor to another disturbance.
 POOL_KWARGS = {
     "scene": "pool",
     "dofs": 6,
     "trajectory": "circle",
     "trajectory_kwargs": {"depth": 1.0},
-    "disturbance": "tether",
-    "disturbance_kwargs": {"anchor": POOL_WALL_ANCHOR, "length": 2.5},
+    "disturbance": {"type": "tether", "anchor": POOL_WALL_ANCHOR, "length": 2.5},
     "sensors": "white",
 }
 

@@ -156,7 +156,7 @@ class BlueROV2Env(gym.Env):
     | ``trajectory`` | ``"lemniscate"`` | name in ``TRAJECTORIES`` or a ``Trajectory`` |
     | ``trajectory_kwargs`` | ``{}`` | passed to the trajectory class |
     | ``disturbance`` | ``"zero"`` | name in ``DISTURBANCES``, a spec dict or a ``Disturbance`` |
-    | ``disturbance_kwargs`` | ``{}`` | passed to the factory; numbers may be ranges (below) |
+    | ``disturbance_kwargs`` | ``{}`` | to the factory, over a spec's keys; may be ranges (below) |
     | ``params`` | ``"table_i"`` | plant parameters: name in ``PARAMETER_SETS`` or dataclass |
     | ``unmodelled_damping`` | None | body-frame linear damping added to the plant (below) |
     | ``dofs`` | 4 | 4 (roll/pitch locked) or 6 |
@@ -194,6 +194,11 @@ class BlueROV2Env(gym.Env):
       longer registered: Gymnasium refuses them naming v1 (``DeprecatedEnv``); their first
       behaviour (a passive 6-DOF vehicle, a 5 ms pool step, no sensors) cannot be restored
       without the code of that time, and results made with them name their commit.
+      Since 2026-12-21 ``BlueROV2Pool-v1`` registers its tether as one ``disturbance`` spec
+      instead of a name plus ``disturbance_kwargs`` (the same tether; a caller's
+      ``disturbance="paper"`` no longer inherits the tether's anchor and fails;
+      ``disturbance_kwargs`` override the spec's keys, so ``disturbance_kwargs={"length":
+      3.0}`` keeps the registered anchor, where it used to drop it).
     * v0: initial release. Since 2026-12-15 the 6-DOF mode is flown through the thrusters with
       the attitude hold (``attitude_hold=False`` for the former passive vehicle, now with a
       quaternion attitude and saturated thrusters); the 4-DOF mode is unchanged. Since
@@ -482,12 +487,9 @@ class BlueROV2Env(gym.Env):
                 )
             return copy.deepcopy(disturbance)  # own copy: vector envs must not share state
         if isinstance(disturbance, Mapping):
-            if kwargs:
-                raise ValueError(
-                    "disturbance_kwargs apply to a disturbance given by name; "
-                    "put them into the spec"
-                )
-            return from_spec(disturbance)
+            # disturbance_kwargs override the spec's own keys (BlueROV2Pool-v1's tether:
+            # disturbance_kwargs={"length": 3.0} keeps the registered anchor)
+            return from_spec({**dict(disturbance), **dict(kwargs or {})})
         if not isinstance(disturbance, str):
             raise ValueError(
                 "disturbance must be a name, a spec {type = name, ...} or a "

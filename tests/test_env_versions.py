@@ -82,3 +82,33 @@ def test_the_scenario_alias_sensor_noise_reads_as_sensors(tmp_path):
     path.write_text('name = "s"\n[env]\nsensor_noise = true\nsensors = "white"\n')
     with pytest.raises(ScenarioError, match="not both"):
         load_scenario(path)
+
+
+def test_the_pool_takes_any_disturbance():
+    """Issue #39: the pool id's tether kwargs leaked into whatever disturbance was chosen
+    (``gym.make(pool, disturbance="paper")`` raised TypeError: unexpected 'anchor')."""
+    import numpy as np
+
+    from auv_gym.disturbances import DISTURBANCES, POOL_WALL_ANCHOR, make_disturbance
+
+    tried = 0
+    for name in DISTURBANCES:
+        if name == "tether":
+            continue
+        try:  # a disturbance that needs arguments fails in open water too: not the pool's
+            gym.make("auv_gym/BlueROV2-v1", disturbance=name).close()
+        except (TypeError, ValueError):
+            continue
+        tried += 1
+        env = gym.make("auv_gym/BlueROV2Pool-v1", disturbance=name)
+        env.reset(seed=0)
+        assert type(env.unwrapped.disturbance).__name__ != "Tether"
+        env.close()
+    assert tried >= 3  # paper, zero, current at least
+    # the default is still the tether as registered before (same anchor and length)
+    pool = gym.make("auv_gym/BlueROV2Pool-v1").unwrapped
+    before = make_disturbance("tether", anchor=POOL_WALL_ANCHOR, length=2.5)
+    assert type(pool.disturbance) is type(before)
+    assert vars(pool.disturbance).keys() == vars(before).keys()
+    for key, value in vars(before).items():
+        np.testing.assert_equal(vars(pool.disturbance)[key], value)
