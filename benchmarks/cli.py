@@ -481,17 +481,34 @@ def _plot(folder: Path) -> None:
 
 
 def _cmd_list(_args: argparse.Namespace, _invoked: str) -> None:
+    from auv_gym.disturbances import DISTURBANCES
+    from auv_gym.trajectories import TRAJECTORIES
     from benchmarks.harness.scenarios import list_scenarios, load_scenario
     from controllers.registry import METHODS
 
     names = list_scenarios()
-    width = max(len(n) for n in [*names, *METHODS])
+    width = max(len(n) for n in [*names, *METHODS, *DISTURBANCES, *TRAJECTORIES])
     print("scenarios:")
     for name in names:
         print(f"  {name:{width}s} {load_scenario(name).description}")
     print("methods:")
     for spec in METHODS.values():
-        print(f"  {spec.name:{width}s} {spec.description}")
+        why = spec.unavailable()
+        note = f" [not here: {why}]" if why else ""
+        origin = "" if spec.name in METHODS.builtin else " (plugin)"
+        print(f"  {spec.name:{width}s} {spec.description}{origin}{note}")
+    print("disturbances (env keyword disturbance=):")
+    for name in DISTURBANCES:
+        print(f"  {name:{width}s} {_first_line(DISTURBANCES[name])}")
+    print("trajectories (env keyword trajectory=):")
+    for name, cls in TRAJECTORIES.items():
+        print(f"  {name:{width}s} {_first_line(cls)}")
+
+
+def _first_line(obj: object) -> str:
+    """The first line of an object's docstring (its one-line summary), or ``""``."""
+    doc = getattr(obj, "__doc__", None) or ""
+    return doc.strip().splitlines()[0] if doc.strip() else ""
 
 
 def _cmd_run(args: argparse.Namespace, _invoked: str) -> None:

@@ -486,3 +486,22 @@ def test_prediction_error_and_figures_divide_by_the_controllers_model_inertia(
     figures.make_figures(out)
     truth_line = captured["fig3_predictions.png"].axes[0].lines[0]
     np.testing.assert_allclose(truth_line.get_ydata(), log.delta_model_x / model[0])
+
+
+def test_list_shows_disturbances_trajectories_and_plugins(capsys):
+    """Issue #39: ``auv-bench list`` showed no disturbances and no trajectories."""
+    from auv_gym.disturbances import DISTURBANCES
+    from auv_gym.trajectories import TRAJECTORIES
+    from controllers.pd import PDController
+    from controllers.registry import register_method, unregister_method
+
+    register_method("my-listed-pd", lambda _name: PDController())
+    try:
+        assert cli.main(["list"]) == 0
+    finally:
+        unregister_method("my-listed-pd")
+    out = capsys.readouterr().out
+    assert "disturbances (env keyword disturbance=):" in out
+    for name in [*DISTURBANCES, *TRAJECTORIES]:
+        assert f"\n  {name} " in out
+    assert "my-listed-pd" in out and "(plugin)" in out
