@@ -291,3 +291,49 @@ def test_a_plugin_run_records_where_its_code_came_from(tmp_path):
         assert builtin.methods[0] in METHODS.builtin
     finally:
         unregister_method("my-pd-prov")
+
+
+def test_a_disturbance_that_ignores_the_episode_seed_is_refused(tmp_path):
+    """Issue #37: a plugin disturbance drawing from a generator of its own made the seeds of
+    a sweep unrepeatable. Loading a scenario that uses one now fails in one line; one that
+    draws from the episode's generator passes; a plugin overriding a built-in name is
+    checked too."""
+    import numpy as np
+
+    from auv_gym.disturbances import (
+        BUILTIN_DISTURBANCES,
+        Disturbance,
+        DisturbanceSample,
+        register_disturbance,
+        unregister_disturbance,
+    )
+
+    class OwnNoise(Disturbance):
+        def __init__(self):
+            self.own = np.random.default_rng()  # not the episode's generator
+
+        def sample(self, t, dt):
+            return DisturbanceSample(np.r_[self.own.normal(0, 5, 2), 0, 0], np.zeros(3))
+
+    class EpisodeNoise(Disturbance):
+        def sample(self, t, dt):
+            return DisturbanceSample(np.r_[self._require_rng().normal(0, 5, 2), 0, 0], np.zeros(3))
+
+    def scenario(name):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(f'name = "s"\n[env]\ndisturbance = "{name}"\n[run]\nmethods = ["no-gp"]\n')
+        return path
+
+    register_disturbance("own-noise", OwnNoise)
+    register_disturbance("episode-noise", EpisodeNoise)
+    register_disturbance("zero", OwnNoise, override=True)  # a built-in name taken over
+    try:
+        with pytest.raises(ScenarioError, match="own-noise is not reproducible"):
+            load_scenario(scenario("own-noise"))
+        assert load_scenario(scenario("episode-noise")).name == "s"
+        with pytest.raises(ScenarioError, match="zero is not reproducible"):
+            load_scenario(scenario("zero"))
+    finally:
+        unregister_disturbance("own-noise")
+        unregister_disturbance("episode-noise")
+        register_disturbance("zero", BUILTIN_DISTURBANCES["zero"], override=True)

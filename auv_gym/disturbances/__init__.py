@@ -33,6 +33,7 @@ from auv_gym.disturbances.profiles import (
     Zero,
 )
 from auv_gym.disturbances.registry import (
+    BUILTIN_DISTURBANCES,
     DISTURBANCES,
     make_disturbance,
     register_disturbance,
@@ -42,6 +43,7 @@ from auv_gym.disturbances.spec import RANGE_KEY, Randomized, from_spec
 from auv_gym.tether import POOL_WALL_ANCHOR, Cable, CableSpec, Tether, TetherSpec
 
 __all__ = [
+    "BUILTIN_DISTURBANCES",
     "DEFAULT_AXES",
     "DISTURBANCES",
     "POOL_WALL_ANCHOR",

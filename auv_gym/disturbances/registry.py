@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Iterator, Mapping
 from importlib.metadata import EntryPoint
+from types import MappingProxyType
 
 from auv_gym.disturbances.composition import Sequence, Sum, sine_combined_square
 from auv_gym.disturbances.profiles import (
@@ -27,6 +28,7 @@ from auv_gym.plugins import discover, entry_point_value
 from auv_gym.tether import Cable, Tether
 
 __all__ = [
+    "BUILTIN_DISTURBANCES",
     "DISTURBANCES",
     "ENTRY_POINT_GROUP",
     "make_disturbance",
@@ -52,6 +54,9 @@ _FACTORIES: dict[str, Callable[..., Disturbance]] = {
     "paper": PaperDisturbance,
     "sine_combined_square": sine_combined_square,
 }
+#: The disturbances that ship with auv_gym, name -> factory (read-only). A name is built in
+#: only while it is registered to this very factory (a plugin may override a name).
+BUILTIN_DISTURBANCES: Mapping[str, Callable[..., Disturbance]] = MappingProxyType(dict(_FACTORIES))
 
 
 class _Registry(Mapping[str, Callable[..., Disturbance]]):

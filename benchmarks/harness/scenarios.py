@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -52,7 +52,7 @@ import gymnasium as gym
 
 import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.config import toml_schema
-from auv_gym.disturbances import Randomized, from_spec
+from auv_gym.disturbances import BUILTIN_DISTURBANCES, DISTURBANCES, Randomized, from_spec
 from auv_gym.params import PARAMETER_SETS
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.provenance import scenario_hash
@@ -391,7 +391,61 @@ def _parse(data: dict, source: str, digest: str = "") -> Scenario:
         gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs()).close()
     except (ValueError, TypeError) as exc:
         raise ScenarioError(f"{source} [env]: {str(exc).splitlines()[0]}") from None
+    plugins = sorted(
+        name
+        for name in _disturbance_types(env)
+        if DISTURBANCES.get(name) is not BUILTIN_DISTURBANCES.get(name, object())
+    )
+    if plugins:
+        _check_reproducible(scenario, plugins)
     return scenario
+
+
+def _disturbance_types(env: dict) -> set[str]:
+    """Every disturbance name a scenario's ``[env]`` uses (nested specs included)."""
+    found: set[str] = set()
+
+    def walk(node: Any) -> None:
+        if isinstance(node, dict):
+            if isinstance(node.get("type"), str):
+                found.add(node["type"])
+            for value in node.values():
+                walk(value)
+        elif isinstance(node, list | tuple):
+            for value in node:
+                walk(value)
+
+    if isinstance(env.get("disturbance"), str):
+        found.add(env["disturbance"])
+    walk(env.get("disturbance"))
+    walk(env.get("disturbance_kwargs"))
+    return found
+
+
+def _check_reproducible(scenario: Scenario, plugins: Sequence[str], steps: int = 40) -> None:
+    """A third-party disturbance must be a function of the episode's seed: two envs reset
+    with one seed and stepped with zero thrust give the same disturbance, else the seeds
+    of a sweep could not be rerun (or paired across methods).
+
+    Raises:
+        ScenarioError: the two realisations differ (one line naming the plugins).
+    """
+    import numpy as np
+
+    deltas = []
+    for _ in range(2):
+        env = gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs())
+        env.reset(seed=12345)
+        zero = np.zeros(env.action_space.shape)
+        trace = [env.step(zero)[4]["delta"].copy() for _ in range(steps)]
+        env.close()
+        deltas.append(np.array(trace))
+    if not np.array_equal(deltas[0], deltas[1]):
+        raise ScenarioError(
+            f"{scenario.source} [env]: disturbance {', '.join(plugins)} is not reproducible: "
+            "two resets with one seed gave two realisations (draw from the episode's "
+            "generator, the rng reset() hands the disturbance, not a generator of its own)"
+        )
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
