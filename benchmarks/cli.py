@@ -183,7 +183,8 @@ def _parser() -> argparse.ArgumentParser:
         "--executor",
         choices=("local", "ray"),
         default="local",
-        help="local processes, or Ray tasks (the ray extra; see README 'Sweeps on a cluster')",
+        help="local processes, or Ray tasks (the ray extra; docs/benchmarks.md, 'Sweeps on a "
+        "cluster')",
     )
     run.add_argument(
         "--address",
@@ -240,7 +241,12 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("name", choices=list(STUDIES), help="which study")
     study.add_argument("options", nargs=argparse.REMAINDER, help="the study's options")
     demo = command("demo", help="one seed of the PD baseline and every method (a quick look)")
-    demo.add_argument("options", nargs=argparse.REMAINDER, help="--dofs 4|6, --seed K")
+    demo.add_argument(
+        "options",
+        nargs=argparse.REMAINDER,
+        metavar="[--dofs 4|6] [--seed K]",
+        help="the demo's own options: 4- or 6-DOF, the seed",
+    )
     rl = command("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
     rl.add_argument("--algo", choices=("sac", "ppo"), default="sac")
     rl.add_argument("--timesteps", type=_positive, default=100_000)
