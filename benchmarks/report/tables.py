@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections.abc import Iterable
 from pathlib import Path
 
 import pandas as pd
@@ -25,7 +26,7 @@ from benchmarks.harness.provenance import table_provenance
 from benchmarks.harness.scenarios import Scenario, describe_randomness, load_scenario, paper_value
 from benchmarks.harness.store import finished_runs
 
-__all__ = ["build_table", "load_results", "mean_ci", "run_summaries"]
+__all__ = ["build_table", "load_results", "mean_ci", "run_summaries", "variant_results"]
 
 
 def run_summaries(sweep: Path) -> list[tuple[Path, dict]]:
@@ -62,6 +63,22 @@ def load_results(sweep: Path) -> pd.DataFrame:
         )
     # a run whose hash is not the folder's scenario.toml's: finished_runs refuses it
     return pd.DataFrame(rows)
+
+
+def variant_results(
+    out: Path, names: Iterable[str], required: Iterable[str]
+) -> dict[str, pd.DataFrame]:
+    """:func:`load_results` of each ``out/<name>`` folder (a study's variants) that holds
+    finished runs; the ``required`` ones (its bases) must.
+
+    Raises:
+        FileNotFoundError: a required variant has no finished run yet.
+    """
+    results = {name: load_results(out / name) for name in names if finished_runs(out / name)}
+    missing = [name for name in required if name not in results]
+    if missing:
+        raise FileNotFoundError(f"{out}: {', '.join(missing)} have not run yet")
+    return results
 
 
 def mean_ci(values: pd.Series) -> tuple[float, float]:

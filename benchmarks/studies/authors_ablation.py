@@ -34,7 +34,7 @@ from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
 from benchmarks.harness.sweep import sweep_variants
-from benchmarks.report.tables import load_results, mean_ci
+from benchmarks.report.tables import mean_ci, variant_results
 from controllers.authors import SWITCHES
 
 __all__ = ["LEARNERS", "AblationVariant", "ablation_table", "run_ablation", "variants"]
@@ -132,13 +132,7 @@ def _paper_order(frame: pd.DataFrame) -> str:
 def ablation_table(out: Path, command: str) -> pd.DataFrame:
     """``OUT/ablation.csv`` and ``OUT/ablation.md`` from the variants' runs (see the module
     docstring); variants without runs are left out."""
-    results = {}
-    for variant in variants():
-        folder = out / variant.name
-        if list(folder.glob("runs/*/seed*/summary.json")):
-            results[variant.name] = load_results(folder)
-    if "ours" not in results or "authors" not in results:
-        raise FileNotFoundError(f"{out}: the two bases have not run yet")
+    results = variant_results(out, [v.name for v in variants()], ("ours", "authors"))
     rows = []
     for variant in variants():
         if variant.name not in results:

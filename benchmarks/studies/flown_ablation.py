@@ -42,7 +42,7 @@ from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
 from benchmarks.harness.sweep import sweep_variants
 from benchmarks.report.intervals import paired_permutation_interval, welch_interval
-from benchmarks.report.tables import load_results
+from benchmarks.report.tables import load_results, variant_results
 from controllers.authors import FLOWN
 
 __all__ = [
@@ -170,13 +170,7 @@ def paired_intervals(d: np.ndarray) -> dict[str, tuple[float, float]]:
 
 def ablation_table(out: Path, command: str = "") -> pd.DataFrame:
     """``OUT/ablation.csv`` and ``OUT/ablation.md`` from the variants' runs."""
-    results = {}
-    for variant in variants():
-        folder = out / variant.name
-        if list(folder.glob("runs/*/seed*/summary.json")):
-            results[variant.name] = load_results(folder)
-    if "replica" not in results or "flown" not in results:
-        raise FileNotFoundError(f"{out}: the two bases have not run yet")
+    results = variant_results(out, [v.name for v in variants()], ("replica", "flown"))
     rows = []
     for variant in variants():
         if variant.name not in results:
