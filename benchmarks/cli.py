@@ -470,10 +470,11 @@ def _table(folder: Path, command: str) -> None:
 
 def _plot(folder: Path) -> None:
     from benchmarks.harness.scenarios import load_scenario
+    from benchmarks.harness.store import finished_runs
     from benchmarks.report.figures import make_figures
 
     scenario = load_scenario(folder / "scenario.toml")
-    if not any((folder / "runs").glob("*/seed*/steps.csv.gz")):
+    if not any((run.folder / "steps.csv.gz").is_file() for run in finished_runs(folder)):
         raise FileNotFoundError(
             f"no step logs (runs/*/seed*/steps.csv.gz) under {folder}: figures need them and "
             f"they are not committed; rerun into a new folder, then plot it: auv-bench run "

@@ -34,6 +34,7 @@ import pandas as pd
 
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.scenarios import Scenario, ScenarioError, load_scenario_text
+from benchmarks.harness.store import finished_runs
 
 __all__ = [
     "GRID_FILE",
@@ -219,7 +220,7 @@ def grid_table(out: Path, command: str) -> pd.DataFrame:
     frames = []
     for name, values in index["variants"].items():
         folder = out / name
-        if not list(folder.glob("runs/*/seed*/summary.json")):
+        if not finished_runs(folder):
             continue  # not run yet
         table = build_table(folder, command=command)
         for i, (key, value) in enumerate(values.items()):

@@ -40,6 +40,7 @@ from benchmarks.harness.grids import set_key
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
+from benchmarks.harness.store import finished_runs
 from benchmarks.harness.sweep import sweep_variants
 from benchmarks.report.intervals import paired_permutation_interval, welch_interval
 from benchmarks.report.tables import load_results, variant_results
@@ -242,7 +243,7 @@ def counterfactuals(out: Path) -> pd.DataFrame:
     rows = []
     for name, what in COUNTERFACTUALS.items():
         folder = out / name
-        if not list(folder.glob("runs/*/seed*/summary.json")):
+        if not finished_runs(folder):
             continue
         res = load_results(folder)
         wide = res.pivot(index="seed", columns="method", values="trajectory_error")
