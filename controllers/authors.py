@@ -13,7 +13,9 @@ authors = ...`` (``benchmarks/scenarios/paper-sim-authors.toml``). Accepted spec
 (:func:`resolve`): ``"all"``, ``"none"``, a list of names, and ``"all"`` followed by
 ``"-name"`` entries to take switches out (``["all", "-unit-mismatch"]``); or a table
 ``{switches = <spec>, acceleration_lag_s = 0.1}`` that also sets the one numeric value a
-switch has (:func:`acceleration_lag`), for sensitivity studies.
+switch has (:func:`acceleration_lag`), for sensitivity studies (``fractional_lag = true``
+interpolates a lag that is not a whole number of control steps,
+:func:`acceleration_lag_split`).
 
 The **flown** switches (:data:`FLOWN_SWITCHES`, issue #35) are the real vehicle's pipeline
 in the pool (``abdelhakim96/mobula_ros1@84ccf52``, the commit of the pool recordings), which
@@ -63,6 +65,7 @@ __all__ = [
     "SWITCHES",
     "Switch",
     "acceleration_lag",
+    "acceleration_lag_split",
     "acceleration_lag_steps",
     "flown_unit_gain",
     "imu_offset_force",
@@ -335,11 +338,14 @@ def resolve(spec: str | Sequence[str] | Mapping[str, Any] | None) -> frozenset[s
     if spec is None:
         return frozenset()
     if isinstance(spec, Mapping):
-        unknown = set(spec) - {"switches", "acceleration_lag_s"}
+        unknown = set(spec) - {"switches", "acceleration_lag_s", "fractional_lag"}
         if unknown:
             raise ValueError(
-                f"authors: unknown key(s) {sorted(unknown)}; keys: switches, acceleration_lag_s"
+                f"authors: unknown key(s) {sorted(unknown)}; keys: switches, "
+                "acceleration_lag_s, fractional_lag"
             )
+        if not isinstance(spec.get("fractional_lag", False), bool):
+            raise ValueError("authors: fractional_lag must be true or false")
         acceleration_lag(spec)  # validates the value
         return resolve(spec.get("switches"))
     items: Iterable[str] = [spec] if isinstance(spec, str) else spec
@@ -376,6 +382,22 @@ def acceleration_lag(spec: str | Sequence[str] | Mapping[str, Any] | None) -> fl
     if isinstance(lag, bool) or not isinstance(lag, int | float) or not (0 < lag < math.inf):
         raise ValueError(f"authors: acceleration_lag_s must be a time in s > 0, got {lag!r}")
     return float(lag)
+
+
+def acceleration_lag_split(
+    spec: str | Sequence[str] | Mapping[str, Any] | None, dt: float
+) -> tuple[int, float]:
+    """The ``measured-delta`` lag as ``(n, f)``: ``n`` whole control steps and a fraction
+    ``f`` in [0, 1) of the next, the acceleration being ``(1 - f) a_{k-n} + f a_{k-n-1}``
+    (linear interpolation between readings). ``f`` is 0 -- the lag rounded to
+    :func:`acceleration_lag_steps` -- unless the spec's table says ``fractional_lag =
+    true`` (the real feature generator ran at 200 Hz: its lag need not be whole steps)."""
+    if isinstance(spec, Mapping) and spec.get("fractional_lag", False):
+        steps = acceleration_lag(spec) / dt
+        n = max(1, math.floor(steps + 1e-9))
+        f = steps - n
+        return n, (f if f > 1e-9 else 0.0)
+    return acceleration_lag_steps(spec, dt), 0.0
 
 
 def acceleration_lag_steps(spec: str | Sequence[str] | Mapping[str, Any] | None, dt: float) -> int:

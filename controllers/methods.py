@@ -164,9 +164,10 @@ class MPCController(Controller):
             self._model_gain[:2] = authors_.flown_unit_gain()
         self._actions: deque[np.ndarray] = deque(maxlen=64)  # applied wrenches, newest last
         self._measurement: Measurement | None = None
-        # measured-delta: the accelerations of the last lag + 1 readings, oldest first
-        lag = authors_.acceleration_lag_steps(self.authors, context.dt)
-        self._accelerations: deque[np.ndarray] = deque(maxlen=lag + 1)
+        # measured-delta: the accelerations of the last lag + 1 readings (+ 1 for a
+        # fractional lag), oldest first
+        lag, self._lag_fraction = authors_.acceleration_lag_split(self.authors, context.dt)
+        self._accelerations: deque[np.ndarray] = deque(maxlen=lag + 1 + (self._lag_fraction > 0))
         # flown-noise: its own stream, from the episode's seed (0 when none is given)
         seed = 0 if context.seed is None else context.seed
         self._noise_rng = np.random.default_rng([seed, 35])
@@ -212,7 +213,9 @@ class MPCController(Controller):
         steps back and this reading's state and wrench,
         ``Delta_k = M (a_{k-n} - f(x_k, u_{k-1}, 0))``, ``n`` =
         :func:`~controllers.authors.acceleration_lag_steps` (the default 0.05 s: 1 step at
-        20 Hz, 2 at 50 Hz; a spec may set ``acceleration_lag_s``).
+        20 Hz, 2 at 50 Hz; a spec may set ``acceleration_lag_s``, and with
+        ``fractional_lag = true`` a lag of ``n + f`` steps takes
+        ``(1 - f) a_{k-n} + f a_{k-n-1}``).
 
         Their feature generator combined the latest acceleration, velocity and command
         whenever it ran; the simulator's acceleration still reflected earlier commands
@@ -221,6 +224,10 @@ class MPCController(Controller):
         is what their recordings show (``docs/authors-implementation.md``)."""
         self._accelerations.append(np.array(m.acceleration))
         stale = self._accelerations[0]  # the oldest held: lag steps back once filled
+        f = self._lag_fraction
+        if f > 0 and len(self._accelerations) == self._accelerations.maxlen:
+            # n + f steps back: between the readings n and n + 1 steps back
+            stale = (1.0 - f) * self._accelerations[1] + f * self._accelerations[0]
         _, context = self._episode()
         return dataclasses.replace(
             m,

@@ -280,3 +280,25 @@ def test_a_table_spec_sets_the_lag_and_is_checked():
         m = Measurement.of(0.05 * (k + 1), state, [5.0, 0, 0, 0], np.zeros(4), [a, 0, 0, 0])
         out = ctrl._stale_acceleration(m)
     assert out.disturbance[0] == pytest.approx(14.0 * 0.1 - 5.0, abs=1e-9)
+
+
+def test_a_fractional_lag_interpolates_between_readings():
+    """0.09 s at 50 Hz with fractional_lag: 4.5 steps, the acceleration halfway between the
+    readings 4 and 5 steps back (hand: accelerations 0.0, 0.1, ..., so 0.1 (k - 4.5)); without
+    it the lag rounds to 4 steps (round(4.5) = 4), as before."""
+    from controllers.authors import acceleration_lag_split
+
+    assert acceleration_lag_split({"acceleration_lag_s": 0.09, "fractional_lag": True}, 0.02) == (
+        4,
+        pytest.approx(0.5),
+    )
+    assert acceleration_lag_split({"acceleration_lag_s": 0.09}, 0.02) == (4, 0.0)
+    spec = {"switches": ["measured-delta"], "acceleration_lag_s": 0.09, "fractional_lag": True}
+    ctrl = _controller(spec, control_period=0.02)
+    state = np.zeros(8)
+    for k in range(12):
+        m = Measurement.of(0.02 * (k + 1), state, np.zeros(4), np.zeros(4), [0.1 * k, 0, 0, 0])
+        stale = ctrl._stale_acceleration(m)
+    assert stale.acceleration[0] == pytest.approx(0.1 * (11 - 4.5))
+    with pytest.raises(ValueError, match="fractional_lag"):
+        resolve({"switches": "all", "fractional_lag": "yes"})
