@@ -143,17 +143,18 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=_version())
-    trust = {
-        "action": "store_true",
-        "help": "import the code that a scenario's entry_point names (it runs code: only for "
-        "scenarios and results folders you trust; AUV_GYM_TRUST_PLUGINS=1 does the same)",
-    }
-    parser.add_argument("--trust-plugins", dest="trust_plugins_all", **trust)
+    trust_help = (
+        "import the code that a scenario's entry_point names (it runs code: only for "
+        "scenarios and results folders you trust; AUV_GYM_TRUST_PLUGINS=1 does the same)"
+    )
+    parser.add_argument(
+        "--trust-plugins", dest="trust_plugins_all", action="store_true", help=trust_help
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def command(name: str, **kwargs) -> argparse.ArgumentParser:
         p = sub.add_parser(name, allow_abbrev=False, formatter_class=_DefaultsFormatter, **kwargs)
-        p.add_argument("--trust-plugins", **trust)
+        p.add_argument("--trust-plugins", action="store_true", help=trust_help)
         return p
 
     command("list", help="shipped scenarios and registered methods")
@@ -754,7 +755,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if trusted and before is None:
             os.environ.pop(TRUST_PLUGINS_ENV, None)
-        elif trusted:
+        elif trusted and before is not None:
             os.environ[TRUST_PLUGINS_ENV] = before
     return 0
 

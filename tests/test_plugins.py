@@ -312,11 +312,11 @@ def test_a_disturbance_that_ignores_the_episode_seed_is_refused(tmp_path):
         def __init__(self):
             self.own = np.random.default_rng()  # not the episode's generator
 
-        def sample(self, t, dt):
+        def sample(self, t, dt):  # noqa: ARG002
             return DisturbanceSample(np.r_[self.own.normal(0, 5, 2), 0, 0], np.zeros(3))
 
     class EpisodeNoise(Disturbance):
-        def sample(self, t, dt):
+        def sample(self, t, dt):  # noqa: ARG002
             return DisturbanceSample(np.r_[self._require_rng().normal(0, 5, 2), 0, 0], np.zeros(3))
 
     def scenario(name):

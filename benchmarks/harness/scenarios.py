@@ -436,7 +436,7 @@ def _check_reproducible(scenario: Scenario, plugins: Sequence[str], steps: int =
     for _ in range(2):
         env = gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs())
         env.reset(seed=12345)
-        zero = np.zeros(env.action_space.shape)
+        zero = np.zeros(env.action_space.shape or (4,))
         trace = [env.step(zero)[4]["delta"].copy() for _ in range(steps)]
         env.close()
         deltas.append(np.array(trace))
