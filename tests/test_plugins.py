@@ -18,8 +18,10 @@ import pytest
 import auv_gym  # noqa: F401
 from auv_gym.disturbances import DISTURBANCES, unregister_disturbance
 from benchmarks import cli
+from benchmarks.harness.errors import SweepError
 from benchmarks.harness.runner import run_episode
 from benchmarks.harness.scenarios import ScenarioError, load_scenario
+from benchmarks.harness.sweep import run_sweep
 from controllers.pd import PDController
 from controllers.registry import METHODS, register_method, unregister_method
 
@@ -337,3 +339,35 @@ def test_a_disturbance_that_ignores_the_episode_seed_is_refused(tmp_path):
         unregister_disturbance("own-noise")
         unregister_disturbance("episode-noise")
         register_disturbance("zero", BUILTIN_DISTURBANCES["zero"], override=True)
+
+
+def build_spawned_pd(_name: str) -> PDController:
+    """A module-level builder: what a spawn worker can import by its entry point."""
+    return PDController()
+
+
+def test_registered_methods_reach_spawn_workers_or_fail_at_submission(tmp_path, monkeypatch):
+    """Issue #37: a method registered at run time reached fork workers only. Under spawn, one
+    registered by 'module:function' is registered again in each worker; one registered as a
+    Python object is refused before any run, in one line."""
+    monkeypatch.setenv("AUV_GYM_START_METHOD", "spawn")
+    path = tmp_path / "short.toml"
+    path.write_text(
+        'name = "short"\n[env]\ntrajectory = "lemniscate"\n'
+        'trajectory_kwargs = { cycles = 0.01 }\n[run]\nseeds = 2\nmethods = ["spawned-pd"]\n'
+    )
+    register_method("spawned-pd", "tests.test_plugins:build_spawned_pd")
+    try:
+        out = tmp_path / "o"
+        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "2"]) == 0
+        for seed in (0, 1):
+            assert (out / "runs" / "spawned-pd" / f"seed{seed}" / "summary.json").is_file()
+    finally:
+        unregister_method("spawned-pd")
+    register_method("spawned-pd", lambda _name: PDController())
+    try:
+        with pytest.raises(SweepError, match="registered as Python objects"):
+            run_sweep(load_scenario(path), tmp_path / "o2", jobs=2, progress=False)
+        assert not (tmp_path / "o2" / "runs" / "spawned-pd").exists()
+    finally:
+        unregister_method("spawned-pd")

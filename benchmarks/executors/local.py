@@ -3,14 +3,22 @@
 ``jobs <= 1`` runs them one after another in this process; more runs them in a pool of
 ``jobs`` worker processes, each pinned to one BLAS/OpenMP thread and tied to the parent's
 life (a killed sweep leaves no orphan finishing the queue).
+
+Methods registered in this process at run time (``register_method``) reach the workers
+whatever the start method: a fork inherits them, and a ``spawn`` or ``forkserver`` worker
+(``AUV_GYM_START_METHOD``, or Python's default) registers again each one given by its
+``"module:function"`` entry point. One registered as a Python object cannot be sent to such
+a worker: the sweep refuses it at submission, in one line.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import Any
 
 from benchmarks.executors import Failure, Finished, Job
 from benchmarks.harness.errors import RunFailed, SweepError
@@ -59,7 +67,13 @@ def _execute(
             except RunFailed as exc:
                 failure(exc)
         return
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
+    context = multiprocessing.get_context(os.environ.get("AUV_GYM_START_METHOD") or None)
+    pool = ProcessPoolExecutor(
+        max_workers=jobs,
+        mp_context=context,
+        initializer=_worker_init,
+        initargs=(_registrations(context.get_start_method()),),
+    )
     try:
         futures = {
             pool.submit(run_one, source, m, s, str(out), expected_hash): (m, s) for m, s in todo
@@ -73,9 +87,54 @@ def _execute(
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _worker_init() -> None:
+def _registrations(start_method: str) -> list[dict[str, Any]]:
+    """The run-time registered methods a worker started by ``start_method`` must register
+    again (none for ``fork``: it inherits them).
+
+    Raises:
+        SweepError: such a method is a Python object, which the worker cannot import.
+    """
+    from controllers.registry import METHODS
+
+    if start_method == "fork":
+        return []
+    out, objects = [], []
+    for name, spec in METHODS.items():
+        if name in METHODS.builtin:
+            continue
+        if not isinstance(spec.entry_point, str):
+            objects.append(name)
+            continue
+        out.append(
+            {
+                "name": name,
+                "entry_point": spec.entry_point,
+                "label": spec.label,
+                "colour": spec.colour,
+                "description": spec.description,
+                "kwargs": dict(spec.kwargs),
+                "group": spec.group,
+                "disturbance_free": spec.disturbance_free,
+            }
+        )
+    if objects:
+        raise SweepError(
+            f"method(s) {', '.join(objects)} are registered as Python objects, which "
+            f"{start_method} workers cannot import: register them by 'module:function', or "
+            "run with --jobs 1"
+        )
+    return out
+
+
+def _worker_init(registrations: list[dict[str, Any]] | None = None) -> None:
     """Sweep worker: die with the parent (Linux ``PR_SET_PDEATHSIG``: no orphans that finish
-    the queue when the parent was killed) and use one BLAS/OpenMP thread."""
+    the queue when the parent was killed), use one BLAS/OpenMP thread, and register the
+    parent's run-time methods again (:func:`_registrations`; empty for a fork)."""
+    from controllers.registry import METHODS, register_method
+
+    for item in registrations or ():
+        if item["name"] not in METHODS:
+            register_method(item.pop("name"), item.pop("entry_point"), **item)
     if sys.platform.startswith("linux"):
         import ctypes
         import signal
