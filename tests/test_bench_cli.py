@@ -505,3 +505,23 @@ def test_list_shows_disturbances_trajectories_and_plugins(capsys):
     for name in [*DISTURBANCES, *TRAJECTORIES]:
         assert f"\n  {name} " in out
     assert "my-listed-pd" in out and "(plugin)" in out
+
+
+def test_a_scenario_with_nothing_random_says_so(tmp_path):
+    """Issue #39: a scenario with nothing random gave bit-identical seeds while the table
+    and check said 'Each seed draws ... the noise anew'. Each source of randomness is now
+    named only when present (a deterministic sine: none; the paper's disturbance: its own
+    noise; the BlueROV2 sensors: theirs)."""
+    from benchmarks.harness.scenarios import describe_randomness
+
+    def scenario(env: str):
+        path = tmp_path / "s.toml"
+        path.write_text(f'name = "s"\n[env]\n{env}\n[run]\nmethods = ["no-gp"]\n')
+        return load_scenario(path)
+
+    calm = 'disturbance = "sine"\ndisturbance_kwargs = { amplitude = 3.0, period = 10.0 }'
+    assert describe_randomness(scenario(calm)).startswith("Nothing in this scenario is random")
+    noisy = describe_randomness(scenario('disturbance = "paper"'))
+    assert "the disturbance's noise" in noisy and "sensor" not in noisy
+    sensed = describe_randomness(scenario(calm + '\nsensors = "bluerov2"'))
+    assert sensed == "Each seed draws the sensor noise anew."

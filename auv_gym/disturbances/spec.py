@@ -167,6 +167,12 @@ class Randomized(Disturbance):
         self._current = self._nominal
         self._values: dict[str, float] = {}
 
+    @property
+    def nominal(self) -> Disturbance:
+        """The disturbance built with the ranges' nominal values (what it is between
+        draws: its own noise, if any, without the declared ranges)."""
+        return self._nominal
+
     def reset(self, rng: np.random.Generator) -> None:
         super().reset(rng)
         draw_rng, inner_rng = _spawn(rng, 2)

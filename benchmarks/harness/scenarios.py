@@ -39,6 +39,7 @@ allowed values.
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 import tomllib
@@ -158,14 +159,28 @@ class Scenario:
 
 
 def describe_randomness(scenario: Scenario) -> str:
-    """One sentence: what a seed of this scenario draws anew."""
-    disturbance = scenario.env_kwargs()["disturbance"]
+    """One sentence: what a seed of this scenario draws anew -- or that nothing is random
+    (then every seed repeats one run, and the intervals over seeds say nothing)."""
+    kwargs = scenario.env_kwargs()
+    disturbance = kwargs["disturbance"]
     ranges = disturbance.declared_ranges if isinstance(disturbance, Randomized) else {}
     drawn = [f"{name} in [{lo:g}, {hi:g}]" for name, (lo, hi) in ranges.items()]
+    for name, value in (scenario.env.get("unmodelled_damping") or {}).items():
+        if isinstance(value, dict) and "uniform" in value:
+            lo, hi = value["uniform"]
+            drawn.append(f"the plant's extra damping {name} in [{lo:g}, {hi:g}]")
     offset = scenario.env.get("reset_noise_scale", 0.0)
     if offset:
         drawn.append(f"the initial offset (±{offset:g} per state)")
-    drawn.append("the noise")
+    if kwargs.get("sensors", "ideal") != "ideal":
+        drawn.append("the sensor noise")
+    if _disturbance_draws(scenario):
+        drawn.append("the disturbance's noise")
+    if not drawn:
+        return (
+            "Nothing in this scenario is random: every seed repeats the same run, so an "
+            "interval over seeds is 0 and says nothing about another run."
+        )
     return (
         "Each seed draws "
         + ", ".join(drawn[:-1])
@@ -173,6 +188,24 @@ def describe_randomness(scenario: Scenario) -> str:
         + drawn[-1]
         + " anew."
     )
+
+
+def _disturbance_draws(scenario: Scenario, seconds: float = 120.0) -> bool:
+    """Whether the scenario's disturbance differs between two seeds (its own noise): its
+    wrench sampled over ``seconds`` at the control period after resets with seeds 0 and 1
+    (the declared ranges are described apart)."""
+    import numpy as np
+
+    dt = float(scenario.env.get("control_period", 0.05))
+    traces = []
+    for seed in (0, 1):
+        disturbance = scenario.env_kwargs()["disturbance"]
+        if isinstance(disturbance, Randomized):  # its ranges are described apart
+            disturbance = copy.deepcopy(disturbance.nominal)
+        disturbance.reset(np.random.default_rng(seed))
+        times = dt * np.arange(round(seconds / dt))
+        traces.append(np.array([disturbance.sample(float(t), dt).wrench for t in times]))
+    return not np.array_equal(traces[0], traces[1])
 
 
 #: ``[env]`` keys of the scenario format that are not env keywords: ``sensor_noise``
