@@ -455,7 +455,13 @@ def _sweeps(sweeps, methods, seeds, jobs, force, keep_going, executor, address) 
             executor=executor,
             address=address,
         )
-        print(f"{one.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {folder}")
+        if ran:
+            print(f"{one.name}: {len(ran)} runs in {time.perf_counter() - start:.1f} s -> {folder}")
+        else:  # a resumed sweep with nothing left
+            from benchmarks.harness.store import finished_runs
+
+            done = len(finished_runs(folder))
+            print(f"{one.name}: nothing to run, every requested run is done ({done} in {folder})")
 
 
 def _table(folder: Path, command: str) -> None:

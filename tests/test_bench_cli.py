@@ -525,3 +525,13 @@ def test_a_scenario_with_nothing_random_says_so(tmp_path):
     assert "the disturbance's noise" in noisy and "sensor" not in noisy
     sensed = describe_randomness(scenario(calm + '\nsensors = "bluerov2"'))
     assert sensed == "Each seed draws the sensor noise anew."
+
+
+def test_a_resumed_sweep_with_nothing_left_says_so(tmp_path, short_scenario, capsys):
+    """Issue #39: a resumed sweep printed '0 runs in 0.0 s'."""
+    path = short_scenario("short.toml", name="short", methods=("no-gp",), seeds=2)
+    out = tmp_path / "o"
+    assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
+    capsys.readouterr()
+    assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
+    assert "nothing to run, every requested run is done (2 in" in capsys.readouterr().out
