@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from benchmarks.harness.errors import UsageError
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.trust import TRUST_PLUGINS_ENV
 
 __all__ = ["main"]
@@ -140,7 +141,7 @@ def _parser() -> argparse.ArgumentParser:
         prog="auv-bench",
         description=__doc__,
         allow_abbrev=False,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=_version())
     trust_help = (

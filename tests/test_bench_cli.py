@@ -535,3 +535,14 @@ def test_a_resumed_sweep_with_nothing_left_says_so(tmp_path, short_scenario, cap
     capsys.readouterr()
     assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
     assert "nothing to run, every requested run is done (2 in" in capsys.readouterr().out
+
+
+def test_help_prints_plain_text_not_rest(capsys):
+    """Issue #39: --help printed the docstrings' raw reST (double backticks, :func: roles)."""
+    from benchmarks.harness.helptext import plain
+
+    assert plain("see ``x`` and :func:`~a.b.f`, :mod:`m`") == "see x and a.b.f, m"
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    text = capsys.readouterr().out
+    assert "``" not in text and ":func:" not in text and "auv-bench run" in text

@@ -26,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 
 import auv_gym  # noqa: F401  (registers the environments)
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.metrics import summarise
 from benchmarks.harness.outputs import write_report
 from benchmarks.harness.runner import base_env, run_episode
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study ablations",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("--scenario", default="paper-sim-nominal")
     parser.add_argument("--seed", type=int, default=0)

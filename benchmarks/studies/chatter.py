@@ -37,6 +37,7 @@ import numpy as np
 import pandas as pd
 from scipy import signal
 
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.store import finished_runs, read_steps
@@ -312,7 +313,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study chatter-target",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("--out", type=Path, default=Path("runs/chatter-calibration"))
     parser.add_argument("--score", type=Path, metavar="SWEEP", help="score a candidate sweep")

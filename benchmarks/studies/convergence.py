@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 import auv_gym  # noqa: F401  (registers the environments)
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.metrics import path_error
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import code_version, git_commit
@@ -206,7 +207,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study convergence",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("--reference-step", type=float, default=0.0005)
     parser.add_argument(

@@ -31,6 +31,7 @@ import pandas as pd
 from scipy import signal
 
 from auv_gym.params import get_params
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.studies.pool_recording import (
@@ -202,7 +203,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study flown-calibration",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("sweep", nargs="?", type=Path, help="a sweep with no-gp step logs")
     parser.add_argument("--out", type=Path, default=Path("runs/flown-calibration"))

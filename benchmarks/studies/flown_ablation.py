@@ -37,6 +37,7 @@ import pandas as pd
 from scipy import stats
 
 from benchmarks.harness.grids import set_key
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
@@ -351,7 +352,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study flown-ablation",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("--out", type=Path, default=Path("runs/flown-ablation"))
     parser.add_argument("--seeds", type=_positive, default=10)

@@ -25,6 +25,7 @@ import pandas as pd
 from scipy.signal import welch
 
 from auv_gym.params import get_params
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.studies.replay import from_steps
@@ -110,7 +111,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study measurement-noise",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("sweep", type=Path)
     parser.add_argument("--method", nargs="+", default=["no-gp"])

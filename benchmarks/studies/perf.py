@@ -47,6 +47,7 @@ import numpy as np
 
 import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.disturbances import POOL_WALL_ANCHOR
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_report  # write_report: re-exported
 from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import scenario_env
@@ -418,7 +419,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench perf",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     sub = parser.add_subparsers(dest="what", required=True)
     p_env = sub.add_parser("env", help="environment steps per second vs HalfCheetah-v5")

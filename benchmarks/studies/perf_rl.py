@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_report
 from benchmarks.rl.train import make_training_env
 
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench perf rl",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("--ppo-steps", type=int, default=20_480)
     parser.add_argument("--sac-steps", type=int, default=3_000)

@@ -18,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_report
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.sweep import run_sweep
@@ -48,7 +49,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench perf sweep",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--jobs", type=int, default=2)

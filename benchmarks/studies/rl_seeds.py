@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.harness.errors import UsageError
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import load_scenario
@@ -394,7 +395,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study rl-seeds",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("policies", type=Path, help="folder of <family>-seed<k> runs")
     parser.add_argument("--families", nargs="+", default=["ppo", "sac"])

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_report
 from benchmarks.rl.train import SCENE_SCENARIOS, evaluate
 
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study rl-validation",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=PlainHelpFormatter,
     )
     parser.add_argument("dirs", nargs="+", type=Path)
     parser.add_argument("--episodes", type=int, default=3)
