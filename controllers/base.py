@@ -60,7 +60,7 @@ class StepStats:
 
     Attributes:
         mpc_ms: wall time of the optimisation (ms).
-        estimator_ms: wall time of the disturbance estimator (ms), 0 without one.
+        estimator_ms: wall time of the disturbance estimator (ms), NaN without one.
         qp_iterations: iterations of the QP (or NLP) solver.
         status: solver status text (``"ok"`` on success).
         failed: whether this step fell back to the shifted previous plan.
@@ -73,7 +73,7 @@ class StepStats:
     """
 
     mpc_ms: float = 0.0
-    estimator_ms: float = 0.0
+    estimator_ms: float = math.nan
     qp_iterations: int = 0
     status: str = "ok"
     failed: bool = False

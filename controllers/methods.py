@@ -307,6 +307,8 @@ class MPCController(Controller):
         start = time.perf_counter()
         delta, var = self.estimate(info)
         estimator_ms = (time.perf_counter() - start) * 1e3
+        if isinstance(self.estimator, NoDisturbance):  # no estimator: no estimator time
+            estimator_ms = math.nan
         mpc, _ = self._episode()
         m = self._measurement
         assert m is not None  # estimate() set it

@@ -144,3 +144,19 @@ def test_the_harness_times_every_controller_itself():
     log = run_episode(gym.make("auv_gym/BlueROV2-v1"), Slow(), seed=0, max_steps=5)
     assert (log.act_ms >= 5.0).all() and (log.mpc_ms == 0.0).all()
     assert (log.prepare_ms >= 0.0).all()
+
+
+def test_a_method_without_an_estimator_has_no_estimator_time():
+    """Issue #39: no-gp showed an estimator time although it has no estimator."""
+    import gymnasium as gym
+    import numpy as np
+
+    import auv_gym  # noqa: F401
+    from benchmarks.harness.runner import run_episode
+    from controllers.registry import make_method
+
+    env = gym.make("auv_gym/BlueROV2-v1")
+    nominal = run_episode(env, make_method("no-gp"), seed=0, max_steps=5)
+    learner = run_episode(env, make_method("lambda-1.0"), seed=0, max_steps=5)
+    assert nominal.estimator_ms.isna().all()
+    assert np.isfinite(learner.estimator_ms).all() and (learner.estimator_ms > 0).all()

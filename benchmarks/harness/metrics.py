@@ -105,6 +105,13 @@ def attitude(log: pd.DataFrame) -> dict[str, float]:
     }
 
 
+def _p99(values: pd.Series) -> float:
+    """The 99th percentile of the finite values (NaN when there are none)."""
+    finite = values.to_numpy(dtype=float)
+    finite = finite[np.isfinite(finite)]
+    return float(np.percentile(finite, 99)) if finite.size else math.nan
+
+
 def summarise(
     log: pd.DataFrame,
     trajectory: Trajectory,
@@ -140,8 +147,9 @@ def summarise(
         "act_ms_mean": float(log["act_ms"].mean()) if "act_ms" in log else math.nan,
         "act_ms_p99": float(np.percentile(log["act_ms"], 99)) if "act_ms" in log else math.nan,
         "prepare_ms_mean": float(log["prepare_ms"].mean()) if "prepare_ms" in log else math.nan,
+        # NaN for a method without an estimator (the nominal MPC): it has no such time
         "estimator_ms_mean": float(log["estimator_ms"].mean()),
-        "estimator_ms_p99": float(np.percentile(log["estimator_ms"], 99)),
+        "estimator_ms_p99": _p99(log["estimator_ms"]),
         "mpc_ms_mean": float(log["mpc_ms"].mean()),
         "mpc_ms_p99": float(np.percentile(log["mpc_ms"], 99)),
     }
