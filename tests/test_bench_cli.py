@@ -546,3 +546,14 @@ def test_help_prints_plain_text_not_rest(capsys):
         cli.main(["--help"])
     text = capsys.readouterr().out
     assert "``" not in text and ":func:" not in text and "auv-bench run" in text
+
+
+def test_the_table_says_the_papers_prediction_error_is_another_metric():
+    """Issue #39: the table set the paper's prediction error (another metric) beside ours
+    with no caveat."""
+    from benchmarks.report.tables import to_markdown
+
+    ours = to_markdown(pd.DataFrame(columns=["seeds"]), load_scenario("paper-sim"))
+    assert "not the same quantity" in ours
+    theirs = to_markdown(pd.DataFrame(columns=["seeds"]), load_scenario("paper-sim-authors"))
+    assert "not the same quantity" not in theirs and "as the authors computed" in theirs

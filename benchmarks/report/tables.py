@@ -217,6 +217,19 @@ def _fmt(value: float, ci: float = math.nan, digits: int = 4) -> str:
     return text
 
 
+def _model_metric_caveat(scenario: Scenario) -> str:
+    """Under our prediction metric, the warning that the paper's printed values beside it
+    are another metric (``""`` when the scenario has no paper prediction values)."""
+    if not any("prediction" in values for values in scenario.paper.values()):
+        return ""
+    return (
+        " *Prediction error* is ours: mean |Δ̂ − Δ| per disturbed axis over that axis' "
+        "inertia, after the first training window; the paper's value in italics beside it "
+        "is the authors' metric (mean over the whole run of |F − Δ̂| / 11.4 kg on x), not "
+        'the same quantity (`prediction_metric = "paper"` gives theirs).'
+    )
+
+
 def _pct(value: float) -> str:
     return "-" if math.isnan(value) else f"{value:.1f}"
 
@@ -240,7 +253,7 @@ def to_markdown(
             " *Prediction error* as the authors computed Table II: mean over the whole run "
             "of |F − Δ̂| / 11.4 kg on x (`benchmarks.harness.metrics.paper_prediction_error`)."
             if scenario.prediction_metric == "paper"
-            else ""
+            else _model_metric_caveat(scenario)
         ),
         "",
         "| method | prediction error [m/s²] | impr. vs gp-mpc % | trajectory error [m] | "
