@@ -330,7 +330,9 @@ class _MethodRegistry(Mapping[str, MethodSpec]):
 def _spec_from_entry_point(ep: Any) -> MethodSpec:
     """A plugin's entry point: a :class:`MethodSpec` (registered as it is, under its own
     name, which must be the entry point's) or a builder ``function(name, **kwargs)``
-    (registered under the entry point's name, described by its docstring's first line)."""
+    (registered under the entry point's name, described by its docstring's first line; the
+    function's own ``label`` and ``colour`` attributes, if it sets them -- ``build.label =
+    "PID"`` -- name it in tables and figures)."""
     target = ep.load()
     if isinstance(target, MethodSpec):
         if target.name != ep.name:
@@ -342,9 +344,14 @@ def _spec_from_entry_point(ep: Any) -> MethodSpec:
         raise TypeError(f"{ep.value} is neither a MethodSpec nor a builder function")
     doc = (inspect.getdoc(target) or "").strip().splitlines()
     dist = getattr(getattr(ep, "dist", None), "name", None)
+    label, colour = getattr(target, "label", None), getattr(target, "colour", None)
     return _make_spec(
-        ep.name, ep.value, description=doc[0] if doc else f"plugin method ({dist or ep.value})"
-    )  # by its "module:function" (not the loaded object): it reaches workers by name
+        ep.name,
+        ep.value,  # by its "module:function" (not the loaded object): it reaches workers
+        label=label if isinstance(label, str) else None,
+        colour=colour if isinstance(colour, str) else None,
+        description=doc[0] if doc else f"plugin method ({dist or ep.value})",
+    )
 
 
 #: Colours for methods that name none (matplotlib's tab20 without the built-ins' tab10).

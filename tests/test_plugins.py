@@ -371,3 +371,48 @@ def test_registered_methods_reach_spawn_workers_or_fail_at_submission(tmp_path, 
         assert not (tmp_path / "o2" / "runs" / "spawned-pd").exists()
     finally:
         unregister_method("spawned-pd")
+
+
+def labelled_builder(_name: str) -> PDController:
+    """A PD under a name of its own (test plugin)."""
+    return PDController()
+
+
+labelled_builder.label = "My PD"  # type: ignore[attr-defined]
+labelled_builder.colour = "#123456"  # type: ignore[attr-defined]
+
+
+def test_a_builder_entry_point_sets_its_label_and_other_processes_see_it(tmp_path, monkeypatch):
+    """Issue #39: a builder-function entry point could set no label or colour, and a label
+    given to register_method was lost when plot ran in another process. The builder's
+    ``label`` / ``colour`` attributes now name it, and the runs record both, so a figure
+    made where the plugin is not registered still uses them (strings, not code)."""
+    from benchmarks.report.figures import _Style, load_runs
+
+    site = write_dist_info(
+        tmp_path / "site",
+        "labelled-pd",
+        "1.0",
+        {"auv_gym.methods": {"labelled-pd": "tests.test_plugins:labelled_builder"}},
+    )
+    monkeypatch.syspath_prepend(str(site))
+    importlib.invalidate_caches()
+    path = tmp_path / "short.toml"
+    path.write_text(
+        'name = "short"\n[env]\ntrajectory = "lemniscate"\n'
+        'trajectory_kwargs = { cycles = 0.01 }\n[run]\nseeds = 1\nmethods = ["labelled-pd"]\n'
+    )
+    try:
+        assert "labelled-pd" in METHODS.discover()
+        assert (METHODS["labelled-pd"].label, METHODS["labelled-pd"].colour) == (
+            "My PD",
+            "#123456",
+        )
+        out = tmp_path / "o"
+        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
+    finally:
+        unregister_method("labelled-pd")
+    logs = load_runs(out)  # "another process": the method is not registered here now
+    style = _Style(list(logs), {m: df.attrs["recorded"] for m, df in logs.items()})
+    assert style("labelled-pd")["label"] == "My PD"
+    assert style("labelled-pd")["color"] == "#123456"

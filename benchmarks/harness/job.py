@@ -160,7 +160,17 @@ def _compute(scenario: Scenario, method: str, seed: int) -> dict[str, bytes]:
         "provenance": provenance(),
         # a third-party method: where its code came from
         **(
-            {"plugin": plugin_provenance(spec.entry_point)} if method not in METHODS.builtin else {}
+            {
+                "plugin": {
+                    **plugin_provenance(spec.entry_point),
+                    # so that a table or figure made in another process names it as its
+                    # author did (strings: data, never code)
+                    "label": spec.label,
+                    "colour": spec.colour,
+                }
+            }
+            if method not in METHODS.builtin
+            else {}
         ),
     }
     steps = gzip.compress(log.to_csv(index=False, float_format="%.9g").encode(), mtime=0)

@@ -49,7 +49,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -75,13 +75,24 @@ FIGURE_FILES = (
 #: Canonical method order: the registry's (:mod:`controllers.registry`); others follow, sorted.
 
 
-def _label(name: str) -> str:
-    """The registry's label (read when drawing: methods registered later count too)."""
-    return METHODS[name].label if name in METHODS else name
+def _label(name: str, recorded: Mapping[str, Any] | None = None) -> str:
+    """The registry's label (read when drawing: methods registered later count too), else
+    the label the runs recorded (a plugin registered in the sweep's process, not this one:
+    a string from the summary, never code), else the name."""
+    if name in METHODS:
+        return METHODS[name].label
+    label = (recorded or {}).get("label")
+    return label if isinstance(label, str) and label else name
 
 
-def _colour(name: str) -> str | None:
-    return METHODS[name].colour if name in METHODS else None
+def _colour(name: str, recorded: Mapping[str, Any] | None = None) -> str | None:
+    if name in METHODS:
+        return METHODS[name].colour
+    colour = (recorded or {}).get("colour")
+    return colour if isinstance(colour, str) and _HEX.fullmatch(colour) else None
+
+
+_HEX = re.compile(r"#[0-9a-fA-F]{6}")
 
 
 # Further methods: colours far from the named ones (no second red, orange or blue).
@@ -118,9 +129,13 @@ def load_runs(sweep_dir: Path, seed: int | None = None, axis: str = "x") -> dict
 
     # the checked store: finished runs (their summary names method and seed) with a log
     by_method: dict[str, dict[int, Path]] = {}
+    runs_meta: dict[str, dict] = {}  # what the runs recorded of a plugin (label, colour)
     for run in finished_runs(Path(sweep_dir)):
         if (run.folder / "steps.csv.gz").is_file():
             by_method.setdefault(run.method, {})[run.seed] = run.folder
+            plugin = run.summary.get("plugin")
+            if isinstance(plugin, dict):
+                runs_meta[run.method] = plugin
     logs = {}
     for method in sorted(by_method, key=_order_key):
         seeds = by_method[method]
@@ -132,6 +147,7 @@ def load_runs(sweep_dir: Path, seed: int | None = None, axis: str = "x") -> dict
             df = df.apply(pd.to_numeric, errors="coerce")
             df = df.sort_values("time", kind="stable").reset_index(drop=True)
             df.attrs["seed"] = chosen
+            df.attrs["recorded"] = runs_meta.get(method, {})
             logs[method] = df
     return logs
 
@@ -175,15 +191,19 @@ def _moving_average(t: np.ndarray, a: np.ndarray, window_s: float) -> np.ndarray
 class _Style:
     """Consistent label / colour / line style of a method across figures."""
 
-    def __init__(self, names: Sequence[str]) -> None:
+    def __init__(self, names: Sequence[str], recorded: Mapping[str, Mapping] | None = None):
         extra = iter(_EXTRA_COLORS * (1 + len(names) // len(_EXTRA_COLORS)))
-        self.colors = {n: _colour(n) or next(extra) for n in names}
+        self.recorded = dict(recorded or {})
+        self.colors = {n: _colour(n, self.recorded.get(n)) or next(extra) for n in names}
+
+    def label(self, name: str) -> str:
+        return _label(name, self.recorded.get(name))
 
     def __call__(self, name: str) -> dict:
         main = name.startswith("df-gp")
         return {
             "color": self.colors[name],
-            "label": _label(name),
+            "label": self.label(name),
             "lw": 1.8 if main else 1.0,
             "zorder": 3 if main else 2,
             "ls": "--" if name == "df-gp-qp" else ("-." if name == "ideal" else "-"),
@@ -231,7 +251,7 @@ def _fig3(logs, style, axis, scale, unit, shift, out_dir, title, written) -> Non
         lw=2.2,
         alpha=0.55,
         zorder=1,
-        label=f"true disturbance ({_label(ref)} run)",
+        label=f"true disturbance ({style.label(ref)} run)",
     )
     for m, (t, pred, _) in preds.items():
         st = style(m)
@@ -346,7 +366,7 @@ def _fig6(logs, style, out_dir, title, written) -> None:
     _save(fig, out_dir, FIGURE_FILES[3], title, written)
 
 
-def _weights(logs, axis, out_dir, title, written) -> None:
+def _weights(logs, style, axis, out_dir, title, written) -> None:
     panels = {}
     for m, df in logs.items():
         matches = [g for c in df.columns if (g := _ETA_COL.match(c)) and g.group(1) == axis]
@@ -369,7 +389,7 @@ def _weights(logs, axis, out_dir, title, written) -> None:
         )
         ax.set_ylim(0.0, 1.05)
         ax.set_ylabel("weight η [-]")
-        ax.set_title(f"{_label(m)} weights ({_AXIS_NAMES[axis]})")
+        ax.set_title(f"{style.label(m)} weights ({_AXIS_NAMES[axis]})")
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     axes[-1].set_xlabel("time [s]")
     _save(fig, out_dir, FIGURE_FILES[4], title, written)
@@ -402,7 +422,7 @@ def _computation(logs, style, out_dir, title, written) -> None:
                 med.set(color="k")
         ax.set_ylabel(f"{what} time [ms]")
         ax.set_ylim(bottom=0.0)
-    axes[-1].set_xticks(range(len(names)), [_label(m) for m in names], rotation=30, ha="right")
+    axes[-1].set_xticks(range(len(names)), [style.label(m) for m in names], rotation=30, ha="right")
     axes[0].set_title("Computation time per control step (box 25-75 %, whiskers 5-95 %)")
     _save(fig, out_dir, FIGURE_FILES[5], title, written)
 
@@ -486,13 +506,13 @@ def make_figures(
         )
     scale = float(mass[AXES.index(axis)])
     unit = "rad/s²" if axis == "mz" else "m/s²"
-    style = _Style(list(logs))
+    style = _Style(list(logs), {m: df.attrs.get("recorded", {}) for m, df in logs.items()})
     written: list[Path] = []
     _fig3(logs, style, axis, scale, unit, pred_shift, out_dir, title, written)
     _fig4(logs, style, axis, scale, unit, pred_shift, smooth_s, mean_after, out_dir, title, written)
     _fig5(logs, style, out_dir, title, written)
     _fig6(logs, style, out_dir, title, written)
-    _weights(logs, axis, out_dir, title, written)
+    _weights(logs, style, axis, out_dir, title, written)
     _computation(logs, style, out_dir, title, written)
     return written
 
