@@ -23,6 +23,7 @@ import pandas as pd
 
 from benchmarks.harness.errors import RunFailed, SweepError, UsageError
 from benchmarks.harness.outputs import write_atomic
+from benchmarks.harness.provenance import scenario_hash
 
 __all__ = [
     "MAX_SUMMARY_BYTES",
@@ -156,7 +157,7 @@ def finished_runs(sweep: Path, method: str | None = None) -> list[StoredRun]:
     scenario = Path(sweep) / "scenario.toml"
     expected = None
     if scenario.is_file() and not scenario.is_symlink():
-        expected = hashlib.sha256(scenario.read_bytes()).hexdigest()[:16]
+        expected = scenario_hash(scenario.read_bytes())
     runs = []
     for method_dir in sorted(root.iterdir()):
         if method_dir.is_symlink() or not method_dir.is_dir():

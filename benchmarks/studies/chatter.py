@@ -41,6 +41,7 @@ from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.store import finished_runs, read_steps
+from benchmarks.studies.flown import high_pass
 from benchmarks.studies.pool_recording import RECDATA_DT, load_recording
 
 __all__ = [
@@ -89,8 +90,7 @@ def signal_stats(
 ) -> dict[str, float]:
     """:func:`chatter_stats` of one signal (N) sampled every ``dt`` s from ``time[0]``;
     ``gp_start``: the first time the GP predicted (None: no GP)."""
-    sos = signal.butter(2, HIGH_PASS_HZ, btype="highpass", fs=1.0 / dt, output="sos")
-    high = signal.sosfiltfilt(sos, values)
+    high = high_pass(values, dt, HIGH_PASS_HZ)
     window = (time >= WINDOW[0]) & (time < WINDOW[1])
     std = float(np.std(high[window]))
     freq, power = signal.welch(high[window], fs=1.0 / dt, nperseg=min(64, int(window.sum())))

@@ -44,6 +44,7 @@ from benchmarks.studies.pool_recording import (
 __all__ = [
     "HIGH_PASS_HZ",
     "WINDOW",
+    "high_pass",
     "high_pass_std",
     "noise_to_add",
     "nominal_noise",
@@ -56,10 +57,16 @@ HIGH_PASS_HZ = 0.5  # Hz: well above the circle's 0.04 Hz and its first harmonic
 WINDOW = (10.0, 70.0)  # s: after the start transient, inside the metric's 70 s
 
 
+def high_pass(values: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
+    """The part of ``values`` (n, ...; along axis 0, sampled every ``dt`` s) above
+    ``cutoff_hz``: 2nd-order Butterworth, zero phase (``scipy.signal.sosfiltfilt``)."""
+    sos = signal.butter(2, cutoff_hz, btype="highpass", fs=1.0 / dt, output="sos")
+    return signal.sosfiltfilt(sos, values, axis=0)
+
+
 def high_pass_std(values: np.ndarray, dt: float = RECDATA_DT) -> np.ndarray:
     """Std (per column) of the part of ``values`` (n, k) above :data:`HIGH_PASS_HZ`."""
-    sos = signal.butter(2, HIGH_PASS_HZ, btype="highpass", fs=1.0 / dt, output="sos")
-    return np.std(signal.sosfiltfilt(sos, values, axis=0), axis=0)
+    return np.std(high_pass(values, dt, HIGH_PASS_HZ), axis=0)
 
 
 def white_fraction(dt: float = RECDATA_DT, n: int = 200_000) -> float:

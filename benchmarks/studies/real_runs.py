@@ -77,15 +77,11 @@ def replica_errors(sweep: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _bootstrap_mean_diff(a: np.ndarray, b: np.ndarray, rng, paired: bool) -> tuple[float, float]:
-    """95 % percentile CI of mean(b) - mean(a)."""
-    if paired:
-        d = b - a
-        boots = rng.choice(d, size=(N_BOOT, d.size)).mean(axis=1)
-    else:
-        boots = rng.choice(b, size=(N_BOOT, b.size)).mean(axis=1) - rng.choice(
-            a, size=(N_BOOT, a.size)
-        ).mean(axis=1)
+def _paired_bootstrap(a: np.ndarray, b: np.ndarray, rng) -> tuple[float, float]:
+    """95 % percentile CI of mean(b - a) over paired values (the unpaired intervals are
+    :mod:`benchmarks.report.intervals`')."""
+    d = b - a
+    boots = rng.choice(d, size=(N_BOOT, d.size)).mean(axis=1)
     return float(np.percentile(boots, 2.5)), float(np.percentile(boots, 97.5))
 
 
@@ -109,7 +105,7 @@ def prediction(sweep: Path, out: Path | None = None, command: str = "") -> pd.Da
         if method != "no-gp" and "no-gp" in wide:
             both = wide[["no-gp", method]].dropna()
             a, b = both["no-gp"].to_numpy(), both[method].to_numpy()
-            lo, hi = _bootstrap_mean_diff(a, b, rng, paired=True)
+            lo, hi = _paired_bootstrap(a, b, rng)
             base = a.mean()
             row |= {
                 "improvement_pct": 100.0 * (1.0 - b.mean() / base),
