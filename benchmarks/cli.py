@@ -409,13 +409,12 @@ def _run(
     from benchmarks.harness.scenarios import load_scenario
 
     scenario = load_scenario(scenario_name)
-    if methods == ["all"]:  # the opt-in to the plugins, for a scenario that names no methods
-        from controllers.registry import METHODS
-
-        methods = list(scenario.methods if scenario.methods_given else METHODS)
+    # a scenario that names no methods runs the built-ins; --methods may add any registered
+    allowed = scenario.methods if scenario.methods_given else _all_methods()
+    if methods == ["all"]:  # the opt-in to the plugins
+        methods = list(allowed)
     if methods and len(set(methods)) != len(methods):
         raise UsageError(f"--methods names a method twice: {' '.join(methods)}")
-    allowed = scenario.methods if scenario.methods_given else _all_methods()
     unknown = [m for m in methods or [] if m not in allowed]
     if unknown:
         raise UsageError(
