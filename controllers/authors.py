@@ -15,7 +15,11 @@ authors = ...`` (``benchmarks/scenarios/paper-sim-authors.toml``). Accepted spec
 ``{switches = <spec>, acceleration_lag_s = 0.1}`` that also sets the one numeric value a
 switch has (:func:`acceleration_lag`), for sensitivity studies (``fractional_lag = true``
 interpolates a lag that is not a whole number of control steps,
-:func:`acceleration_lag_split`).
+:func:`acceleration_lag_split`). Two more table keys serve the chatter calibration of issue
+#36: ``code_state = "916ee98" | "c9ee287"`` sets the GP node's library, D^2 window and D^1
+rate to those of one of the two commits whose recordings are Table II's rows
+(:data:`CODE_STATES`, :func:`code_state`), and ``nominal_noise_N`` the level of the
+candidate switch ``nominal-noise`` (:data:`CANDIDATE_SWITCHES`, never part of ``"all"``).
 
 The **flown** switches (:data:`FLOWN_SWITCHES`, issue #35) are the real vehicle's pipeline
 in the pool (``abdelhakim96/mobula_ros1@84ccf52``, the commit of the pool recordings), which
@@ -49,6 +53,8 @@ __all__ = [
     "AUTHORS_HOVER_Z",
     "AUTHORS_MASS",
     "AUTHORS_U_BOUNDS",
+    "CANDIDATE_SWITCHES",
+    "CODE_STATES",
     "FLOWN",
     "FLOWN_DELTA_NOISE",
     "FLOWN_GP_LATENCY",
@@ -62,13 +68,16 @@ __all__ = [
     "GP_LATENCY",
     "GP_RATE",
     "IMU_OFFSETS",
+    "NOMINAL_DELTA_NOISE",
     "SWITCHES",
     "Switch",
     "acceleration_lag",
     "acceleration_lag_split",
     "acceleration_lag_steps",
+    "code_state",
     "flown_unit_gain",
     "imu_offset_force",
+    "nominal_noise",
     "resolve",
 ]
 
@@ -326,6 +335,48 @@ FLOWN = (
 _FLOWN_PRESET = (*FLOWN, "zero-z")
 
 
+#: White noise (N, std, surge and sway) that brings the committed pipeline's nominal run up
+#: to the authors' nominal recording above 1 Hz in 10-30 s (``nogpnn.txt``: 0.330 / 0.284 N;
+#: ``paper-sim-authors``' no-gp, which does not read the measured disturbance: 0.270 / 0.259
+#: N, results/chatter-calibration/candidates/baseline/score.csv): ``sqrt(0.330^2 - 0.270^2)
+#: / 0.857`` and ``sqrt(0.284^2 - 0.259^2) / 0.857``, 0.857 being the share of a white
+#: sequence's std that the target's 1 Hz high-pass keeps at the recorder's 10 Hz. Fitted on
+#: the nominal recording only (issue #36, item 2); a table's ``nominal_noise_N`` overrides it.
+NOMINAL_DELTA_NOISE = (0.220, 0.135)
+
+#: The authors' GP node at the two commits whose recordings are Table II's rows
+#: (``code_state`` in a spec's table). 916ee98 (the lambda rows, Fast-AGP, no-gp): libgp_sparse
+#: (``gp.cc:162-263``: inducing = every training input, sigma = 0.1 fixed), D^2 = 10,
+#: rec_rate_factor 0.9 (88 D^1 samples). c9ee287 (the GP-MPC recording, ``mohit_gp_final``):
+#: libgp_dense (an exact GP with the learned noise; lambda = 1 in every launch file), D^2 = 5,
+#: rec_rate_factor 0.8 (78 samples). Sources: ``gp_regression/CMakeLists.txt:62,69-71``,
+#: ``launch/common_params.xml:16,18``, ``launch/gp_wind_regression_{x,y,z}.launch:16``, and
+#: the row counts of ``data/gp/gp_initial_*.dat`` at each commit. The DF-GP recording
+#: (``dft20``, committed at c9ee287) was made by a combiner in no commit; its three GPs'
+#: ``gp_initial_x1..z3.dat`` hold 88 samples (rate 0.9), so no committed state is its own.
+CODE_STATES: dict[str, dict[str, Any]] = {
+    "916ee98": {"library": "sparse", "window": 10, "d1_rate": 9.0},
+    "c9ee287": {"library": "dense", "window": 5, "d1_rate": 8.0},
+}
+
+#: Candidate mechanisms of the chatter calibration (issue #36): not in ``"all"`` (the
+#: committed pipeline), named one by one.
+CANDIDATE_SWITCHES: dict[str, Switch] = {
+    s.name: s
+    for s in (
+        Switch(
+            "nominal-noise",
+            "white noise of 0.220 N (surge) and 0.135 N (sway) std on the measured "
+            "disturbance, drawn from the episode's seed: the authors' nominal recording is "
+            "noisier above 1 Hz than the emulated nominal run (a floor fitted on nogpnn.txt "
+            "only, :data:`NOMINAL_DELTA_NOISE`)",
+            f"{_SIM}: bluerov2_trajectory/figure8/nogpnn.txt "
+            "(results/chatter-calibration/target.md)",
+        ),
+    )
+}
+
+
 def resolve(spec: str | Sequence[str] | Mapping[str, Any] | None) -> frozenset[str]:
     """The switch names of an ``authors`` spec (see the module docstring): ``"all"`` adds
     the simulation's switches, ``"flown"`` the real vehicle's (:data:`FLOWN` and
@@ -338,12 +389,13 @@ def resolve(spec: str | Sequence[str] | Mapping[str, Any] | None) -> frozenset[s
     if spec is None:
         return frozenset()
     if isinstance(spec, Mapping):
-        unknown = set(spec) - {"switches", "acceleration_lag_s", "fractional_lag"}
+        unknown = set(spec) - _TABLE_KEYS
         if unknown:
             raise ValueError(
-                f"authors: unknown key(s) {sorted(unknown)}; keys: switches, "
-                "acceleration_lag_s, fractional_lag"
+                f"authors: unknown key(s) {sorted(unknown)}; keys: {', '.join(sorted(_TABLE_KEYS))}"
             )
+        code_state(spec)  # validates the value
+        nominal_noise(spec)
         if not isinstance(spec.get("fractional_lag", False), bool):
             raise ValueError("authors: fractional_lag must be true or false")
         acceleration_lag(spec)  # validates the value
@@ -371,6 +423,43 @@ def resolve(spec: str | Sequence[str] | Mapping[str, Any] | None) -> frozenset[s
             _check(item)
             chosen.add(item)
     return frozenset(chosen)
+
+
+_TABLE_KEYS = {"switches", "acceleration_lag_s", "fractional_lag", "code_state", "nominal_noise_N"}
+
+
+def code_state(spec: str | Sequence[str] | Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """The GP node's settings of the spec table's ``code_state`` (:data:`CODE_STATES`; a
+    copy, with its ``commit``), or None: the committed pipeline's (916ee98's rates, our GP
+    libraries as the methods build them)."""
+    if not isinstance(spec, Mapping) or "code_state" not in spec:
+        return None
+    name = spec["code_state"]
+    if name not in CODE_STATES:
+        raise ValueError(
+            f"authors: code_state must be one of {', '.join(CODE_STATES)}, got {name!r}"
+        )
+    return {"commit": name, **CODE_STATES[name]}
+
+
+def nominal_noise(spec: str | Sequence[str] | Mapping[str, Any] | None) -> tuple[float, float]:
+    """``nominal-noise``'s std (N, surge and sway): the table's ``nominal_noise_N`` (two
+    numbers >= 0) or :data:`NOMINAL_DELTA_NOISE`."""
+    if not isinstance(spec, Mapping) or "nominal_noise_N" not in spec:
+        return NOMINAL_DELTA_NOISE
+    value = spec["nominal_noise_N"]
+    ok = (
+        isinstance(value, Sequence)
+        and not isinstance(value, str)
+        and len(value) == 2
+        and all(
+            isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < math.inf
+            for v in value
+        )
+    )
+    if not ok:
+        raise ValueError(f"authors: nominal_noise_N must be two stds in N >= 0, got {value!r}")
+    return (float(value[0]), float(value[1]))
 
 
 def acceleration_lag(spec: str | Sequence[str] | Mapping[str, Any] | None) -> float:
@@ -406,8 +495,8 @@ def acceleration_lag_steps(spec: str | Sequence[str] | Mapping[str, Any] | None,
 
 
 def _check(name: str) -> None:
-    if name not in SWITCHES and name not in FLOWN_SWITCHES:
+    if name not in SWITCHES and name not in FLOWN_SWITCHES and name not in CANDIDATE_SWITCHES:
         raise ValueError(
             f"authors: unknown switch {name!r}; switches: {', '.join(SWITCHES)}, "
-            f"{', '.join(FLOWN_SWITCHES)}, or 'all' / 'flown'"
+            f"{', '.join(FLOWN_SWITCHES)}, {', '.join(CANDIDATE_SWITCHES)}, or 'all' / 'flown'"
         )

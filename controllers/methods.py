@@ -202,6 +202,9 @@ class MPCController(Controller):
         if "flown-noise" in self.switches:
             noise = self._noise_rng.standard_normal(2)
             m = self._add_force(m, np.asarray(authors_.FLOWN_DELTA_NOISE) * noise)
+        if "nominal-noise" in self.switches:
+            noise = self._noise_rng.standard_normal(2)
+            m = self._add_force(m, np.asarray(authors_.nominal_noise(self.authors)) * noise)
         self._measurement = m
         if m.interval_ended or self.estimator.reads_truth:  # no reading before the 1st step
             self.estimator.update(m)
@@ -378,7 +381,7 @@ def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], A
     return build
 
 
-def _gp_options(authors: AuthorsSpec) -> dict[str, Any]:
+def _gp_options(authors: AuthorsSpec, code_state: bool = True) -> dict[str, Any]:
     """``GPEstimator`` keyword arguments of the authors' estimator switches
     (:mod:`controllers.authors`): ``features`` -> first differences; ``gp-data`` -> D^1 at
     their 9 Hz, no noise floor, no clip; ``gp-rate`` -> every sample the 10 Hz GP loop
@@ -391,7 +394,32 @@ def _gp_options(authors: AuthorsSpec) -> dict[str, Any]:
         options.update(d1_stride=1)
     if "gp-data" in switches:
         options.update(d1_rate=authors_.GP_D1_RATE, min_noise_std=0.0, delta_bound=math.inf)
+    state = authors_.code_state(authors) if code_state else None
+    if state is not None:  # the node's rate while it records D^1 at that commit
+        options.update(d1_rate=state["d1_rate"])
     return options
+
+
+def _code_state_window(authors: AuthorsSpec, default: int) -> int:
+    """The D^2 window of the spec's ``code_state`` (``controllers.authors.CODE_STATES``),
+    else ``default``."""
+    state = authors_.code_state(authors)
+    return default if state is None else int(state["window"])
+
+
+def _dense_state(authors: AuthorsSpec, name: str, lambdas: Sequence[float]) -> bool:
+    """Whether the spec's ``code_state`` linked the dense GP library (c9ee287). There every
+    launch file sets lambda = 1, so the dense library's forgetting (``libgp_dense/src/gp.cc:
+    404-441``) never acted and is not emulated: other forgetting factors are refused."""
+    state = authors_.code_state(authors)
+    if state is None or state["library"] != "dense":
+        return False
+    if any(lam != 1.0 for lam in lambdas) or len(lambdas) != 1:
+        raise ValueError(
+            f"{name}: code_state {state['commit']} ran one GP with lambda = 1 (its dense "
+            f"library's forgetting is not emulated); got lambdas {list(lambdas)}"
+        )
+    return True
 
 
 def _inducing(authors: AuthorsSpec) -> dict[str, Any]:
@@ -422,9 +450,16 @@ def mhe(name: str, qp_solver: str = "hpipm", authors: AuthorsSpec = None) -> MPC
 
 
 def gp_mpc(name: str, window: int = 10, authors: AuthorsSpec = None) -> MPCController:
-    """Dense GP over the last ``window`` samples (option ``window``, >= 1)."""
-    window = integer("window", window, 1)
-    estimator = GPEstimator(lambda h: DenseGP(h, window=window), name, **_gp_options(authors))
+    """Dense GP over D^1 and the last ``window`` samples (option ``window``, >= 1). With a
+    ``code_state`` (:data:`controllers.authors.CODE_STATES`) the window is that commit's,
+    and at 916ee98, whose node linked the sparse library, the GP is ``lambda-1.0``'s."""
+    window = _code_state_window(authors, integer("window", window, 1))
+    state = authors_.code_state(authors)
+    if state is not None and state["library"] == "sparse":  # that commit's GP: lambda-1.0's
+        make: Callable[[SEHyper], Any] = _asgp((1.0,), window=window, **_inducing(authors))
+    else:
+        make = lambda h: DenseGP(h, window=window)  # noqa: E731
+    estimator = GPEstimator(make, name, **_gp_options(authors))
     return MPCController(name=name, estimator=estimator, authors=authors)
 
 
@@ -434,14 +469,23 @@ def fast_agp(name: str, lam: float = 0.97, authors: AuthorsSpec = None) -> MPCCo
     control]`` and dynamic inducing points, so ``features`` and the inducing part of
     ``gp-data`` leave it alone."""
     lam = unit_interval("lam", lam, closed_right=True)
-    options = {k: v for k, v in _gp_options(authors).items() if k != "differences"}
+    # separate code: the gp_regression node's code states do not apply to it
+    options = _gp_options(authors, code_state=False)
+    options.pop("differences", None)
     estimator = GPEstimator(_asgp((lam,)), name, **options)
     return MPCController(name=name, estimator=estimator, authors=authors)
 
 
 def fixed_lambda(name: str, lam: float, authors: AuthorsSpec = None) -> MPCController:
+    """One forgetting sparse GP (``lambda-*``); at ``code_state = "c9ee287"`` the exact dense
+    GP of that commit (lambda = 1 only, see :func:`_dense_state`)."""
     lam = unit_interval("lam", lam, closed_right=True)
-    estimator = GPEstimator(_asgp((lam,), **_inducing(authors)), name, **_gp_options(authors))
+    window = _code_state_window(authors, ASGP_SETTINGS["window"])
+    if _dense_state(authors, name, (lam,)):
+        make: Callable[[SEHyper], Any] = lambda h: DenseGP(h, window=window)  # noqa: E731
+    else:
+        make = _asgp((lam,), window=window, **_inducing(authors))
+    estimator = GPEstimator(make, name, **_gp_options(authors))
     return MPCController(name=name, estimator=estimator, authors=authors)
 
 
@@ -457,8 +501,10 @@ def df_gp(
     lambdas = tuple(unit_interval("lambdas entry", lam, closed_right=True) for lam in lambdas)
     if not lambdas:
         raise ValueError("lambdas must name at least one forgetting factor")
+    _dense_state(authors, name, lambdas)  # no DF-GP at the dense state
+    window = _code_state_window(authors, ASGP_SETTINGS["window"])
     estimator = DFGPEstimator(
-        _asgp(lambdas, **_inducing(authors)),
+        _asgp(lambdas, window=window, **_inducing(authors)),
         name,
         num_models=len(lambdas),
         weights=weights,

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmarks.studies.chatter import RECORDINGS, signal_stats, target
+from benchmarks.studies.chatter import RECORDINGS, score, signal_stats, target
 
 
 def _signal(amplitude=8.0, hz=2.5, gp_start=8.0, onset=1.0, seed=0):
@@ -55,7 +55,6 @@ def test_the_target_of_the_authors_recordings():
 
 
 def test_score_holds_a_candidate_to_every_band():
-    from benchmarks.studies.chatter import score
 
     goal = target()
     want = goal.set_index(["method", "axis"]).loc[("lambda-1.0", "x")]
@@ -77,3 +76,28 @@ def test_score_holds_a_candidate_to_every_band():
     for rows, passes in ((on_target, True), (too_big, False), (too_late, False), (calm, False)):
         got = score(pd.DataFrame(rows), goal).iloc[0]
         assert got.passes == passes
+
+
+def test_stand_in_scores_a_method_against_another_rows_recording() -> None:
+    """``--stand-in df-gp-qp=df-gp``: the QP combiner judged by DF-GP's (calm) recording,
+    not passed through as an unknown method; the target itself is unchanged."""
+    goal = target()
+    want = goal.set_index(["method", "axis"]).loc[("df-gp", "x")]
+    rows = [
+        {
+            "method": "df-gp-qp",
+            "axis": "x",
+            "seed": s,
+            "chatters": False,
+            "hp_std_N": want.hp_std_N,
+            "peak_hz": want.peak_hz,
+            "onset_s": float("nan"),
+            "quiet_std_N": 0.2,
+        }
+        for s in range(3)
+    ]
+    assert score(pd.DataFrame(rows), goal).empty  # not a target row by itself
+    got = score(pd.DataFrame(rows), goal, {"df-gp-qp": "df-gp"}).iloc[0]
+    assert (got.method, got.row, bool(got.passes)) == ("df-gp-qp", "df-gp", True)
+    loud = [{**r, "hp_std_N": 3.0 * want.hp_std_N} for r in rows]
+    assert not score(pd.DataFrame(loud), goal, {"df-gp-qp": "df-gp"}).iloc[0].passes

@@ -2,7 +2,7 @@
 issue #36, fixed before any candidate mechanism is scored.
 
     auv-bench study chatter-target [--out results/chatter-calibration]
-    auv-bench study chatter-target --score SWEEP [--out DIR]
+    auv-bench study chatter-target --score SWEEP [--stand-in METHOD=ROW ...] [--out DIR]
 
 Their fixed-lambda runs' measured disturbance (``benchmarks/data/authors-sim-recording/``)
 chatters from the first GP prediction on; their nominal run does not. Per recording, on the
@@ -24,13 +24,17 @@ x (surge) and y (sway) measured disturbance (N: the logged ``Delta / 11.4 kg`` t
 (:data:`BAND`), written once, before any candidate runs, as ``target.md``. ``--score SWEEP``
 measures the same on a candidate's runs (:func:`sweep_stats`: the measured disturbance its
 estimator was given, from the step logs) and says which bands hold (:func:`score`), into
-``DIR/score.md``.
+``DIR/score.md``. ``--stand-in df-gp-qp=df-gp`` scores a method against another row's
+recording (a candidate for how that row was computed, e.g. a different combiner); the
+target is not changed. A candidate passes only when every row of the target is scored and
+each passes; a sweep missing rows is reported as partial.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -184,13 +188,18 @@ def sweep_stats(sweep: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def score(stats: pd.DataFrame, goal: pd.DataFrame) -> pd.DataFrame:
+def score(
+    stats: pd.DataFrame, goal: pd.DataFrame, stand_in: Mapping[str, str] | None = None
+) -> pd.DataFrame:
     """Per method and axis of a candidate (:func:`sweep_stats`): the mean high-pass std,
     the median peak and onset over seeds, the share of chattering seeds, and whether each
-    band of ``goal`` (:func:`target`) holds (``passes``: all that apply)."""
+    band of ``goal`` (:func:`target`) holds (``passes``: all that apply). ``stand_in`` maps a
+    method to the target row it is scored against (``row`` column; default: its own)."""
+    stand_in = dict(stand_in or {})
     rows = []
     for (method, axis), g in stats.groupby(["method", "axis"], sort=False):
-        want = goal[(goal.method == method) & (goal.axis == axis)]
+        row = stand_in.get(method, method)
+        want = goal[(goal.method == row) & (goal.axis == axis)]
         if want.empty:
             continue
         w = want.iloc[0]
@@ -208,10 +217,12 @@ def score(stats: pd.DataFrame, goal: pd.DataFrame) -> pd.DataFrame:
         rows.append(
             {
                 "method": method,
+                "row": row,
                 "axis": axis,
                 "seeds": len(g),
                 "hp_std_N": std,
                 "target_std_N": float(w.hp_std_N),
+                "log2_std_ratio": math.log2(std / float(w.hp_std_N)),
                 "peak_hz": peak,
                 "onset_s": onset,
                 "chatters_share": chatters,
@@ -282,7 +293,9 @@ def _markdown(table: pd.DataFrame, command: str) -> str:
     return "\n".join(line for line in lines if line is not None) + "\n"
 
 
-def _score_markdown(result: pd.DataFrame, sweep: Path, command: str) -> str:
+def _score_markdown(
+    result: pd.DataFrame, sweep: Path, command: str, target_rows: set[tuple[str, str]]
+) -> str:
     lines = [
         f"# Chatter of `{sweep}` against the calibration target",
         "",
@@ -298,14 +311,37 @@ def _score_markdown(result: pd.DataFrame, sweep: Path, command: str) -> str:
     yes = {True: "yes", False: "**no**"}
     for r in result.itertuples():
         onset = "-" if math.isnan(r.onset_s) else f"{r.onset_s:.1f}"
+        name = r.method if r.row == r.method else f"{r.method} (as {r.row})"
         lines.append(
-            f"| {r.method} | {r.axis} | {r.seeds} | {r.hp_std_N:.2f} | {r.target_std_N:.2f} | "
+            f"| {name} | {r.axis} | {r.seeds} | {r.hp_std_N:.2f} | {r.target_std_N:.2f} | "
             f"{r.peak_hz:.2f} | {onset} | {100 * r.chatters_share:.0f} % | {yes[r.std_ok]} | "
             f"{yes[r.peak_ok]} | {yes[r.onset_ok]} | {yes[r.passes]} |"
         )
-    passed = bool(result.passes.all()) if len(result) else False
-    lines += ["", f"Every row passes: {'yes' if passed else 'no'}.", "", report_line(command)]
+    missing = sorted(set(target_rows) - set(zip(result.row, result.axis, strict=True)))
+    if missing:
+        names = ", ".join(f"{m} {a}" for m, a in missing)
+        verdict = f"Partial: {len(missing)} target rows not scored ({names}); no verdict."
+    else:
+        verdict = f"Every row passes: {'yes' if bool(result.passes.all()) else 'no'}."
+    if len(result):
+        # distance from the std band (within 2x: |log2 ratio| <= 1), in factors of 2
+        outside = (result.log2_std_ratio.abs() - math.log2(BAND["std_factor"])).clip(lower=0.0)
+        verdict += (
+            f" Rows passing: {int(result.passes.sum())} of {len(result)}; mean |log2(std /"
+            f" target)| {result.log2_std_ratio.abs().mean():.2f}, mean distance outside the"
+            f" std band {outside.mean():.2f} (factors of 2)."
+        )
+    lines += ["", verdict, "", report_line(command)]
     return "\n".join(lines) + "\n"
+
+
+def _stand_in(item: str) -> tuple[str, str]:
+    method, sep, row = item.partition("=")
+    if not sep or not method or row not in RECORDINGS.values():
+        raise SystemExit(
+            f"--stand-in {item!r}: give METHOD=ROW with ROW one of {sorted(RECORDINGS.values())}"
+        )
+    return method, row
 
 
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
@@ -317,14 +353,23 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     )
     parser.add_argument("--out", type=Path, default=Path("runs/chatter-calibration"))
     parser.add_argument("--score", type=Path, metavar="SWEEP", help="score a candidate sweep")
+    parser.add_argument(
+        "--stand-in",
+        nargs="+",
+        default=[],
+        metavar="METHOD=ROW",
+        help="score METHOD against the target row ROW (e.g. df-gp-qp=df-gp)",
+    )
     args = parser.parse_args(argv)
+    stand_in = dict(_stand_in(item) for item in args.stand_in)
     table = target()
     args.out.mkdir(parents=True, exist_ok=True)
     words = ["auv-bench study chatter-target", *(argv or [])]
     if args.score is not None:
-        result = score(sweep_stats(args.score), table)
+        result = score(sweep_stats(args.score), table, stand_in)
         write_atomic(args.out / "score.csv", result.to_csv(index=False, float_format="%.6g"))
-        text = _score_markdown(result, args.score, " ".join(words))
+        rows = set(zip(table.method, table.axis, strict=True))
+        text = _score_markdown(result, args.score, " ".join(words), rows)
         write_atomic(args.out / "score.md", text)
         print(text)
         return 0
