@@ -19,7 +19,8 @@
     auv-bench prediction SWEEP [--out DIR]
     auv-bench real-runs [LOG ...] [--replica SWEEP] [--out DIR]
     auv-bench power --sd SD_A SD_B (--diff D | --n N_A N_B) [--power P] [--alpha A]
-    auv-bench authors-ablation [--seeds N] [--jobs J] [--out DIR] [--force] [--table-only]
+    auv-bench authors-ablation [--factorial] [--seeds N] [--jobs J] [--out DIR] [--force]
+                               [--table-only]
 
 SCENARIO is a shipped name (``auv-bench list``) or a path to a TOML file. Every output goes
 under ``runs/`` unless ``--out`` says otherwise. Bad input exits with code 2 and a one-line
@@ -379,9 +380,16 @@ def _parser() -> argparse.ArgumentParser:
     power.add_argument("--power", type=float, default=0.8)
     power.add_argument("--alpha", type=float, default=0.05)
     ablate = command("authors-ablation", help="each authors' switch added to ours / removed")
-    ablate.add_argument("--seeds", type=_positive, default=5)
+    ablate.add_argument("--seeds", type=_positive, default=None, help="default 5 (3: --factorial)")
     ablate.add_argument("--jobs", type=_positive, default=1)
-    ablate.add_argument("--out", type=Path, default=Path("runs/authors-ablation"))
+    ablate.add_argument(
+        "--out", type=Path, default=None, help="default runs/authors-ablation (-factorial)"
+    )
+    ablate.add_argument(
+        "--factorial",
+        action="store_true",
+        help="main effects and interactions of the load-bearing switches (2^(6-1) design)",
+    )
     ablate.add_argument("--force", action="store_true", help="replace runs of other settings")
     ablate.add_argument("--table-only", action="store_true", help="rebuild the table, run nothing")
     return parser
@@ -680,12 +688,22 @@ def _cmd_prediction(args: argparse.Namespace, invoked: str) -> None:
 
 
 def _cmd_authors_ablation(args: argparse.Namespace, invoked: str) -> None:
+    if args.factorial:
+        from benchmarks.studies.authors_factorial import factorial_table, run_factorial
+
+        out = args.out or Path("runs/authors-factorial")
+        if not args.table_only:
+            run_factorial(out, seeds=args.seeds or 3, jobs=args.jobs, force=args.force)
+        factorial_table(out, invoked)
+        print((out / "factorial.md").read_text())
+        return
     from benchmarks.studies.authors_ablation import ablation_table, run_ablation
 
+    out = args.out or Path("runs/authors-ablation")
     if not args.table_only:
-        run_ablation(args.out, seeds=args.seeds, jobs=args.jobs, force=args.force)
-    ablation_table(args.out, invoked)
-    print((args.out / "ablation.md").read_text())
+        run_ablation(out, seeds=args.seeds or 5, jobs=args.jobs, force=args.force)
+    ablation_table(out, invoked)
+    print((out / "ablation.md").read_text())
 
 
 def _cmd_power(args: argparse.Namespace, _invoked: str) -> None:
