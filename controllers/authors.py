@@ -51,6 +51,7 @@ __all__ = [
     "ACCELERATION_LAG_S",
     "AUTHORS_HORIZON_S",
     "AUTHORS_HOVER_Z",
+    "AUTHORS_HYPER",
     "AUTHORS_MASS",
     "AUTHORS_U_BOUNDS",
     "CANDIDATE_SWITCHES",
@@ -359,6 +360,80 @@ CODE_STATES: dict[str, dict[str, Any]] = {
     "c9ee287": {"library": "dense", "window": 5, "d1_rate": 8.0},
 }
 
+#: The hyperparameters their GP node fitted and stored, ``[log l_1..6, log sf, log sn]`` per
+#: axis of the 6-D inputs ``[Delta, velocity, wrench]`` and their first differences, on
+#: standardised data (libgp's ``CovSum(CovSEard, CovNoise)``, the parameterisation of
+#: :class:`controllers.gp.kernels.SEHyper`): line 10 of ``gp_regression/data/gp/
+#: gp_initial_{x,y,z}.dat`` at each commit. The node refits them every run
+#: (``create_new_gp_initial`` true), so each file holds the fit of the last run before the
+#: commit; ``gp-hyper`` uses them instead of our fit.
+AUTHORS_HYPER: dict[str, dict[int, tuple[float, ...]]] = {
+    "916ee98": {
+        0: (
+            1.003758351,
+            0.673167712,
+            1.540546337,
+            4.198273411,
+            3.96879066,
+            4.511900918,
+            0.5243414899,
+            -3.013819324,
+        ),
+        1: (
+            0.5427928922,
+            -0.1003559357,
+            1.37388809,
+            2.412298769,
+            1.522248816,
+            2.115766391,
+            -0.3307389704,
+            -3.399769513,
+        ),
+        2: (
+            0.9267701622,
+            0.1138352831,
+            0.7253381135,
+            2.22042635,
+            1.786429966,
+            1.488497128,
+            0.4386876262,
+            -3.554913836,
+        ),
+    },
+    "c9ee287": {
+        0: (
+            1.357636623,
+            0.1639419569,
+            0.705722065,
+            2.742964799,
+            2.230962122,
+            1.763745033,
+            -0.09852068773,
+            -2.96832125,
+        ),
+        1: (
+            1.170795453,
+            -0.1529949785,
+            1.498748636,
+            3.749499821,
+            2.351885752,
+            3.289136822,
+            0.2948114919,
+            -3.476736355,
+        ),
+        2: (
+            0.7680697701,
+            1.698407789,
+            1.835618818,
+            2.351058295,
+            3.40745443,
+            1.306975623,
+            0.544171501,
+            -2.716157637,
+        ),
+    },
+}
+
 #: Candidate mechanisms of the chatter calibration (issue #36): not in ``"all"`` (the
 #: committed pipeline), named one by one.
 CANDIDATE_SWITCHES: dict[str, Switch] = {
@@ -372,6 +447,14 @@ CANDIDATE_SWITCHES: dict[str, Switch] = {
             "only, :data:`NOMINAL_DELTA_NOISE`)",
             f"{_SIM}: bluerov2_trajectory/figure8/nogpnn.txt "
             "(results/chatter-calibration/target.md)",
+        ),
+        Switch(
+            "gp-hyper",
+            "the GP methods use the hyperparameters their node stored (the spec's "
+            "code_state's, else 916ee98's) instead of fitting them on D^1; needs the 6-D "
+            "inputs of 'features' (not Fast-AGP, separate code)",
+            f"{_SIM}: disturbance_estimation/gp_regression/data/gp/gp_initial_{{x,y,z}}.dat "
+            "line 10 (:data:`AUTHORS_HYPER`)",
         ),
     )
 }

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import ClassVar, Protocol
 
 import numpy as np
@@ -215,6 +215,9 @@ class GPEstimator(DisturbanceEstimator):
             :func:`controllers.gp.kernels.fit_hyperparameters`.
         delta_bound: predictions are clipped to +- this (N, Nm), a safety net against a
             GP extrapolating wildly (the MHE uses the same bound).
+        hyper: per axis index, hyperparameters to use instead of the fit on D^1 (the
+            authors' stored ones, ``controllers.authors.AUTHORS_HYPER``); D^1 still sets
+            the standardisation.
     """
 
     def __init__(
@@ -230,6 +233,7 @@ class GPEstimator(DisturbanceEstimator):
         fit_iterations: int = 50,
         min_noise_std: float = 0.05,
         delta_bound: float = 60.0,
+        hyper: Mapping[int, SEHyper] | None = None,
     ) -> None:
         if not set(axes) <= {0, 1, 2, 3}:
             raise ValueError(f"axes must be indices into [x, y, z, Mz], got {axes!r}")
@@ -248,6 +252,7 @@ class GPEstimator(DisturbanceEstimator):
         self.fit_iterations = fit_iterations
         self.min_noise_std = min_noise_std
         self.delta_bound = delta_bound
+        self.hyper = dict(hyper or {})
 
     def reset(self, params: VehicleParams, dt: float) -> None:
         super().reset(params, dt)
@@ -292,7 +297,7 @@ class GPEstimator(DisturbanceEstimator):
         self._predict_all()
 
     def _fit_all(self) -> None:
-        for ax in self._axes.values():
+        for j, ax in self._axes.items():
             a = np.array(ax.d1_a)
             y = np.array(ax.d1_y)
             if len(y) < 5:
@@ -303,9 +308,16 @@ class GPEstimator(DisturbanceEstimator):
             ax.std_y = float(y.std()) if y.std() > 1e-9 else 1.0
             a_s = (a - ax.mean_a) / ax.std_a
             y_s = (y - ax.mean_y) / ax.std_y
-            hyper = fit_hyperparameters(  # eq. (17) on D^1 (Algorithm 1, line 3)
-                a_s, y_s, maxiter=self.fit_iterations, min_noise_std=self.min_noise_std
-            )
+            hyper = self.hyper.get(j)
+            if hyper is None:
+                hyper = fit_hyperparameters(  # eq. (17) on D^1 (Algorithm 1, line 3)
+                    a_s, y_s, maxiter=self.fit_iterations, min_noise_std=self.min_noise_std
+                )
+            elif hyper.lengthscales.size != a_s.shape[1]:
+                raise ValueError(
+                    f"{self.name}: given hyperparameters have {hyper.lengthscales.size} "
+                    f"length scales, the inputs {a_s.shape[1]} dimensions"
+                )
             ax.model = self.make_regressor(hyper)
             ax.model.fit(a_s, y_s)
         self._ready = True

@@ -397,6 +397,12 @@ def _gp_options(authors: AuthorsSpec, code_state: bool = True) -> dict[str, Any]
     state = authors_.code_state(authors) if code_state else None
     if state is not None:  # the node's rate while it records D^1 at that commit
         options.update(d1_rate=state["d1_rate"])
+    if "gp-hyper" in switches and code_state:  # not Fast-AGP (3-D inputs, own code)
+        commit = "916ee98" if state is None else state["commit"]
+        options["hyper"] = {
+            j: SEHyper.from_theta(np.array(theta))
+            for j, theta in authors_.AUTHORS_HYPER[commit].items()
+        }
     return options
 
 

@@ -91,3 +91,44 @@ def test_nominal_noise_has_its_std_and_follows_the_episode_seed() -> None:
     np.testing.assert_allclose(a.std(axis=0), [0.220, 0.135], rtol=0.05)
     table = {"switches": ["nominal-noise"], "nominal_noise_N": [0.5, 0.0]}
     np.testing.assert_allclose(draws(table, 3).std(axis=0), [0.5, 0.0], rtol=0.05, atol=1e-12)
+
+
+def test_gp_hyper_uses_the_stored_line_instead_of_a_fit() -> None:
+    """Line 10 of gp_initial_x.dat at 916ee98, read by hand: log l_1 = 1.003758351, log sn =
+    -3.013819324 (l_1 = 2.729, sn = 0.0491)."""
+    est = _gp("lambda-1.0", None)
+    assert est.hyper == {}
+    est = make_method("lambda-1.0", authors=["features", "gp-data", "gp-hyper"]).estimator
+    assert est.hyper[0].lengthscales[0] == pytest.approx(2.729, abs=1e-3)
+    assert est.hyper[0].noise_std == pytest.approx(0.0491, abs=1e-4)
+    c9 = make_method(
+        "gp-mpc", authors={"switches": ["features", "gp-data", "gp-hyper"], "code_state": "c9ee287"}
+    ).estimator
+    assert c9.hyper[1].lengthscales[1] == pytest.approx(np.exp(-0.1529949785))
+
+    seen: list[SEHyper] = []
+
+    def capture(h: SEHyper) -> DenseGP:
+        seen.append(h)
+        return DenseGP(h, window=5)
+
+    given = {0: SEHyper(np.full(3, 7.0), 2.0, 0.3)}
+    gp = GPEstimator(capture, "probe", axes=(0,), d1_duration=0.5, d1_stride=1, hyper=given)
+    from auv_gym.params import TABLE_I
+    from controllers.measurement import Measurement
+
+    gp.reset(TABLE_I, 0.05)
+    rng = np.random.default_rng(0)
+    for k in range(1, 20):
+        gp.update(
+            Measurement(
+                time=0.05 * k,
+                age=0,
+                state=rng.normal(size=8),
+                applied=rng.normal(size=4),
+                disturbance=rng.normal(size=4),
+                acceleration=np.zeros(4),
+                interval_ended=True,
+            )
+        )
+    assert seen and seen[0] is given[0]  # not refitted
