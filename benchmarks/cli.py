@@ -66,6 +66,7 @@ STUDIES: dict[str, str] = {
     "flown-ablation": "benchmarks.studies.flown_ablation",
     "chatter-target": "benchmarks.studies.chatter",
     "flown-calibration": "benchmarks.studies.flown",
+    "table2-verdict": "benchmarks.studies.table2_verdict",
 }
 #: The most seeds one sweep takes (``--seeds``, a scenario's ``seeds``).
 MAX_SEEDS = 10_000

@@ -36,6 +36,7 @@ __all__ = [
     "bootstrap_interval",
     "compare",
     "detectable_difference",
+    "paired_intervals",
     "paired_permutation_interval",
     "permutation_interval",
     "runs_needed",
@@ -166,6 +167,19 @@ def paired_permutation_interval(d, confidence: float = 0.95) -> tuple[float, flo
     lo = -math.inf if inside[0] == 0 else float(points[inside[0] - 1])
     hi = math.inf if inside[-1] == mids.size - 1 else float(points[inside[-1]])
     return lo, hi
+
+
+def paired_intervals(d: np.ndarray) -> dict[str, tuple[float, float]]:
+    """95 % intervals of the mean of paired differences ``d`` (m): Student t and the exact
+    sign-flip permutation interval
+    (:func:`paired_permutation_interval`)."""
+    d = np.asarray(d, dtype=float)
+    n = d.size
+    if n < 2:
+        return {"t": (math.nan, math.nan), "permutation": (math.nan, math.nan)}
+    half = stats.t.ppf(0.975, n - 1) * d.std(ddof=1) / math.sqrt(n)
+    perm = paired_permutation_interval(d) if n <= 16 else (math.nan, math.nan)
+    return {"t": (float(d.mean() - half), float(d.mean() + half)), "permutation": perm}
 
 
 @dataclass(frozen=True)

@@ -32,9 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
-from scipy import stats
 
 from benchmarks.harness.grids import set_key
 from benchmarks.harness.helptext import PlainHelpFormatter
@@ -43,7 +41,7 @@ from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
 from benchmarks.harness.store import finished_runs
 from benchmarks.harness.sweep import sweep_variants
-from benchmarks.report.intervals import paired_permutation_interval, welch_interval
+from benchmarks.report.intervals import paired_intervals, welch_interval
 from benchmarks.report.tables import load_results, variant_results
 from controllers.authors import FLOWN
 
@@ -53,7 +51,6 @@ __all__ = [
     "FlownVariant",
     "ablation_table",
     "counterfactuals",
-    "paired_intervals",
     "run",
     "variants",
 ]
@@ -155,19 +152,6 @@ def run(out: Path, seeds: int = 10, jobs: int = 1, force: bool = False) -> None:
     """Write every variant's scenario and sweep the missing runs (resumable)."""
     texts = ((v.name, _scenario_text(v, seeds)) for v in variants())
     sweep_variants(out, texts, jobs=jobs, force=force)
-
-
-def paired_intervals(d: np.ndarray) -> dict[str, tuple[float, float]]:
-    """95 % intervals of the mean of paired differences ``d`` (m): Student t and the exact
-    sign-flip permutation interval
-    (:func:`~benchmarks.report.intervals.paired_permutation_interval`)."""
-    d = np.asarray(d, dtype=float)
-    n = d.size
-    if n < 2:
-        return {"t": (math.nan, math.nan), "permutation": (math.nan, math.nan)}
-    half = stats.t.ppf(0.975, n - 1) * d.std(ddof=1) / math.sqrt(n)
-    perm = paired_permutation_interval(d) if n <= 16 else (math.nan, math.nan)
-    return {"t": (float(d.mean() - half), float(d.mean() + half)), "permutation": perm}
 
 
 def ablation_table(out: Path, command: str = "") -> pd.DataFrame:
