@@ -225,9 +225,10 @@ def _fake_sweep(folder: Path, traj: dict[str, list[float]]) -> None:
             (run / "summary.json").write_text(json.dumps(summary))
 
 
-def test_ablation_table_pairs_seeds_and_shares_the_gap(tmp_path):
-    """df-gp: ours 0.01/0.02, authors 0.03/0.05 (gap 0.025); + zero-z 0.02/0.03 -> paired
-    diff 0.01 = 40 % of the gap; authors - zero-z 0.02/0.04 -> diff -0.01, 40 % again."""
+def test_ablation_table_pairs_seeds(tmp_path):
+    """df-gp: ours 0.01/0.02, authors 0.03/0.05; + zero-z 0.02/0.03 -> paired diff 0.01;
+    authors - zero-z 0.02/0.04 -> diff -0.01. No share of the gap (issue #36: the switches
+    interact, so one-at-a-time differences attribute nothing)."""
     from benchmarks.studies.authors_ablation import ablation_table
 
     lambdas = {f"lambda-{lam}": [0.06, 0.06] for lam in ("1.0", "0.8", "0.6")}
@@ -239,10 +240,9 @@ def test_ablation_table_pairs_seeds_and_shares_the_gap(tmp_path):
     add = table.loc[("add-zero-z", "df-gp")]
     assert add.traj_diff_vs_base == pytest.approx(0.01)
     assert add.traj_diff_vs_base_ci95 == pytest.approx(0.0, abs=1e-12)  # the same on both seeds
-    assert add.share_of_gap_pct == pytest.approx(40.0)
+    assert "share_of_gap_pct" not in table.columns
     remove = table.loc[("remove-zero-z", "df-gp")]
     assert remove.traj_diff_vs_base == pytest.approx(-0.01)
-    assert remove.share_of_gap_pct == pytest.approx(40.0)
     assert remove.pred_diff_vs_base == pytest.approx(-0.1)
     text = (tmp_path / "ablation.md").read_text()
     assert "| ours | df-gp < gp-mpc < lambda-0.6 < lambda-0.8 < lambda-1.0 | yes |" in text

@@ -1,4 +1,4 @@
-"""Each authors' switch's share of the gap to Table II: the ablation both ways (issue #22).
+"""Each authors' switch added to ours and removed from theirs: the ablation both ways (#22).
 
     auv-bench authors-ablation [--out runs/authors-ablation] [--seeds 5] [--jobs 2]
 
@@ -13,10 +13,13 @@ resume, content hashes and atomic files hold as for ``auv-bench run``.
 ``OUT/ablation.md`` / ``.csv``: per variant and learner row the trajectory error and the
 authors' prediction error (:func:`benchmarks.harness.metrics.paper_prediction_error`), mean over
 seeds, with the paired difference from the variant's base (mean ± 95 % paired t over the
-seeds both ran: the seeds draw the same noise and start in both) and that difference as a
-share of the whole gap (authors base - ours base) of the same row; then each variant's
-ranking of the learners by trajectory error, and whether it has the paper's ordering
-(DF-GP below GP-MPC and the three fixed lambdas).
+seeds both ran: the seeds draw the same noise and start in both); then each variant's ranking
+of the learners by trajectory error, and whether it has the paper's ordering (DF-GP below
+GP-MPC and the three fixed lambdas). It is a screen of inert against load-bearing switches:
+the effects change with the base (the switches interact), so they are not shares of the gap
+to Table II. ``auv-bench authors-ablation --factorial``
+(:mod:`benchmarks.studies.authors_factorial`) estimates the load-bearing switches' main
+effects and two-way interactions.
 """
 
 from __future__ import annotations
@@ -144,16 +147,12 @@ def ablation_table(out: Path, command: str) -> pd.DataFrame:
             b = base[base.method == method].set_index("seed")
             if r.empty:
                 continue
-            ours_m = results["ours"].query("method == @method").trajectory_error.mean()
-            auth_m = results["authors"].query("method == @method").trajectory_error.mean()
             is_base = variant.change == "(base)"
             nan2 = (math.nan, math.nan)
             diff, diff_ci = nan2 if is_base else _paired(r.trajectory_error, b.trajectory_error)
             pdiff, pdiff_ci = (
                 nan2 if is_base else _paired(r.prediction_error_paper, b.prediction_error_paper)
             )
-            gap = auth_m - ours_m
-            direction = 1.0 if variant.base == "ours" else -1.0
             rows.append(
                 {
                     "variant": variant.name,
@@ -164,9 +163,6 @@ def ablation_table(out: Path, command: str) -> pd.DataFrame:
                     "trajectory_error": float(r.trajectory_error.mean()),
                     "traj_diff_vs_base": diff,
                     "traj_diff_vs_base_ci95": diff_ci,
-                    "share_of_gap_pct": 100.0 * direction * diff / gap
-                    if not is_base and gap
-                    else math.nan,
                     "prediction_error_paper": float(r.prediction_error_paper.mean()),
                     "pred_diff_vs_base": pdiff,
                     "pred_diff_vs_base_ci95": pdiff_ci,
@@ -197,14 +193,14 @@ def _markdown(table: pd.DataFrame, results: dict, command: str) -> str:
         "variant adds one switch to ours or removes one from the authors'. Trajectory error "
         "(m) and the authors' prediction error (m/s², mean |F − Δ̂| / 11.4 kg on x over the "
         "run) are means over seeds; *Δ vs base* is the paired difference from the variant's "
-        "base over the same seeds (mean ± 95 % paired t); *share of gap* is that Δ as a "
-        "percentage of (authors − ours) of the same row, signed so that a switch that moves "
-        "the row towards the authors' base counts positive in both directions. Table II's "
-        "printed values in *italics*.",
+        "base over the same seeds (mean ± 95 % paired t). The effects change with the base "
+        "(the switches interact), so this screens inert from load-bearing switches and "
+        "attributes nothing: `authors-factorial/factorial.md` has the load-bearing switches' "
+        "main effects and two-way interactions. Table II's printed values in *italics*.",
         "",
-        "| variant | method | trajectory error [m] | Δ traj. vs base [m] | share of gap % | "
+        "| variant | method | trajectory error [m] | Δ traj. vs base [m] | "
         "prediction error [m/s²] | Δ pred. vs base | ended early |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "|---|---|---:|---:|---:|---:|---:|",
     ]
     for r in table.itertuples():
         paper_t = f" *({r.paper_trajectory_error:.3g})*" if r.change == "(base)" else ""
@@ -216,7 +212,7 @@ def _markdown(table: pd.DataFrame, results: dict, command: str) -> str:
         lines.append(
             f"| {r.variant} | {r.method} | {_fmt(r.trajectory_error)}{paper_t} | "
             f"{_fmt(r.traj_diff_vs_base, r.traj_diff_vs_base_ci95, 3)} | "
-            f"{_fmt(r.share_of_gap_pct, digits=3)} | {_fmt(r.prediction_error_paper)}{paper_p} | "
+            f"{_fmt(r.prediction_error_paper)}{paper_p} | "
             f"{_fmt(r.pred_diff_vs_base, r.pred_diff_vs_base_ci95, 3)} | "
             f"{r.ended_early} of {r.seeds} |"
         )
