@@ -30,6 +30,7 @@ message; anything else is a bug and keeps its traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -76,6 +77,16 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, exit 2
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(2)
+
+
+def _seconds(value: str) -> float:
+    try:
+        seconds = float(value)
+    except ValueError:
+        seconds = math.nan
+    if not (0.0 < seconds < math.inf):
+        raise argparse.ArgumentTypeError(f"{value!r}: give a time in s > 0")
+    return seconds
 
 
 def _positive(value: str) -> int:
@@ -198,6 +209,13 @@ def _parser() -> argparse.ArgumentParser:
         "--force",
         action="store_true",
         help="remove runs of another scenario version from DIR instead of refusing",
+    )
+    run.add_argument(
+        "--timeout",
+        type=_seconds,
+        metavar="S",
+        help="wall-clock limit of one run in s (a run past it fails with its reason); "
+        "default: the scenario's [run] timeout_s, else none",
     )
     run.add_argument(
         "--keep-going",
@@ -413,6 +431,7 @@ def _run(
     executor="local",
     address=None,
     grid=None,
+    timeout=None,
 ) -> Path:
     from benchmarks.harness.grids import parse_grid, write_variants
     from benchmarks.harness.scenarios import load_scenario
@@ -444,14 +463,20 @@ def _run(
             from benchmarks.executors.ray import ray_session
 
             stack.enter_context(ray_session(address, jobs))
-        _sweeps(sweeps, methods, seeds, jobs, force, keep_going, executor, address)
+        _sweeps(sweeps, methods, seeds, jobs, force, keep_going, executor, address, timeout)
     return out
 
 
-def _sweeps(sweeps, methods, seeds, jobs, force, keep_going, executor, address) -> None:
+def _sweeps(
+    sweeps, methods, seeds, jobs, force, keep_going, executor, address, timeout=None
+) -> None:
+    import dataclasses
+
     from benchmarks.harness.sweep import run_sweep
 
     for one, folder in sweeps:
+        if timeout is not None:  # --timeout: this invocation's limit, not the scenario's
+            one = dataclasses.replace(one, timeout_s=timeout)
         start = time.perf_counter()
         ran = run_sweep(
             one,
@@ -546,6 +571,7 @@ def _cmd_run(args: argparse.Namespace, _invoked: str) -> None:
         args.executor,
         args.address,
         args.grid,
+        args.timeout,
     )
 
 

@@ -139,9 +139,11 @@ def test_train_rl_refuses_a_folder_with_files(tmp_path, capsys):
     assert (tmp_path / "policy.zip").read_bytes() == b"someone's policy"
 
 
-def test_a_hanging_controller_is_a_failed_run_with_its_reason(tmp_path, short_scenario):
+@pytest.mark.parametrize("how", ["scenario", "flag"])
+def test_a_hanging_controller_is_a_failed_run_with_its_reason(tmp_path, short_scenario, how):
     """Issue #37: a plugin that hangs in act() stalled the sweep for ever. With
-    ``[run] timeout_s = 2`` the run fails after 2 s with a reason that says so."""
+    ``[run] timeout_s = 2`` (or ``auv-bench run --timeout 2``) the run fails after 2 s with a
+    reason that says so."""
     import time as _time
 
     from benchmarks import cli
@@ -156,11 +158,12 @@ def test_a_hanging_controller_is_a_failed_run_with_its_reason(tmp_path, short_sc
     register_method("hang-pd", lambda _name: Hang())
     try:
         path = short_scenario("hang.toml", name="hang", methods=("hang-pd",), seeds=1)
-        text = path.read_text().replace("[run]\n", "[run]\ntimeout_s = 2\n")
-        path.write_text(text)
+        flags = ["--timeout", "2"] if how == "flag" else []
+        if how == "scenario":
+            path.write_text(path.read_text().replace("[run]\n", "[run]\ntimeout_s = 2\n"))
         start = _time.perf_counter()
         out = tmp_path / "o"
-        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 2
+        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1", *flags]) == 2
         assert _time.perf_counter() - start < 30
         error = (out / "runs" / "hang-pd" / "seed0" / "error.txt").read_text()
         assert "RunTimeout" in error and "timeout of 2 s" in error

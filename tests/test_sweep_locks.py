@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from benchmarks.harness.store import claim, release_run
 
 
@@ -85,3 +87,17 @@ def test_a_sweep_waits_for_runs_another_holds_then_runs_what_it_left(tmp_path, s
     holder.wait()
     assert ran == [("no-gp", 0)]
     assert read_summary(folder / "summary.json") is not None
+
+
+def test_zero_or_negative_jobs_are_refused_before_any_work(tmp_path):
+    """``perf sweep --jobs 0`` used to hang: a pool of 0 workers never ran anything."""
+    from benchmarks.executors import make_executor
+    from benchmarks.harness.errors import SweepError
+    from benchmarks.studies.perf_sweep import main as perf_sweep
+
+    for jobs in (0, -1, 1.5, True):
+        with pytest.raises(SweepError, match="jobs must be a whole number >= 1"):
+            make_executor("local", jobs=jobs)
+    with pytest.raises(SystemExit):
+        perf_sweep(["--jobs", "0"])
+    assert not list(tmp_path.iterdir())

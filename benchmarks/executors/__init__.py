@@ -54,11 +54,13 @@ class Executor(Protocol):
         finished: Finished,
         failure: Failure,
         expected_hash: str | None = None,
+        timeout_s: float | None = None,
     ) -> None:
         """Run every job of ``todo`` of the scenario file ``source`` into the sweep folder
         ``out``, calling ``finished`` and ``failure`` as each completes. A job whose lock
         another sweep holds is reported to ``finished`` with None. ``expected_hash``: the
-        scenario version the folder is owned for (a run of another version fails)."""
+        scenario version the folder is owned for (a run of another version fails);
+        ``timeout_s``: each run's wall-clock limit (None: the scenario file's)."""
 
 
 def make_executor(name: str, *, jobs: int = 1, address: str | None = None) -> Executor:
@@ -67,11 +69,14 @@ def make_executor(name: str, *, jobs: int = 1, address: str | None = None) -> Ex
     ``"ray://host:10001"``; only for ``ray``).
 
     Raises:
-        SweepError: unknown name, ``address`` for an executor that takes none, or an
-            executor whose extra is not installed (the message says how to install it).
+        SweepError: unknown name, ``jobs`` not a whole number >= 1, ``address`` for an
+            executor that takes none, or an executor whose extra is not installed (the
+            message says how to install it).
     """
     from benchmarks.harness.errors import SweepError
 
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise SweepError(f"jobs must be a whole number >= 1 (worker processes), got {jobs!r}")
     if name not in EXECUTORS:
         raise SweepError(f"executor must be one of {', '.join(EXECUTORS)}, got {name!r}")
     module, _, cls = EXECUTORS[name].partition(":")

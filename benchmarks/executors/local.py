@@ -43,9 +43,10 @@ class LocalExecutor:
         finished: Finished,
         failure: Failure,
         expected_hash: str | None = None,
+        timeout_s: float | None = None,
     ) -> None:
         """See :meth:`benchmarks.executors.Executor.execute`."""
-        _execute(source, todo, out, self.jobs, finished, failure, expected_hash)
+        _execute(source, todo, out, self.jobs, finished, failure, expected_hash, timeout_s)
 
 
 def _execute(
@@ -56,6 +57,7 @@ def _execute(
     finished: Finished,
     failure: Failure,
     expected_hash: str | None = None,
+    timeout_s: float | None = None,
 ) -> None:
     """Run ``todo`` in this process (``jobs <= 1``) or in a pool of ``jobs`` workers,
     reporting each result to ``finished`` and each failure to ``failure`` as it happens
@@ -63,7 +65,7 @@ def _execute(
     if jobs <= 1:
         for job in todo:
             try:
-                finished(job, run_one(source, *job, str(out), expected_hash))
+                finished(job, run_one(source, *job, str(out), expected_hash, timeout_s))
             except RunFailed as exc:
                 failure(exc)
         return
@@ -76,7 +78,8 @@ def _execute(
     )
     try:
         futures = {
-            pool.submit(run_one, source, m, s, str(out), expected_hash): (m, s) for m, s in todo
+            pool.submit(run_one, source, m, s, str(out), expected_hash, timeout_s): (m, s)
+            for m, s in todo
         }
         for future in as_completed(futures):
             try:

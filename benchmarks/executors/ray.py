@@ -77,20 +77,28 @@ class RayExecutor:
         finished: Finished,
         failure: Failure,
         expected_hash: str | None = None,
+        timeout_s: float | None = None,
     ) -> None:
         """See :meth:`benchmarks.executors.Executor.execute`."""
-        execute_on_ray(source, todo, out, self.jobs, finished, failure, self.address, expected_hash)
+        execute_on_ray(
+            source, todo, out, self.jobs, finished, failure, self.address, expected_hash, timeout_s
+        )
 
 
 def _task(
-    text: bytes, file_name: str, method: str, seed: int, expected_hash: str | None = None
+    text: bytes,
+    file_name: str,
+    method: str,
+    seed: int,
+    expected_hash: str | None = None,
+    timeout_s: float | None = None,
 ) -> tuple[str, object]:
     """One run on a Ray worker: ``("ok", files)`` or ``("error", (message, traceback))``."""
     try:
         with tempfile.TemporaryDirectory(prefix="auv-bench-") as tmp:
             path = Path(tmp) / file_name
             path.write_bytes(text)
-            return "ok", compute_run(str(path), method, seed, expected_hash)
+            return "ok", compute_run(str(path), method, seed, expected_hash, timeout_s)
     except Exception as exc:
         return "error", (f"{type(exc).__name__}: {exc}", traceback.format_exc())
 
@@ -104,6 +112,7 @@ def execute_on_ray(
     failure: Failure,
     address: str | None = None,
     expected_hash: str | None = None,
+    timeout_s: float | None = None,
 ) -> None:
     """Run ``todo`` as Ray tasks, reporting each result to ``finished`` and each failure to
     ``failure`` as it completes (``failure`` may raise to stop: the tasks still queued are
@@ -125,7 +134,7 @@ def execute_on_ray(
             if not begin_run(run_dir(out, *job)):  # another sweep runs it or has run it
                 finished(job, None)
                 continue
-            pending[task.remote(text, file_name, *job, expected_hash)] = job
+            pending[task.remote(text, file_name, *job, expected_hash, timeout_s)] = job
         while pending:
             (ref,), _ = ray.wait(list(pending), num_returns=1)
             job = pending.pop(ref)

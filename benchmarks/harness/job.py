@@ -52,7 +52,12 @@ def pin_threads() -> None:
 
 
 def run_one(
-    scenario_path: str, method: str, seed: int, out: str, expected_hash: str | None = None
+    scenario_path: str,
+    method: str,
+    seed: int,
+    out: str,
+    expected_hash: str | None = None,
+    timeout_s: float | None = None,
 ) -> dict | None:
     """Run one (scenario, method, seed) and write its files; returns the summary, or None if
     another sweep is running it (its lock is held) or has just finished it.
@@ -66,7 +71,7 @@ def run_one(
     if not begin_run(folder):
         return None
     try:
-        return _run_one(scenario_path, method, seed, folder, expected_hash)
+        return _run_one(scenario_path, method, seed, folder, expected_hash, timeout_s)
     except Exception as exc:
         message = f"{type(exc).__name__}: {exc}"
         raise run_failed(folder, method, seed, message, traceback.format_exc()) from None
@@ -75,29 +80,40 @@ def run_one(
 
 
 def _run_one(
-    scenario_path: str, method: str, seed: int, folder: Path, expected_hash: str | None
+    scenario_path: str,
+    method: str,
+    seed: int,
+    folder: Path,
+    expected_hash: str | None,
+    timeout_s: float | None = None,
 ) -> dict:
-    files = compute_run(scenario_path, method, seed, expected_hash)
+    files = compute_run(scenario_path, method, seed, expected_hash, timeout_s)
     store_run(folder, files)
     return json.loads(files["summary.json"])
 
 
 def compute_run(
-    scenario_path: str, method: str, seed: int, expected_hash: str | None = None
+    scenario_path: str,
+    method: str,
+    seed: int,
+    expected_hash: str | None = None,
+    timeout_s: float | None = None,
 ) -> dict[str, bytes]:
     """Run one (scenario, method, seed) episode and return the run folder's files by name
     (``steps.csv.gz``, ``timing.json``, ``summary.json``, in the order they must be
     written); writes nothing, so that it can run where the sweep folder is not (a Ray
     worker on another machine). The scenario file is read once: the episode runs from
     those bytes and the summary records their hash; with ``expected_hash`` a file of
-    another version is refused (ScenarioChanged)."""
+    another version is refused (ScenarioChanged). ``timeout_s`` overrides the scenario's
+    ``[run] timeout_s`` (``auv-bench run --timeout``)."""
     scenario = load_scenario_text(Path(scenario_path).read_bytes(), scenario_path)
     if expected_hash is not None and scenario.digest != expected_hash:
         raise ScenarioChanged(
             f"{scenario_path} changed during the sweep (hash {scenario.digest}, the sweep's "
             f"{expected_hash}); rerun the sweep"
         )
-    with time_limit(scenario.timeout_s, f"run {method} seed {seed}"):
+    limit = scenario.timeout_s if timeout_s is None else timeout_s
+    with time_limit(limit, f"run {method} seed {seed}"):
         return _compute(scenario, method, seed)
 
 
@@ -112,7 +128,9 @@ def time_limit(seconds: float | None, what: str) -> Iterator[None]:
         return
 
     def expired(_signum: int, _frame: object) -> None:
-        raise RunTimeout(f"{what} ran past its timeout of {seconds:g} s ([run] timeout_s)")
+        raise RunTimeout(
+            f"{what} ran past its timeout of {seconds:g} s ([run] timeout_s, or --timeout)"
+        )
 
     previous = signal.signal(signal.SIGALRM, expired)
     signal.setitimer(signal.ITIMER_REAL, seconds)

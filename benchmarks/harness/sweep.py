@@ -193,7 +193,9 @@ def run_sweep(
     track = _Progress(len(todo), scenario.name if progress else None, keep_going)
 
     def execute(jobs_now: list[tuple[str, int]]) -> None:
-        runner.execute(str(copy), jobs_now, out, track.finished, track.failure, digest)
+        runner.execute(
+            str(copy), jobs_now, out, track.finished, track.failure, digest, scenario.timeout_s
+        )
 
     try:
         execute(todo)

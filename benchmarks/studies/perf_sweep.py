@@ -55,6 +55,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args(argv)
+    if args.jobs < 1 or args.seeds < 1:
+        parser.error(f"--jobs and --seeds must be >= 1, got {args.jobs} and {args.seeds}")
     from benchmarks.executors.ray import ray_session, require_ray
 
     require_ray()
