@@ -138,6 +138,7 @@ def _responses(out: Path) -> pd.DataFrame:
     for name, frame in results.items():
         wide = frame.pivot_table(index="seed", columns="method", values="trajectory_error")
         ended = frame.groupby("method").terminated.sum()
+        early = frame.groupby("seed").terminated.mean()
         for seed, r in wide.iterrows():
             row = {"name": name, "seed": int(seed), **configs.loc[name].to_dict()}
             for m in METHODS:
@@ -145,6 +146,7 @@ def _responses(out: Path) -> pd.DataFrame:
             for lam in METHODS[1:]:
                 row[f"df-gp - {lam}"] = row["df-gp"] - row[lam]
             row["ended_early"] = int(ended.sum())
+            row["ended early (share of rows)"] = float(early.loc[seed])
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -157,7 +159,7 @@ def factorial_table(out: Path, command: str) -> pd.DataFrame:
         raise FileNotFoundError(
             f"{out}: {data.name.nunique()} of {len(design())} configurations have run"
         )
-    names = [*METHODS, *(f"df-gp - {lam}" for lam in METHODS[1:])]
+    names = [*METHODS, *(f"df-gp - {lam}" for lam in METHODS[1:]), "ended early (share of rows)"]
     table = pd.concat([effects(data, r) for r in names], ignore_index=True)
     write_atomic(out / "factorial.csv", table.to_csv(index=False, float_format="%.6g"))
     write_atomic(out / "factorial.md", _markdown(table, data, command))
@@ -177,7 +179,10 @@ def _markdown(table: pd.DataFrame, data: pd.DataFrame, command: str) -> str:
         "seed-to-seed variance. Main effects are aliased with five-factor and two-way "
         "interactions with four-factor interactions (assumed negligible). For `df-gp - "
         "lambda` a negative value favours DF-GP. Runs ended early: "
-        f"{int(data.groupby('name').ended_early.first().sum())}.",
+        f"{int(data.groupby('name').ended_early.first().sum())} of {3 * len(data)}; a run "
+        "that ends early is scored on its shortened path, so where runs diverge the "
+        "trajectory effects mix tracking and divergence: the last column's response is the "
+        "share of the three rows that ended early per configuration and seed.",
         "",
         "## Mean response over the design",
         "",
