@@ -47,11 +47,15 @@ def test_row_ratios_and_pairs_against_table_two() -> None:
             "lambda-1.0": [0.0519 * 0.5 + 2e-5 * k for k in range(6)],
         }
     )
-    rows = row_table(res).set_index("method")
+    paper = {
+        "df-gp": {"trajectory": 0.0285, "prediction": 0.289},
+        "lambda-1.0": {"trajectory": 0.0519, "prediction": 0.644},
+    }
+    rows = row_table(res, paper).set_index("method")
     assert rows.loc["df-gp", "trajectory_ratio"] == pytest.approx(1.2, abs=1e-3)
     assert rows.loc["df-gp", "near_paper"] and not rows.loc["lambda-1.0", "near_paper"]
     assert rows.loc["df-gp", "prediction_ratio"] == pytest.approx(0.2 / 0.289)
-    pairs = verdict(res).set_index(["pair", "metric"])
+    pairs = verdict(res, paper).set_index(["pair", "metric"])
     whole = pairs.loc[("df-gp - lambda-1.0", "whole run")]
     assert whole.mean_diff == pytest.approx(0.0285 * 1.2 + 5e-6 - 0.0519 * 0.5 - 5e-5)
     assert whole.verdict == "DF-GP worse"  # +0.0082 m on every seed

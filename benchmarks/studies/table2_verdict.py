@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import gymnasium as gym
@@ -44,7 +45,6 @@ from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.report.intervals import detectable_difference, paired_intervals, welch_interval
 from benchmarks.report.tables import load_results
-from benchmarks.studies.authors_ablation import PAPER
 
 __all__ = ["LAMBDAS", "WINDOW_START", "pair_verdict", "row_table", "verdict", "window_errors"]
 
@@ -65,6 +65,8 @@ TABLE_ORDER = (
     "oracle",
     "last-delta",
 )
+#: Table II's learner rows (the "near" count).
+LEARNERS = ("gp-mpc", "fast-agp", *LAMBDAS, "df-gp")
 #: Within this ratio of Table II a row counts as near it (the issue's +-30 % target).
 NEAR = 0.30
 
@@ -91,12 +93,18 @@ def window_errors(sweep: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def row_table(results: pd.DataFrame) -> pd.DataFrame:
-    """Per method: means over seeds and the ratios to Table II (module docstring)."""
+def _paper(paper: Mapping[str, Mapping[str, float]], method: str) -> tuple[float, float]:
+    values = paper.get(method, {})
+    return values.get("trajectory", math.nan), values.get("prediction", math.nan)
+
+
+def row_table(results: pd.DataFrame, paper: Mapping[str, Mapping[str, float]]) -> pd.DataFrame:
+    """Per method: means over seeds and the ratios to Table II (module docstring); ``paper``
+    is the scenario's ``[paper]`` table (method -> ``trajectory``, ``prediction``)."""
     rows = []
     order = {m: i for i, m in enumerate(TABLE_ORDER)}
     for method, g in sorted(results.groupby("method"), key=lambda mg: order.get(mg[0], 99)):
-        paper_t, paper_p = PAPER.get(method, (math.nan, math.nan))
+        paper_t, paper_p = _paper(paper, method)
         traj = float(g.trajectory_error.mean())
         pred_paper = float(g.prediction_error_paper.mean())
         rows.append(
@@ -113,7 +121,7 @@ def row_table(results: pd.DataFrame) -> pd.DataFrame:
                 "paper_prediction_error": paper_p,
                 "trajectory_ratio": traj / paper_t,
                 "prediction_ratio": pred_paper / paper_p,
-                "near_paper": bool(abs(traj / paper_t - 1.0) <= NEAR) if paper_t else False,
+                "near_paper": bool(abs(traj / paper_t - 1.0) <= NEAR),
             }
         )
     return pd.DataFrame(rows)
@@ -130,8 +138,9 @@ def pair_verdict(d: np.ndarray) -> tuple[str, dict[str, tuple[float, float]]]:
     return "not resolved", iv
 
 
-def verdict(results: pd.DataFrame) -> pd.DataFrame:
-    """DF-GP (and GP-MPC) against the fixed lambdas, paired by seed, whole run and window."""
+def verdict(results: pd.DataFrame, paper: Mapping[str, Mapping[str, float]]) -> pd.DataFrame:
+    """DF-GP (and GP-MPC) against the fixed lambdas, paired by seed, whole run and window;
+    ``paper`` as for :func:`row_table`."""
     rows = []
     pairs = [("df-gp", lam) for lam in LAMBDAS] + [("gp-mpc", "lambda-1.0")]
     for a, b in pairs:
@@ -149,7 +158,9 @@ def verdict(results: pd.DataFrame) -> pd.DataFrame:
             if d.size < 2:
                 continue
             rule, iv = pair_verdict(d) if a == "df-gp" else ("-", paired_intervals(d))
-            paper = PAPER[a][0] - PAPER[b][0] if metric == "whole run" else math.nan
+            table2 = (
+                _paper(paper, a)[0] - _paper(paper, b)[0] if metric == "whole run" else math.nan
+            )
             sd_a, sd_b = float(da.std(ddof=1)), float(db.std(ddof=1))
             rows.append(
                 {
@@ -167,9 +178,9 @@ def verdict(results: pd.DataFrame) -> pd.DataFrame:
                     if sd_a + sd_b > 0
                     else math.nan,
                     "verdict": rule,
-                    "paper_diff": paper,
-                    "paper_inside_t": bool(iv["t"][0] <= paper <= iv["t"][1])
-                    if not math.isnan(paper)
+                    "paper_diff": table2,
+                    "paper_inside_t": bool(iv["t"][0] <= table2 <= iv["t"][1])
+                    if not math.isnan(table2)
                     else False,
                 }
             )
@@ -206,7 +217,7 @@ def _markdown(
             f"*{_f(r.paper_prediction_error, 3)}* | {_f(r.prediction_ratio, 2)} | "
             f"{r.ended_early} of {r.seeds} |"
         )
-    learners = rows[rows.method.isin(PAPER) & ~rows.method.isin(["no-gp"])]
+    learners = rows[rows.method.isin(LEARNERS)]
     near = int(learners.near_paper.sum())
     lines += [
         "",
@@ -250,7 +261,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     args = parser.parse_args(argv)
     out = args.out or args.sweep
     results = load_results(args.sweep).merge(window_errors(args.sweep), on=["method", "seed"])
-    rows, pairs = row_table(results), verdict(results)
+    paper = load_scenario(args.sweep / "scenario.toml").paper
+    rows, pairs = row_table(results, paper), verdict(results, paper)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "verdict-rows.csv", rows.to_csv(index=False, float_format="%.6g"))
     write_atomic(out / "verdict-pairs.csv", pairs.to_csv(index=False, float_format="%.6g"))
