@@ -61,5 +61,9 @@ POOL_KWARGS = {
     "sensors": "white",
 }
 
-register(id="auv_gym/BlueROV2-v1", entry_point="auv_gym.env:BlueROV2Env")
-register(id="auv_gym/BlueROV2Pool-v1", entry_point="auv_gym.env:BlueROV2Env", kwargs=POOL_KWARGS)
+# The entry point wraps the env in a TimeLimit at its trajectory's end (auv_gym.time_limit):
+# the made env's spec.max_episode_steps follows the trajectory and control period given.
+register(id="auv_gym/BlueROV2-v1", entry_point="auv_gym.time_limit:make_env")
+register(
+    id="auv_gym/BlueROV2Pool-v1", entry_point="auv_gym.time_limit:make_env", kwargs=POOL_KWARGS
+)

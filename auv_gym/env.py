@@ -194,6 +194,9 @@ class BlueROV2Env(gym.Env):
       longer registered: Gymnasium refuses them naming v1 (``DeprecatedEnv``); their first
       behaviour (a passive 6-DOF vehicle, a 5 ms pool step, no sensors) cannot be restored
       without the code of that time, and results made with them name their commit.
+      Since 2026-12-22 the ids' entry point adds a ``TimeLimit`` at :attr:`episode_steps`
+      (``auv_gym.time_limit``): ``spec.max_episode_steps`` is set; the episodes end at the
+      same step as before, so v1's behaviour is unchanged.
       Since 2026-12-21 ``BlueROV2Pool-v1`` registers its tether as one ``disturbance`` spec
       instead of a name plus ``disturbance_kwargs`` (the same tether; a caller's
       ``disturbance="paper"`` no longer inherits the tether's anchor and fails;
@@ -498,6 +501,19 @@ class BlueROV2Env(gym.Env):
         # by name; kwargs may declare ranges ({"uniform": [lo, hi]}); ValueError lists names
         return from_spec({"type": disturbance, **dict(kwargs or {})})
 
+    @property
+    def episode_steps(self) -> int:
+        """Control steps after which :meth:`step` truncates the episode: the first ``k`` with
+        ``k * control_period >= trajectory.duration`` (the registered ids' ``TimeLimit``,
+        :class:`TrajectoryTimeLimit`, follows it)."""
+        dt, end = self.control_period, self.trajectory.duration - 1e-9
+        k = max(1, math.ceil(end / dt))
+        while k > 1 and (k - 1) * dt >= end:  # the same float test as step()
+            k -= 1
+        while k * dt < end:
+            k += 1
+        return k
+
     def set_task(
         self, trajectory: Trajectory | None = None, disturbance: Disturbance | None = None
     ) -> None:
@@ -660,7 +676,9 @@ class BlueROV2Env(gym.Env):
         terminated = reason is not None
         if terminated:
             info["termination_reason"] = reason
-        truncated = (not terminated) and self.time >= self.trajectory.duration - 1e-9
+        truncated = (
+            not terminated
+        ) and self.time >= self.trajectory.duration - 1e-9  # episode_steps
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
