@@ -254,6 +254,11 @@ class BlueROV2Env(gym.Env):
         control_period = bounded("control_period", control_period, low=0.0)
         max_position_error = bounded("max_position_error", max_position_error, low=0.0)
         reset_noise_scale = bounded("reset_noise_scale", reset_noise_scale, low=0.0, inclusive=True)
+        if reset_noise_scale > max_position_error:
+            raise ValueError(
+                f"reset_noise_scale must be <= max_position_error ({max_position_error:g} m): "
+                f"an initial offset of up to {reset_noise_scale:g} m ends episodes at their start"
+            )
         if physics_timestep is not None:
             physics_timestep = bounded("physics_timestep", physics_timestep, low=0.0)
         width, height = (integer(n, v, 1) for n, v in (("width", width), ("height", height)))

@@ -455,11 +455,21 @@ def mhe(name: str, qp_solver: str = "hpipm", authors: AuthorsSpec = None) -> MPC
     return MPCController(name=name, estimator=MHEEstimator(qp_solver=qp_solver), authors=authors)
 
 
+#: The largest D^2 window of GP-MPC's dense GP: each step updates an (n, n) Cholesky factor
+#: (n = |D^1| + window), O(n^2) time and memory; 2000 samples are 100 s at 20 Hz.
+MAX_DENSE_WINDOW = 2000
+
+
 def gp_mpc(name: str, window: int = 10, authors: AuthorsSpec = None) -> MPCController:
     """Dense GP over D^1 and the last ``window`` samples (option ``window``, >= 1). With a
     ``code_state`` (:data:`controllers.authors.CODE_STATES`) the window is that commit's,
     and at 916ee98, whose node linked the sparse library, the GP is ``lambda-1.0``'s."""
     window = _code_state_window(authors, integer("window", window, 1))
+    if window > MAX_DENSE_WINDOW:
+        raise ValueError(
+            f"window must be <= {MAX_DENSE_WINDOW} (the dense GP refactorises an (n, n) "
+            f"matrix every step), got {window}"
+        )
     state = authors_.code_state(authors)
     if state is not None and state["library"] == "sparse":  # that commit's GP: lambda-1.0's
         make: Callable[[SEHyper], Any] = _asgp((1.0,), window=window, **_inducing(authors))

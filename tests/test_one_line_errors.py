@@ -106,3 +106,24 @@ def test_replay_of_a_log_shorter_than_d1_is_refused(tmp_path, capsys):
     assert cli.main(["replay", str(log), "--format", "csv", "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "covers 4.95 s" in err
+
+
+@pytest.mark.parametrize(
+    ("body", "says"),
+    [
+        ("[env]\nreset_noise_scale = 1e300\n", "reset_noise_scale must be <= max_position_error"),
+        (
+            '[run]\nmethods = ["gp-mpc"]\n[method.gp-mpc]\nwindow = 1000000000\n',
+            "window must be <= 2000",
+        ),
+    ],
+)
+def test_absurd_values_fail_at_check_not_in_the_run(tmp_path, capsys, body, says):
+    """Issue #37, item 7: ``check`` printed ``ok`` for values the run could not survive."""
+    from benchmarks import cli
+
+    path = tmp_path / "absurd.toml"
+    path.write_text(f'name = "absurd"\n{body}')
+    assert cli.main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert says in err and len(err.strip().splitlines()) == 1
