@@ -38,7 +38,9 @@ bench: $(VENV)/.rl-installed
 # API reference are generated at build time (docs/conf.py). Needs no network and no extra
 # but docs: torch, stable-baselines3, ray and acados are mocked.
 docs: $(VENV)/.docs-installed
+	@echo "make docs: building the site into docs/_build/html (API pages from the code, one page per results/ folder; a few minutes, warnings are errors)"
 	$(VENV)/bin/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+	@echo "make docs: done, open docs/_build/html/index.html"
 
 perf: $(VENV)/.test-installed
 	$(VENV)/bin/auv-bench perf env

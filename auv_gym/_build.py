@@ -17,6 +17,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 import warnings
 from collections.abc import Callable, Sequence
 from itertools import pairwise
@@ -221,6 +222,14 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def _say(text: str) -> None:
+    """Progress of a first-use compile, for a person at a terminal: written to stderr only
+    when it is one (logs and captured output stay as they were)."""
+    if sys.stderr is not None and sys.stderr.isatty():
+        sys.stderr.write(text)
+        sys.stderr.flush()
+
+
 def build_shared(
     code: str, tag: str, flags: Sequence[str] = ("-O3",), *, fallback: str
 ) -> Path | None:
@@ -263,6 +272,8 @@ def build_shared(
         return lib
     src = cache / f"{tag}_{digest}.{os.getpid()}.c"
     tmp = cache / f"{tag}_{digest}.{os.getpid()}.tmp"  # per process: no collisions
+    start = time.perf_counter()
+    _say(f"auv-gym: compiling {tag} once (cached in {cache}) ...")
     try:
         src.write_text(code)
         subprocess.run(
@@ -271,11 +282,13 @@ def build_shared(
             capture_output=True,
             timeout=300,
         )
+        _say(f" {time.perf_counter() - start:.1f} s\n")
         stamp_tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
         stamp_tmp.write_text(_sha256(tmp))
         tmp.replace(lib)  # atomic: concurrent processes never load a partial file
         stamp_tmp.replace(stamp)
     except (subprocess.SubprocessError, OSError) as exc:
+        _say(" failed\n")
         detail = getattr(exc, "stderr", b"") or b""
         warnings.warn(
             f"compiling {tag} failed ({exc}{': ' + detail.decode()[-500:] if detail else ''}): "

@@ -143,3 +143,33 @@ def test_a_cache_folder_is_private_under_any_umask_and_checked_before_reuse(tmp_
     (third / "ready").chmod(0o600)
     (third / "ready").write_text("")
     assert json.loads((cache_folder("relinked", fill) / "ready").read_text())["lib.so"]
+
+
+def test_a_first_compile_says_so_at_a_terminal_only(tmp_path, monkeypatch):
+    """Issue #39: the first-use compile was silent. At a terminal it says what it compiles
+    and how long it took; captured or redirected stderr gets nothing."""
+    import io
+
+    from auv_gym import _build
+
+    if _build.compiler() is None:
+        pytest.skip("no C compiler")
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    monkeypatch.setenv("AUV_GYM_CACHE", str(tmp_path / "cache"))
+    term = Terminal()
+    monkeypatch.setattr(_build.sys, "stderr", term)
+    assert _build.build_shared("int f(void) { return 1; }", "probe", fallback="x") is not None
+    said = term.getvalue()
+    assert said.startswith("auv-gym: compiling probe once") and said.rstrip().endswith(" s")
+    again = Terminal()
+    monkeypatch.setattr(_build.sys, "stderr", again)
+    _build.build_shared("int f(void) { return 1; }", "probe", fallback="x")  # cached
+    assert again.getvalue() == ""
+    quiet = io.StringIO()  # not a terminal
+    monkeypatch.setattr(_build.sys, "stderr", quiet)
+    _build.build_shared("int g(void) { return 2; }", "probe2", fallback="x")
+    assert quiet.getvalue() == ""

@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from auv_gym.dynamics import CONTROL_NAMES, STATE_NAMES
 from auv_gym.env import BlueROV2Env
@@ -57,8 +58,10 @@ def run_episode(
     seed: int = 0,
     max_steps: int | None = None,
     context: ControlContext | None = None,
+    progress: bool = False,
 ) -> pd.DataFrame:
-    """Run one episode and return one row per control step.
+    """Run one episode and return one row per control step (``progress``: a tqdm bar of the
+    steps on stderr, out of the episode's length, ``BlueROV2Env.episode_steps``).
 
     Columns: ``time`` (s, end of the step); the measurement the controller acted on at the
     step's start: ``meas_time`` (s), ``meas_<state>`` and ``meas_{u,v,w,r}dot`` (what
@@ -87,6 +90,10 @@ def run_episode(
     obs, info = env.reset(seed=seed)
     rows: list[dict[str, Any]] = []
     done = False
+    total = base_env(env).episode_steps if max_steps is None else max_steps
+    bar = tqdm(
+        total=total, desc=getattr(controller, "name", "episode"), unit="step", disable=not progress
+    )
     while not done and (max_steps is None or len(rows) < max_steps):
         seen = info  # what the controller acts on: the measurement of the last step
         start = time.perf_counter()  # the harness times every controller itself
@@ -153,4 +160,6 @@ def run_episode(
             row["termination_reason"] = info.get("termination_reason", "")
         row.update(_diagnostics(controller, stats.extra))
         rows.append(row)
+        bar.update(1)
+    bar.close()
     return pd.DataFrame(rows)

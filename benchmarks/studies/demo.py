@@ -8,39 +8,67 @@ error of each.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable, Iterator
 
 import gymnasium as gym
 import numpy as np
 
 import auv_gym  # noqa: F401
+from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.runner import run_episode
 from controllers.methods import METHODS, make_method
 from controllers.pd import PDController
 
 
-def run(dofs: int = 4, seed: int = 0) -> dict[str, dict[str, float]]:
-    results = {}
-    for name in ("pd", *(m for m, spec in METHODS.items() if not spec.unavailable())):
+def names() -> tuple[str, ...]:
+    """The PD baseline and every registered method that can run here, in run order."""
+    return ("pd", *(m for m, spec in METHODS.items() if not spec.unavailable()))
+
+
+def rows(dofs: int = 4, seed: int = 0) -> Iterator[tuple[str, dict[str, float]]]:
+    """``(method, metrics)`` as each method's episode finishes (see :func:`run`)."""
+    for name in names():
         disturbance = "zero" if name in METHODS and METHODS[name].disturbance_free else "paper"
         env = gym.make("auv_gym/BlueROV2-v1", dofs=dofs, disturbance=disturbance)
         controller = PDController() if name == "pd" else make_method(name)
         log = run_episode(env, controller, seed=seed)
         env.close()
         late = log[log.time > 2.0]
-        results[name] = {
-            "mean_error_m": float(late.position_error.mean()),
-            "max_error_m": float(late.position_error.max()),
-            "mpc_ms_median": float(np.median(log.mpc_ms)),
-            "failures": int(log.failed.sum()),
-            "steps": len(log),
-        }
+        yield (
+            name,
+            {
+                "mean_error_m": float(late.position_error.mean()),
+                "max_error_m": float(late.position_error.max()),
+                "mpc_ms_median": float(np.median(log.mpc_ms)),
+                "failures": int(log.failed.sum()),
+                "steps": len(log),
+            },
+        )
+
+
+def run(
+    dofs: int = 4,
+    seed: int = 0,
+    each: Callable[[str, dict[str, float]], None] | None = None,
+) -> dict[str, dict[str, float]]:
+    """Every method's episode (:func:`names`) on the lemniscate under the paper's
+    disturbance (its disturbance-free methods without it): the position error (m) after the
+    first 2 s, the median MPC time (ms), failed solves and steps. ``each(name, metrics)`` is
+    called as each finishes."""
+    results = {}
+    for name, metrics in rows(dofs, seed):
+        results[name] = metrics
+        if each is not None:
+            each(name, metrics)
     return results
 
 
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
     usage messages (``auv-bench ...`` when run from there)."""
-    parser = argparse.ArgumentParser(prog=prog or "auv-bench demo", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog=prog or "auv-bench demo", description=__doc__, formatter_class=PlainHelpFormatter
+    )
     parser.add_argument("--dofs", type=int, default=4, choices=(4, 6))
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
@@ -48,12 +76,17 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         f"lemniscate (83.8 s), paper disturbance, dofs={args.dofs}, seed={args.seed}; "
         "position error after the first 2 s"
     )
-    print(f"{'method':8s} {'mean [m]':>9s} {'max [m]':>9s} {'MPC ms':>7s} {'fails':>5s}")
-    for name, r in run(args.dofs, args.seed).items():
+    width = max(len("method"), *(len(n) for n in names()))
+    print(f"{'method':{width}s} {'mean [m]':>9s} {'max [m]':>9s} {'MPC ms':>7s} {'fails':>5s}")
+
+    def row(name: str, r: dict[str, float]) -> None:  # one line as each method finishes
         print(
-            f"{name:8s} {r['mean_error_m']:9.4f} {r['max_error_m']:9.4f} "
-            f"{r['mpc_ms_median']:7.2f} {r['failures']:5d}"
+            f"{name:{width}s} {r['mean_error_m']:9.4f} {r['max_error_m']:9.4f} "
+            f"{r['mpc_ms_median']:7.2f} {r['failures']:5d}",
+            flush=True,
         )
+
+    run(args.dofs, args.seed, each=row)
     return 0
 
 
