@@ -11,7 +11,7 @@ def test_rows_stream_in_order_and_align_for_long_names(monkeypatch, capsys):
     order = ("pd", "a-rather-long-method-name", "no-gp")
     printed_before_next: list[str] = []
 
-    def fake_rows(dofs, seed):
+    def fake_rows(_dofs, _seed):
         for name in order:
             yield name, ROW
             # the row is on stdout before the next method's episode starts
