@@ -371,7 +371,12 @@ def _flown_reference(refs: np.ndarray) -> np.ndarray:
 #: disturbance regimes get inducing points. On ``paper-sim-nominal`` a set fixed on D^1 does
 #: about as well (DF-GP 0.0086 against 0.0084 m, ``auv-bench study ablations``,
 #: ``results/ablations.md``); it needed the jittered Cholesky of eq. (23) to run at all.
-ASGP_SETTINGS = {"sigma": 0.1, "window": 10, "inducing": "dynamic", "num_inducing": 30}
+ASGP_SETTINGS: dict[str, Any] = {
+    "sigma": 0.1,
+    "window": 10,
+    "inducing": "dynamic",
+    "num_inducing": 30,
+}
 
 
 def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], Any]:

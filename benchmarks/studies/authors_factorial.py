@@ -97,8 +97,10 @@ def run_factorial(out: Path, seeds: int = 3, jobs: int = 1, force: bool = False)
 
 
 def _contrasts() -> list[tuple[str, tuple[str, ...]]]:
-    mains = [(f, (f,)) for f in FACTORS]
-    pairs = [(f"{a} x {b}", (a, b)) for a, b in itertools.combinations(FACTORS, 2)]
+    mains: list[tuple[str, tuple[str, ...]]] = [(f, (f,)) for f in FACTORS]
+    pairs: list[tuple[str, tuple[str, ...]]] = [
+        (f"{a} x {b}", (a, b)) for a, b in itertools.combinations(FACTORS, 2)
+    ]
     return mains + pairs
 
 

@@ -41,6 +41,7 @@ from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.metrics import path_error
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
+from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.report.intervals import detectable_difference, paired_intervals, welch_interval
@@ -77,7 +78,7 @@ def window_errors(sweep: Path) -> pd.DataFrame:
     when its step log was not kept, as in committed results folders)."""
     scenario = load_scenario(Path(sweep) / "scenario.toml")
     env = gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs())
-    trajectory = env.unwrapped.trajectory
+    trajectory = base_env(env).trajectory
     env.close()
     rows = []
     for run in finished_runs(Path(sweep)):
