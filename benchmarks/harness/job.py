@@ -20,6 +20,7 @@ import gymnasium as gym
 
 import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.params import get_params
+from benchmarks.harness.constraints import constraint_metrics
 from benchmarks.harness.errors import RunTimeout, ScenarioChanged
 from benchmarks.harness.metrics import summarise
 from benchmarks.harness.provenance import plugin_provenance, provenance
@@ -158,6 +159,7 @@ def _compute(scenario: Scenario, method: str, seed: int) -> dict[str, bytes]:
     metrics, timing = summarise(
         log, base.trajectory, model_mass, scenario.disturbed_axes, six_dof=base.dofs == 6
     )
+    metrics.update(constraint_metrics(log, scenario.constraints, base.control_period))
     realisation = base.disturbance.realisation()  # the declared ranges' draws of this seed
     env.close()
     timing["wall_s"] = time.perf_counter() - start

@@ -27,6 +27,10 @@ A scenario file has the tables::
                                        # description); registered when the scenario loads
     [grid]                             # optional: "env.sensors" = ["ideal", "bluerov2"], ...
                                        # expands into variants (benchmarks.harness.grids)
+    [constraints]                      # optional: limits scored per run (walls, surface,
+                                       # depth m; tilt_deg; speed m/s; saturation = true;
+                                       # false removes one; the pool has defaults:
+                                       # benchmarks.harness.constraints)
 
 ``[env]`` disturbances may be nested specs ``{ type = "current", velocity = [...] }``; a
 ``sequence`` takes ``segments = [[start_s, spec], ...]`` and a ``sum`` takes ``parts = [spec,
@@ -55,6 +59,7 @@ import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.config import toml_schema
 from auv_gym.disturbances import BUILTIN_DISTURBANCES, DISTURBANCES, Randomized, from_spec
 from auv_gym.params import PARAMETER_SETS
+from benchmarks.harness.constraints import resolve as resolve_constraints
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.provenance import scenario_hash
 from benchmarks.harness.trust import TRUST_PLUGINS_ENV, plugins_trusted
@@ -86,6 +91,7 @@ _TOP = {
     "paper": dict,
     "method": dict,
     "grid": dict,
+    "constraints": dict,
 }
 _CONTROLLER = {"params": str, "authors": (str, list, dict)}
 _RUN = {
@@ -135,6 +141,9 @@ class Scenario:
     #: why the scenario is post hoc (built after the data that judge it were seen; every
     #: table it makes says so), ``""`` for a scenario fixed before its validation data
     post_hoc: str = ""
+    #: the constraints scored per run: the scene's defaults and ``[constraints]``
+    #: (:func:`benchmarks.harness.constraints.resolve`)
+    constraints: dict[str, float | bool] = field(default_factory=dict)
 
     def method_kwargs(self, method: str) -> dict[str, Any]:
         """Keyword options of ``method``'s builder: its ``[method.<name>]`` table, plus
@@ -401,6 +410,12 @@ def _parse(data: dict, source: str, digest: str = "") -> Scenario:
     if timeout is not None and (isinstance(timeout, bool) or not 0 < timeout < math.inf):
         raise ScenarioError(f"{source} [run]: timeout_s must be a time in s > 0, got {timeout!r}")
     _choice(metric, PREDICTION_METRICS, f"{source} [run]", "prediction_metric")
+    try:
+        constraints = resolve_constraints(
+            data.get("constraints"), str(env.get("scene", "open_water"))
+        )
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
     scenario = Scenario(
         name=data["name"],
         description=data.get("description", ""),
@@ -419,6 +434,7 @@ def _parse(data: dict, source: str, digest: str = "") -> Scenario:
         post_hoc=data.get("post_hoc", ""),
         methods_given="methods" in data.get("run", {}),
         timeout_s=None if timeout is None else float(timeout),
+        constraints=constraints,
     )
     try:  # build the env once, so that every bad [env] value fails here, not in a run
         gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs()).close()

@@ -155,6 +155,7 @@ def build_table(
                 "paper_trajectory_error": paper_value(scenario, method, "trajectory"),
                 "paper_comp_ms": paper_value(scenario, method, "comp_ms"),
                 **_attitude_columns(r),
+                **_constraint_columns(r),
                 **{
                     f"{col}{suffix}": value
                     for ref in PAIRED_REFERENCES
@@ -193,6 +194,52 @@ def build_table(
 
 
 _ATTITUDE = ("max_abs_roll_deg", "max_abs_pitch_deg", "tilted_share", "saturated_share")
+
+
+def _constraint_columns(runs: pd.DataFrame) -> dict[str, float]:
+    """Runs scored against constraints (:mod:`benchmarks.harness.constraints`): per
+    constraint the mean time in violation (s) and violations over seeds, the worst margin
+    over all seeds; ``constraint_time_s``, the mean time with any violated."""
+    out: dict[str, float] = {}
+    for col in runs.columns:
+        if not col.startswith("constraint_") or col.endswith("_steps"):
+            continue
+        values = pd.to_numeric(runs[col], errors="coerce")
+        out[col] = float(values.min() if col.endswith("_worst_margin") else values.mean())
+    return out
+
+
+def _constraints_markdown(table: pd.DataFrame) -> list[str]:
+    """The constraints section of ``table.md`` (nothing when no run was scored)."""
+    keys = [
+        c[len("constraint_") : -len("_time_s")]
+        for c in table.columns
+        if c.startswith("constraint_") and c.endswith("_time_s") and c != "constraint_time_s"
+    ]
+    if not keys:
+        return []
+    lines = [
+        "",
+        "## Constraints",
+        "",
+        "Per method: time in violation (s, mean over seeds), violations (separate episodes, "
+        "mean over seeds) and the worst margin over all seeds (negative: violated; m, deg, "
+        "m/s as the constraint; `benchmarks.harness.constraints`). *Any*: time with at "
+        "least one constraint violated.",
+        "",
+        "| method | any [s] | " + " | ".join(f"{k}: s / n / worst" for k in keys) + " |",
+        "|---|---:|" + "---:|" * len(keys),
+    ]
+    for r in table.to_dict("records"):
+        cells = [
+            f"{r[f'constraint_{k}_time_s']:.2f} / {r[f'constraint_{k}_violations']:.1f} / "
+            f"{r[f'constraint_{k}_worst_margin']:.3g}"
+            for k in keys
+        ]
+        lines.append(
+            f"| {r['method']} | {r['constraint_time_s']:.2f} | " + " | ".join(cells) + " |"
+        )
+    return lines
 
 
 def _attitude_columns(runs: pd.DataFrame) -> dict[str, float]:
@@ -307,6 +354,7 @@ def to_markdown(
                 else ""
             )
         )
+    lines += _constraints_markdown(table)
     if built:
         lines += [
             "",
