@@ -17,7 +17,7 @@ from gymnasium import spaces
 
 from auv_gym import native_env
 from auv_gym._build import resolve_backend
-from auv_gym._validation import bounded, choice, integer
+from auv_gym._validation import bounded, choice
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.config import EnvConfig
 from auv_gym.disturbances import (
@@ -62,7 +62,6 @@ POOL_HALF_EXTENT = (1.5, 2.5)
 #: Bounds that keep a valid-looking value from overflowing the stepper or memory.
 MAX_SUBSTEPS = 100_000
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
-MAX_MEASUREMENT_DELAY = 1_000
 _REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
 #: Optional observation entries (``observation_extras``), 4 numbers each.
 OBSERVATION_EXTRAS = ("acceleration", "disturbance", "action")
@@ -251,25 +250,7 @@ class BlueROV2Env(gym.Env):
         render_mode = c.render_mode
         width = c.width
         height = c.height
-        control_period = bounded("control_period", control_period, low=0.0)
-        max_position_error = bounded("max_position_error", max_position_error, low=0.0)
-        reset_noise_scale = bounded("reset_noise_scale", reset_noise_scale, low=0.0, inclusive=True)
-        if reset_noise_scale > max_position_error:
-            raise ValueError(
-                f"reset_noise_scale must be <= max_position_error ({max_position_error:g} m): "
-                f"an initial offset of up to {reset_noise_scale:g} m ends episodes at their start"
-            )
-        if physics_timestep is not None:
-            physics_timestep = bounded("physics_timestep", physics_timestep, low=0.0)
-        width, height = (integer(n, v, 1) for n, v in (("width", width), ("height", height)))
-        measurement_delay = integer("measurement_delay", measurement_delay, 0)
-        if measurement_delay > MAX_MEASUREMENT_DELAY:
-            raise ValueError(
-                f"measurement_delay must be at most {MAX_MEASUREMENT_DELAY} control steps, "
-                f"got {measurement_delay}"
-            )
-        if isinstance(dofs, bool) or dofs not in (4, 6) or not isinstance(dofs, int):
-            raise ValueError(f"dofs must be the integer 4 or 6, got {dofs!r}")
+        # every scalar is checked and normalised by EnvConfig.__post_init__ (auv_gym.config)
         self.trajectory = self._make_trajectory(trajectory, trajectory_kwargs)
         self.disturbance = self._make_disturbance(disturbance, disturbance_kwargs)
         self.params = get_params(params)
