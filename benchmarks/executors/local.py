@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.executors import Failure, Finished, Job
+from benchmarks.executors.registrations import portable_registrations, register_again
 from benchmarks.harness.errors import RunFailed, SweepError
 from benchmarks.harness.job import pin_threads, run_one
 
@@ -74,7 +75,7 @@ def _execute(
         max_workers=jobs,
         mp_context=context,
         initializer=_worker_init,
-        initargs=(_registrations(context.get_start_method()),),
+        initargs=(portable_registrations(context.get_start_method()),),
     )
     try:
         futures = {
@@ -90,54 +91,11 @@ def _execute(
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _registrations(start_method: str) -> list[dict[str, Any]]:
-    """The run-time registered methods a worker started by ``start_method`` must register
-    again (none for ``fork``: it inherits them).
-
-    Raises:
-        SweepError: such a method is a Python object, which the worker cannot import.
-    """
-    from controllers.registry import METHODS
-
-    if start_method == "fork":
-        return []
-    out, objects = [], []
-    for name, spec in METHODS.items():
-        if name in METHODS.builtin:
-            continue
-        if not isinstance(spec.entry_point, str):
-            objects.append(name)
-            continue
-        out.append(
-            {
-                "name": name,
-                "entry_point": spec.entry_point,
-                "label": spec.label,
-                "colour": spec.colour,
-                "description": spec.description,
-                "kwargs": dict(spec.kwargs),
-                "group": spec.group,
-                "disturbance_free": spec.disturbance_free,
-            }
-        )
-    if objects:
-        raise SweepError(
-            f"method(s) {', '.join(objects)} are registered as Python objects, which "
-            f"{start_method} workers cannot import: register them by 'module:function', or "
-            "run with --jobs 1"
-        )
-    return out
-
-
 def _worker_init(registrations: list[dict[str, Any]] | None = None) -> None:
     """Sweep worker: die with the parent (Linux ``PR_SET_PDEATHSIG``: no orphans that finish
     the queue when the parent was killed), use one BLAS/OpenMP thread, and register the
-    parent's run-time methods again (:func:`_registrations`; empty for a fork)."""
-    from controllers.registry import METHODS, register_method
-
-    for item in registrations or ():
-        if item["name"] not in METHODS:
-            register_method(item.pop("name"), item.pop("entry_point"), **item)
+    parent's run-time methods again (:func:`portable_registrations`; empty for a fork)."""
+    register_again(registrations)
     if sys.platform.startswith("linux"):
         import ctypes
         import signal

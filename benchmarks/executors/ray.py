@@ -24,6 +24,7 @@ from pathlib import Path
 
 from benchmarks.executors import Failure, Finished, Job
 from benchmarks.harness.errors import SweepError
+from benchmarks.executors.registrations import portable_registrations, register_again
 from benchmarks.harness.job import compute_run
 from benchmarks.harness.store import begin_run, release_run, run_dir, run_failed, store_run
 
@@ -92,9 +93,13 @@ def _task(
     seed: int,
     expected_hash: str | None = None,
     timeout_s: float | None = None,
+    registrations: list[dict] | None = None,
 ) -> tuple[str, object]:
-    """One run on a Ray worker: ``("ok", files)`` or ``("error", (message, traceback))``."""
+    """One run on a Ray worker: ``("ok", files)`` or ``("error", (message, traceback))``;
+    ``registrations``: the sweeping process's run-time methods, registered here first
+    (:mod:`benchmarks.executors.registrations`)."""
     try:
+        register_again(registrations)
         with tempfile.TemporaryDirectory(prefix="auv-bench-") as tmp:
             path = Path(tmp) / file_name
             path.write_bytes(text)
@@ -120,6 +125,7 @@ def execute_on_ray(
     instance is running in this process, starts a local one with ``jobs`` CPUs (and shuts it
     down afterwards)."""
     ray = require_ray()
+    registrations = portable_registrations("spawn")  # a Ray node imports afresh; refuses objects
     started = not ray.is_initialized()
     if started:
         local = (
@@ -134,7 +140,9 @@ def execute_on_ray(
             if not begin_run(run_dir(out, *job)):  # another sweep runs it or has run it
                 finished(job, None)
                 continue
-            pending[task.remote(text, file_name, *job, expected_hash, timeout_s)] = job
+            pending[task.remote(text, file_name, *job, expected_hash, timeout_s, registrations)] = (
+                job
+            )
         while pending:
             (ref,), _ = ray.wait(list(pending), num_returns=1)
             job = pending.pop(ref)
