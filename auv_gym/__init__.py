@@ -24,7 +24,13 @@ from auv_gym.disturbances import (
 )
 from auv_gym.env import BlueROV2Env
 from auv_gym.params import PARAMETER_SETS, TABLE_I, VON_BENZON_2022, VehicleParams, get_params
-from auv_gym.trajectories import TRAJECTORIES, Trajectory, make_trajectory
+from auv_gym.trajectories import (
+    TRAJECTORIES,
+    Trajectory,
+    make_trajectory,
+    register_trajectory,
+    unregister_trajectory,
+)
 
 __all__ = [
     "DISTURBANCES",
@@ -43,6 +49,8 @@ __all__ = [
     "make_disturbance",
     "make_trajectory",
     "register_disturbance",
+    "register_trajectory",
+    "unregister_trajectory",
 ]
 
 __version__ = "0.1.0"

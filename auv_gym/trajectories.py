@@ -41,8 +41,9 @@ Heading modes
 from __future__ import annotations
 
 import math
+import re
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -52,6 +53,7 @@ from auv_gym._validation import finite as _finite
 from auv_gym._validation import positive as _positive
 
 __all__ = [
+    "BUILTIN_TRAJECTORIES",
     "HEADING_MODES",
     "TRAJECTORIES",
     "Circle",
@@ -60,6 +62,8 @@ __all__ = [
     "Lemniscate",
     "Trajectory",
     "make_trajectory",
+    "register_trajectory",
+    "unregister_trajectory",
 ]
 
 #: Valid values of the ``heading`` keyword.
@@ -378,13 +382,54 @@ class Hover(Trajectory):
         return pos, zeros, zeros.copy()
 
 
-#: Registry of trajectory classes by name.
-TRAJECTORIES: dict[str, type[Trajectory]] = {
+#: Registry of trajectory builders by name (a :class:`Trajectory` class or a function
+#: returning one, called with the ``trajectory_kwargs``); :func:`register_trajectory` adds.
+TRAJECTORIES: dict[str, Callable[..., Trajectory]] = {
     "lemniscate": Lemniscate,
     "circle": Circle,
     "helix": Helix,
     "hover": Hover,
 }
+#: The shipped ones, which a registration may not replace unless it says ``override``.
+BUILTIN_TRAJECTORIES = dict(TRAJECTORIES)
+_NAME = re.compile(r"[a-z0-9_-]+")
+
+
+def register_trajectory(
+    name: str, factory: Callable[..., Trajectory], *, override: bool = False
+) -> None:
+    """Register ``factory`` (a :class:`Trajectory` subclass or a function returning one,
+    called with the ``trajectory_kwargs``) as ``name``: then ``gym.make(...,
+    trajectory=name)`` and a scenario's ``trajectory = "name"`` build it. The same rule as
+    :func:`auv_gym.disturbances.register_disturbance`.
+
+    Raises:
+        ValueError: ``name`` not of ``[a-z0-9_-]``, ``factory`` not callable, or ``name``
+            registered already without ``override``.
+    """
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ValueError(f"trajectory name must be a non-empty string of [a-z0-9_-], got {name!r}")
+    if not callable(factory):
+        raise ValueError(f"trajectory factory for {name!r} must be callable, got {factory!r}")
+    if name in TRAJECTORIES and not override:
+        raise ValueError(
+            f"trajectory {name!r} is registered already; pass override=True to replace it"
+        )
+    TRAJECTORIES[name] = factory
+
+
+def unregister_trajectory(name: str) -> None:
+    """Remove the registration of ``name`` (a built-in comes back as shipped).
+
+    Raises:
+        ValueError: ``name`` is not registered.
+    """
+    if name not in TRAJECTORIES:
+        raise ValueError(f"trajectory {name!r} is not registered")
+    if name in BUILTIN_TRAJECTORIES:
+        TRAJECTORIES[name] = BUILTIN_TRAJECTORIES[name]
+    else:
+        del TRAJECTORIES[name]
 
 
 def make_trajectory(name: str, **kwargs: Any) -> Trajectory:
@@ -397,8 +442,14 @@ def make_trajectory(name: str, **kwargs: Any) -> Trajectory:
         TypeError: unknown keyword arguments for that trajectory.
     """
     try:
-        cls = TRAJECTORIES[name]
+        factory = TRAJECTORIES[name]
     except (KeyError, TypeError):
         valid = ", ".join(sorted(TRAJECTORIES))
         raise ValueError(f"unknown trajectory {name!r}; valid names: {valid}") from None
-    return cls(**kwargs)
+    trajectory = factory(**kwargs)
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(
+            f"trajectory {name!r}: its factory returned {type(trajectory).__name__}, not a "
+            "Trajectory"
+        )
+    return trajectory

@@ -530,7 +530,7 @@ def _plot(folder: Path) -> None:
 
 def _cmd_list(_args: argparse.Namespace, _invoked: str) -> None:
     from auv_gym.disturbances import DISTURBANCES
-    from auv_gym.trajectories import TRAJECTORIES
+    from auv_gym.trajectories import BUILTIN_TRAJECTORIES, TRAJECTORIES
     from benchmarks.harness.scenarios import list_scenarios, load_scenario
     from controllers.registry import METHODS
 
@@ -549,8 +549,9 @@ def _cmd_list(_args: argparse.Namespace, _invoked: str) -> None:
     for name in DISTURBANCES:
         print(f"  {name:{width}s} {_first_line(DISTURBANCES[name])}")
     print("trajectories (env keyword trajectory=):")
-    for name, cls in TRAJECTORIES.items():
-        print(f"  {name:{width}s} {_first_line(cls)}")
+    for name, factory in TRAJECTORIES.items():
+        origin = "" if BUILTIN_TRAJECTORIES.get(name) is factory else " (plugin)"
+        print(f"  {name:{width}s} {_first_line(factory)}{origin}")
 
 
 def _first_line(obj: object) -> str:

@@ -292,3 +292,49 @@ def test_bad_call_arguments():
         traj.preview(0.0, 5, -0.1)
     with pytest.raises(ValueError, match="t"):
         traj.preview(math.nan, 5, 0.1)
+
+
+def test_register_trajectory_follows_the_disturbance_rule() -> None:
+    """Issue #38, item 5: trajectories were a bare dict with no register_*."""
+    import gymnasium as gym
+
+    from auv_gym.trajectories import (
+        BUILTIN_TRAJECTORIES,
+        TRAJECTORIES,
+        Hover,
+        make_trajectory,
+        register_trajectory,
+        unregister_trajectory,
+    )
+
+    def short_hover(duration: float = 1.5) -> Hover:
+        """A hover of 1.5 s (test plugin)."""
+        return Hover(duration=duration)
+
+    register_trajectory("short-hover", short_hover)
+    try:
+        assert make_trajectory("short-hover").duration == 1.5
+        env = gym.make("auv_gym/BlueROV2-v1", trajectory="short-hover")
+        assert env.spec.max_episode_steps == 30  # 1.5 s at 0.05 s
+        env.close()
+        with pytest.raises(ValueError, match="registered already"):
+            register_trajectory("short-hover", short_hover)
+        with pytest.raises(ValueError, match="registered already"):
+            register_trajectory("hover", short_hover)
+        for bad in ("Bad Name", "", None):
+            with pytest.raises(ValueError, match="trajectory name"):
+                register_trajectory(bad, short_hover)  # type: ignore[arg-type]
+        with pytest.raises(ValueError, match="must be callable"):
+            register_trajectory("x", 3)  # type: ignore[arg-type]
+        register_trajectory("not-one", lambda: 42)  # type: ignore[arg-type, return-value]
+        with pytest.raises(TypeError, match="not a Trajectory"):
+            make_trajectory("not-one")
+        unregister_trajectory("not-one")
+        register_trajectory("hover", short_hover, override=True)
+        assert make_trajectory("hover").duration == 1.5
+    finally:
+        unregister_trajectory("short-hover")
+        unregister_trajectory("hover")  # a built-in comes back as shipped
+    assert TRAJECTORIES == BUILTIN_TRAJECTORIES
+    with pytest.raises(ValueError, match="not registered"):
+        unregister_trajectory("short-hover")

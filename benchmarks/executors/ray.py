@@ -23,8 +23,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from benchmarks.executors import Failure, Finished, Job
-from benchmarks.harness.errors import SweepError
 from benchmarks.executors.registrations import portable_registrations, register_again
+from benchmarks.harness.errors import SweepError
 from benchmarks.harness.job import compute_run
 from benchmarks.harness.store import begin_run, release_run, run_dir, run_failed, store_run
 
