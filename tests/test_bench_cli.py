@@ -557,3 +557,23 @@ def test_the_table_says_the_papers_prediction_error_is_another_metric():
     assert "not the same quantity" in ours
     theirs = to_markdown(pd.DataFrame(columns=["seeds"]), load_scenario("paper-sim-authors"))
     assert "not the same quantity" not in theirs and "as the authors computed" in theirs
+
+
+def test_a_table_of_copies_prints_no_interval_nor_paired_test(tmp_path, short_scenario):
+    """Issue #39, item 2: a deterministic scenario's table printed '0.05033 +- 0' and a
+    paired difference 'the seeds resolve'. Two seeds that are copies now give means only."""
+    path = short_scenario(
+        "calm.toml", name="calm", disturbance=None, methods=("no-gp", "oracle"), seeds=2
+    )
+    out = tmp_path / "o"
+    assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
+    assert cli.main(["table", str(out)]) == 0
+    text = (out / "table.md").read_text()
+    assert "**1 realisation**: the 2 seeds are copies of one run" in text
+    rows = [line for line in text.splitlines() if line.startswith(("| no-gp", "| oracle"))]
+    assert len(rows) == 2 and not any("±" in line for line in rows)
+    noisy = short_scenario("noisy.toml", name="noisy", methods=("no-gp",), seeds=2)
+    out2 = tmp_path / "o2"
+    assert cli.main(["run", str(noisy), "--out", str(out2), "--jobs", "1"]) == 0
+    assert cli.main(["table", str(out2)]) == 0
+    assert "1 realisation" not in (out2 / "table.md").read_text()

@@ -167,9 +167,8 @@ class Scenario:
         return kwargs
 
 
-def describe_randomness(scenario: Scenario) -> str:
-    """One sentence: what a seed of this scenario draws anew -- or that nothing is random
-    (then every seed repeats one run, and the intervals over seeds say nothing)."""
+def random_sources(scenario: Scenario) -> list[str]:
+    """What a seed of this scenario draws anew, in words; empty when nothing is random."""
     kwargs = scenario.env_kwargs()
     disturbance = kwargs["disturbance"]
     ranges = disturbance.declared_ranges if isinstance(disturbance, Randomized) else {}
@@ -185,6 +184,13 @@ def describe_randomness(scenario: Scenario) -> str:
         drawn.append("the sensor noise")
     if _disturbance_draws(scenario):
         drawn.append("the disturbance's noise")
+    return drawn
+
+
+def describe_randomness(scenario: Scenario) -> str:
+    """One sentence: what a seed of this scenario draws anew -- or that nothing is random
+    (then every seed repeats one run, and the intervals over seeds say nothing)."""
+    drawn = random_sources(scenario)
     if not drawn:
         return (
             "Nothing in this scenario is random: every seed repeats the same run, so an "

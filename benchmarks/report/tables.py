@@ -23,7 +23,13 @@ from benchmarks.harness.errors import UsageError
 from benchmarks.harness.metrics import TILT_LIMIT_DEG
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import table_provenance
-from benchmarks.harness.scenarios import Scenario, describe_randomness, load_scenario, paper_value
+from benchmarks.harness.scenarios import (
+    Scenario,
+    describe_randomness,
+    load_scenario,
+    paper_value,
+    random_sources,
+)
 from benchmarks.harness.store import finished_runs
 
 __all__ = ["build_table", "load_results", "mean_ci", "run_summaries", "variant_results"]
@@ -285,6 +291,12 @@ def to_markdown(
     table: pd.DataFrame, scenario: Scenario, built: dict[str, str] | None = None
 ) -> str:
     seeds = int(table.seeds.max()) if len(table) else 0
+    # nothing random: every seed is a copy of one run, so no interval and no paired test
+    copies = not random_sources(scenario)
+
+    def ci(value: float) -> float:
+        return math.nan if copies else value
+
     lines = [
         f"# {scenario.name}: Table II",
         "",
@@ -317,6 +329,11 @@ def to_markdown(
         )
         lines[4] += " max abs roll [°] | max abs pitch [°] | tilted > 10° % | saturated % |"
         lines[5] += "---:|---:|---:|---:|"
+    if copies:
+        lines[2] += (
+            f" **1 realisation**: the {seeds} seeds are copies of one run, so the table "
+            "prints no interval and no paired difference."
+        )
     if scenario.post_hoc:  # after the edits above, which address lines by position
         lines[2:2] = [f"**Post hoc**: {scenario.post_hoc}.", ""]
     for r in table.itertuples():
@@ -338,13 +355,13 @@ def to_markdown(
         )
         paper_comp = "" if math.isnan(r.paper_comp_ms) else f" *({r.paper_comp_ms:.3g})*"
         lines.append(
-            f"| {r.method} | {_fmt(r.prediction_error, r.prediction_error_ci95)}{paper_pred} "
+            f"| {r.method} | {_fmt(r.prediction_error, ci(r.prediction_error_ci95))}{paper_pred} "
             f"| {_pct(r.prediction_improvement_pct)}{paper_pimp} "
-            f"| {_fmt(r.trajectory_error, r.trajectory_error_ci95)}{paper_traj} "
+            f"| {_fmt(r.trajectory_error, ci(r.trajectory_error_ci95))}{paper_traj} "
             f"| {_pct(r.trajectory_improvement_pct)}{paper_timp} "
-            f"| {_fmt(r.traj_diff_vs_no_gp, r.traj_diff_vs_no_gp_ci95)} "
-            f"| {_fmt(r.traj_diff_vs_df_gp, r.traj_diff_vs_df_gp_ci95)} "
-            f"| {_fmt(r.tracking_error, r.tracking_error_ci95)} "
+            f"| {'-' if copies else _fmt(r.traj_diff_vs_no_gp, r.traj_diff_vs_no_gp_ci95)} "
+            f"| {'-' if copies else _fmt(r.traj_diff_vs_df_gp, r.traj_diff_vs_df_gp_ci95)} "
+            f"| {_fmt(r.tracking_error, ci(r.tracking_error_ci95))} "
             f"| {_fmt(r.estimator_ms, digits=3)}{paper_comp} | {_fmt(r.mpc_ms, digits=3)} "
             f"| {r.failures} | {r.terminated} of {r.seeds} |"
             + (
