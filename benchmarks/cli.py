@@ -30,13 +30,14 @@ message; anything else is a bug and keeps its traceback.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
 import time
 from contextlib import ExitStack
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.helptext import PlainHelpFormatter
@@ -171,7 +172,8 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--trust-plugins", action="store_true", help=trust_help)
         return p
 
-    command("list", help="shipped scenarios and registered methods")
+    listing = command("list", help="scenarios, methods, disturbances, trajectories, executors")
+    listing.add_argument("--json", action="store_true", help="the same as JSON")
     run = command("run", help="run a scenario's (method, seed) grid into DIR")
     run.add_argument("scenario", help="shipped name or path to a .toml file")
     run.add_argument(
@@ -528,30 +530,71 @@ def _plot(folder: Path) -> None:
     print(f"{len(paths)} figures -> {folder / 'figures'}")
 
 
-def _cmd_list(_args: argparse.Namespace, _invoked: str) -> None:
-    from auv_gym.disturbances import DISTURBANCES
+def _listing() -> dict[str, list[dict[str, Any]]]:
+    """What ``auv-bench list`` shows, as data: scenarios, methods (with why one cannot run
+    here), disturbances, trajectories and executors, each marked built-in or plugin."""
+    from auv_gym.disturbances import BUILTIN_DISTURBANCES, DISTURBANCES
     from auv_gym.trajectories import BUILTIN_TRAJECTORIES, TRAJECTORIES
+    from benchmarks.executors import EXECUTORS
     from benchmarks.harness.scenarios import list_scenarios, load_scenario
     from controllers.registry import METHODS
 
-    names = list_scenarios()
-    width = max(len(n) for n in [*names, *METHODS, *DISTURBANCES, *TRAJECTORIES])
-    print("scenarios:")
-    for name in names:
-        print(f"  {name:{width}s} {load_scenario(name).description}")
-    print("methods:")
-    for spec in METHODS.values():
-        why = spec.unavailable()
-        note = f" [not here: {why}]" if why else ""
-        origin = "" if spec.name in METHODS.builtin else " (plugin)"
-        print(f"  {spec.name:{width}s} {spec.description}{origin}{note}")
-    print("disturbances (env keyword disturbance=):")
-    for name in DISTURBANCES:
-        print(f"  {name:{width}s} {_first_line(DISTURBANCES[name])}")
-    print("trajectories (env keyword trajectory=):")
-    for name, factory in TRAJECTORIES.items():
-        origin = "" if BUILTIN_TRAJECTORIES.get(name) is factory else " (plugin)"
-        print(f"  {name:{width}s} {_first_line(factory)}{origin}")
+    def origin(builtin: bool) -> str:
+        return "built-in" if builtin else "plugin"
+
+    return {
+        "scenarios": [
+            {"name": n, "description": load_scenario(n).description} for n in list_scenarios()
+        ],
+        "methods": [
+            {
+                "name": spec.name,
+                "description": spec.description,
+                "origin": origin(spec.name in METHODS.builtin),
+                "unavailable": spec.unavailable() or None,
+            }
+            for spec in METHODS.values()
+        ],
+        "disturbances": [
+            {
+                "name": n,
+                "description": _first_line(f),
+                "origin": origin(BUILTIN_DISTURBANCES.get(n) is f),
+            }
+            for n, f in DISTURBANCES.items()
+        ],
+        "trajectories": [
+            {
+                "name": n,
+                "description": _first_line(f),
+                "origin": origin(BUILTIN_TRAJECTORIES.get(n) is f),
+            }
+            for n, f in TRAJECTORIES.items()
+        ],
+        "executors": [{"name": n, "entry_point": e} for n, e in EXECUTORS.items()],
+    }
+
+
+def _cmd_list(args: argparse.Namespace, _invoked: str) -> None:
+    listing = _listing()
+    if args.json:
+        print(json.dumps(listing, indent=2))
+        return
+    width = max(len(item["name"]) for items in listing.values() for item in items)
+    heads = {
+        "scenarios": "scenarios:",
+        "methods": "methods:",
+        "disturbances": "disturbances (env keyword disturbance=):",
+        "trajectories": "trajectories (env keyword trajectory=):",
+        "executors": "executors (auv-bench run --executor):",
+    }
+    for section, items in listing.items():
+        print(heads[section])
+        for item in items:
+            text = item.get("description") or item.get("entry_point", "")
+            plugin = " (plugin)" if item.get("origin") == "plugin" else ""
+            note = f" [not here: {item['unavailable']}]" if item.get("unavailable") else ""
+            print(f"  {item['name']:{width}s} {text}{plugin}{note}")
 
 
 def _first_line(obj: object) -> str:
@@ -804,6 +847,10 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, FileNotFoundError) as exc:  # bad input; anything else is a bug
         sys.stderr.write(f"auv-bench: error: {str(exc).splitlines()[0]}\n")
         return 2
+    except BrokenPipeError:  # the reader went away (`auv-bench list | head`): not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the exit's flush does not raise again
+        return 0
     finally:
         if trusted and before is None:
             os.environ.pop(TRUST_PLUGINS_ENV, None)

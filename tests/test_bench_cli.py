@@ -577,3 +577,27 @@ def test_a_table_of_copies_prints_no_interval_nor_paired_test(tmp_path, short_sc
     assert cli.main(["run", str(noisy), "--out", str(out2), "--jobs", "1"]) == 0
     assert cli.main(["table", str(out2)]) == 0
     assert "1 realisation" not in (out2 / "table.md").read_text()
+
+
+def test_list_json_has_every_section_and_marks_plugins(capsys):
+    """Issue #39, item 3: ``auv-bench list --json`` (scenarios, methods, disturbances,
+    trajectories, executors), plugins marked; the text form shows the executors too."""
+    import json
+
+    from controllers.pd import PDController
+    from controllers.registry import register_method, unregister_method
+
+    register_method("json-listed-pd", lambda _name: PDController())
+    try:
+        assert cli.main(["list", "--json"]) == 0
+        data = json.loads(capsys.readouterr().out)
+    finally:
+        unregister_method("json-listed-pd")
+    assert set(data) == {"scenarios", "methods", "disturbances", "trajectories", "executors"}
+    by_name = {m["name"]: m for m in data["methods"]}
+    assert by_name["json-listed-pd"]["origin"] == "plugin"
+    assert by_name["df-gp"]["origin"] == "built-in"
+    assert {e["name"] for e in data["executors"]} == {"local", "ray"}
+    assert {"lemniscate", "hover"} <= {t["name"] for t in data["trajectories"]}
+    assert cli.main(["list"]) == 0
+    assert "executors (auv-bench run --executor):" in capsys.readouterr().out
