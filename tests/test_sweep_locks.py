@@ -101,3 +101,50 @@ def test_zero_or_negative_jobs_are_refused_before_any_work(tmp_path):
     with pytest.raises(SystemExit):
         perf_sweep(["--jobs", "0"])
     assert not list(tmp_path.iterdir())
+
+
+def test_force_does_not_replace_a_version_another_sweep_is_still_writing(
+    tmp_path, short_scenario, capsys
+):
+    """Issue #37, item 3: a --force sweep of a new version raced an old one, and both exited
+    0 over a folder mixing the versions. Now --force refuses while a run lock is held, and a
+    run computed for the old version is not stored once the label has changed."""
+    from benchmarks import cli
+    from benchmarks.harness.errors import ScenarioChanged
+    from benchmarks.harness.provenance import scenario_hash
+    from benchmarks.harness.store import store_run
+
+    old = short_scenario("s.toml", name="s", methods=("no-gp",), seeds=2)
+    out = tmp_path / "o"
+    assert cli.main(["run", str(old), "--out", str(out), "--jobs", "1", "--seeds", "1"]) == 0
+    old_hash = scenario_hash((out / "scenario.toml").read_bytes())
+    running = out / "runs" / "no-gp" / "seed1"  # the old sweep's run in progress
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import fcntl, os, time\n"
+            f"os.makedirs({str(running)!r}, exist_ok=True)\n"
+            f"fd = os.open({str(running / '.lock')!r}, os.O_CREAT | os.O_RDWR)\n"
+            "fcntl.flock(fd, fcntl.LOCK_EX)\nprint('held', flush=True)\ntime.sleep(60)\n",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    new = short_scenario(tmp_path / "s2.toml", name="s", methods=("no-gp",), seeds=2, cycles=0.04)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert cli.main(["run", str(new), "--out", str(out), "--jobs", "1", "--force"]) == 2
+        assert "is being run by another sweep" in capsys.readouterr().err
+    finally:
+        holder.kill()
+        holder.wait()
+    assert scenario_hash((out / "scenario.toml").read_bytes()) == old_hash  # not replaced
+    assert (out / "runs" / "no-gp" / "seed0" / "summary.json").is_file()  # not removed
+    # the old sweep's run finishing after a --force replaced the label is not stored
+    assert cli.main(["run", str(new), "--out", str(out), "--jobs", "1", "--force"]) == 0
+    assert scenario_hash((out / "scenario.toml").read_bytes()) != old_hash
+    before = (running / "summary.json").read_bytes()  # the new version's run
+    with pytest.raises(ScenarioChanged, match="not stored"):
+        store_run(running, {"summary.json": b"{}"}, old_hash)
+    assert (running / "summary.json").read_bytes() == before

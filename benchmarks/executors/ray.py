@@ -153,7 +153,7 @@ def execute_on_ray(
                 status, payload = "error", (f"{type(exc).__name__}: {exc}", str(exc))
             try:
                 if status == "ok":
-                    store_run(folder, payload)
+                    store_run(folder, payload, expected_hash)
                     summary = json.loads(payload["summary.json"])
                 else:
                     error = run_failed(folder, *job, *payload)

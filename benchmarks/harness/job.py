@@ -89,7 +89,7 @@ def _run_one(
     timeout_s: float | None = None,
 ) -> dict:
     files = compute_run(scenario_path, method, seed, expected_hash, timeout_s)
-    store_run(folder, files)
+    store_run(folder, files, expected_hash)
     return json.loads(files["summary.json"])
 
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import pandas as pd
 
-from benchmarks.harness.errors import RunFailed, SweepError, UsageError
+from benchmarks.harness.errors import RunFailed, ScenarioChanged, SweepError, UsageError
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import scenario_hash
 
@@ -253,9 +253,25 @@ def run_failed(folder: Path, method: str, seed: int, message: str, trace: str) -
     )
 
 
-def store_run(folder: Path, files: dict[str, bytes]) -> None:
+def store_run(folder: Path, files: dict[str, bytes], expected_hash: str | None = None) -> None:
     """Write a run's files (from :func:`compute_run`) atomically, in their order: the
-    summary last, so that it marks the run finished."""
+    summary last, so that it marks the run finished. With ``expected_hash`` (the version
+    the run was computed for) the sweep folder's label (``runs/<method>/seed<k>/../../..
+    /scenario.toml``) must still hold it: a ``--force`` sweep that replaced the version while
+    this run was computed gets no old-version run in its folder.
+
+    Raises:
+        ScenarioChanged: the folder is labelled with another version now.
+    """
+    if expected_hash is not None:
+        label = folder.parent.parent.parent / "scenario.toml"
+        now = scenario_hash(label.read_bytes()) if label.is_file() else "none"
+        if now != expected_hash:
+            raise ScenarioChanged(
+                f"{label.parent} is now labelled with scenario version {now}, not the "
+                f"{expected_hash} this run was computed for (a --force sweep replaced it): "
+                "not stored"
+            )
     for name, data in files.items():
         write_atomic(folder / name, data)
 

@@ -26,7 +26,15 @@ from benchmarks.harness.errors import RunFailed, SweepError
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import scenario_hash
 from benchmarks.harness.scenarios import Scenario, load_scenario
-from benchmarks.harness.store import held, pending_runs, read_summary, run_dir, run_finished
+from benchmarks.harness.store import (
+    claim,
+    held,
+    pending_runs,
+    read_summary,
+    release_run,
+    run_dir,
+    run_finished,
+)
 from controllers.registry import METHODS
 
 __all__ = ["run_sweep", "sweep_variants"]
@@ -81,12 +89,28 @@ def _run_folders(out: Path) -> list[Path]:
 
 
 def _check_folder(out: Path, current_hash: str, force: bool) -> None:
-    """Refuse (or with ``force`` remove) runs of another scenario version in ``out``."""
+    """Refuse (or with ``force`` remove) runs of another scenario version in ``out``. A
+    ``force`` that replaces another version first makes sure no other sweep is running in
+    the folder (no run lock held): it would go on writing the old version's runs into a
+    folder labelled with the new one."""
     stale = []
-    for folder in _run_folders(out):
+    folders = _run_folders(out)
+    for folder in folders:
         data = read_summary(folder / "summary.json")
         if data is not None and data.get("scenario_hash") != current_hash:
             stale.append(folder)
+    label = out / "scenario.toml"
+    replacing = bool(stale) or (
+        label.is_file() and scenario_hash(label.read_bytes()) != current_hash
+    )
+    if force and replacing:
+        for folder in folders:
+            if not claim(folder):
+                raise SweepError(
+                    f"{folder} is being run by another sweep (its lock is held): stop that "
+                    "sweep before --force replaces the folder's scenario version"
+                )
+            release_run(folder)
     if not stale:
         return
     if not force:
