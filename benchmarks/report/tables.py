@@ -3,8 +3,10 @@
 Columns (per method): prediction error [m/s^2] and its improvement % against ``gp-mpc``,
 trajectory error [m] (closest point of the path, the paper's) and its improvement % against
 ``no-gp``, tracking error [m] (time-synchronised 3-D), estimator ms (the paper's computation
-column) and MPC ms, solver failures, the paper's values beside ours, and for 6-DOF scenarios
-the attitude (max |roll|, max |pitch|, share of steps tilted > 10 deg, share saturated).
+column) and MPC ms (both as the controller reports them), step ms (its whole ``act()``,
+timed by the harness: what a controller cannot report for itself), solver failures, the
+paper's values beside ours, and for 6-DOF scenarios the attitude (max |roll|, max |pitch|,
+share of steps tilted > 10 deg, share saturated).
 Improvements are computed from the seed means: ``100 (baseline - method) / baseline``.
 """
 
@@ -142,6 +144,8 @@ def build_table(
         track, track_ci = mean_ci(r.tracking_error_mean)
         est, est_ci = mean_ci(r.estimator_ms_mean) if "estimator_ms_mean" in r else (math.nan,) * 2
         mpc, _ = mean_ci(r.mpc_ms_mean) if "mpc_ms_mean" in r else (math.nan, math.nan)
+        # act() as the harness timed it: what a controller cannot report for itself
+        act, _ = mean_ci(r.act_ms_mean) if "act_ms_mean" in r else (math.nan, math.nan)
         rows.append(
             {
                 "method": method,
@@ -155,6 +159,7 @@ def build_table(
                 "estimator_ms": est,
                 "estimator_ms_ci95": est_ci,
                 "mpc_ms": mpc,
+                "act_ms": act,
                 "failures": int(r.failures.sum()),
                 "terminated": int(r.terminated.sum()),
                 "paper_prediction_error": paper_value(scenario, method, "prediction"),
@@ -302,6 +307,8 @@ def to_markdown(
         "",
         f"{scenario.description}. Mean ± 95% confidence interval over {seeds} seeds; the "
         "paper's values in *italics* beside ours (`-`: not applicable or not reported). "
+        "*Estimator*, *MPC* [ms]: the controller's own account; *step* [ms]: its whole "
+        "act(), timed by the harness. "
         "*Failures*: MPC steps that fell back to the previous plan; *runs ended early*: "
         "episodes terminated before the end, by a position error above 2 m unless a run's "
         "`termination_reason` says otherwise (their errors cover the steps flown). *Δ traj.*: "
@@ -317,8 +324,8 @@ def to_markdown(
         "",
         "| method | prediction error [m/s²] | impr. vs gp-mpc % | trajectory error [m] | "
         "impr. vs no-gp % | Δ traj. vs no-gp [m] | Δ traj. vs df-gp [m] | tracking error [m] | "
-        "estimator [ms] | MPC [ms] | failures | runs ended early |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "estimator [ms] | MPC [ms] | step [ms] | failures | runs ended early |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     six_dof = "max_abs_roll_deg" in table
     if six_dof:
@@ -363,6 +370,7 @@ def to_markdown(
             f"| {'-' if copies else _fmt(r.traj_diff_vs_df_gp, r.traj_diff_vs_df_gp_ci95)} "
             f"| {_fmt(r.tracking_error, ci(r.tracking_error_ci95))} "
             f"| {_fmt(r.estimator_ms, digits=3)}{paper_comp} | {_fmt(r.mpc_ms, digits=3)} "
+            f"| {_fmt(r.act_ms, digits=3)} "
             f"| {r.failures} | {r.terminated} of {r.seeds} |"
             + (
                 f" {r.max_abs_roll_deg:.3g} | {r.max_abs_pitch_deg:.3g} | {r.tilted_pct:.1f} "
