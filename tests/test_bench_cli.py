@@ -601,3 +601,22 @@ def test_list_json_has_every_section_and_marks_plugins(capsys):
     assert {"lemniscate", "hover"} <= {t["name"] for t in data["trajectories"]}
     assert cli.main(["list"]) == 0
     assert "executors (auv-bench run --executor):" in capsys.readouterr().out
+
+
+def test_the_table_step_column_is_the_harness_timing(tmp_path, short_scenario):
+    """Issue #37: the ms columns were the controller's own account. ``act_ms`` in the table
+    is the mean of the harness-timed act() of each run's timing.json."""
+    import json
+
+    path = short_scenario("t.toml", name="t", methods=("no-gp",), seeds=2)
+    out = tmp_path / "o"
+    assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
+    assert cli.main(["table", str(out)]) == 0
+    timings = [
+        json.loads((out / "runs" / "no-gp" / f"seed{s}" / "timing.json").read_text())
+        for s in (0, 1)
+    ]
+    table = pd.read_csv(out / "table.csv").set_index("method")
+    want = sum(t["act_ms_mean"] for t in timings) / 2
+    assert table.loc["no-gp", "act_ms"] == pytest.approx(want, rel=1e-5)
+    assert "| step [ms] |" in (out / "table.md").read_text()
