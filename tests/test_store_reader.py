@@ -179,3 +179,35 @@ def test_a_bad_timeout_fails_at_load(tmp_path):
         path.write_text(f'name = "t"\n[run]\ntimeout_s = {bad}\n')
         with pytest.raises(ScenarioError, match="timeout_s"):
             load_scenario(path)
+
+
+def test_a_run_whose_state_blows_up_ends_early_and_is_counted(tmp_path):
+    """Issue #37, item 5: a run whose state went non-finite crashed in the metrics (cKDTree
+    on NaN) and was dropped from a table whose header still said 'over N seeds'. It now
+    ends early with its reason, is scored on the steps flown, and counted."""
+    import numpy as np
+
+    from auv_gym.disturbances import register_disturbance, unregister_disturbance
+    from auv_gym.disturbances.profiles import Disturbance, DisturbanceSample
+    from benchmarks import cli
+
+    class Blowup(Disturbance):
+        def sample(self, t, dt):  # noqa: ARG002 (the interface)
+            return DisturbanceSample(np.array([1e300 if t > 0.5 else 0.0, 0, 0, 0]), np.zeros(3))
+
+    register_disturbance("blowup", Blowup)
+    try:
+        path = tmp_path / "b.toml"
+        path.write_text(
+            'name = "b"\n[env]\ntrajectory = "hover"\ntrajectory_kwargs = { duration = 2.0 }\n'
+            'disturbance = "blowup"\n[run]\nseeds = 2\nmethods = ["no-gp"]\n'
+        )
+        out = tmp_path / "o"
+        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "1"]) == 0
+        summary = json.loads((out / "runs" / "no-gp" / "seed0" / "summary.json").read_text())
+        assert summary["terminated"] and summary["termination_reason"]
+        assert summary["steps"] < 40 and np.isfinite(summary["trajectory_error"])
+        assert cli.main(["table", str(out)]) == 0
+        assert "| 2 of 2 |" in (out / "table.md").read_text()
+    finally:
+        unregister_disturbance("blowup")

@@ -81,9 +81,15 @@ def paper_prediction_error(log: pd.DataFrame, axis: str = "x") -> float:
 
 def path_error(log: pd.DataFrame, trajectory: Trajectory, samples: int = 20_000) -> float:
     """Mean x-y distance (m) to the closest point of the reference path, sampled densely over
-    the trajectory's duration (spacing ~1 mm for the paper's lemniscate)."""
+    the trajectory's duration (spacing ~1 mm for the paper's lemniscate), over the steps
+    whose position is finite (a run that diverged is scored on the steps flown before;
+    NaN when there are none)."""
+    xy = log[["x", "y"]].to_numpy(dtype=float)
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    if not len(xy):
+        return math.nan
     path = trajectory.reference(np.linspace(0.0, trajectory.duration, samples))[:, :2]
-    dist, _ = cKDTree(path).query(log[["x", "y"]].to_numpy())
+    dist, _ = cKDTree(path).query(xy)
     return float(np.mean(dist))
 
 
@@ -123,7 +129,10 @@ def summarise(
     """``(metrics, timing)`` of one run: the deterministic metrics (byte-identical for the same
     seed) and the wall-clock ones; ``six_dof`` adds the attitude metrics."""
     pred = prediction_error(log, mass_4dof, axes, d1_duration)
-    err = log["position_error"].to_numpy()
+    err = log["position_error"].to_numpy(dtype=float)
+    err = err[np.isfinite(err)]  # a diverged run: the steps flown before its state blew up
+    if not err.size:
+        err = np.array([math.nan])
     metrics: dict[str, Any] = {
         "steps": len(log),
         "terminated": bool(log["terminated"].any()),

@@ -492,10 +492,18 @@ def _check_reproducible(scenario: Scenario, plugins: Sequence[str], steps: int =
         env = gym.make("auv_gym/BlueROV2-v1", **scenario.env_kwargs())
         env.reset(seed=12345)
         zero = np.zeros(env.action_space.shape or (4,))
-        trace = [env.step(zero)[4]["delta"].copy() for _ in range(steps)]
+        trace = []
+        for _ in range(steps):  # up to an early end: a diverging plant is not irreproducible
+            _, _, terminated, truncated, info = env.step(zero)
+            trace.append(info["delta"].copy())
+            if terminated or truncated:
+                break
         env.close()
         deltas.append(np.array(trace))
-    if not np.array_equal(deltas[0], deltas[1]):
+    same = deltas[0].shape == deltas[1].shape and np.array_equal(
+        deltas[0], deltas[1], equal_nan=True
+    )
+    if not same:
         raise ScenarioError(
             f"{scenario.source} [env]: disturbance {', '.join(plugins)} is not reproducible: "
             "two resets with one seed gave two realisations (draw from the episode's "
