@@ -265,12 +265,8 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("name", choices=list(STUDIES), help="which study")
     study.add_argument("options", nargs=argparse.REMAINDER, help="the study's options")
     demo = command("demo", help="one seed of the PD baseline and every method (a quick look)")
-    demo.add_argument(
-        "options",
-        nargs=argparse.REMAINDER,
-        metavar="[--dofs 4|6] [--seed K]",
-        help="the demo's own options: 4- or 6-DOF, the seed",
-    )
+    demo.add_argument("--dofs", type=int, choices=(4, 6), default=4, help="4- or 6-DOF")
+    demo.add_argument("--seed", type=int, default=0, help="the episode's seed")
     rl = command("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
     rl.add_argument("--algo", choices=("sac", "ppo"), default="sac")
     rl.add_argument("--timesteps", type=_positive, default=100_000)
@@ -674,7 +670,8 @@ def _cmd_study(args: argparse.Namespace, _invoked: str) -> None:
 
 
 def _cmd_demo(args: argparse.Namespace, _invoked: str) -> None:
-    _study_main("benchmarks.studies.demo", args.options, "auv-bench demo")
+    options = ["--dofs", str(args.dofs), "--seed", str(args.seed)]
+    _study_main("benchmarks.studies.demo", options, "auv-bench demo")
 
 
 def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:

@@ -37,3 +37,20 @@ def test_run_episode_progress_bar_counts_the_episodes_steps(capsys):
     run_episode(env, PDController())
     assert capsys.readouterr().err == ""  # silent unless asked
     env.close()
+
+
+def test_auv_bench_demo_accepts_its_options(monkeypatch, capsys):
+    """Issue #37: `auv-bench demo --dofs 4 --seed 0` was refused ('unrecognized
+    arguments: --dofs'): the options went through a REMAINDER positional."""
+    from benchmarks import cli
+
+    got = {}
+
+    def fake_rows(dofs, seed):
+        got.update(dofs=dofs, seed=seed)
+        yield "pd", ROW
+
+    monkeypatch.setattr(demo, "names", lambda: ("pd",))
+    monkeypatch.setattr(demo, "rows", fake_rows)
+    assert cli.main(["demo", "--dofs", "6", "--seed", "3"]) == 0
+    assert got == {"dofs": 6, "seed": 3} and "dofs=6, seed=3" in capsys.readouterr().out
