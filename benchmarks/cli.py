@@ -57,6 +57,7 @@ PERF: dict[str, tuple[str, list[str]]] = {
     "acados": ("benchmarks.studies.perf", ["acados"]),
     "rl": ("benchmarks.studies.perf_rl", []),
     "sweep": ("benchmarks.studies.perf_sweep", []),
+    "prepare": ("benchmarks.studies.perf_prepare", []),
 }
 #: ``auv-bench study NAME``: the module whose ``main(argv, prog)`` runs it.
 STUDIES: dict[str, str] = {

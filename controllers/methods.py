@@ -173,6 +173,9 @@ class MPCController(Controller):
         self._noise_rng = np.random.default_rng([seed, 35])
         # the last preview and its start time: prepare() makes the next act()'s preview
         self._preview = None
+        # preparations the next solve threw away in a row (a new Delta every step), and the
+        # steps to skip before preparing again (see prepare())
+        self._discarded, self._skip, self._prepared_last = 0, 0, False
 
     def _episode(self) -> tuple[RTISolver, ControlContext]:
         """The MPC and the context that :meth:`reset` set."""
@@ -299,6 +302,19 @@ class MPCController(Controller):
         (the nominal MPC), else the next step assembles its QP itself."""
         if self.mpc is None or self._measurement is None or self.context is None:
             return 0.0
+        # A preparation is a pure function of its inputs, and a solve whose inputs differ
+        # assembles its own QP: skipping one changes no number, only where the time goes.
+        # A learner's Delta changes every step, so its preparations are thrown away; after
+        # DISCARDED_BEFORE_SKIP of them in a row, prepare only every PREPARE_RETRY-th step
+        # (and again every step as soon as one is used).
+        if self._prepared_last:
+            self._discarded = 0 if self.mpc.used_preparation else self._discarded + 1
+        if self._discarded >= DISCARDED_BEFORE_SKIP:
+            self._skip = (self._skip + 1) % PREPARE_RETRY
+            if self._skip:
+                self._prepared_last = False
+                return 0.0
+        self._prepared_last = True
         delta, _ = self.estimator.predict()
         delta = self.model_delta(np.where(np.isfinite(delta), delta, 0.0))
         dt = self.context.dt
@@ -336,6 +352,12 @@ class MPCController(Controller):
             extra=self.estimator.diagnostics(),
         )
         return result.u
+
+
+#: Preparations thrown away in a row before MPCController.prepare skips them ...
+DISCARDED_BEFORE_SKIP = 3
+#: ... preparing only every this many steps until one is used again.
+PREPARE_RETRY = 20
 
 
 def _flown_step(control_period: float) -> tuple[float, int]:

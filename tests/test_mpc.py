@@ -316,3 +316,41 @@ def test_references_kept_for_the_next_step_are_copies_of_the_preview():
     later = context.trajectory.preview(0.55, controller.mpc.N, context.dt)
     np.testing.assert_array_equal(controller.references(0.55), later)
     assert not np.array_equal(later, preview)
+
+
+def test_skipping_discarded_preparations_changes_no_number(monkeypatch):
+    """Issue #39, item 8: a learner's new Delta every step made the harness's RTI
+    preparation useless (the solve assembled its QP again). MPCController.prepare now skips
+    preparations that keep being thrown away; a preparation is a pure function of its
+    inputs, so the episode must be identical to the bit, with fewer preparations."""
+    import pandas as pd
+
+    import controllers.methods as methods
+    from benchmarks.harness.runner import TIMING_COLUMNS
+
+    calls = {"n": 0}
+    original = NMPC.prepare
+
+    def counted(self, refs, delta=None):
+        calls["n"] += 1
+        return original(self, refs, delta)
+
+    monkeypatch.setattr(NMPC, "prepare", counted)
+
+    def episode(discarded_before_skip: int):
+        monkeypatch.setattr(methods, "DISCARDED_BEFORE_SKIP", discarded_before_skip)
+        calls["n"] = 0
+        env = gym.make(
+            "auv_gym/BlueROV2-v1",
+            disturbance="paper",
+            trajectory_kwargs={"cycles": 0.12},
+            reset_noise_scale=0.02,
+        )
+        log = run_episode(env, make_method("last-delta"), seed=4)
+        env.close()
+        return log.drop(columns=[c for c in TIMING_COLUMNS if c in log]), calls["n"]
+
+    always, n_always = episode(10**9)
+    skipping, n_skipping = episode(3)
+    pd.testing.assert_frame_equal(always, skipping, check_exact=True)
+    assert n_skipping < n_always / 5  # about one in PREPARE_RETRY after the first three
