@@ -79,7 +79,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     write_report(
         "Skipping thrown-away RTI preparations",
         f": one `paper-sim` episode per method and seed (seeds 0-{args.repeats - 1}), skip off "
-        "and on alternating in one process, one BLAS thread; median wall time.",
+        "and on alternating in one process, one BLAS thread; median wall time. no-gp is the "
+        "null control: its preparations are used every step (its Delta is always 0), so the "
+        "skip never acts and its ratio shows the machine's noise.",
         ["method", "off [s]", "on [s]", "on / off"],
         rows,
         args.out,
