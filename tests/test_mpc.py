@@ -247,7 +247,7 @@ def test_prepare_feedback_split_gives_todays_actions(method):
     RTI. The nominal MPC's preparation holds at almost every step (not at the first, nor
     where the next measurement's time differs from t + Ts in the last bit); a learner's
     holds while its Delta is unchanged (the D^1 phase) and is redone in the feedback
-    after."""
+    after (where MPCController.prepare soon skips it)."""
 
     def episode(split: bool) -> tuple[np.ndarray, list[bool]]:
         env = gym.make(
@@ -260,8 +260,9 @@ def test_prepare_feedback_split_gives_todays_actions(method):
         while not done:
             actions.append(controller.act(obs, info))
             used.append(controller.mpc.used_preparation)
-            if split:
-                assert controller.prepare() > 0.0
+            if split:  # a learner's thrown-away preparations are skipped (0 ms) after a few
+                prepared_ms = controller.prepare()
+                assert prepared_ms > 0.0 if method == "no-gp" else prepared_ms >= 0.0
             obs, _, terminated, truncated, info = env.step(actions[-1])
             done = terminated or truncated
         return np.array(actions), used
