@@ -4,19 +4,17 @@ A scenario declares them in ``[constraints]`` (the pool scene has defaults, :dat
 nothing here changes what a controller does: the constraints are *scored*, per run and in
 the tables, the way safe-control-gym reports constraint violations beside the cost.
 
-======================  =====================================================  ============
-key                     constraint (margin >= 0: satisfied; NED, world frame)  unit
-======================  =====================================================  ============
-``walls``               the vehicle's centre at least this far inside every     m
-                        pool wall: ``min(1.5 - |x|, 2.5 - |y|) - walls``
-``surface``             at least this deep: ``z - surface``                     m
-``depth``               at most this deep: ``depth - z`` (the floor is at 4 m)  m
-``tilt_deg``            tilt (the angle of the body z axis from the vertical)   deg
-                        at most this: ``tilt_deg - tilt``
-``speed``               body speed ``|(u, v, w)|`` at most this: ``speed - |v|`` m/s
-``saturation``          (true/false) no thruster at its limit (6-DOF), no        -
-                        clipped wrench (4-DOF); margin -1 when violated, else 0
-======================  =====================================================  ============
+Keys (a margin >= 0 means satisfied; positions in the NED world frame, m):
+
+- ``walls`` (m): the vehicle's centre at least this far inside every pool wall, margin
+  ``min(1.5 - |x|, 2.5 - |y|) - walls``;
+- ``surface`` (m): at least this deep, margin ``z - surface``;
+- ``depth`` (m): at most this deep (the floor is at 4 m), margin ``depth - z``;
+- ``tilt_deg`` (deg): the tilt (the body z axis' angle from the vertical) at most this,
+  margin ``tilt_deg - tilt``;
+- ``speed`` (m/s): the body speed ``|(u, v, w)|`` at most this, margin ``speed - |v|``;
+- ``saturation`` (true / false): no thruster at its limit (6-DOF), no clipped wrench
+  (4-DOF); margin -1 at a violated step, else 0.
 
 Per run and constraint (:func:`constraint_metrics`): ``constraint_<key>_steps`` (control
 steps in violation), ``_time_s`` (their duration, s), ``_violations`` (separate episodes of
