@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from collections.abc import Iterable
 
 import numpy as np
@@ -102,3 +103,24 @@ def finite_array(name: str, value: object, shape: tuple[int | None, ...]) -> np.
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite (no NaN/inf)")
     return arr
+
+
+#: Names a registry (disturbances, trajectories) accepts.
+REGISTRY_NAME = re.compile(r"[a-z0-9_-]+")
+
+
+def check_registration(
+    kind: str, name: object, factory: object, taken: bool, override: bool
+) -> None:
+    """The one rule of ``register_<kind>``: ``name`` of :data:`REGISTRY_NAME`, ``factory``
+    callable, and a name already ``taken`` replaced only with ``override``.
+
+    Raises:
+        ValueError: naming the rule that failed.
+    """
+    if not isinstance(name, str) or not REGISTRY_NAME.fullmatch(name):
+        raise ValueError(f"{kind} name must be a non-empty string of [a-z0-9_-], got {name!r}")
+    if not callable(factory):
+        raise ValueError(f"{kind} factory for {name!r} must be callable, got {factory!r}")
+    if taken and not override:
+        raise ValueError(f"{kind} {name!r} is registered already; pass override=True to replace it")

@@ -41,14 +41,13 @@ Heading modes
 from __future__ import annotations
 
 import math
-import re
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
-from auv_gym._validation import choice, finite_array, integer
+from auv_gym._validation import check_registration, choice, finite_array, integer
 from auv_gym._validation import finite as _finite
 from auv_gym._validation import positive as _positive
 
@@ -392,7 +391,6 @@ TRAJECTORIES: dict[str, Callable[..., Trajectory]] = {
 }
 #: The shipped ones, which a registration may not replace unless it says ``override``.
 BUILTIN_TRAJECTORIES = dict(TRAJECTORIES)
-_NAME = re.compile(r"[a-z0-9_-]+")
 
 
 def register_trajectory(
@@ -407,14 +405,7 @@ def register_trajectory(
         ValueError: ``name`` not of ``[a-z0-9_-]``, ``factory`` not callable, or ``name``
             registered already without ``override``.
     """
-    if not isinstance(name, str) or not _NAME.fullmatch(name):
-        raise ValueError(f"trajectory name must be a non-empty string of [a-z0-9_-], got {name!r}")
-    if not callable(factory):
-        raise ValueError(f"trajectory factory for {name!r} must be callable, got {factory!r}")
-    if name in TRAJECTORIES and not override:
-        raise ValueError(
-            f"trajectory {name!r} is registered already; pass override=True to replace it"
-        )
+    check_registration("trajectory", name, factory, name in TRAJECTORIES, override)
     TRAJECTORIES[name] = factory
 
 

@@ -9,11 +9,11 @@ Installed packages add theirs under the entry-point group :data:`ENTRY_POINT_GRO
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Iterator, Mapping
 from importlib.metadata import EntryPoint
 from types import MappingProxyType
 
+from auv_gym._validation import check_registration
 from auv_gym.disturbances.composition import Sequence, Sum, sine_combined_square
 from auv_gym.disturbances.profiles import (
     CombinedSine,
@@ -38,8 +38,6 @@ __all__ = [
 
 #: The entry-point group under which installed packages declare disturbances.
 ENTRY_POINT_GROUP = "auv_gym.disturbances"
-
-_NAME = re.compile(r"[a-z0-9_-]+")
 
 _FACTORIES: dict[str, Callable[..., Disturbance]] = {
     "zero": Zero,
@@ -124,14 +122,7 @@ def register_disturbance(
         ValueError: ``name`` is not a valid name, ``factory`` is not callable, or ``name``
             is registered already and ``override`` is false.
     """
-    if not isinstance(name, str) or not _NAME.fullmatch(name):
-        raise ValueError(f"disturbance name must be a non-empty string of [a-z0-9_-], got {name!r}")
-    if not callable(factory):
-        raise ValueError(f"disturbance factory for {name!r} must be callable, got {factory!r}")
-    if name in _FACTORIES and not override:
-        raise ValueError(
-            f"disturbance {name!r} is registered already; pass override=True to replace it"
-        )
+    check_registration("disturbance", name, factory, name in _FACTORIES, override)
     _FACTORIES[name] = factory
 
 
