@@ -356,10 +356,20 @@ def test_registered_methods_reach_spawn_workers_or_fail_at_submission(tmp_path, 
         'name = "short"\n[env]\ntrajectory = "lemniscate"\n'
         'trajectory_kwargs = { cycles = 0.01 }\n[run]\nseeds = 2\nmethods = ["spawned-pd"]\n'
     )
+    check_registrations_travel(path, tmp_path, ["--jobs", "2"], {"jobs": 2})
+
+
+def check_registrations_travel(
+    path: Path, tmp_path: Path, run_flags: list[str], sweep_kwargs: dict
+) -> None:
+    """Sweep ``path`` (its one method ``spawned-pd``, seeds 0 and 1) with ``run_flags`` /
+    ``sweep_kwargs`` choosing workers that import afresh (spawn, Ray): registered by
+    'module:function' the method runs there; registered as a Python object the sweep is
+    refused before any run, in one line."""
     register_method("spawned-pd", "tests.test_plugins:build_spawned_pd")
     try:
         out = tmp_path / "o"
-        assert cli.main(["run", str(path), "--out", str(out), "--jobs", "2"]) == 0
+        assert cli.main(["run", str(path), "--out", str(out), *run_flags]) == 0
         for seed in (0, 1):
             assert (out / "runs" / "spawned-pd" / f"seed{seed}" / "summary.json").is_file()
     finally:
@@ -367,7 +377,7 @@ def test_registered_methods_reach_spawn_workers_or_fail_at_submission(tmp_path, 
     register_method("spawned-pd", lambda _name: PDController())
     try:
         with pytest.raises(SweepError, match="registered as Python objects"):
-            run_sweep(load_scenario(path), tmp_path / "o2", jobs=2, progress=False)
+            run_sweep(load_scenario(path), tmp_path / "o2", progress=False, **sweep_kwargs)
         assert not (tmp_path / "o2" / "runs" / "spawned-pd").exists()
     finally:
         unregister_method("spawned-pd")

@@ -165,28 +165,9 @@ def test_run_time_registered_methods_reach_ray_workers(
     """Issue #37: a method registered in the driver was unknown on a Ray node (a bare
     KeyError there). Its string form travels with each task and is registered again; one
     registered as a Python object is refused before any task, in one line."""
-    from benchmarks.harness.errors import SweepError
-    from controllers.pd import PDController
-    from controllers.registry import register_method, unregister_method
+    from tests.test_plugins import check_registrations_travel
 
     path = short_scenario(
         "ray-pd.toml", name="ray-pd", cycles=0.03, methods=("spawned-pd",), seeds=2
     )
-    register_method("spawned-pd", "tests.test_plugins:build_spawned_pd")
-    try:
-        out = tmp_path / "o"
-        assert cli.main(["run", str(path), "--out", str(out), "--executor", "ray"]) == 0
-        for seed in (0, 1):
-            assert (out / "runs" / "spawned-pd" / f"seed{seed}" / "summary.json").is_file()
-    finally:
-        unregister_method("spawned-pd")
-    register_method("spawned-pd", lambda _name: PDController())
-    try:
-        from benchmarks.harness.scenarios import load_scenario
-        from benchmarks.harness.sweep import run_sweep
-
-        with pytest.raises(SweepError, match="registered as Python objects"):
-            run_sweep(load_scenario(path), tmp_path / "o2", progress=False, executor="ray")
-        assert not (tmp_path / "o2" / "runs" / "spawned-pd").exists()
-    finally:
-        unregister_method("spawned-pd")
+    check_registrations_travel(path, tmp_path, ["--executor", "ray"], {"executor": "ray"})
