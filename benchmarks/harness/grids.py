@@ -26,6 +26,7 @@ import itertools
 import json
 import re
 import tomllib
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,7 @@ __all__ = [
     "grid_table",
     "parse_grid",
     "set_key",
+    "variant_text",
     "write_variants",
 ]
 
@@ -128,6 +130,25 @@ def set_key(data: dict, key: str, value: Any) -> None:
         if not isinstance(table, dict):
             raise ScenarioError(f"grid key {key!r}: {part!r} is not a table in the scenario")
     table[parts[-1]] = value
+
+
+def variant_text(
+    source: Path, name: str, description: str, keys: Mapping[str, Any], drop: Iterable[str] = ()
+) -> str:
+    """The TOML text of a study's variant of the scenario file ``source``: its ``name`` and
+    ``description`` replaced, the top-level tables ``drop`` removed, then each dotted key of
+    ``keys`` set in order (:func:`set_key`). Ablations and factorial designs write their
+    variants with it (``benchmarks.harness.sweep.sweep_variants`` sweeps them)."""
+    import tomli_w
+
+    data = tomllib.loads(Path(source).read_text())
+    data["name"] = name
+    data["description"] = description
+    for table in drop:
+        data.pop(table, None)
+    for key, value in keys.items():
+        set_key(data, key, value)
+    return tomli_w.dumps(data)
 
 
 def expand(base: Scenario, grid: dict[str, list] | None = None) -> list[tuple[str, dict, str]]:

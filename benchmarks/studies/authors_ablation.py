@@ -25,14 +25,13 @@ effects and two-way interactions.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from benchmarks.harness.grids import set_key
+from benchmarks.harness.grids import variant_text
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
@@ -91,20 +90,22 @@ def variants() -> list[AblationVariant]:
 
 
 def _scenario_text(variant: AblationVariant, seeds: int) -> str:
-    import tomli_w
-
-    source = SCENARIO_DIR / f"{_BASES[variant.base]}.toml"
-    data = tomllib.loads(source.read_text())
-    data["name"] = f"authors-ablation.{variant.name}"
-    data["description"] = f"{_BASES[variant.base]} {variant.change}"
-    set_key(data, "run.methods", list(METHODS))
-    set_key(data, "run.seeds", seeds)
-    set_key(data, "run.prediction_metric", "paper")
+    keys: dict[str, Any] = {
+        "run.methods": list(METHODS),
+        "run.seeds": seeds,
+        "run.prediction_metric": "paper",
+    }
     if "authors" in variant.keys:
-        set_key(data, "controller.authors", variant.keys["authors"])
+        keys["controller.authors"] = variant.keys["authors"]
     if "control_period" in variant.keys:
-        set_key(data, "env.control_period", variant.keys["control_period"])
-    return tomli_w.dumps(data)
+        keys["env.control_period"] = variant.keys["control_period"]
+    base = _BASES[variant.base]
+    return variant_text(
+        SCENARIO_DIR / f"{base}.toml",
+        f"authors-ablation.{variant.name}",
+        f"{base} {variant.change}",
+        keys,
+    )
 
 
 def run_ablation(out: Path, seeds: int = 5, jobs: int = 1, force: bool = False) -> None:

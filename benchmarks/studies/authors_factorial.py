@@ -31,14 +31,13 @@ from __future__ import annotations
 
 import itertools
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
-from benchmarks.harness.grids import set_key
+from benchmarks.harness.grids import variant_text
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
@@ -73,21 +72,19 @@ def design() -> pd.DataFrame:
 
 
 def _scenario_text(config: pd.Series, seeds: int) -> str:
-    import tomli_w
-
-    data = tomllib.loads((SCENARIO_DIR / "paper-sim-authors.toml").read_text())
-    data["name"] = f"authors-factorial.{config['name']}"
     off = [f for f in FACTORS[:-1] if config[f] < 0]
-    data["description"] = (
-        "paper-sim-authors"
-        + "".join(f" - {f}" for f in off)
-        + ("" if config["50hz"] > 0 else " at 20 Hz")
+    fast = bool(config["50hz"] > 0)
+    return variant_text(
+        SCENARIO_DIR / "paper-sim-authors.toml",
+        f"authors-factorial.{config['name']}",
+        "paper-sim-authors" + "".join(f" - {f}" for f in off) + ("" if fast else " at 20 Hz"),
+        {
+            "run.methods": list(METHODS),
+            "run.seeds": seeds,
+            "controller.authors": ["all", *(f"-{f}" for f in off)],
+            "env.control_period": _PERIOD[fast],
+        },
     )
-    set_key(data, "run.methods", list(METHODS))
-    set_key(data, "run.seeds", seeds)
-    set_key(data, "controller.authors", ["all", *(f"-{f}" for f in off)])
-    set_key(data, "env.control_period", _PERIOD[bool(config["50hz"] > 0)])
-    return tomli_w.dumps(data)
 
 
 def run_factorial(out: Path, seeds: int = 3, jobs: int = 1, force: bool = False) -> None:

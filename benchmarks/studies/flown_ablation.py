@@ -27,14 +27,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from benchmarks.harness.grids import set_key
+from benchmarks.harness.grids import variant_text
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
@@ -126,26 +125,25 @@ def variants() -> list[FlownVariant]:
 
 
 def _scenario_text(variant: FlownVariant, seeds: int) -> str:
-    import tomli_w
-
-    source = SCENARIO_DIR / f"{_BASES[variant.base]}.toml"
-    data = tomllib.loads(source.read_text())
-    data["name"] = f"flown-ablation.{variant.name}"
-    data["description"] = f"{_BASES[variant.base]} {variant.change}"
-    data["post_hoc"] = (
-        "part of the flown ablation (pool-replica-flown's switches), built after the real "
-        "learner runs had been read"
-    )
-    data.pop("method", None)
-    data.pop("controller", None)
-    set_key(data, "run.methods", list(METHODS))
-    set_key(data, "run.seeds", seeds)
-    set_key(data, "env.control_period", variant.control_period)
+    keys: dict[str, Any] = {
+        "post_hoc": "part of the flown ablation (pool-replica-flown's switches), built after "
+        "the real learner runs had been read",
+        "run.methods": list(METHODS),
+        "run.seeds": seeds,
+        "env.control_period": variant.control_period,
+    }
     if variant.authors:
-        set_key(data, "controller.authors", list(variant.authors))
+        keys["controller.authors"] = list(variant.authors)
     if variant.dfgp_authors is not None:
-        set_key(data, "method.df-gp.authors", list(variant.dfgp_authors))
-    return tomli_w.dumps(data)
+        keys["method.df-gp.authors"] = list(variant.dfgp_authors)
+    base = _BASES[variant.base]
+    return variant_text(
+        SCENARIO_DIR / f"{base}.toml",
+        f"flown-ablation.{variant.name}",
+        f"{base} {variant.change}",
+        keys,
+        drop=("method", "controller"),
+    )
 
 
 def run(out: Path, seeds: int = 10, jobs: int = 1, force: bool = False) -> None:
