@@ -58,6 +58,26 @@ def resolve_backend(backend: str) -> str:
     return backend
 
 
+def twin_library(backend: str, library: Callable[[], ctypes.CDLL | None]) -> ctypes.CDLL | None:
+    """The one selector of a compiled twin: ``library()`` (its compiled library) for the
+    backends ``"native"`` and ``"auto"``, None for ``"python"`` -- and for ``"auto"`` when
+    it cannot be built (no compiler, no writable cache: :func:`build_shared` has warned).
+
+    Raises:
+        RuntimeError: ``"native"`` asked for and the library cannot be built.
+    """
+    backend = resolve_backend(backend)
+    if backend == "python":
+        return None
+    lib = library()
+    if lib is None and backend == "native":
+        raise RuntimeError(
+            "backend='native' needs a C compiler and a writable build cache (see the "
+            "warning above); use backend='python' or 'auto'"
+        )
+    return lib
+
+
 def layout_slices(
     layout: Sequence[tuple[str, int]], contiguous: Sequence[Sequence[str]] = ()
 ) -> dict[str, slice]:

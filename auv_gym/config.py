@@ -7,15 +7,20 @@ known everywhere at once. A config is a contract (issue #38): ``__post_init__`` 
 scalar field and normalises it (``EnvConfig(dofs=5)`` raises, ``control_period=1`` becomes
 1.0), and freezes it deeply: mappings become :class:`FrozenDict` and sequences tuples,
 copied from the caller's objects, so ``config.trajectory_kwargs["cycles"] = 5`` raises and
-a caller's later change to its own dict reaches neither the config nor the env. Values that
-need the built objects (the trajectory, disturbance and sensor names and their keywords,
-``render_mode``) are checked when the env builds them; objects passed as values (a
+a caller's later change to its own dict reaches neither the config nor the env. The
+mappings and sequences are checked too (``unmodelled_damping``, ``reward_weights``,
+``observation_extras``, ``preview_times``, ``attitude_hold``, ``render_mode``, the physics
+step against the control period); the config's methods give the values the env derives from
+them. Values that need the built objects (the trajectory, disturbance and sensor names and
+their keywords) are checked when the env builds them; objects passed as values (a
 ``Trajectory``, a ``Disturbance``) are used as given.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import math
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -27,15 +32,29 @@ import numpy as np
 from auv_gym._build import BACKENDS
 from auv_gym._validation import bounded, choice, integer
 from auv_gym.autopilot import AttitudeHold
-from auv_gym.disturbances import Disturbance
+from auv_gym.disturbances import RANGE_KEY, Disturbance, from_spec
 from auv_gym.params import VehicleParams
 from auv_gym.sensors import SensorSpec
-from auv_gym.trajectories import Trajectory
+from auv_gym.trajectories import Trajectory, make_trajectory
 
-__all__ = ["EnvConfig", "FrozenDict", "toml_schema"]
+__all__ = ["OBSERVATION_EXTRAS", "RENDER_MODES", "EnvConfig", "FrozenDict", "toml_schema"]
 
 #: The most control steps a measurement may be delayed by.
 MAX_MEASUREMENT_DELAY = 1_000
+#: The most physics steps per control period (a valid-looking value must not overflow).
+MAX_SUBSTEPS = 100_000
+#: Default physics steps (s). Pool: the largest step at which both tethers are accurate, from
+#: the accuracy study `auv-bench study convergence --scenario pool-tether pool-real`
+#: (results/physics_step.md, which gives the errors at each step).
+SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.01}
+#: The damping derivatives ``unmodelled_damping`` may add to, in the plant's 6-DOF order.
+DAMPING_NAMES = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")
+#: The reward's terms and their default weights (the env's *Rewards*).
+REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
+#: Optional observation entries (``observation_extras``), 4 numbers each.
+OBSERVATION_EXTRAS = ("acceleration", "disturbance", "action")
+#: The render modes (None: no rendering).
+RENDER_MODES = ("rgb_array", "human")
 
 
 class FrozenDict(dict):
@@ -57,6 +76,15 @@ class FrozenDict(dict):
 
     def __reduce__(self) -> tuple[type, tuple[dict]]:  # pickle and copy rebuild, not mutate
         return (FrozenDict, (dict(self),))
+
+
+def _nonpositive(name: str, value: object) -> float:
+    """A damping derivative: a finite number <= 0 (a positive one would add energy)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if value > 0:
+        raise ValueError(f"{name} must be <= 0 (damping opposes the motion), got {value!r}")
+    return float(value)
 
 
 def _hash_key(value: Any) -> Any:
@@ -153,6 +181,11 @@ class EnvConfig:
         if self.scene not in SCENES:
             raise ValueError(f"unknown scene {self.scene!r}; valid scenes: {', '.join(SCENES)}")
         choice("physics_backend", self.physics_backend, BACKENDS)
+        if self.render_mode is not None and self.render_mode not in RENDER_MODES:
+            raise ValueError(
+                f"unknown render_mode {self.render_mode!r}; valid: {', '.join(RENDER_MODES)} "
+                "or None"
+            )
         for name in (
             "trajectory_kwargs",
             "disturbance",
@@ -163,6 +196,127 @@ class EnvConfig:
             "observation_extras",
         ):
             put(self, name, _freeze(getattr(self, name)))
+        times = np.asarray(self.preview_times, dtype=float)
+        if times.ndim != 1 or not np.all(np.isfinite(times)):
+            raise ValueError("preview_times must be a 1-D sequence of finite times (s)")
+        extras = self.observation_extras
+        for extra in extras:
+            choice("observation_extras entry", extra, OBSERVATION_EXTRAS)
+        if len(set(extras)) != len(extras):
+            raise ValueError(f"observation_extras repeats an entry: {extras!r}")
+        self.physics_step()  # each raises naming the field
+        self.damping()
+        self.weights()
+        self.attitude_law()
+
+    def build_trajectory(self) -> Trajectory:
+        """The env's own trajectory: a copy of a given one (vector envs must not share state),
+        or one made from its name and ``trajectory_kwargs``.
+
+        Raises:
+            ValueError: an unknown name (the message lists them) or keyword.
+        """
+        if isinstance(self.trajectory, Trajectory):
+            return copy.deepcopy(self.trajectory)
+        return make_trajectory(self.trajectory, **dict(self.trajectory_kwargs or {}))
+
+    def build_disturbance(self) -> Disturbance:
+        """The env's own disturbance: a copy of a given object, or one made from a spec or a
+        name with ``disturbance_kwargs`` over the spec's keys (they may declare ranges,
+        ``{"uniform": [lo, hi]}``; ``BlueROV2Pool-v1``'s ``disturbance_kwargs={"length":
+        3.0}`` keeps its tether's anchor).
+
+        Raises:
+            ValueError: an unknown name (the message lists them), a bad keyword, or
+                ``disturbance_kwargs`` beside a ``Disturbance`` object.
+        """
+        disturbance, kwargs = self.disturbance, dict(self.disturbance_kwargs or {})
+        if isinstance(disturbance, Disturbance):
+            if kwargs:
+                raise ValueError(
+                    "disturbance_kwargs apply to a disturbance given by name, "
+                    "not to a Disturbance object"
+                )
+            return copy.deepcopy(disturbance)  # own copy: vector envs must not share state
+        if isinstance(disturbance, Mapping):
+            return from_spec({**dict(disturbance), **kwargs})
+        if not isinstance(disturbance, str):
+            raise ValueError(
+                "disturbance must be a name, a spec {type = name, ...} or a "
+                f"Disturbance, got {type(disturbance).__name__}"
+            )
+        return from_spec({"type": disturbance, **kwargs})
+
+    def physics_step(self) -> tuple[float, int]:
+        """The physics step (s) and the substeps per control period: ``physics_timestep``,
+        or the scene's default (:data:`SCENE_TIMESTEP`) capped at the control period."""
+        period = self.control_period
+        timestep = self.physics_timestep
+        if timestep is None:
+            timestep = min(SCENE_TIMESTEP[self.scene], period)
+        if not (math.isfinite(timestep) and 0 < timestep <= period):
+            raise ValueError(
+                f"physics_timestep must be in (0, control_period], got {self.physics_timestep!r}"
+            )
+        n_sub = round(period / timestep)
+        if n_sub > MAX_SUBSTEPS:
+            raise ValueError(
+                f"control_period {period} s needs {n_sub} physics steps of {timestep} s; "
+                f"at most {MAX_SUBSTEPS} per control period"
+            )
+        if abs(n_sub * timestep - period) > 1e-9 * period:
+            raise ValueError(f"physics_timestep {timestep} must divide control_period {period}")
+        return timestep, n_sub
+
+    def damping(self) -> dict[str, float | tuple[float, float]]:
+        """``unmodelled_damping`` checked: name -> value or ``(low, high)`` (N s/m, N m s/rad;
+        each <= 0, since damping opposes the motion)."""
+        spec = self.unmodelled_damping
+        if spec is None:
+            return {}
+        if not isinstance(spec, Mapping):
+            raise ValueError(f"unmodelled_damping must be a table, got {type(spec).__name__}")
+        out: dict[str, float | tuple[float, float]] = {}
+        for name, value in spec.items():
+            if name not in DAMPING_NAMES:
+                raise ValueError(
+                    f"unmodelled_damping: unknown {name!r}; valid: {', '.join(DAMPING_NAMES)}"
+                )
+            where = f"unmodelled_damping.{name}"
+            if isinstance(value, Mapping):
+                bounds = value.get(RANGE_KEY)
+                if set(value) != {RANGE_KEY} or not isinstance(bounds, tuple) or len(bounds) != 2:
+                    raise ValueError(f"{where}: a range is {{{RANGE_KEY} = [low, high]}}")
+                low, high = (_nonpositive(where, b) for b in bounds)
+                if low > high:
+                    raise ValueError(f"{where}: low > high ({low} > {high})")
+                out[name] = (low, high)
+            else:
+                out[name] = _nonpositive(where, value)
+        return out
+
+    def weights(self) -> dict[str, float]:
+        """The reward weights in force: :data:`REWARD_WEIGHTS` with ``reward_weights`` over
+        them (each >= 0)."""
+        out = dict(REWARD_WEIGHTS)
+        for key, value in (self.reward_weights or {}).items():
+            if key not in REWARD_WEIGHTS:
+                raise ValueError(
+                    f"unknown reward weight {key!r}; valid: {', '.join(REWARD_WEIGHTS)}"
+                )
+            out[key] = bounded(f"reward_weights[{key!r}]", value, low=0.0, inclusive=True)
+        return out
+
+    def attitude_law(self) -> AttitudeHold | None:
+        """The 6-DOF attitude hold (ArduSub's gains for True), None for False or 4 DOF."""
+        hold = self.attitude_hold
+        if isinstance(hold, bool):
+            law = AttitudeHold.ardusub() if hold else None
+        elif isinstance(hold, AttitudeHold):
+            law = hold
+        else:
+            raise ValueError(f"attitude_hold must be True, False or an AttitudeHold, got {hold!r}")
+        return law if self.dofs == 6 else None
 
     @classmethod
     def keywords(cls) -> tuple[str, ...]:

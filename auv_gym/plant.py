@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from auv_gym import hydrodynamics
-from auv_gym._build import BACKENDS, resolve_backend
+from auv_gym._build import BACKENDS, twin_library
 from auv_gym._validation import choice, finite_array, positive
 from auv_gym.autopilot import AttitudeHold
 from auv_gym.hydrodynamics import (
@@ -262,16 +262,8 @@ class Plant:
     def _native_stepper(self, backend: str) -> NativeStepper | None:
         """The compiled stepper with this plant's constants (see :data:`native_plant.LAYOUT`),
         or None for the Python path."""
-        backend = resolve_backend(backend)
-        if backend == "python":
-            return None
-        lib = native_library()
+        lib = twin_library(backend, native_library)
         if lib is None:
-            if backend == "native":
-                raise RuntimeError(
-                    "backend='native' needs a C compiler and a writable build cache "
-                    "(see the warning above); use backend='python' or 'auto'"
-                )
             return None
         t = self._tether
         n_vertices = len(t.vertex_bodies) if t is not None else 0
@@ -456,6 +448,11 @@ class Plant:
             frac = (i + 1) / t.segments
             target = (1 - frac) * t.anchor + frac * attach
             self.data.qpos[adr : adr + 3] = target - self.model.body_pos[body.id]
+
+    @property
+    def native(self) -> NativeStepper | None:
+        """The compiled stepper (its array is what a compiled reader binds to), or None."""
+        return self._native
 
     @property
     def rotation(self) -> np.ndarray:

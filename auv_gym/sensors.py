@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auv_gym._build import resolve_backend
+from auv_gym._build import resolve_backend, twin_library
 from auv_gym._validation import choice, nonnegative, positive
 from auv_gym.native_sensors import NativeSensors
 from auv_gym.native_sensors import library as native_library
@@ -192,29 +192,28 @@ class SensorSuite:
         self.spec = spec
         self.g = float(gravity)
         self.readings: dict[str, np.ndarray | float | bool] = {}
-        backend = resolve_backend(backend)
         self._native: NativeSensors | None = None
-        if spec.kind == "physical" and backend != "python":
-            lib = native_library()
-            if lib is None and backend == "native":
-                raise RuntimeError(
-                    "backend='native' needs a C compiler and a writable build cache; use "
-                    "backend='python' or 'auto'"
-                )
-            if lib is not None:
-                self._native = NativeSensors(lib)
-                par, at = self._native.par, native_offsets()
-                par[at["ACCEL_BIAS_WALK"]] = spec.imu.accel_bias_walk
-                par[at["GYRO_BIAS_WALK"]] = spec.imu.gyro_bias_walk
-                par[at["ACCEL_NOISE_DENSITY"]] = spec.imu.accel_noise_density
-                par[at["GYRO_NOISE_DENSITY"]] = spec.imu.gyro_noise_density
-                par[at["G"]] = self.g
-                par[at["DVL_STD"]] = spec.dvl.noise_std
-                par[at["DEPTH_STD"]] = spec.depth_std
-                par[at["HEADING_STD"]] = spec.heading_std
-                par[at["DEAD_RECKONING"]] = spec.position == "dead_reckoning"
+        lib = twin_library(backend, native_library) if spec.kind == "physical" else None
+        resolve_backend(backend)  # checked for every suite
+        if lib is not None:
+            self._native = NativeSensors(lib)
+            par, at = self._native.par, native_offsets()
+            par[at["ACCEL_BIAS_WALK"]] = spec.imu.accel_bias_walk
+            par[at["GYRO_BIAS_WALK"]] = spec.imu.gyro_bias_walk
+            par[at["ACCEL_NOISE_DENSITY"]] = spec.imu.accel_noise_density
+            par[at["GYRO_NOISE_DENSITY"]] = spec.imu.gyro_noise_density
+            par[at["G"]] = self.g
+            par[at["DVL_STD"]] = spec.dvl.noise_std
+            par[at["DEPTH_STD"]] = spec.depth_std
+            par[at["HEADING_STD"]] = spec.heading_std
+            par[at["DEAD_RECKONING"]] = spec.position == "dead_reckoning"
         #: ``"native"`` or ``"python"``: the path the physical suite runs on
         self.backend = "python" if self._native is None else "native"
+
+    @property
+    def native(self) -> NativeSensors | None:
+        """The compiled suite (its array is what a compiled reader binds to), or None."""
+        return self._native
 
     def reset(
         self,

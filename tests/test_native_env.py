@@ -1,10 +1,10 @@
 """The compiled references, observation, reward and info's disturbance (auv_gym/native/env.c)
 against the env's Python methods, to the bit.
 
-After every step of a compiled env the Python reference (``_references``, ``_observation``,
-``_reward``, ``_delta``: the 4-DOF model of auv_gym.dynamics in Python floats) is evaluated on
-the same env state; the step's observation, reward, reward terms, position error, reference
-and ``delta`` / ``delta_accel`` must be the same floats. Cases cover the reference table and the
+After every step of a compiled env the Python reference (:class:`auv_gym.observer.Observer`:
+the 4-DOF model of auv_gym.dynamics in Python floats) is evaluated on the same env state;
+the step's observation, reward, reward terms, position error, reference and ``delta`` /
+``delta_accel`` must be the same floats. Cases cover the reference table and the
 trajectory's own evaluation (preview times off the control grid, and steps past the table's
 end), the observation extras with a measurement delay, the physical sensors, and headings
 through +-pi (where the wrapping's floored modulo matters).
@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from auv_gym import native_env
+from auv_gym.observer import Observer
 
 pytestmark = pytest.mark.skipif(
     native_env.library() is None, reason="needs a C compiler to build the compiled env part"
@@ -45,20 +46,26 @@ CASES = {
 }
 
 
+def _reference(env: gym.Env) -> Observer:
+    """The Python reference of the env's compiled observer, on the same reference rows."""
+    u = env.unwrapped
+    high = u.action_space.high.astype(np.float64)
+    return Observer(u._observer.rows, u.reward_weights, high, u.params)
+
+
 def _check_step(env: gym.Env, action: np.ndarray) -> tuple:
     u = env.unwrapped
     obs, reward, terminated, truncated, info = env.step(action)
-    refs = u._references()
-    x = info["state"].tolist()
-    want_reward, want_terms, want_e_pos = u._reward(x, refs[0].tolist(), info["action"].tolist())
-    np.testing.assert_array_equal(obs, u._observation(refs[1:]))
+    meas = np.concatenate((info["measured_state"], info["measured_acceleration"]))
+    x, applied = info["state"].tolist(), info["action"].tolist()
+    want = _reference(env).observe(u._step_count, u.time, applied, meas, x, info["nu_dot"])
+    np.testing.assert_array_equal(obs, u._with_extras(want.obs))
     assert obs.dtype == np.float64 and obs.shape == u.observation_space.shape
-    np.testing.assert_array_equal(info["reference"], refs[0])
-    assert reward == want_reward and type(reward) is float
-    assert info["reward_terms"] == want_terms
-    assert info["position_error"] == want_e_pos
-    delta = u._delta(x, info["action"].tolist(), info["nu_dot"])
-    np.testing.assert_array_equal(np.concatenate((info["delta"], info["delta_accel"])), delta)
+    np.testing.assert_array_equal(info["reference"], want.refs[0])
+    assert reward == want.reward and type(reward) is float
+    assert info["reward_terms"] == want.terms
+    assert info["position_error"] == want.position_error
+    np.testing.assert_array_equal(np.concatenate((info["delta"], info["delta_accel"])), want.delta)
     return obs, reward, terminated, truncated, info
 
 
@@ -66,7 +73,7 @@ def _check_step(env: gym.Env, action: np.ndarray) -> tuple:
 def test_compiled_observation_and_reward_equal_the_python_methods(case):
     env_id, kwargs = CASES[case]
     env = gym.make(env_id, **kwargs)
-    assert env.unwrapped._observer is not None
+    assert env.unwrapped._observer.backend == "native"
     rng = np.random.default_rng(0)
     space = env.action_space
     env.reset(seed=1)
@@ -81,7 +88,7 @@ def test_compiled_observation_and_reward_equal_the_python_methods(case):
             env.reset()
     assert wrapped > 0, "the heading never left [-pi, pi]: the wrapping was not exercised"
     if "end" in case:
-        assert env.unwrapped._step_count >= env.unwrapped._ref_end
+        assert env.unwrapped._step_count >= env.unwrapped._observer.rows.end
 
 
 @pytest.mark.parametrize("sensors", ["ideal", "bluerov2"])
@@ -100,13 +107,14 @@ def test_copies_and_pickles_keep_stepping_alike(sensors):
             np.testing.assert_array_equal(twin_obs, obs)
             np.testing.assert_array_equal(twin_info["delta"], info["delta"])
     for twin in twins:  # the copy reads its own reference table, not the original's
-        assert twin._ref_address.value == twin._ref_table.ctypes.data
-        assert twin._ref_table is not env.unwrapped._ref_table
+        rows = twin._observer.rows
+        assert rows.address.value == rows.table.ctypes.data
+        assert rows.table is not env.unwrapped._observer.rows.table
 
 
 def test_python_backend_uses_the_python_methods():
     env = gym.make("auv_gym/BlueROV2-v1", physics_backend="python")
-    assert env.unwrapped._observer is None
+    assert env.unwrapped._observer.backend == "python"
     env.reset(seed=0)
     _check_step(env, np.zeros(4))
 
@@ -115,10 +123,10 @@ def test_returned_arrays_are_fresh():
     env = gym.make("auv_gym/BlueROV2-v1")
     env.reset(seed=0)
     obs, _, _, _, info = env.step(np.zeros(4))
-    table = env.unwrapped._ref_table.copy()
+    table = env.unwrapped._observer.rows.table.copy()
     obs[:] = np.nan
     info["reference"][:] = np.nan
-    np.testing.assert_array_equal(env.unwrapped._ref_table, table)
+    np.testing.assert_array_equal(env.unwrapped._observer.rows.table, table)
     assert np.isfinite(env.step(np.zeros(4))[0]).all()
 
 
@@ -131,7 +139,7 @@ def test_the_model_in_c_is_the_python_model():
     rng = np.random.default_rng(11)
     for name in PARAMETER_SETS:
         env = gym.make("auv_gym/BlueROV2-v1", params=name).unwrapped
-        observer = env._observer
+        observer, python = env._observer.native, _reference(env)
         observer.bind(None, None)  # every input through the observer's own fields
         env.reset(seed=0)
         for _ in range(200):
@@ -139,5 +147,5 @@ def test_the_model_in_c_is_the_python_model():
             nu_dot = rng.normal(0.0, 1.0, 6)
             applied = rng.normal(0.0, 40.0, 4).tolist()
             meas = rng.normal(0.0, 1.0, 12)
-            *_, out = observer.observe(env._ref_address, 0, applied, meas, x, nu_dot)
-            assert out[5:13] == env._delta(x, applied, nu_dot), name
+            *_, out = observer.observe(env._observer.rows.address, 0, applied, meas, x, nu_dot)
+            assert out[5:13] == python.delta(x, applied, nu_dot), name

@@ -79,7 +79,7 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
         "env = gym.make('auv_gym/BlueROV2Pool-v1'); env.reset(seed=0)\n"
         "from auv_gym._build import compiler\n"
         "if compiler(): assert env.unwrapped.plant.backend == 'native', 'plant not compiled'\n"
-        "if compiler(): assert env.unwrapped._observer is not None, 'env step not compiled'\n"
+        "if compiler(): assert env.unwrapped._observer.backend == 'native', 'step not compiled'\n"
         "print(auv_gym.__file__); print(asset_path('pool.xml'))\n"
     )
     out = subprocess.run(
