@@ -4,7 +4,6 @@ folder (:mod:`benchmarks.harness.store`). The executors (:mod:`benchmarks.execut
 
 from __future__ import annotations
 
-import gzip
 import hashlib
 import json
 import signal
@@ -26,6 +25,7 @@ from benchmarks.harness.metrics import summarise
 from benchmarks.harness.provenance import plugin_provenance, provenance
 from benchmarks.harness.runner import base_env, run_episode
 from benchmarks.harness.scenarios import Scenario, load_scenario_text
+from benchmarks.harness.steplog import step_log_gzip
 from benchmarks.harness.store import (
     STEPS_SHA256,
     _json,
@@ -193,7 +193,7 @@ def _compute(scenario: Scenario, method: str, seed: int) -> dict[str, bytes]:
             else {}
         ),
     }
-    steps = gzip.compress(log.to_csv(index=False, float_format="%.9g").encode(), mtime=0)
+    steps = step_log_gzip(log)
     return {
         "steps.csv.gz": steps,
         # its checksum, for plot, video and resume; beside the log, not in the summary: the
