@@ -174,6 +174,25 @@ def _compile(fun: ca.Function, tag: str) -> ca.Function:
     return fun if lib is None else ca.external(fun.name(), str(lib))
 
 
+#: CasADi's QP interfaces built in this process, by their definition (see :func:`_conic`).
+_CONICS: dict[tuple[str, ...], ca.Function] = {}
+
+
+def _conic(name: str, plugin: str, structure: dict[str, ca.Sparsity], options: dict) -> ca.Function:
+    """``ca.conic(name, plugin, structure, options)``, built once per process: a conic keeps
+    no state between calls (every input is passed), so the NMPCs of a sweep worker's runs
+    can share one (building one took a third of an NMPC's set-up)."""
+    key = (
+        name,
+        plugin,
+        repr(sorted(options.items())),
+        *(structure[k].serialize() for k in sorted(structure)),
+    )
+    if key not in _CONICS:
+        _CONICS[key] = ca.conic(name, plugin, structure, options)
+    return _CONICS[key]
+
+
 class NMPC:
     """RTI solver of the OCP, eq. (12), for the 4-DOF model.
 
@@ -342,11 +361,11 @@ class NMPC:
                 "polish": True,
             },
         }
-        self._osqp = ca.conic(f"rti_qp_osqp_N{N}", "osqp", structure, osqp)
+        self._osqp = _conic(f"rti_qp_osqp_N{N}", "osqp", structure, osqp)
         self._qp = (
             self._osqp
             if cfg.qp_solver == "osqp"
-            else ca.conic(f"rti_qp_{cfg.hpipm_mode}", "hpipm", structure, hpipm)
+            else _conic(f"rti_qp_{cfg.hpipm_mode}", "hpipm", structure, hpipm)
         )
 
     def _direct_solver(
