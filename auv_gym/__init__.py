@@ -11,26 +11,14 @@ The v0 ids changed behaviour in place and are gone: Gymnasium answers them with
 Every keyword is a field of :class:`~auv_gym.config.EnvConfig`.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 from gymnasium.envs.registration import register
 
-from auv_gym.config import EnvConfig
-from auv_gym.disturbances import (
-    DISTURBANCES,
-    POOL_WALL_ANCHOR,
-    Disturbance,
-    DisturbanceSample,
-    make_disturbance,
-    register_disturbance,
-)
-from auv_gym.env import BlueROV2Env
-from auv_gym.params import PARAMETER_SETS, TABLE_I, VON_BENZON_2022, VehicleParams, get_params
-from auv_gym.trajectories import (
-    TRAJECTORIES,
-    Trajectory,
-    make_trajectory,
-    register_trajectory,
-    unregister_trajectory,
-)
+from auv_gym.disturbances import POOL_WALL_ANCHOR
 
 __all__ = [
     "DISTURBANCES",
@@ -53,7 +41,48 @@ __all__ = [
     "unregister_trajectory",
 ]
 
-__version__ = "0.1.0"
+#: Where each public name lives: ``import auv_gym`` registers the ids and imports no
+#: simulator (MuJoCo) and no CasADi; a name is imported when first used (PEP 562).
+_LAZY = {
+    "EnvConfig": "auv_gym.config",
+    "DISTURBANCES": "auv_gym.disturbances",
+    "Disturbance": "auv_gym.disturbances",
+    "DisturbanceSample": "auv_gym.disturbances",
+    "make_disturbance": "auv_gym.disturbances",
+    "register_disturbance": "auv_gym.disturbances",
+    "BlueROV2Env": "auv_gym.env",
+    "PARAMETER_SETS": "auv_gym.params",
+    "TABLE_I": "auv_gym.params",
+    "VON_BENZON_2022": "auv_gym.params",
+    "VehicleParams": "auv_gym.params",
+    "get_params": "auv_gym.params",
+    "TRAJECTORIES": "auv_gym.trajectories",
+    "Trajectory": "auv_gym.trajectories",
+    "make_trajectory": "auv_gym.trajectories",
+    "register_trajectory": "auv_gym.trajectories",
+    "unregister_trajectory": "auv_gym.trajectories",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """A public name (imported from its module at first use) or a submodule."""
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    try:
+        return importlib.import_module(f"{__name__}.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
+
+
+__version__ = "0.2.0"
 
 #: Keyword arguments of ``auv_gym/BlueROV2Pool-v1``: tether anchor on the y = -2.5 m wall,
 #: 1 m deep, 2.5 m long, so it is taut over the part of the circle farthest from the wall.

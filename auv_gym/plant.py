@@ -480,7 +480,7 @@ class Plant:
         return self.kinematics()[1][3:]
 
     def state8(self) -> np.ndarray:
-        """The paper's 4-DOF state (eq. 10) ``[x, y, z, u, v, w, psi, r]``."""
+        """The paper's 4-DOF state (eq. (10)) ``[x, y, z, u, v, w, psi, r]``."""
         return self.kinematics()[0]
 
     def nu_dot(self) -> np.ndarray:

@@ -35,7 +35,7 @@ class TrajectoryTimeLimit(gym.wrappers.TimeLimit):
             raise TypeError(f"TrajectoryTimeLimit wraps a BlueROV2Env, got {type(base).__name__}")
         return base.episode_steps
 
-    def reset(self, **kwargs: Any):
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         limit = self._limit(self.env)
         if limit != self._max_episode_steps:  # set_task changed the trajectory
             self._max_episode_steps = limit

@@ -8,7 +8,7 @@ Frames and units
   ``psi = 0`` faces north and ``psi = pi/2`` faces east; yaw rate ``r`` in rad/s.
 * Time ``t`` is in seconds from the start of the trajectory.
 
-Every trajectory produces the 8-dimensional reference state of the paper (eq. 10)::
+Every trajectory produces the 8-dimensional reference state of the paper (eq. (10))::
 
     [x, y, z, u, v, w, psi, r]
 

@@ -37,13 +37,16 @@ import sys
 import time
 from contextlib import ExitStack
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.trust import TRUST_PLUGINS_ENV
 
-__all__ = ["main"]
+if TYPE_CHECKING:
+    from benchmarks.harness.scenarios import Scenario
+
+__all__ = ["main", "parse_command"]
 
 #: Where every command writes unless given ``--out``: not committed (``results/`` holds the
 #: committed tables, written only when asked for by path).
@@ -168,7 +171,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def command(name: str, **kwargs) -> argparse.ArgumentParser:
+    def command(name: str, **kwargs: Any) -> argparse.ArgumentParser:
         p = sub.add_parser(name, allow_abbrev=False, formatter_class=_DefaultsFormatter, **kwargs)
         p.add_argument("--trust-plugins", action="store_true", help=trust_help)
         return p
@@ -420,17 +423,17 @@ def _all_methods() -> tuple[str, ...]:
 
 
 def _run(
-    scenario_name,
-    methods,
-    seeds,
-    jobs,
-    out,
-    force=False,
-    keep_going=False,
-    executor="local",
-    address=None,
-    grid=None,
-    timeout=None,
+    scenario_name: str,
+    methods: list[str] | None,
+    seeds: list[int] | None,
+    jobs: int,
+    out: Path | None,
+    force: bool = False,
+    keep_going: bool = False,
+    executor: str = "local",
+    address: str | None = None,
+    grid: str | None = None,
+    timeout: float | None = None,
 ) -> Path:
     from benchmarks.harness.grids import parse_grid, write_variants
     from benchmarks.harness.scenarios import load_scenario
@@ -451,10 +454,10 @@ def _run(
     out = out or Path("runs") / scenario.name
     if address and executor != "ray":
         raise UsageError("--address is for --executor ray")
-    grid = parse_grid(grid) if grid else None
+    parsed = parse_grid(grid) if grid else None
     sweeps = (
-        [(v.scenario, out / v.name) for v in write_variants(scenario, out, grid, force)]
-        if grid or scenario.grid
+        [(v.scenario, out / v.name) for v in write_variants(scenario, out, parsed, force)]
+        if parsed or scenario.grid
         else [(scenario, out)]
     )
     with ExitStack() as stack:
@@ -467,7 +470,15 @@ def _run(
 
 
 def _sweeps(
-    sweeps, methods, seeds, jobs, force, keep_going, executor, address, timeout=None
+    sweeps: list[tuple[Scenario, Path]],
+    methods: list[str] | None,
+    seeds: list[int] | None,
+    jobs: int,
+    force: bool,
+    keep_going: bool,
+    executor: str,
+    address: str | None,
+    timeout: float | None = None,
 ) -> None:
     import dataclasses
 
@@ -830,6 +841,29 @@ COMMANDS = {
     "power": _cmd_power,
     "authors-ablation": _cmd_authors_ablation,
 }
+
+
+def parse_command(argv: list[str]) -> argparse.Namespace:
+    """Parse ``auv-bench ARGV`` as today's CLI would, running nothing: the top-level
+    options, and for ``perf`` / ``study`` the options of the module that runs it (its
+    ``build_parser``); what committed reports' commands are checked with
+    (tests/test_committed_records.py).
+
+    Raises:
+        SystemExit: the command does not parse (argparse's message on stderr).
+    """
+    import importlib
+
+    args = _parser().parse_args(argv)
+    if args.command == "perf" and args.name == "all":
+        every = _Parser(prog="auv-bench perf all", allow_abbrev=False)
+        every.add_argument("--out")
+        every.parse_args(args.options)
+    elif args.command in ("perf", "study"):
+        module, first = PERF[args.name] if args.command == "perf" else (STUDIES[args.name], [])
+        parser = importlib.import_module(module).build_parser(f"auv-bench {args.command}")
+        parser.parse_args([*first, *args.options])
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:

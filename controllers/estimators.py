@@ -12,9 +12,8 @@ Each GP axis j in (x, y, z) uses the features of eq. (24) (default H = 1)::
 
 The authors also appended the first differences ``f_k - f_{k-1}`` (6-D inputs);
 ``differences=True`` does that. It is off by default: an early version of this pipeline was
-far worse with them; with the current one they cost little (``python -m
-benchmarks.studies.ablations``, ``paper-sim-nominal`` seed 0: DF-GP 0.0087 m / 0.020 m/s^2 with
-differences against 0.0084 m / 0.015 m/s^2 without; no-gp 0.1054 m).
+far worse with them; with the current one they cost little (``auv-bench study ablations``,
+``results/ablations.md``).
 
 Each axis is trained on pairs ``(a_{k-1}, Delta_k_j)`` (target of eq. (25), one step after
 the input) and queried at ``a_k`` for ``Delta_{k+1}_j``. Data sets (authors,
@@ -31,7 +30,7 @@ import math
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
-from typing import ClassVar, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -371,7 +370,7 @@ class DFGPEstimator(GPEstimator):
         horizon: int = 20,
         alpha_rate: float = 0.05,
         qp_solver: str = "exact",
-        **kwargs,
+        **kwargs: Any,
     ) -> None:
         if weights not in ("lp", "qp"):
             raise ValueError(f"weights must be 'lp' or 'qp', got {weights!r}")

@@ -21,7 +21,7 @@ hyperparameters, D^2 = FIFO of 10):
 * ``gp-mpc``: dense GP (ref. [14]) on D^1 + D^2, hyperparameters incl. noise fitted on D^1.
 * ``fast-agp``: forgetting sparse GP (ref. [19]) with lambda = 0.97 and dynamic inducing
   points (authors' Fast-AGP settings: inputs ``[Delta, velocity, force]``).
-* ``lambda-1.0``, ``lambda-0.8``, ``lambda-0.6``: ASGP (eqs. 20-23) with a fixed forgetting
+* ``lambda-1.0``, ``lambda-0.8``, ``lambda-0.6``: ASGP (eqs. (20)-(23)) with a fixed forgetting
   factor, sigma = 0.1 (authors), inducing points as configured in :data:`ASGP_SETTINGS`.
 * ``rl-sac``, ``rl-ppo``: a stable-baselines3 policy (``auv-bench train-rl``), see
   :mod:`controllers.rl`; available when the ``rl`` extra and a trained policy exist.
@@ -63,6 +63,7 @@ from controllers.gp.kernels import SEHyper
 from controllers.measurement import Measurement
 from controllers.mhe import MHEEstimator
 from controllers.mpc import NMPC, MPCConfig, RTISolver
+from controllers.pd import PDController
 from controllers.registry import DFGP_LAMBDAS, METHODS, MethodSpec, make_method
 
 #: An ``authors`` spec (:func:`controllers.authors.resolve`).
@@ -391,8 +392,8 @@ def _flown_reference(refs: np.ndarray) -> np.ndarray:
 #: The default selects up to 30 inducing points dynamically (novelty rule of
 #: :mod:`controllers.gp.asgp`): recursive updates between changes of the set, and new
 #: disturbance regimes get inducing points. On ``paper-sim-nominal`` a set fixed on D^1 does
-#: about as well (DF-GP 0.0086 against 0.0084 m, ``auv-bench study ablations``,
-#: ``results/ablations.md``); it needed the jittered Cholesky of eq. (23) to run at all.
+#: about as well (``auv-bench study ablations``, ``results/ablations.md``); it needed the
+#: jittered Cholesky of eq. (23) to run at all.
 ASGP_SETTINGS: dict[str, Any] = {
     "sigma": 0.1,
     "window": 10,
@@ -466,6 +467,18 @@ def _inducing(authors: AuthorsSpec) -> dict[str, Any]:
 def nominal(name: str, authors: AuthorsSpec = None) -> MPCController:
     """The nominal MPC, ``Delta = 0`` (``ideal``, ``no-gp``)."""
     return MPCController(name=name, authors=authors)
+
+
+def pd(
+    name: str,
+    kp: Sequence[float] = (4.0, 4.0, 4.0, 4.0),
+    kd: Sequence[float] = (4.0, 4.0, 4.0, 4.0),
+) -> PDController:
+    """The PD baseline (:class:`~controllers.pd.PDController`): options ``kp`` (1/s^2) and
+    ``kd`` (1/s) on ``[x, y, z, psi]`` / ``[u, v, w, r]``."""
+    controller = PDController(kp=tuple(kp), kd=tuple(kd))
+    controller.name = name
+    return controller
 
 
 def oracle(name: str, authors: AuthorsSpec = None) -> MPCController:

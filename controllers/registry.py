@@ -21,7 +21,6 @@ import hashlib
 import importlib
 import inspect
 import re
-import warnings
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -68,6 +67,8 @@ class MethodSpec:
         group: ``"baseline"``, ``"learner"``, ``"dfgp"`` (DF-GP and the fixed factors it
             combines: Fig. 4), ``"rl"``, or ``"plugin"`` (registered from outside).
         disturbance_free: run the scenario without its disturbance (the ``ideal`` row).
+        default_run: whether a scenario that names no methods runs it (the built-in ``pd``
+            does not: it is ``auv-bench demo``'s yardstick, not one of Table II's rows).
         unavailable: returns why the method cannot run here (e.g. no trained policy), or
             None when it can.
     """
@@ -80,6 +81,7 @@ class MethodSpec:
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     group: str = "learner"
     disturbance_free: bool = False
+    default_run: bool = True
     unavailable: Callable[[], str | None] = lambda: None
 
     def _builder(self) -> Callable[..., Controller]:
@@ -217,6 +219,15 @@ _BUILTIN: dict[str, MethodSpec] = {
             {"weights": "qp"},
             group="dfgp",
         ),
+        MethodSpec(
+            "pd",
+            "PD",
+            "#aec7e8",
+            "body-frame PD + model feed-forward, no MPC (demo's yardstick)",
+            _M + "pd",
+            group="baseline",
+            default_run=False,
+        ),
         *(
             MethodSpec(
                 f"rl-{policy}",
@@ -251,38 +262,31 @@ class _MethodRegistry(Mapping[str, MethodSpec]):
 
     @property
     def builtin(self) -> tuple[str, ...]:
-        """The built-in methods' names, in the registry's order (what a scenario without
-        ``[run] methods`` runs: installing a plugin changes no shipped scenario's runs)."""
+        """The built-in methods' names, in the registry's order."""
         return tuple(name for name in self._specs if name in self._builtin)
+
+    @property
+    def defaults(self) -> tuple[str, ...]:
+        """What a scenario without ``[run] methods`` runs: the built-in methods with
+        ``default_run``, in the registry's order (installing a plugin changes no shipped
+        scenario's runs)."""
+        return tuple(n for n in self.builtin if self._specs[n].default_run)
 
     def discover(self) -> list[str]:
         """Register the methods of the installed packages' entry points (group
         :data:`ENTRY_POINT_GROUP`) not registered yet; returns their names. Runs by itself
         on first use; call it again after installing a plugin into a running process. A
         plugin that fails to load, or whose name is taken, is skipped with a warning (the
-        rule of :func:`auv_gym.plugins.discover`, kept here without importing ``auv_gym``:
-        this module stays free of CasADi and MuJoCo)."""
-        from importlib.metadata import entry_points
+        one rule of every registry, :func:`auv_gym.plugins.discover`)."""
+        from auv_gym.plugins import discover
 
         self._discovered = True
-        added = []
-        for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
-            known = self._specs.get(ep.name)
-            try:
-                if known is not None:
-                    if known.entry_point != ep.value:
-                        raise ValueError(f"method {ep.name!r} is {known.entry_point} already")
-                    continue
-                self._add(_spec_from_entry_point(ep), override=False)
-            except Exception as exc:  # a broken plugin is reported, not fatal
-                warnings.warn(
-                    f"entry point {ep.name} = {ep.value!r} ({ENTRY_POINT_GROUP}) skipped: "
-                    f"{type(exc).__name__}: {exc}",
-                    stacklevel=2,
-                )
-                continue
-            added.append(ep.name)
-        return added
+        return discover(
+            ENTRY_POINT_GROUP,
+            self._specs,
+            lambda ep: self._specs[ep.name].entry_point == ep.value,
+            lambda ep: self._add(_spec_from_entry_point(ep), override=False),
+        )
 
     def _add(self, spec: MethodSpec, override: bool) -> None:
         if not isinstance(spec.name, str) or not _METHOD_NAME.fullmatch(spec.name):

@@ -72,7 +72,7 @@ def synthetic():
 def test_dfgp_lp_follows_the_gp_with_least_weighted_past_error(synthetic):
     """Algorithm 1 rebuilt here from three independent single-lambda GPs: at every step the
     LP picks the GP whose one-step predictions had the smallest alpha-weighted squared error
-    over the last N = 20 steps, and DF-GP predicts what that GP predicts (eqs. 26, 28)."""
+    over the last N = 20 steps, and DF-GP predicts what that GP predicts (eqs. (26), (28))."""
     t, sig, single, combined = synthetic
     mu = np.stack([single[lam] for lam in DFGP_LAMBDAS], axis=1)  # (T, K)
     start = np.argmax(~np.isclose(mu[:, 0], 0.0))  # GPs active after D^1

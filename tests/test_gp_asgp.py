@@ -1,8 +1,8 @@
-"""ForgettingSparseGP (ASGP, eqs. 20-23) against batch formulas written out here.
+"""ForgettingSparseGP (ASGP, eqs. (20)-(23)) against batch formulas written out here.
 
 The reference recomputes everything from the window it fed in (D^1 then the last ``window``
 adds, oldest first), with an explicit ``Lambda = diag(lambda^(n-1), ..., lambda^0)``
-(eq. 22) and its own kernel (eq. 16, written with explicit differences), so none of the
+(eq. (22)) and its own kernel (eq. (16), written with explicit differences), so none of the
 module's bookkeeping is trusted.
 """
 

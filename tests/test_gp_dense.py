@@ -1,4 +1,4 @@
-"""Dense GP (eqs. 18, 19) and SE-ARD marginal likelihood (eq. 17) against independent truth.
+"""Dense GP (eqs. (18), (19)) and SE-ARD marginal likelihood (eq. (17)) against independent truth.
 
 scikit-learn's ``GaussianProcessRegressor`` with ``ConstantKernel(sf^2) * RBF(l)`` (fixed) and
 ``alpha = sn^2`` is the reference posterior; ``numpy.linalg.cholesky`` is the reference

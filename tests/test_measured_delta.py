@@ -1,4 +1,4 @@
-"""The measured disturbance (eq. 9 with the IMU) and the controller's Measurement against the
+"""The measured disturbance (eq. (9) with the IMU) and the controller's Measurement against the
 env's ground truth."""
 
 from __future__ import annotations

@@ -114,7 +114,7 @@ def test_yaw_estimation_and_bounds():
 
 
 def test_gaps_restart_the_window_and_keep_the_estimate():
-    # Data from the model itself (RK4 of eqs. 1-8) with a constant surge force of 1.5 N.
+    # Data from the model itself (RK4 of eqs. (1)-(8)) with a constant surge force of 1.5 N.
     mhe = MHEEstimator(horizon=5, axes=(0,))
     mhe.reset(TABLE_I, 0.05)
     assert np.all(mhe.predict()[0] == 0.0) and np.all(np.isnan(mhe.predict()[1]))
@@ -143,7 +143,7 @@ def test_gaps_restart_the_window_and_keep_the_estimate():
 
 
 def _model_data(mhe: MHEEstimator, steps: int = 120) -> np.ndarray:
-    """Feed ``mhe`` data from the model itself (RK4 of eqs. 1-8) under a constant wrench
+    """Feed ``mhe`` data from the model itself (RK4 of eqs. (1)-(8)) under a constant wrench
     disturbance; returns its estimates (steps, 4)."""
     delta = np.array([1.5, -2.0, 0.8, 0.0])
     u = np.array([0.0, 0.0, TABLE_I.buoyancy - TABLE_I.weight, 0.0])

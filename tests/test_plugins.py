@@ -255,7 +255,7 @@ def test_a_plugin_changes_no_shipped_scenario_unless_asked(tmp_path):
     try:
         paper = load_scenario("paper-sim")
         assert "my-pd-plugin" not in paper.methods
-        assert paper.methods == METHODS.builtin and len(paper.methods) == 15
+        assert paper.methods == METHODS.defaults and len(paper.methods) == 15
         out = tmp_path / "o"
         path = tmp_path / "short.toml"
         path.write_text(

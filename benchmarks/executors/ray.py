@@ -21,6 +21,7 @@ import traceback
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from types import ModuleType
 
 from benchmarks.executors import Failure, Finished, Job
 from benchmarks.executors.registrations import portable_registrations, register_again
@@ -35,7 +36,7 @@ INSTALL_HINT = "--executor ray needs the ray extra: pip install -e '.[ray]'"
 _LOCAL_OBJECT_STORE_BYTES = 128 * 1024**2
 
 
-def require_ray():
+def require_ray() -> ModuleType:
     """The ``ray`` module, or a SweepError (exit 2 in the CLI) that says how to install it."""
     try:
         import ray

@@ -14,8 +14,12 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from benchmarks.harness.provenance import code_version, cpu_model, git_commit, package_versions
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["save_figure_atomic", "write_atomic", "write_report"]
 
@@ -43,7 +47,7 @@ def write_atomic(path: Path, data: bytes | str) -> None:
         raise
 
 
-def save_figure_atomic(fig, path: Path, dpi: int = 120) -> None:
+def save_figure_atomic(fig: Figure, path: Path, dpi: int = 120) -> None:
     """Save a matplotlib figure to ``path`` via a temporary file and a rename; closes it."""
     import matplotlib.pyplot as plt
 

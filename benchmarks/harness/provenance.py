@@ -6,8 +6,10 @@ from __future__ import annotations
 import datetime
 import hashlib
 import platform
+import shlex
 import subprocess
 import sys
+from collections.abc import Sequence
 from functools import cache
 from importlib import metadata
 from pathlib import Path
@@ -137,6 +139,13 @@ def plugin_provenance(entry_point: object) -> dict[str, str]:
     except metadata.PackageNotFoundError:
         version = "-"
     return {"entry_point": name, "distribution": dist, "version": version}
+
+
+def command_text(prog: str, argv: Sequence[str] | None) -> str:
+    """The command line a report records: ``prog`` (``"auv-bench study NAME"``) and its
+    arguments ``argv`` (default ``sys.argv[1:]``, for ``python -m``), quoted for a shell, so
+    that it reruns as written (an argument with spaces stays one)."""
+    return shlex.join([*prog.split(), *(sys.argv[1:] if argv is None else argv)])
 
 
 def table_provenance(command: str) -> dict[str, str]:

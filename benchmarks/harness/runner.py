@@ -52,7 +52,7 @@ def _diagnostics(controller: Controller, extra: Any) -> dict[str, float]:
 
 
 def run_episode(
-    env,
+    env: gym.Env,
     controller: Controller,
     *,
     seed: int = 0,

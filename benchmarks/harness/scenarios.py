@@ -273,7 +273,7 @@ def _parse_run(run: dict, source: str) -> tuple[tuple[str, ...], int, tuple[str,
     """``[run]``: methods (default the built-in ones: a plugin joins a scenario only by
     name), seeds (>= 1), disturbed axes."""
     _check_table(run, _RUN, f"{source} [run]")
-    methods = tuple(run.get("methods", METHODS.builtin))
+    methods = tuple(run.get("methods", METHODS.defaults))
     if not methods:
         raise ScenarioError(f"{source} [run]: methods must name at least one method")
     for m in methods:

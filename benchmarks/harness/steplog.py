@@ -63,7 +63,7 @@ def step_log_csv(log: pd.DataFrame) -> bytes:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(log.columns)
-    writer.writerows(zip(*columns, strict=True))  # type: ignore[arg-type]
+    writer.writerows(zip(*columns, strict=True))
     return buffer.getvalue().encode()
 
 

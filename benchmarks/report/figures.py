@@ -55,6 +55,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from benchmarks.harness.errors import UsageError
@@ -211,7 +212,7 @@ class _Style:
 
 
 def _new_figure(
-    width: float, height: float, nrows: int = 1, ncols: int = 1, **kw
+    width: float, height: float, nrows: int = 1, ncols: int = 1, **kw: Any
 ) -> tuple[Figure, np.ndarray]:
     fig = Figure(figsize=(width, height), layout="constrained")
     axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False, **kw)).ravel()
@@ -220,7 +221,7 @@ def _new_figure(
     return fig, axes
 
 
-def _legend(ax, n: int) -> None:
+def _legend(ax: Axes, n: int) -> None:
     if n > 6:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     else:
@@ -235,7 +236,17 @@ def _save(fig: Figure, out_dir: Path, name: str, title: str, written: list[Path]
     written.append(path)
 
 
-def _fig3(logs, style, axis, scale, unit, shift, out_dir, title, written) -> None:
+def _fig3(
+    logs: Mapping[str, pd.DataFrame],
+    style: _Style,
+    axis: str,
+    scale: float,
+    unit: str,
+    shift: int,
+    out_dir: Path,
+    title: str,
+    written: list[Path],
+) -> None:
     preds = {
         m: p for m, df in logs.items() if (p := _prediction(df, axis, scale, shift)) is not None
     }
@@ -266,7 +277,17 @@ def _fig3(logs, style, axis, scale, unit, shift, out_dir, title, written) -> Non
 
 
 def _fig4(
-    logs, style, axis, scale, unit, shift, smooth_s, mean_after, out_dir, title, written
+    logs: Mapping[str, pd.DataFrame],
+    style: _Style,
+    axis: str,
+    scale: float,
+    unit: str,
+    shift: int,
+    smooth_s: float,
+    mean_after: float,
+    out_dir: Path,
+    title: str,
+    written: list[Path],
 ) -> None:
     fig, (ax,) = _new_figure(10.0, 4.5)
     n = 0
@@ -292,7 +313,13 @@ def _fig4(
     _save(fig, out_dir, FIGURE_FILES[1], title, written)
 
 
-def _fig5(logs, style, out_dir, title, written) -> None:
+def _fig5(
+    logs: Mapping[str, pd.DataFrame],
+    style: _Style,
+    out_dir: Path,
+    title: str,
+    written: list[Path],
+) -> None:
     paths = {
         m: (df["x"].to_numpy(dtype=float), df["y"].to_numpy(dtype=float))
         for m, df in logs.items()
@@ -339,7 +366,13 @@ def _fig5(logs, style, out_dir, title, written) -> None:
     _save(fig, out_dir, FIGURE_FILES[2], title, written)
 
 
-def _fig6(logs, style, out_dir, title, written) -> None:
+def _fig6(
+    logs: Mapping[str, pd.DataFrame],
+    style: _Style,
+    out_dir: Path,
+    title: str,
+    written: list[Path],
+) -> None:
     errs = {
         m: (df["time"].to_numpy(dtype=float), e)
         for m, df in logs.items()
@@ -366,7 +399,14 @@ def _fig6(logs, style, out_dir, title, written) -> None:
     _save(fig, out_dir, FIGURE_FILES[3], title, written)
 
 
-def _weights(logs, style, axis, out_dir, title, written) -> None:
+def _weights(
+    logs: Mapping[str, pd.DataFrame],
+    style: _Style,
+    axis: str,
+    out_dir: Path,
+    title: str,
+    written: list[Path],
+) -> None:
     panels = {}
     for m, df in logs.items():
         matches = [g for c in df.columns if (g := _ETA_COL.match(c)) and g.group(1) == axis]
@@ -395,7 +435,13 @@ def _weights(logs, style, axis, out_dir, title, written) -> None:
     _save(fig, out_dir, FIGURE_FILES[4], title, written)
 
 
-def _computation(logs, style, out_dir, title, written) -> None:
+def _computation(
+    logs: Mapping[str, pd.DataFrame],
+    style: _Style,
+    out_dir: Path,
+    title: str,
+    written: list[Path],
+) -> None:
     data = {}
     for m, df in logs.items():
         cols = [_col(df, c) for c in ("estimator_ms", "mpc_ms")]

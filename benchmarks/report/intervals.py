@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import optimize, stats
 
 __all__ = [
@@ -51,7 +52,7 @@ RANDOM_SPLITS = 10_000
 N_BOOT = 10_000
 
 
-def _groups(a, b) -> tuple[np.ndarray, np.ndarray]:
+def _groups(a: ArrayLike, b: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     a, b = np.asarray(a, dtype=float).ravel(), np.asarray(b, dtype=float).ravel()
     if a.size < 2 or b.size < 2:
         raise ValueError(f"each group needs at least 2 values, got {a.size} and {b.size}")
@@ -60,14 +61,16 @@ def _groups(a, b) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def welch_interval(a, b, confidence: float = 0.95) -> tuple[float, float]:
+def welch_interval(a: ArrayLike, b: ArrayLike, confidence: float = 0.95) -> tuple[float, float]:
     """Welch's t interval of ``mean(b) - mean(a)``."""
     a, b = _groups(a, b)
     ci = stats.ttest_ind(b, a, equal_var=False).confidence_interval(confidence)
     return float(ci.low), float(ci.high)
 
 
-def bootstrap_interval(a, b, confidence: float = 0.95, seed: int = 0) -> tuple[float, float]:
+def bootstrap_interval(
+    a: ArrayLike, b: ArrayLike, confidence: float = 0.95, seed: int = 0
+) -> tuple[float, float]:
     """Percentile bootstrap interval of ``mean(b) - mean(a)``, each group resampled alone
     (:data:`N_BOOT` draws, ``seed`` fixes them). Too narrow for small groups: report it
     beside :func:`welch_interval` and :func:`permutation_interval`, not alone."""
@@ -95,7 +98,9 @@ def _splits(n: int, n_b: int, seed: int) -> np.ndarray:
     return rows
 
 
-def permutation_interval(a, b, confidence: float = 0.95, seed: int = 0) -> tuple[float, float]:
+def permutation_interval(
+    a: ArrayLike, b: ArrayLike, confidence: float = 0.95, seed: int = 0
+) -> tuple[float, float]:
     """The hull of the shifts ``d`` for which the two-sided permutation test of equal means
     of ``a`` and ``b - d`` has p > 1 - confidence (test inversion). The two-sided p is
     twice the smaller one-sided p, as ``scipy.stats.permutation_test`` defines it.
@@ -133,7 +138,7 @@ def permutation_interval(a, b, confidence: float = 0.95, seed: int = 0) -> tuple
     return lo, hi
 
 
-def paired_permutation_interval(d, confidence: float = 0.95) -> tuple[float, float]:
+def paired_permutation_interval(d: ArrayLike, confidence: float = 0.95) -> tuple[float, float]:
     """The hull of the shifts ``c`` for which the exact sign-flip test of ``mean(d - c) = 0``
     (every one of the ``2^n`` sign vectors, ``n <= 16``; two-sided p = twice the smaller
     one-sided p, as ``scipy.stats.permutation_test`` with ``permutation_type="samples"``)
@@ -200,7 +205,7 @@ class Comparison:
     detectable: float
 
 
-def compare(a, b) -> Comparison:
+def compare(a: ArrayLike, b: ArrayLike) -> Comparison:
     """Every interval of :mod:`benchmarks.report.intervals` for ``mean(b) - mean(a)``."""
     a, b = _groups(a, b)
     test = stats.ttest_ind(b, a, equal_var=False)

@@ -49,7 +49,7 @@ import time
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -69,6 +69,10 @@ from benchmarks.harness.errors import UsageError
 from benchmarks.harness.provenance import provenance
 from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import load_scenario
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+    from stable_baselines3.common.vec_env import VecNormalize
 
 __all__ = [
     "HELD_OUT",
@@ -426,8 +430,8 @@ def train(
 
 
 def evaluate(
-    model,
-    vec,
+    model: BaseAlgorithm,
+    vec: VecNormalize,
     episodes: int = 3,
     extras: tuple[str, ...] = (),
     frame_stack: int = 1,
@@ -464,7 +468,7 @@ def _write_curve(history: list[tuple[int, float, float]], path: Path) -> None:
     write_atomic(path, buf.getvalue())
 
 
-def _plot_curve(history, path: Path, algo: str) -> None:
+def _plot_curve(history: list[tuple[int, float, float]], path: Path, algo: str) -> None:
     """Evaluation return against environment steps and against wall time (symlog y: the
     early returns are orders of magnitude below the late ones)."""
     if not history:

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ import auv_gym  # noqa: F401  (registers the environments)
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.metrics import summarise
 from benchmarks.harness.outputs import write_report
+from benchmarks.harness.provenance import command_text
 from benchmarks.harness.runner import base_env, run_episode
 from benchmarks.harness.scenarios import load_scenario
 from controllers.base import ControlContext, Controller
@@ -88,9 +88,9 @@ def run(scenario_name: str, seed: int) -> list[dict[str, Any]]:
     return rows
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study ablations",
         description=__doc__,
@@ -99,6 +99,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--scenario", default="paper-sim-nominal")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     rows = run(args.scenario, args.seed)
     lines = [
@@ -122,7 +129,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         lines,
         args.out,
         print,
-        command=" ".join([prog or "auv-bench study ablations", *(argv or sys.argv[1:])]),
+        command=command_text(prog or "auv-bench study ablations", argv),
     )
     return 0
 

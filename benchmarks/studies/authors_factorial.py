@@ -50,7 +50,7 @@ __all__ = ["FACTORS", "METHODS", "design", "effects", "factorial_table", "run_fa
 #: control period on, our 0.05 s off). The sixth column is the generator F = ABCDE.
 FACTORS = ("unit-mismatch", "measured-delta", "gp-rate", "hover-cost", "mpc-horizon", "50hz")
 #: The rows each configuration runs: DF-GP and the best and worst fixed lambda of the authors'
-#: pipeline (lambda-1.0 0.0245 m, lambda-0.6 0.0261 m in results/authors-ablation).
+#: pipeline (results/authors-ablation).
 METHODS = ("df-gp", "lambda-1.0", "lambda-0.6")
 _PERIOD = {True: 0.02, False: 0.05}
 

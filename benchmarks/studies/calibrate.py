@@ -38,11 +38,12 @@ import numpy as np
 import pandas as pd
 
 import auv_gym  # noqa: F401  (registers the environments)
+from auv_gym.env import BlueROV2Env
 from auv_gym.params import get_params
 from benchmarks.harness.metrics import path_error
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.harness.provenance import report_line
-from benchmarks.harness.runner import run_episode
+from benchmarks.harness.runner import base_env, run_episode
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.studies.pool_recording import (
     DATA_DIR,
@@ -131,7 +132,9 @@ def real_features(paths: tuple[Path, ...] = NOMINAL_RUNS) -> tuple[pd.DataFrame,
     return table, recordings
 
 
-def _sim_run(scenario_name: str, seed: int, sensors: str | None):
+def _sim_run(
+    scenario_name: str, seed: int, sensors: str | None
+) -> tuple[pd.DataFrame, BlueROV2Env, ControlContext]:
     scenario = load_scenario(scenario_name)
     kwargs = scenario.env_kwargs()
     if sensors is not None:
@@ -140,12 +143,14 @@ def _sim_run(scenario_name: str, seed: int, sensors: str | None):
     params = get_params(scenario.controller_params) if scenario.controller_params else None
     context = ControlContext.from_env(env, params=params)
     steps = run_episode(env, make_method("no-gp"), seed=seed, context=context)
-    base = env.unwrapped
+    base = base_env(env)
     env.close()
     return steps, base, context
 
 
-def _sim_features(steps: pd.DataFrame, base, context) -> tuple[dict[str, float], pd.DataFrame]:
+def _sim_features(
+    steps: pd.DataFrame, base: BlueROV2Env, context: ControlContext
+) -> tuple[dict[str, float], pd.DataFrame]:
     rows = from_steps(steps, context.params, base.control_period)
     # Sampled at the recording's 10 Hz, as its logger did (the residual depends on it).
     rows = rows.iloc[:: max(1, round(RECDATA_DT / base.control_period))]
@@ -162,7 +167,7 @@ def _sim_features(steps: pd.DataFrame, base, context) -> tuple[dict[str, float],
         **disturbance_features(
             rows["time"].to_numpy(),
             rows[["delta_x", "delta_y"]].to_numpy() / RECDATA_MASS,
-            2.0 * math.pi / trajectory.period,
+            2.0 * math.pi / trajectory.period,  # type: ignore[attr-defined]  # Circle, Lemniscate
             split,
         ),
     }

@@ -43,7 +43,7 @@ from scipy import signal
 
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import report_line
+from benchmarks.harness.provenance import command_text, report_line
 from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.studies.flown import high_pass
 from benchmarks.studies.pool_recording import RECDATA_DT, load_recording
@@ -344,8 +344,9 @@ def _stand_in(item: str) -> tuple[str, str]:
     return method, row
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study chatter-target",
         description=__doc__,
@@ -360,21 +361,27 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         metavar="METHOD=ROW",
         help="score METHOD against the target row ROW (e.g. df-gp-qp=df-gp)",
     )
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line (module docstring)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     stand_in = dict(_stand_in(item) for item in args.stand_in)
     table = target()
     args.out.mkdir(parents=True, exist_ok=True)
-    words = ["auv-bench study chatter-target", *(argv or [])]
+    words = command_text(prog or "auv-bench study chatter-target", argv)
     if args.score is not None:
         result = score(sweep_stats(args.score), table, stand_in)
         write_atomic(args.out / "score.csv", result.to_csv(index=False, float_format="%.6g"))
         rows = set(zip(table.method, table.axis, strict=True))
-        text = _score_markdown(result, args.score, " ".join(words), rows)
+        text = _score_markdown(result, args.score, words, rows)
         write_atomic(args.out / "score.md", text)
         print(text)
         return 0
     write_atomic(args.out / "target.csv", table.to_csv(index=False, float_format="%.6g"))
-    text = _markdown(table, " ".join(words))
+    text = _markdown(table, words)
     write_atomic(args.out / "target.md", text)
     print(text)
     return 0

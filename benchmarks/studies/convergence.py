@@ -201,9 +201,9 @@ def run(reference_step: float, out: Path | None) -> list[str]:
     return rows
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study convergence",
         description=__doc__,
@@ -217,6 +217,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         "--steps", type=float, nargs="+", default=[0.001, 0.0025, 0.005, 0.01, 0.0125, 0.025]
     )
     parser.add_argument("--out", type=Path, default=None)
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     if args.scenario is not None:
         run_scenarios(args.scenario, args.steps, args.reference_step, args.out)

@@ -17,12 +17,12 @@ import auv_gym  # noqa: F401
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.runner import run_episode
 from controllers.methods import METHODS, make_method
-from controllers.pd import PDController
 
 
 def names() -> tuple[str, ...]:
     """The PD baseline and every registered method that can run here, in run order."""
-    return ("pd", *(m for m, spec in METHODS.items() if not spec.unavailable()))
+    others = (m for m, spec in METHODS.items() if m != "pd" and not spec.unavailable())
+    return ("pd", *others)
 
 
 def rows(dofs: int = 4, seed: int = 0) -> Iterator[tuple[str, dict[str, float]]]:
@@ -30,7 +30,7 @@ def rows(dofs: int = 4, seed: int = 0) -> Iterator[tuple[str, dict[str, float]]]
     for name in names():
         disturbance = "zero" if name in METHODS and METHODS[name].disturbance_free else "paper"
         env = gym.make("auv_gym/BlueROV2-v1", dofs=dofs, disturbance=disturbance)
-        controller = PDController() if name == "pd" else make_method(name)
+        controller = make_method(name)
         log = run_episode(env, controller, seed=seed)
         env.close()
         late = log[log.time > 2.0]
@@ -63,14 +63,21 @@ def run(
     return results
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench demo", description=__doc__, formatter_class=PlainHelpFormatter
     )
     parser.add_argument("--dofs", type=int, default=4, choices=(4, 6))
     parser.add_argument("--seed", type=int, default=0)
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     print(
         f"lemniscate (83.8 s), paper disturbance, dofs={args.dofs}, seed={args.seed}; "

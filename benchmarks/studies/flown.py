@@ -33,7 +33,7 @@ from scipy import signal
 from auv_gym.params import get_params
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import report_line
+from benchmarks.harness.provenance import command_text, report_line
 from benchmarks.studies.pool_recording import (
     DATA_DIR,
     RECDATA_DT,
@@ -205,8 +205,9 @@ def report(sweep: Path | None, out: Path, command: str = "") -> str:
     return text
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study flown-calibration",
         description=__doc__,
@@ -214,7 +215,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     )
     parser.add_argument("sweep", nargs="?", type=Path, help="a sweep with no-gp step logs")
     parser.add_argument("--out", type=Path, default=Path("runs/flown-calibration"))
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line (module docstring)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
-    words = ["auv-bench study flown-calibration", *(argv or [])]
-    print(report(args.sweep, args.out, " ".join(words)))
+    words = command_text(prog or "auv-bench study flown-calibration", argv)
+    print(report(args.sweep, args.out, words))
     return 0

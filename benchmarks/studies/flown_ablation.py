@@ -36,7 +36,7 @@ import pandas as pd
 from benchmarks.harness.grids import variant_text
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import report_line
+from benchmarks.harness.provenance import command_text, report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
 from benchmarks.harness.store import finished_runs
 from benchmarks.harness.sweep import sweep_variants
@@ -329,8 +329,9 @@ def _positive(text: str) -> int:
     return value
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study flown-ablation",
         description=__doc__,
@@ -341,10 +342,16 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--jobs", type=_positive, default=1)
     parser.add_argument("--force", action="store_true", help="replace runs of other settings")
     parser.add_argument("--table-only", action="store_true", help="rebuild the table only")
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line (module docstring)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     if not args.table_only:
         run(args.out, seeds=args.seeds, jobs=args.jobs, force=args.force)
-    words = ["auv-bench study flown-ablation", *(argv or [])]
-    ablation_table(args.out, " ".join(words))
+    words = command_text(prog or "auv-bench study flown-ablation", argv)
+    ablation_table(args.out, words)
     print((args.out / "ablation.md").read_text())
     return 0

@@ -159,7 +159,9 @@ def _r2(model: Model, run: _Run, axis: int, coef: np.ndarray) -> float:
     return float(1.0 - np.var(resid) / np.var(y))
 
 
-def _block_bootstrap(model: Model, runs: Sequence[_Run], axis: int, rng) -> np.ndarray:
+def _block_bootstrap(
+    model: Model, runs: Sequence[_Run], axis: int, rng: np.random.Generator
+) -> np.ndarray:
     """Coefficients (N_BOOT, k): 5 s blocks drawn with replacement within each run."""
     block = round(BLOCK / RECDATA_DT)
     designs = [regressors(model, r, axis) for r in runs]
@@ -177,7 +179,9 @@ def _block_bootstrap(model: Model, runs: Sequence[_Run], axis: int, rng) -> np.n
     return np.array(out)
 
 
-def _run_bootstrap(model: Model, runs: Sequence[_Run], axis: int, rng) -> np.ndarray:
+def _run_bootstrap(
+    model: Model, runs: Sequence[_Run], axis: int, rng: np.random.Generator
+) -> np.ndarray:
     """Coefficients (N_BOOT, k): runs drawn with replacement."""
     return np.array(
         [

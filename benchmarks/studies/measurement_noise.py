@@ -1,4 +1,4 @@
-"""Noise of the measured disturbance (eq. 9) in a sweep's step logs.
+"""Noise of the measured disturbance (eq. (9)) in a sweep's step logs.
 
     auv-bench study measurement-noise SWEEP_DIR [--method no-gp] [--params table_i]
     auv-bench study measurement-noise SWEEP_DIR --authors [--method M ...]
@@ -105,9 +105,9 @@ def authors_noise(sweep: Path, method: str) -> list[tuple[float, float]]:
     return [(float(a), float(b)) for a, b in mean]
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study measurement-noise",
         description=__doc__,
@@ -117,6 +117,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--method", nargs="+", default=["no-gp"])
     parser.add_argument("--params", default="table_i")
     parser.add_argument("--authors", action="store_true", help="the measured-delta switch's")
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     if args.authors:
         head = " | ".join(f"{lo:g}-{hi:g} s" for lo, hi in WINDOWS)

@@ -413,9 +413,9 @@ def _acados(scenario: str, steps: int | None, repeats: int, out: Path | None) ->
     return True
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench perf",
         description=__doc__,
@@ -462,6 +462,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     p_acados.add_argument("--steps", type=int, default=None)
     p_acados.add_argument("--repeats", type=int, default=5)
     p_acados.add_argument("--out", type=Path, default=None)
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     from threadpoolctl import threadpool_limits
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -26,6 +25,7 @@ import auv_gym  # noqa: F401  (registers the ids)
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.job import pin_threads
 from benchmarks.harness.outputs import write_report
+from benchmarks.harness.provenance import command_text
 from benchmarks.harness.runner import run_episode
 from benchmarks.harness.scenarios import load_scenario
 
@@ -52,8 +52,9 @@ def episode_seconds(method: str, seed: int, skip: bool) -> float:
     return seconds
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench perf prepare",
         description=__doc__,
@@ -62,6 +63,12 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--methods", nargs="+", default=["df-gp", "lambda-1.0", "gp-mpc", "no-gp"])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=None, help="also write the report here")
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line (module docstring)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error("--repeats must be >= 1")
@@ -86,7 +93,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         rows,
         args.out,
         print,
-        command=" ".join(["auv-bench perf prepare", *(argv if argv is not None else sys.argv[1:])]),
+        command=command_text(prog or "auv-bench perf prepare", argv),
     )
     return 0
 

@@ -14,7 +14,6 @@ inference, buffers, gradient updates).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from functools import partial
 from pathlib import Path
@@ -23,6 +22,7 @@ import numpy as np
 
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_report
+from benchmarks.harness.provenance import command_text
 from benchmarks.rl.train import make_training_env
 
 
@@ -69,9 +69,9 @@ def learn_rate(algo: str, steps: int, seed: int = 0) -> float:
     return rate
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench perf rl",
         description=__doc__,
@@ -80,6 +80,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--ppo-steps", type=int, default=20_480)
     parser.add_argument("--sac-steps", type=int, default=3_000)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     import torch
     from threadpoolctl import threadpool_limits
@@ -103,7 +110,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         rows,
         args.out,
         print,
-        command=" ".join(["auv-bench perf rl", *sys.argv[1:]]),
+        command=command_text(prog or "auv-bench perf rl", argv),
     )
     return 0
 

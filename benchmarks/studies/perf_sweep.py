@@ -13,14 +13,14 @@ imports; the two local sweeps bound the noise. Each run pins its BLAS/torch thre
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_report
-from benchmarks.harness.scenarios import load_scenario
+from benchmarks.harness.provenance import command_text
+from benchmarks.harness.scenarios import Scenario, load_scenario
 from benchmarks.harness.sweep import run_sweep
 
 SCENARIO = """name = "perf-sweep"
@@ -36,16 +36,16 @@ seeds = 1
 """
 
 
-def _timed_sweep(scenario, out: Path, seeds: int, jobs: int, executor: str) -> float:
+def _timed_sweep(scenario: Scenario, out: Path, seeds: int, jobs: int, executor: str) -> float:
     start = time.perf_counter()
     ran = run_sweep(scenario, out, seeds=range(seeds), jobs=jobs, progress=False, executor=executor)
     assert len(ran) == 2 * seeds, ran
     return time.perf_counter() - start
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench perf sweep",
         description=__doc__,
@@ -54,6 +54,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     if args.jobs < 1 or args.seeds < 1:
         parser.error(f"--jobs and --seeds must be >= 1, got {args.jobs} and {args.seeds}")
@@ -94,7 +101,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         rows,
         args.out,
         print,
-        command=" ".join(["auv-bench perf sweep", *sys.argv[1:]]),
+        command=command_text(prog or "auv-bench perf sweep", argv),
     )
     return 0
 

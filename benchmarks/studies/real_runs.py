@@ -77,7 +77,9 @@ def replica_errors(sweep: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _paired_bootstrap(a: np.ndarray, b: np.ndarray, rng) -> tuple[float, float]:
+def _paired_bootstrap(
+    a: np.ndarray, b: np.ndarray, rng: np.random.Generator
+) -> tuple[float, float]:
     """95 % percentile CI of mean(b - a) over paired values (the unpaired intervals are
     :mod:`benchmarks.report.intervals`')."""
     d = b - a

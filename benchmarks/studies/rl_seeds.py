@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import sys
 from collections.abc import Iterable
 from contextlib import AbstractContextManager
 from pathlib import Path
@@ -43,7 +42,7 @@ import pandas as pd
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import report_line
+from benchmarks.harness.provenance import command_text, report_line
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import read_summary
 from benchmarks.report.aggregate import iqm, performance_profile, stratified_bootstrap_ci
@@ -389,9 +388,9 @@ def plot_profiles(runs: pd.DataFrame, path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study rl-seeds",
         description=__doc__,
@@ -409,6 +408,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         action="store_true",
         help="load POLICIES' pickles (they can run code: only policies you trained)",
     )
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     found = discover(args.policies, args.families)
     trusted = args.trust_policies or os.environ.get("AUV_GYM_TRUST_POLICIES") == "1"
@@ -427,7 +433,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     table = scenario_rows(runs, args.reps)
     agg = aggregate_rows(runs, args.reps)
     plot_profiles(runs, args.out / "profiles.png")
-    command = " ".join([prog or "auv-bench study rl-seeds", *(argv or sys.argv[1:])])
+    command = command_text(prog or "auv-bench study rl-seeds", argv)
     facts = {
         "policies": sorted(p.name for by in found.values() for p in by.values()),
     }

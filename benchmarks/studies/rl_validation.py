@@ -20,13 +20,13 @@ from __future__ import annotations
 import argparse
 import json
 import pickle
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.outputs import write_report
+from benchmarks.harness.provenance import command_text
 from benchmarks.rl.train import SCENE_SCENARIOS, evaluate
 
 #: (sensors, dofs, scene) of each validation kind (the pool scene uses its scenario's own).
@@ -78,9 +78,9 @@ def median_run(means: dict[str, float]) -> str:
     return ranked[(len(ranked) - 1) // 2]
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study rl-validation",
         description=__doc__,
@@ -94,6 +94,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         action="store_true",
         help="load these folders' pickles (they can run code: only policies you trained)",
     )
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
+    usage messages (``auv-bench ...`` when run from there)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     rows = []
     by_algo: dict[str, dict[str, float]] = {}
@@ -121,7 +128,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         rows,
         args.out,
         print,
-        command=" ".join([prog or "auv-bench study rl-validation", *(argv or sys.argv[1:])]),
+        command=command_text(prog or "auv-bench study rl-validation", argv),
     )
     return 0
 

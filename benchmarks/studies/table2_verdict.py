@@ -40,7 +40,7 @@ import pandas as pd
 from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.metrics import path_error
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import report_line
+from benchmarks.harness.provenance import command_text, report_line
 from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import finished_runs, read_steps
@@ -249,8 +249,9 @@ def _markdown(
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The study's options (``prog``: its name in usage messages); :func:`main` parses
+    and runs them, and every committed ``Command:`` line is checked against it."""
     parser = argparse.ArgumentParser(
         prog=prog or "auv-bench study table2-verdict",
         description=__doc__,
@@ -259,6 +260,12 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     parser.add_argument("sweep", type=Path, help="a finished sweep of the Table II rows")
     parser.add_argument("--out", type=Path, default=None, help="default: the sweep folder")
     parser.add_argument("--label", default="", help="a line under the heading")
+    return parser
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The study's command line (module docstring)."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     out = args.out or args.sweep
     results = load_results(args.sweep).merge(window_errors(args.sweep), on=["method", "seed"])
@@ -267,7 +274,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "verdict-rows.csv", rows.to_csv(index=False, float_format="%.6g"))
     write_atomic(out / "verdict-pairs.csv", pairs.to_csv(index=False, float_format="%.6g"))
-    words = " ".join(["auv-bench study table2-verdict", *(argv or [])])
+    words = command_text(prog or "auv-bench study table2-verdict", argv)
     text = _markdown(rows, pairs, args.sweep, args.label, words)
     write_atomic(out / "verdict.md", text)
     print(text)

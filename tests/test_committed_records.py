@@ -1,0 +1,104 @@
+"""Committed records stay runnable (issue #38, item 7): every command a committed report
+says it was made with parses with today's CLI, a module named for ``python -m`` exists
+(or the sentence says an older CLI made it and gives today's command), a recorded command
+reruns as written (quoted for a shell), and equation tags have one form."""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import re
+import shlex
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from benchmarks.cli import parse_command
+from benchmarks.harness.provenance import command_text
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _tracked(*patterns: str) -> list[Path]:
+    out = subprocess.run(
+        ["git", "ls-files", *patterns], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    return [ROOT / f for f in out]
+
+
+def _commands(text: str) -> list[str]:
+    """The ``auv-bench`` commands a report records: in its ``Command:`` / ``Built by``
+    lines and in its code blocks (continuation lines joined)."""
+    found = []
+    for line in text.splitlines():
+        if line.startswith(("Command:", "Commands:", "Built by")):
+            found += re.findall(r"`((?:\.venv/bin/)?auv-bench [^`]+)`", line)
+    for block in re.findall(r"^```[^\n]*\n(.*?)^```", text, flags=re.M | re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            if line.strip().startswith(("auv-bench ", ".venv/bin/auv-bench ")):
+                found.append(line.strip())
+    return found
+
+
+def _argv(command: str) -> list[str]:
+    words = shlex.split(command, comments=True)
+    for stop in ("|", ">", "&&", ";"):
+        if stop in words:
+            words = words[: words.index(stop)]
+    # a template's placeholder ($S, S) stands for a number
+    return ["0" if re.fullmatch(r"\$\w+|[A-Z]", w) else w for w in words[1:]]
+
+
+REPORTS = [p for p in _tracked("results") if p.suffix == ".md"]
+
+
+def test_the_reports_record_commands():
+    assert sum(len(_commands(p.read_text(encoding="utf-8"))) for p in REPORTS) > 100
+
+
+@pytest.mark.parametrize("report", REPORTS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_recorded_command_parses_with_todays_cli(report):
+    for command in _commands(report.read_text(encoding="utf-8")):
+        err = io.StringIO()
+        try:
+            with contextlib.redirect_stderr(err):
+                parse_command(_argv(command))
+        except SystemExit:
+            pytest.fail(f"{command}\n  does not parse today: {err.getvalue().strip()}")
+
+
+def test_a_retired_command_is_told_as_such():
+    """A ``python -m benchmarks.X`` of a module that is gone must say an older CLI made it
+    (and the report then gives today's command beside it)."""
+    stale = []
+    for path in [*REPORTS, *_tracked("docs/*.md", "README.md")]:
+        text = path.read_text(encoding="utf-8")
+        for m in re.finditer(r"python -m (benchmarks(?:\.\w+)+)", text):
+            if importlib.util.find_spec(m.group(1)) is not None:
+                continue
+            sentence = text[m.start() : text.find("\n\n", m.start())]
+            if "older CLI" not in text[max(0, m.start() - 200) : m.end() + 40] + sentence:
+                stale.append(f"{path.relative_to(ROOT)}: {m.group(0)}")
+    assert not stale, "\n".join(stale)
+
+
+def test_a_recorded_command_reruns_as_written():
+    argv = ["SWEEP", "--label", "Pipeline: the authors' one (lag 0.05 s); a $HOME"]
+    text = command_text("auv-bench study table2-verdict", argv)
+    assert shlex.split(text) == ["auv-bench", "study", "table2-verdict", *argv]
+    assert command_text("auv-bench perf rl", []) == "auv-bench perf rl"
+
+
+def test_equation_tags_have_one_form():
+    """``eq. (N)`` / ``eqs. (A)-(B)``, as the paper prints them (never the bare number)."""
+    loose = []
+    for path in _tracked("*.py", "*.md"):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.startswith("results/") or rel == "CHANGELOG.md":
+            continue  # records: written when they were made
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if re.search(r"\beqs?\. ?\d", line):
+                loose.append(f"{rel}:{n}: {line.strip()}")
+    assert not loose, "\n".join(loose)
