@@ -24,6 +24,7 @@ import warnings
 from functools import cache
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -36,7 +37,10 @@ from auv_gym._build import (
     layout_slices,
 )
 
-__all__ = ["LAYOUT", "NativeStepper", "library", "offsets"]
+if TYPE_CHECKING:
+    from auv_gym.plant import Plant, Report
+
+__all__ = ["LAYOUT", "CompiledStepping", "NativeStepper", "library", "offsets", "plant_constants"]
 
 #: Fields of the per-plant array (name, length). VERTEX_BODIES is last and sized per plant.
 LAYOUT: tuple[tuple[str, int], ...] = (
@@ -109,7 +113,7 @@ OUTPUTS = ("THRUST", "THRUST_WRENCH", "SATURATED", "SPEED", "UNSTABLE", "TROUBLE
 @cache
 def offsets() -> dict[str, slice]:
     """Slice of each :data:`LAYOUT` field in the array (VERTEX_BODIES: to the end)."""
-    # Plant._native_call writes the inputs and reads the outputs as one block each
+    # CompiledStepping._call writes the inputs and reads the outputs as one block each
     return layout_slices(LAYOUT, contiguous=(INPUTS, OUTPUTS))
 
 
@@ -201,3 +205,188 @@ class NativeStepper:
     def forward(self) -> None:
         """``mj_forward`` with the hydrodynamics."""
         self._lib.auv_forward(*self._ptrs)
+
+
+#: LAYOUT fields the C writes or the stepper sets, not the plant's constants.
+_NOT_CONSTANTS = {*INPUTS, *OUTPUTS, "QPOS_AT", "FRESH", "VERTEX_BODIES"}
+#: LAYOUT fields only some plants have: the attitude hold's, any tether's, a cable's.
+_OPTIONAL = {
+    "hold": {"GAINS", "INTEGRATOR"},
+    "tether": {"ANCHOR", "ATTACH_SITE", "N_VERTICES", "N_PULLS", "PULLS"},
+    "cable": {"DRAG_EVERY", "DRAG", "VERTEX_DOF0"},
+}
+
+
+def plant_constants(plant: Plant) -> dict[str, Any]:
+    """The values of :data:`LAYOUT`'s constant fields for ``plant`` (structure, vehicle
+    constants, thruster geometry, the hold's gains, a tether's shape and a cable's drag):
+    the fill-in of the layout, next to it.
+
+    Raises:
+        RuntimeError: a constant field of :data:`LAYOUT` this does not set for a plant that
+            has it (a field left out would silently stay 0.0 in C).
+    """
+    from auv_gym.plant import UNSTABLE_WARNINGS
+    from auv_gym.thrusters import ALLOCATION, ALLOCATION_PINV
+
+    t, hold, c = plant._tether, plant.attitude_hold, plant._coefficients
+    fields: dict[str, Any] = {
+        "DOFS": plant.dofs,
+        "THRUSTERS": plant.thrusters,
+        "HAS_GAINS": plant._gains is not None,
+        "INTEGRAL": plant._integral,
+        "CABLE": plant._cable,
+        "BODY": plant._rov,
+        "QPOS_ADR": plant._qpos_adr,
+        "DOF_ADR": plant._dof_adr,
+        "MASS": c.mass,
+        "BUOYANCY": c.buoyancy,
+        "Z_B": c.z_b,
+        "WEIGHT": c.weight,
+        "INERTIA": c.inertia,
+        "M_A": c.m_a,
+        "K": c.k,
+        "D_LIN": c.d_lin,
+        "D_QUAD": c.d_quad,
+        "F_MIN": plant._f_min,
+        "F_MAX": plant._f_max,
+        "ALLOCATION": ALLOCATION.ravel(),  # row-major (6, 8)
+        "PINV_ROLL": ALLOCATION_PINV[:, 3],
+        "PINV_PITCH": ALLOCATION_PINV[:, 4],
+        "WARNINGS": [int(w) for w in UNSTABLE_WARNINGS],
+        "LIMITS": [plant._v_limit, plant._w_limit],
+    }
+    if plant._gains is not None:
+        fields["GAINS"] = plant._gains
+    if hold is not None:
+        fields["INTEGRATOR"] = (
+            hold.ki_roll,
+            hold.ki_pitch,
+            hold.angle_p,
+            hold.i_max_roll,
+            hold.i_max_pitch,
+        )
+    if t is not None:  # its shape and pull (auv_report)
+        fields |= {
+            "ANCHOR": t.spec.anchor,
+            "ATTACH_SITE": t.attach_site,
+            "N_VERTICES": len(t.vertex_bodies),
+            "N_PULLS": len(t.pulls),
+            "PULLS": [i for pull in t.pulls for i in pull] + [0] * (4 - 2 * len(t.pulls)),
+        }
+    if plant._cable:  # its drag
+        assert t is not None  # a cable is a tether
+        fields |= {
+            "DRAG_EVERY": plant._drag_every,
+            "DRAG": t.drag,
+            "VERTEX_DOF0": t.vertex_dofs.start,
+        }
+    has = {"hold": hold is not None, "tether": t is not None, "cable": plant._cable}
+    absent = set().union(*(names for kind, names in _OPTIONAL.items() if not has[kind]))
+    missing = {name for name, _ in LAYOUT} - _NOT_CONSTANTS - absent - set(fields)
+    if missing:
+        raise RuntimeError(f"native_plant.plant_constants sets no value for {sorted(missing)}")
+    return fields
+
+
+class CompiledStepping:
+    """The compiled twin of :class:`auv_gym.plant.PythonStepping`: the plant's constants in
+    a :class:`NativeStepper`'s array (:func:`plant_constants`), the held inputs handed over
+    and the outputs read back at each call, the report read from the array.
+
+    Args:
+        lib: the compiled library (:func:`library`).
+        plant: the plant it steps.
+    """
+
+    backend = "native"
+
+    def __init__(self, lib: ctypes.CDLL, plant: Plant) -> None:
+        from auv_gym.plant import Report, unstable_message
+
+        self.plant = plant
+        self._report, self._unstable_message = Report, unstable_message
+        t = plant._tether
+        n_vertices = len(t.vertex_bodies) if t is not None else 0
+        self.native = NativeStepper(lib, plant.model, plant.data, n_vertices, tether=t is not None)
+        at = offsets()
+        for name, value in plant_constants(plant).items():
+            self.native.par[at[name]] = value
+        if n_vertices:  # VERTEX_BODIES runs to the shape's points
+            assert t is not None
+            self.native.par[at["VERTEX_BODIES"].start : self.native.shape_at] = t.vertex_bodies
+
+    def set_damping(self, d_lin: list[float]) -> None:
+        """The plant's new linear damping (6,) into the array."""
+        self.native.par[offsets()["D_LIN"]] = d_lin
+
+    def _call(self, n_substeps: int | None) -> None:
+        """Hand the held inputs over, run ``n_substeps`` physics steps and ``mj_forward``
+        (None: only ``mj_forward``), and read the outputs back into the plant."""
+        p, native = self.plant, self.native
+        par = native.par
+        # WRENCH, CURRENT, COMMAND, F_COMMAND, ATT_INT, PSI are contiguous (one assignment)
+        par[native.inputs] = [
+            *p._wrench,
+            *p._current,
+            *p._command,
+            *p._f_command,
+            *p.attitude_integral,
+            p._psi,  # the report's heading branch
+        ]
+        if n_substeps is None:
+            par[native.saturated_at] = p.saturated_stages  # the step zeroes it itself
+            native.forward()
+        else:
+            native.step(n_substeps)
+        if p.thrusters:  # THRUST, THRUST_WRENCH, SATURATED are contiguous too
+            out = par[native.outputs].tolist()
+            p.thrust, p.thrust_wrench = out[:8], out[8:14]
+            p.saturated_stages = int(out[14])
+        if p._integral:
+            p.attitude_integral = par[native.att_int].tolist()
+
+    def step(self, n_substeps: int) -> str | None:
+        """:meth:`auv_gym.plant.PythonStepping.step` in C: the C counts the warnings and
+        computes the speed and rate the failure test reads."""
+        self._call(n_substeps)
+        native = self.native
+        if not native.par[native.trouble_at]:  # nothing counted, speed and rate inside
+            return None
+        speed, rate, *counts = native.par[native.status].tolist()
+        bad = [name for (name, _), n in zip(self.plant._unstable, counts, strict=True) if n]
+        return self._unstable_message(bad) if bad else self.plant._beyond_limits(speed, rate)
+
+    def forward(self) -> None:
+        """``mj_forward`` with the hydrodynamics, in C."""
+        self._call(None)
+
+    def report(self) -> Report:
+        """:meth:`auv_gym.plant.Plant.report` from the array (computed inside the C call)."""
+        native = self.native
+        par = native.par
+        self.plant._psi = par[native.psi_at].item()
+        block = par[native.report_block].copy()
+        x8, eta, nu, nu_dot, v_world = [block[s] for s in native.report_views]
+        thrust, thrust_wrench, truth = [block[s] for s in native.report_tail]
+        if self.plant._tether is None:
+            wrench, tension, shape, wrench4 = np.zeros(6), 0.0, np.zeros((0, 3)), np.zeros(4)
+        else:
+            at_wrench, at_tension, at_shape = native.report_tether
+            wrench, tension = block[at_wrench], block[at_tension].item()
+            shape = block[at_shape].reshape(-1, 3)
+            wrench4 = block[native.report_tether_4dof]
+        return self._report(
+            x8,
+            eta,
+            nu,
+            nu_dot,
+            v_world,
+            wrench,
+            tension,
+            shape,
+            wrench4,
+            thrust,
+            thrust_wrench,
+            truth,
+        )

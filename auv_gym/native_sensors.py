@@ -20,12 +20,16 @@ from __future__ import annotations
 import ctypes
 from functools import cache
 from importlib import resources
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from auv_gym._build import c_defines, layout_slices, load_twin
 
-__all__ = ["LAYOUT", "NativeSensors", "library", "offsets"]
+if TYPE_CHECKING:
+    from auv_gym.sensors import SensorSpec, SensorSuite
+
+__all__ = ["LAYOUT", "NativeSensors", "library", "offsets", "suite_constants"]
 
 #: Fields of the per-suite array (name, length); frames as in :mod:`auv_gym.sensors`.
 LAYOUT: tuple[tuple[str, int], ...] = (
@@ -89,10 +93,33 @@ def library() -> ctypes.CDLL | None:
     return load_twin(_source(), "auv_gym_sensors", "auv_sensors", 1, fallback="the Python sensors")
 
 
-class NativeSensors:
-    """One suite's array and its foreign call; the suite fills the array (see LAYOUT)."""
+def suite_constants(spec: SensorSpec, g: float) -> dict[str, float]:
+    """The values of :data:`LAYOUT`'s constant fields for a physical suite ``spec`` with
+    gravity ``g`` (m/s^2): the fill-in of the layout, next to it."""
+    return {
+        "ACCEL_BIAS_WALK": spec.imu.accel_bias_walk,
+        "GYRO_BIAS_WALK": spec.imu.gyro_bias_walk,
+        "ACCEL_NOISE_DENSITY": spec.imu.accel_noise_density,
+        "GYRO_NOISE_DENSITY": spec.imu.gyro_noise_density,
+        "G": g,
+        "DVL_STD": spec.dvl.noise_std,
+        "DEPTH_STD": spec.depth_std,
+        "HEADING_STD": spec.heading_std,
+        "DEAD_RECKONING": spec.position == "dead_reckoning",
+    }
 
-    def __init__(self, lib: ctypes.CDLL) -> None:
+
+class NativeSensors:
+    """One physical suite's array and its foreign call: the compiled twin of
+    :meth:`auv_gym.sensors.SensorSuite._physical` (:meth:`physical`), the constants of
+    :func:`suite_constants` set once.
+
+    Args:
+        lib: the compiled library (:func:`library`).
+        spec: the suite's specification; ``g``: gravity (m/s^2).
+    """
+
+    def __init__(self, lib: ctypes.CDLL, spec: SensorSpec, g: float) -> None:
         self.par = np.zeros(sum(size for _, size in LAYOUT))
         self._call = lib.auv_sensors
         self._ptr = ctypes.c_void_p(self.par.ctypes.data)
@@ -108,18 +135,75 @@ class NativeSensors:
         self.out = at["OUT"]
         self.dt = at["DT"].start
         self.dvl_update = at["DVL_UPDATE"].start
+        for name, value in suite_constants(spec, g).items():
+            par[at[name]] = value
+        self._args = (spec, g)
+
+    def start(self, v_world: list[float], dvl: list[float], position: list[float]) -> None:
+        """An episode's first state: zero biases, the world velocity, DVL and position."""
+        par, at = self.par, offsets()
+        par[at["ACCEL_BIAS"].start : at["HAS_R_PREV"].stop] = 0.0
+        par[at["V_PREV"]] = v_world
+        par[at["DVL"]] = dvl
+        par[at["POSITION"]] = position
 
     def measure(self) -> None:
         """One measurement from the inputs in :attr:`par`."""
         self._call(self._ptr)
 
+    def physical(
+        self,
+        suite: SensorSuite,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        v_world: np.ndarray,
+        dt: float,
+        t: float,
+        truth: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """``suite``'s measurement through the compiled twin: the draws in Python, from the
+        suite's generator in the reference's order, the arithmetic in C."""
+        native = self
+        par, rng = native.par, suite.rng
+        if truth is None:
+            truth = np.concatenate((eta, nu, v_world))
+        native.truth[:] = truth
+        par[native.dt] = dt
+        # the draws in the reference's order: IMU, DVL ensembles due, depth and heading
+        if dt > 0 and not suite._dvl_due(t):  # none due: the 14 normals are consecutive
+            dvl_noise = None
+            rng.standard_normal(out=native.n_imu_depth_heading)
+        else:
+            if dt > 0:
+                rng.standard_normal(out=native.n_imu)
+            dvl_noise = suite._draw_dvl(t)
+            if dvl_noise is not None:
+                native.n_dvl[:] = dvl_noise
+            rng.standard_normal(out=native.n_depth_heading)
+        par[native.dvl_update] = dvl_noise is not None
+        if suite.spec.position != "dead_reckoning":
+            suite._draw_fix(eta, t)
+            native.fix[:] = suite._fix
+        native.measure()
+        readings = par[native.readings].copy()  # fresh at every call
+        out = par[native.out].copy()
+        suite.readings = {
+            "imu_specific_force": readings[0:3],
+            "gyro": readings[3:6],
+            "dvl_velocity": readings[6:9],
+            "dvl_valid": dvl_noise is not None,
+            "depth": out[2].item(),
+            "heading": out[6].item(),
+        }
+        return out
+
     def __getstate__(self) -> dict:
         """Pickle / deepcopy (vector envs, SB3): the array; the call is rebound on load."""
-        return {"par": self.par.copy()}
+        return {"par": self.par.copy(), "args": self._args}
 
     def __setstate__(self, state: dict) -> None:
         lib = library()
         if lib is None:
             raise RuntimeError("unpickling a compiled sensor suite needs the compiled library")
-        self.__init__(lib)  # type: ignore[misc]
+        self.__init__(lib, *state["args"])  # type: ignore[misc]
         self.par[:] = state["par"]

@@ -10,7 +10,11 @@ back; the other parts live beside it:
   wrenches, the exact added-mass correction -- are added inside MuJoCo's passive-force
   callback, at every integrator stage, by :mod:`auv_gym.hydrodynamics` (the Python
   reference) or by the compiled stepper of :mod:`auv_gym.native_plant` (the same arithmetic
-  in C, with the stepping loop).
+  in C, with the stepping loop);
+* stepping and the report are one interface with two sides, chosen once when the plant is
+  built (:func:`auv_gym._build.twin_library` owns the fallback): :class:`PythonStepping`
+  here, the reference, and :class:`auv_gym.native_plant.CompiledStepping`, its twin, whose
+  layout's fill-in (:func:`auv_gym.native_plant.plant_constants`) sits next to the layout.
 
 Joints. ``dofs=4``: slides along world x, y, z and a hinge about z (yaw), roll and pitch
 locked -- a vector space, on which MuJoCo's RK4 is 4th order. ``dofs=6``: a free joint
@@ -65,14 +69,12 @@ from auv_gym.hydrodynamics import (
     stability_speeds,
     wrench6,
 )
-from auv_gym.native_plant import NativeStepper
+from auv_gym.native_plant import CompiledStepping, NativeStepper
 from auv_gym.native_plant import library as native_library
-from auv_gym.native_plant import offsets as native_offsets
 from auv_gym.params import VehicleParams
 from auv_gym.scene import SCENES, TetherIndices, asset_path, build_spec, tether_indices
 from auv_gym.tether import CableSpec, TetherSpec
 from auv_gym.thrusters import (
-    ALLOCATION,
     ALLOCATION_PINV,
     MAX_FORWARD_THRUST,
     MAX_REVERSE_THRUST,
@@ -90,7 +92,8 @@ __all__ = [
 ]
 
 _DOFS = (4, 6)
-_UNSTABLE = (
+#: MuJoCo's warnings that mean it reset the state (Plant.failure names them).
+UNSTABLE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -187,7 +190,7 @@ class Plant:
         # the instability warnings' counters, looked up once (name, live view into data)
         self._unstable = [
             (mujoco.mjtWarning(w).name.removeprefix("mjWARN_"), self.data.warning[w])
-            for w in _UNSTABLE
+            for w in UNSTABLE_WARNINGS
         ]
         self._rov = self.model.body("rov").id
         self._imu = self.model.site("imu").id
@@ -243,8 +246,13 @@ class Plant:
         if self._cable:
             self._drag_every = max(1, round(CABLE_DRAG_HOLD / timestep))
         self._backend_request = backend
-        self._native = self._native_stepper(backend)
-        self.backend = "python" if self._native is None else "native"
+        lib = twin_library(backend, native_library)
+        #: the stepping loop and report: the Python reference or its compiled twin
+        self._stepping: PythonStepping | CompiledStepping = (
+            PythonStepping(self) if lib is None else CompiledStepping(lib, self)
+        )
+        #: ``"native"`` or ``"python"``: the stepping in use
+        self.backend = self._stepping.backend
         _PLANTS[id(self.model)] = self
 
     def set_extra_damping(self, linear: np.ndarray) -> None:
@@ -256,106 +264,7 @@ class Plant:
         if extra.shape != (6,) or not np.all(np.isfinite(extra)):
             raise ValueError(f"extra damping must be 6 finite numbers, got {linear!r}")
         self._coefficients.d_lin = (self.params.linear_damping + extra).tolist()
-        if self._native is not None:
-            self._native.par[native_offsets()["D_LIN"]] = self._coefficients.d_lin
-
-    def _native_stepper(self, backend: str) -> NativeStepper | None:
-        """The compiled stepper with this plant's constants (see :data:`native_plant.LAYOUT`),
-        or None for the Python path."""
-        lib = twin_library(backend, native_library)
-        if lib is None:
-            return None
-        t = self._tether
-        n_vertices = len(t.vertex_bodies) if t is not None else 0
-        stepper = NativeStepper(lib, self.model, self.data, n_vertices, tether=t is not None)
-        hold = self.attitude_hold
-        c = self._coefficients
-        fields = {
-            "DOFS": self.dofs,
-            "THRUSTERS": self.thrusters,
-            "HAS_GAINS": self._gains is not None,
-            "INTEGRAL": self._integral,
-            "CABLE": self._cable,
-            "BODY": self._rov,
-            "QPOS_ADR": self._qpos_adr,
-            "DOF_ADR": self._dof_adr,
-            "MASS": c.mass,
-            "BUOYANCY": c.buoyancy,
-            "Z_B": c.z_b,
-            "WEIGHT": c.weight,
-            "INERTIA": c.inertia,
-            "M_A": c.m_a,
-            "K": c.k,
-            "D_LIN": c.d_lin,
-            "D_QUAD": c.d_quad,
-            "F_MIN": self._f_min,
-            "F_MAX": self._f_max,
-            "ALLOCATION": ALLOCATION.ravel(),  # row-major (6, 8)
-            "PINV_ROLL": ALLOCATION_PINV[:, 3],
-            "PINV_PITCH": ALLOCATION_PINV[:, 4],
-            "WARNINGS": [int(w) for w in _UNSTABLE],
-            "LIMITS": [self._v_limit, self._w_limit],
-        }
-        if self._gains is not None:
-            fields["GAINS"] = self._gains
-        if hold is not None:
-            fields["INTEGRATOR"] = (
-                hold.ki_roll,
-                hold.ki_pitch,
-                hold.angle_p,
-                hold.i_max_roll,
-                hold.i_max_pitch,
-            )
-        if t is not None:  # its shape and pull (auv_report)
-            fields |= {
-                "ANCHOR": t.spec.anchor,
-                "ATTACH_SITE": t.attach_site,
-                "N_VERTICES": n_vertices,
-                "N_PULLS": len(t.pulls),
-                "PULLS": [i for pull in t.pulls for i in pull] + [0] * (4 - 2 * len(t.pulls)),
-            }
-        if self._cable:  # its drag
-            assert t is not None  # a cable is a tether
-            fields |= {
-                "DRAG_EVERY": self._drag_every,
-                "DRAG": t.drag,
-                "VERTEX_DOF0": t.vertex_dofs.start,
-            }
-        at = native_offsets()
-        for name, value in fields.items():
-            stepper.par[at[name]] = value
-        if n_vertices:  # VERTEX_BODIES runs to the shape's points
-            assert t is not None
-            stepper.par[at["VERTEX_BODIES"].start : stepper.shape_at] = t.vertex_bodies
-        return stepper
-
-    def _native_call(self, n_substeps: int | None) -> None:
-        """Hand the held inputs to the compiled stepper, run ``n_substeps`` physics steps and
-        ``mj_forward`` (None: only ``mj_forward``), and read its outputs back."""
-        native = self._native
-        if native is None:
-            raise RuntimeError("Plant._native_call needs the compiled stepper (backend 'native')")
-        par = native.par
-        # WRENCH, CURRENT, COMMAND, F_COMMAND, ATT_INT, PSI are contiguous (one assignment)
-        par[native.inputs] = [
-            *self._wrench,
-            *self._current,
-            *self._command,
-            *self._f_command,
-            *self.attitude_integral,
-            self._psi,  # the report's heading branch
-        ]
-        if n_substeps is None:
-            par[native.saturated_at] = self.saturated_stages  # the step zeroes it itself
-            native.forward()
-        else:
-            native.step(n_substeps)
-        if self.thrusters:  # THRUST, THRUST_WRENCH, SATURATED are contiguous too
-            out = par[native.outputs].tolist()
-            self.thrust, self.thrust_wrench = out[:8], out[8:14]
-            self.saturated_stages = int(out[14])
-        if self._integral:
-            self.attitude_integral = par[native.att_int].tolist()
+        self._stepping.set_damping(self._coefficients.d_lin)
 
     def _cable_drag(self) -> None:
         """Quadratic drag on the cable's vertices (see :class:`CableSpec`): across and along
@@ -452,7 +361,7 @@ class Plant:
     @property
     def native(self) -> NativeStepper | None:
         """The compiled stepper (its array is what a compiled reader binds to), or None."""
-        return self._native
+        return getattr(self._stepping, "native", None)
 
     @property
     def rotation(self) -> np.ndarray:
@@ -536,50 +445,7 @@ class Plant:
         values, the heading's branch advanced as :meth:`kinematics` advances it), as of the
         last :meth:`step` or :meth:`forward`; the compiled plant computes them inside those
         calls. The arrays are fresh (views into one new array, none shared with the plant)."""
-        native = self._native
-        if native is None:
-            x8, eta, nu, nu_dot = self.kinematics()
-            wrench, tension = self.tether_load()
-            return Report(
-                x8,
-                eta,
-                nu,
-                nu_dot,
-                self.velocity_world,
-                wrench,
-                tension,
-                self.tether_shape(),
-                wrench[[0, 1, 2, 5]],
-                np.array(self.thrust),
-                np.array(self.thrust_wrench),
-                np.concatenate((eta, nu, self.velocity_world)),
-            )
-        par = native.par
-        self._psi = par[native.psi_at].item()
-        block = par[native.report_block].copy()
-        x8, eta, nu, nu_dot, v_world = [block[s] for s in native.report_views]
-        thrust, thrust_wrench, truth = [block[s] for s in native.report_tail]
-        if self._tether is None:
-            wrench, tension, shape, wrench4 = np.zeros(6), 0.0, np.zeros((0, 3)), np.zeros(4)
-        else:
-            at_wrench, at_tension, at_shape = native.report_tether
-            wrench, tension = block[at_wrench], block[at_tension].item()
-            shape = block[at_shape].reshape(-1, 3)
-            wrench4 = block[native.report_tether_4dof]
-        return Report(
-            x8,
-            eta,
-            nu,
-            nu_dot,
-            v_world,
-            wrench,
-            tension,
-            shape,
-            wrench4,
-            thrust,
-            thrust_wrench,
-            truth,
-        )
+        return self._stepping.report()
 
     def _tether_pull_world(self) -> np.ndarray:
         """World force (3,) of the tether's tendons on the attachment (N)."""
@@ -701,28 +567,7 @@ class Plant:
         :meth:`forward`.
         """
         self.saturated_stages = 0
-        native = self._native
-        if native is not None:  # it counts the warnings and computes divergence's inputs
-            self._native_call(n_substeps)
-            if not native.par[native.trouble_at]:  # nothing counted, speed and rate inside
-                self.failure = None
-                return
-            speed, rate, *counts = native.par[native.status].tolist()
-            bad = [name for (name, _), n in zip(self._unstable, counts, strict=True) if n]
-        else:
-            for _, counter in self._unstable:  # mj_resetData zeroes them too, then counts anew
-                counter.number = 0
-            self._step_python(n_substeps)
-            bad = [name for name, counter in self._unstable if counter.number]
-        if bad:
-            self.failure = (
-                f"MuJoCo simulation unstable ({', '.join(bad)}): it reset the "
-                "state to the initial pose"
-            )
-        elif native is not None:
-            self.failure = self._beyond_limits(speed, rate)
-        else:
-            self.failure = self.divergence(self._current)
+        self.failure = self._stepping.step(n_substeps)
 
     def _step_python(self, n_substeps: int) -> None:
         """The reference stepping loop: the Python callback at every integrator stage."""
@@ -800,14 +645,7 @@ class Plant:
         hydrodynamics). Use this, not ``mujoco.mj_forward``: the plant's MuJoCo callback is
         installed only during its own calls, so other models in the process run at full
         speed and never see it."""
-        if self._native is not None:
-            self._native_call(None)
-            return
-        mujoco.set_mjcb_passive(_passive_callback)
-        try:
-            mujoco.mj_forward(self.model, self.data)
-        finally:
-            mujoco.set_mjcb_passive(None)
+        self._stepping.forward()
 
     # ------------------------------------------------------------------ copying
     _STATE_FIELDS = (
@@ -912,3 +750,62 @@ class Plant:
         self.thrust = f
         self.thrust_wrench = tau
         return tau
+
+
+def unstable_message(names: list[str]) -> str:
+    """:attr:`Plant.failure` for MuJoCo's instability warnings ``names``."""
+    return (
+        f"MuJoCo simulation unstable ({', '.join(names)}): it reset the state to the initial pose"
+    )
+
+
+class PythonStepping:
+    """The reference stepping of a :class:`Plant`: MuJoCo's ``mj_step`` with the Python
+    hydrodynamics as its passive callback (:mod:`auv_gym.hydrodynamics`), the report
+    computed from ``MjData``. :class:`auv_gym.native_plant.CompiledStepping` is its twin."""
+
+    backend = "python"
+
+    def __init__(self, plant: Plant) -> None:
+        self.plant = plant
+
+    def set_damping(self, d_lin: list[float]) -> None:
+        """The callback reads the plant's coefficients: nothing to hand over."""
+
+    def step(self, n_substeps: int) -> str | None:
+        """``n_substeps`` physics steps and ``mj_forward``; why the state is meaningless
+        after them (MuJoCo's instability warnings, a speed past the RK4 limit), or None."""
+        p = self.plant
+        for _, counter in p._unstable:  # mj_resetData zeroes them too, then counts anew
+            counter.number = 0
+        p._step_python(n_substeps)
+        bad = [name for name, counter in p._unstable if counter.number]
+        return unstable_message(bad) if bad else p.divergence(p._current)
+
+    def forward(self) -> None:
+        """``mj_forward`` with the hydrodynamics."""
+        mujoco.set_mjcb_passive(_passive_callback)
+        try:
+            mujoco.mj_forward(self.plant.model, self.plant.data)
+        finally:
+            mujoco.set_mjcb_passive(None)
+
+    def report(self) -> Report:
+        """:meth:`Plant.report` from the plant's properties."""
+        p = self.plant
+        x8, eta, nu, nu_dot = p.kinematics()
+        wrench, tension = p.tether_load()
+        return Report(
+            x8,
+            eta,
+            nu,
+            nu_dot,
+            p.velocity_world,
+            wrench,
+            tension,
+            p.tether_shape(),
+            wrench[[0, 1, 2, 5]],
+            np.array(p.thrust),
+            np.array(p.thrust_wrench),
+            np.concatenate((eta, nu, p.velocity_world)),
+        )

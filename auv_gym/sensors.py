@@ -47,7 +47,6 @@ from auv_gym._build import resolve_backend, twin_library
 from auv_gym._validation import choice, nonnegative, positive
 from auv_gym.native_sensors import NativeSensors
 from auv_gym.native_sensors import library as native_library
-from auv_gym.native_sensors import offsets as native_offsets
 
 __all__ = ["PRESETS", "DvlSpec", "ImuSpec", "SensorSpec", "SensorSuite", "make_sensor_spec"]
 
@@ -196,17 +195,7 @@ class SensorSuite:
         lib = twin_library(backend, native_library) if spec.kind == "physical" else None
         resolve_backend(backend)  # checked for every suite
         if lib is not None:
-            self._native = NativeSensors(lib)
-            par, at = self._native.par, native_offsets()
-            par[at["ACCEL_BIAS_WALK"]] = spec.imu.accel_bias_walk
-            par[at["GYRO_BIAS_WALK"]] = spec.imu.gyro_bias_walk
-            par[at["ACCEL_NOISE_DENSITY"]] = spec.imu.accel_noise_density
-            par[at["GYRO_NOISE_DENSITY"]] = spec.imu.gyro_noise_density
-            par[at["G"]] = self.g
-            par[at["DVL_STD"]] = spec.dvl.noise_std
-            par[at["DEPTH_STD"]] = spec.depth_std
-            par[at["HEADING_STD"]] = spec.heading_std
-            par[at["DEAD_RECKONING"]] = spec.position == "dead_reckoning"
+            self._native = NativeSensors(lib, spec, self.g)
         #: ``"native"`` or ``"python"``: the path the physical suite runs on
         self.backend = "python" if self._native is None else "native"
 
@@ -235,12 +224,8 @@ class SensorSuite:
         self._position = [float(v) for v in eta[:3]]
         self._r_prev: float | None = None
         self.readings = {}
-        if self._native is not None:  # the state the C carries; the constants are set
-            par, at = self._native.par, native_offsets()
-            par[at["ACCEL_BIAS"].start : at["HAS_R_PREV"].stop] = 0.0
-            par[at["V_PREV"]] = self._v_world
-            par[at["DVL"]] = self._dvl
-            par[at["POSITION"]] = self._position
+        if self._native is not None:  # the state the C carries
+            self._native.start(self._v_world, self._dvl, self._position)
         return self.measure(eta, nu, np.zeros(6), v_world, 0.0, t)
 
     def measure(
@@ -257,7 +242,7 @@ class SensorSuite:
         ``truth``, optional: ``eta``, ``nu`` and ``v_world`` concatenated (15,) where the
         caller has them so (the compiled suite copies them in one go)."""
         if self._native is not None:  # the compiled physical suite
-            return self._physical_native(eta, nu, v_world, dt, t, truth)
+            return self._native.physical(self, eta, nu, v_world, dt, t, truth)
         kind = self.spec.kind
         if kind == "physical":
             return self._physical(eta, nu, v_world, dt, t)
@@ -368,48 +353,3 @@ class SensorSuite:
             "heading": heading,
         }
         return np.array([*p, *d, heading, gyro[2], *accel, r_dot])
-
-    def _physical_native(
-        self,
-        eta: np.ndarray,
-        nu: np.ndarray,
-        v_world: np.ndarray,
-        dt: float,
-        t: float,
-        truth: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """:meth:`_physical` through the compiled twin: the draws here, the arithmetic in C."""
-        native = self._native
-        assert native is not None
-        par, rng = native.par, self.rng
-        if truth is None:
-            truth = np.concatenate((eta, nu, v_world))
-        native.truth[:] = truth
-        par[native.dt] = dt
-        # the draws in the reference's order: IMU, DVL ensembles due, depth and heading
-        if dt > 0 and not self._dvl_due(t):  # none due: the 14 normals are consecutive
-            dvl_noise = None
-            rng.standard_normal(out=native.n_imu_depth_heading)
-        else:
-            if dt > 0:
-                rng.standard_normal(out=native.n_imu)
-            dvl_noise = self._draw_dvl(t)
-            if dvl_noise is not None:
-                native.n_dvl[:] = dvl_noise
-            rng.standard_normal(out=native.n_depth_heading)
-        par[native.dvl_update] = dvl_noise is not None
-        if self.spec.position != "dead_reckoning":
-            self._draw_fix(eta, t)
-            native.fix[:] = self._fix
-        native.measure()
-        readings = par[native.readings].copy()  # fresh at every call
-        out = par[native.out].copy()
-        self.readings = {
-            "imu_specific_force": readings[0:3],
-            "gyro": readings[3:6],
-            "dvl_velocity": readings[6:9],
-            "dvl_valid": dvl_noise is not None,
-            "depth": out[2].item(),
-            "heading": out[6].item(),
-        }
-        return out

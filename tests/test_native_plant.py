@@ -181,7 +181,7 @@ def test_native_report_equals_the_python_methods(case):
         assert type(report.tether_tension) is float
         vx, vy, vz, *rates = plant.data.qvel[plant._dof_adr : plant._dof_adr + plant.dofs]
         cx, cy, cz = plant._current
-        speed, rate = plant._native.par[at["SPEED"]]
+        speed, rate = plant.native.par[at["SPEED"]]
         assert speed == np.sqrt((vx - cx) ** 2 + (vy - cy) ** 2 + (vz - cz) ** 2)
         assert rate == np.sqrt(sum(w * w for w in rates))
         headings.append(x8[6])
@@ -218,10 +218,26 @@ def test_first_step_from_the_velocity_stage_equals_mj_step(case):
                 quat[1] += nudge
                 quat /= np.linalg.norm(quat)
             plant.set_inputs(command, current=current)
-        full._native.par[fresh] = 0.0
+        full.native.par[fresh] = 0.0
         skip.step(n_sub)
         full.step(n_sub)
         for name in _FIELDS:
             np.testing.assert_array_equal(getattr(skip.data, name), getattr(full.data, name))
         np.testing.assert_array_equal(skip.thrust, full.thrust)
         assert skip.failure == full.failure is None
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_every_constant_of_the_layout_is_filled_in(case, monkeypatch):
+    """plant_constants sets every constant field of LAYOUT the plant has (the optional
+    groups only where they apply); a field added to LAYOUT without its fill-in is refused
+    when a plant is built, instead of staying 0.0 in C."""
+    plant = Plant(get_params("table_i"), backend="native", **CASES[case])
+    fields = native_plant.plant_constants(plant)
+    written = {name for name, _ in native_plant.LAYOUT} - native_plant._NOT_CONSTANTS
+    optional = set().union(*native_plant._OPTIONAL.values())
+    assert written - optional <= set(fields)
+    assert set(fields) <= written
+    monkeypatch.setattr(native_plant, "LAYOUT", (*native_plant.LAYOUT, ("NEW_GAIN", 1)))
+    with pytest.raises(RuntimeError, match="NEW_GAIN"):
+        native_plant.plant_constants(plant)
