@@ -36,9 +36,10 @@ from auv_gym._build import (
     compiler,
     layout_slices,
 )
+from auv_gym.stepping import UNSTABLE_WARNINGS, Report, unstable_message
 
 if TYPE_CHECKING:
-    from auv_gym.plant import Plant, Report
+    from auv_gym.plant import Plant
 
 __all__ = ["LAYOUT", "CompiledStepping", "NativeStepper", "library", "offsets", "plant_constants"]
 
@@ -226,7 +227,6 @@ def plant_constants(plant: Plant) -> dict[str, Any]:
         RuntimeError: a constant field of :data:`LAYOUT` this does not set for a plant that
             has it (a field left out would silently stay 0.0 in C).
     """
-    from auv_gym.plant import UNSTABLE_WARNINGS
     from auv_gym.thrusters import ALLOCATION, ALLOCATION_PINV
 
     t, hold, c = plant._tether, plant.attitude_hold, plant._coefficients
@@ -302,10 +302,7 @@ class CompiledStepping:
     backend = "native"
 
     def __init__(self, lib: ctypes.CDLL, plant: Plant) -> None:
-        from auv_gym.plant import Report, unstable_message
-
         self.plant = plant
-        self._report, self._unstable_message = Report, unstable_message
         t = plant._tether
         n_vertices = len(t.vertex_bodies) if t is not None else 0
         self.native = NativeStepper(lib, plant.model, plant.data, n_vertices, tether=t is not None)
@@ -355,7 +352,7 @@ class CompiledStepping:
             return None
         speed, rate, *counts = native.par[native.status].tolist()
         bad = [name for (name, _), n in zip(self.plant._unstable, counts, strict=True) if n]
-        return self._unstable_message(bad) if bad else self.plant._beyond_limits(speed, rate)
+        return unstable_message(bad) if bad else self.plant._beyond_limits(speed, rate)
 
     def forward(self) -> None:
         """``mj_forward`` with the hydrodynamics, in C."""
@@ -376,7 +373,7 @@ class CompiledStepping:
             wrench, tension = block[at_wrench], block[at_tension].item()
             shape = block[at_shape].reshape(-1, 3)
             wrench4 = block[native.report_tether_4dof]
-        return self._report(
+        return Report(
             x8,
             eta,
             nu,

@@ -51,7 +51,6 @@ from __future__ import annotations
 import copy
 import math
 import weakref
-from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -73,6 +72,7 @@ from auv_gym.native_plant import CompiledStepping, NativeStepper
 from auv_gym.native_plant import library as native_library
 from auv_gym.params import VehicleParams
 from auv_gym.scene import SCENES, TetherIndices, asset_path, build_spec, tether_indices
+from auv_gym.stepping import UNSTABLE_WARNINGS, Report, Stepping, unstable_message
 from auv_gym.tether import CableSpec, TetherSpec
 from auv_gym.thrusters import (
     ALLOCATION_PINV,
@@ -92,31 +92,8 @@ __all__ = [
 ]
 
 _DOFS = (4, 6)
-#: MuJoCo's warnings that mean it reset the state (Plant.failure names them).
-UNSTABLE_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-)
 #: Interval (s) over which the cable's drag is held (see Plant._cable_drag).
 CABLE_DRAG_HOLD = 0.01
-
-
-class Report(NamedTuple):
-    """The vehicle's motion and the tether's load after a step (:meth:`Plant.report`)."""
-
-    x8: np.ndarray  #: the 4-DOF state of eq. (10) ``[x, y, z, u, v, w, psi, r]``
-    eta: np.ndarray  #: NED pose ``[x, y, z, phi, theta, psi]`` (m, rad)
-    nu: np.ndarray  #: body FRD velocity ``[u, v, w, p, q, r]`` (m/s, rad/s)
-    nu_dot: np.ndarray  #: body acceleration ``d nu / dt`` (m/s^2, rad/s^2)
-    velocity_world: np.ndarray  #: world NED velocity of the CG (m/s)
-    tether_wrench: np.ndarray  #: the tether's body wrench about the CG (N, Nm); zeros without
-    tether_tension: float  #: its tension at the vehicle (N); 0 without
-    tether_shape: np.ndarray  #: its points (segments + 1, 3), NED (m); (0, 3) without
-    tether_wrench_4dof: np.ndarray  #: ``tether_wrench[[0, 1, 2, 5]]``, ``[X, Y, Z, N]``
-    thrust: np.ndarray  #: the thrusts (8,) of the last callback (N)
-    thrust_wrench: np.ndarray  #: the wrench they produce ``[X, Y, Z, K, M, N]`` (N, Nm)
-    truth: np.ndarray  #: ``eta``, ``nu`` and ``velocity_world`` in one array (15,)
 
 
 # Process-wide dispatch table: id(MjModel) -> plant. Weak values: a dropped plant unregisters.
@@ -248,7 +225,7 @@ class Plant:
         self._backend_request = backend
         lib = twin_library(backend, native_library)
         #: the stepping loop and report: the Python reference or its compiled twin
-        self._stepping: PythonStepping | CompiledStepping = (
+        self._stepping: Stepping = (
             PythonStepping(self) if lib is None else CompiledStepping(lib, self)
         )
         #: ``"native"`` or ``"python"``: the stepping in use
@@ -750,13 +727,6 @@ class Plant:
         self.thrust = f
         self.thrust_wrench = tau
         return tau
-
-
-def unstable_message(names: list[str]) -> str:
-    """:attr:`Plant.failure` for MuJoCo's instability warnings ``names``."""
-    return (
-        f"MuJoCo simulation unstable ({', '.join(names)}): it reset the state to the initial pose"
-    )
 
 
 class PythonStepping:

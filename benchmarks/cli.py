@@ -319,6 +319,13 @@ def _parser() -> argparse.ArgumentParser:
         "pool-replica env (identified drag, no cable)",
     )
     rl.add_argument(
+        "--residual",
+        metavar="METHOD",
+        default=None,
+        help="train a residual policy on top of this registered method's wrench "
+        "(controllers.residual; e.g. no-gp)",
+    )
+    rl.add_argument(
         "--norm-reward",
         action="store_true",
         help="normalise rewards by the running return std (VecNormalize norm_reward)",
@@ -714,6 +721,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             frame_stack=args.frame_stack,
             dofs=tuple(args.dofs),
             scenes=tuple(args.scenes),
+            residual=args.residual,
         )
     )
 

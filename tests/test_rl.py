@@ -216,3 +216,21 @@ def test_training_tasks_never_draw_the_held_out_families(scene):
         assert not any(isinstance(d, OceanCurrent) for d in parts)
         assert all(np.allclose(d.sample(t, 0.05).current, 0.0) for d in parts for t in (0, 9))
     assert seen == ({"Lemniscate", "Circle"} if scene == "water" else {"Circle"})
+
+
+def test_sb3_env_checker_passes_on_the_residual_training_env():
+    from stable_baselines3.common.env_checker import check_env
+
+    from controllers.residual import RESIDUAL_FEATURES
+
+    env = make_training_env(0, residual="no-gp")
+    check_env(env, warn=False)
+    assert env.observation_space.shape == (24 + RESIDUAL_FEATURES,)
+    with pytest.raises(Exception, match="no frame stack"):
+        make_training_env(0, residual="no-gp", frame_stack=2)
+
+
+@pytest.mark.slow
+def test_residual_ppo_smoke_training(tmp_path):
+    facts = train("ppo", 1024, seed=0, envs=1, out=tmp_path, eval_every=100_000, residual="no-gp")
+    assert facts["residual"] == "no-gp" and (tmp_path / "policy.zip").is_file()

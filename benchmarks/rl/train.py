@@ -225,6 +225,7 @@ def make_training_env(
     frame_stack: int = 1,
     dofs: int = 4,
     scene: str = "water",
+    residual: str | None = None,
 ) -> gym.Env:
     """The training env: random tasks, actions in [-1, 1], ``extras`` in the observation,
     the measurements of ``sensors`` (``"ideal"`` or a preset of :mod:`auv_gym.sensors`) and,
@@ -233,7 +234,10 @@ def make_training_env(
     the 6-DOF vehicle flown through its thrusters with the attitude hold (as in the pool
     scenarios; the policy's action is the same body wrench). ``scene="pool"`` or
     ``"replica"``: the env of its scenario (:func:`scene_env_kwargs`; its sensors, vehicle,
-    tether or drag, delay and reset noise -- ``sensors`` and ``dofs`` are not used there)."""
+    tether or drag, delay and reset noise -- ``sensors`` and ``dofs`` are not used there).
+    ``residual``: a registered method's name -- the policy's action is then a residual on
+    that method's wrench (:class:`controllers.residual.ResidualEnv`, already in [-1, 1]; no
+    frame stack)."""
     if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
         raise UsageError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
     if scene not in SCENES:
@@ -249,6 +253,14 @@ def make_training_env(
         **kwargs,
     )
     env = RandomTask(env, alive_bonus, scene)
+    if residual is not None:
+        if frame_stack > 1:
+            raise UsageError("a residual policy observes the base's action: no frame stack")
+        from controllers.residual import ResidualEnv
+
+        env = ResidualEnv(env, residual)
+        env.reset(seed=seed)
+        return env
     if frame_stack > 1:
         env = gym.wrappers.FrameStackObservation(env, frame_stack)
         env = gym.wrappers.FlattenObservation(env)
@@ -290,6 +302,7 @@ def train(
     frame_stack: int = 1,
     dofs: tuple[int, ...] = (4,),
     scenes: tuple[str, ...] = ("water",),
+    residual: str | None = None,
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts. The ``envs`` parallel
     envs use ``sensors``, ``dofs`` and ``scenes`` in turn (each cycled on its own)."""
@@ -325,6 +338,7 @@ def train(
             frame_stack,
             vehicles[i],
             places[i],
+            residual,
         )
         for i in range(envs)
     ]
@@ -385,7 +399,9 @@ def train(
                 history.append(
                     (
                         self.num_timesteps,
-                        evaluate(model, vec, extras=extras, frame_stack=frame_stack),
+                        evaluate(
+                            model, vec, extras=extras, frame_stack=frame_stack, residual=residual
+                        ),
                         time.perf_counter() - start,
                     )
                 )
@@ -418,6 +434,7 @@ def train(
         "dofs": vehicles,
         "scenes": places,
         "held_out": HELD_OUT,
+        "residual": residual,  # the base method of a residual policy (None: from scratch)
         "hyperparams": hyperparams,
         "norm_reward": norm_reward,
         "wall_s": wall,
@@ -438,13 +455,16 @@ def evaluate(
     sensors: str = "ideal",
     dofs: int = 4,
     scene: str = "water",
+    residual: str | None = None,
 ) -> float:
     """Mean return (the env's reward, no bonus) of the deterministic policy on ``episodes``
     fixed random tasks (seeds 10,000, 10,001, ...), measured by ``sensors``, vehicle
     ``dofs``, in ``scene``; ``vec`` normalises the observations as in training."""
     returns = []
     for k in range(episodes):
-        env = make_training_env(10_000 + k, extras, 0.0, sensors, frame_stack, dofs, scene)
+        env = make_training_env(
+            10_000 + k, extras, 0.0, sensors, frame_stack, dofs, scene, residual
+        )
         obs, _ = env.reset(seed=10_000 + k)
         total, done = 0.0, False
         while not done:

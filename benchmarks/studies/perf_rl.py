@@ -1,6 +1,7 @@
 """Where RL training time goes: the training env against stable-baselines3's own work.
 
-    auv-bench perf rl [--ppo-steps 20480] [--sac-steps 3000] [--out FILE]
+    auv-bench perf rl [--ppo-steps 20480] [--sac-steps 3000] [--residual METHOD ...]
+                      [--out FILE]
 
 Measured in one process with one torch/BLAS thread: (1) the training env of
 ``auv-bench train-rl`` (random tasks, actions rescaled to [-1, 1]) stepped with random
@@ -8,7 +9,9 @@ actions; (2) PPO (``n_steps`` 1024 x 2 environments in one process, batch 256: t
 of ``benchmarks.rl.train``) learning for ``--ppo-steps``; (3) SAC (batch 256, one gradient
 step per env step) learning for ``--sac-steps`` after 500 random steps. For (2) and (3) the
 env's share is its step count divided by the rate of (1); the rest is SB3 (rollout
-inference, buffers, gradient updates).
+inference, buffers, gradient updates). ``--residual METHOD ...``: the same for the residual
+training env of each base method (``train-rl --residual``: the method's controller runs in
+the env at every step), PPO only -- what a residual family's training costs per step.
 """
 
 from __future__ import annotations
@@ -26,9 +29,10 @@ from benchmarks.harness.provenance import command_text
 from benchmarks.rl.train import make_training_env
 
 
-def env_rate(steps: int = 6000, seed: int = 0) -> float:
-    """Steps per second of the training env with uniform random actions (resets included)."""
-    env = make_training_env(seed)
+def env_rate(steps: int = 6000, seed: int = 0, residual: str | None = None) -> float:
+    """Steps per second of the training env (``residual``: on that base method) with uniform
+    random actions (resets included)."""
+    env = make_training_env(seed, residual=residual)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.0, 1.0, size=(steps, 4)).astype(np.float32)
     env.reset(seed=seed)
@@ -42,14 +46,15 @@ def env_rate(steps: int = 6000, seed: int = 0) -> float:
     return rate
 
 
-def learn_rate(algo: str, steps: int, seed: int = 0) -> float:
-    """Environment steps per second of ``algo``'s ``learn`` (SB3 settings of train_rl)."""
+def learn_rate(algo: str, steps: int, seed: int = 0, residual: str | None = None) -> float:
+    """Environment steps per second of ``algo``'s ``learn`` (SB3 settings of train_rl;
+    ``residual``: on that base method)."""
     import stable_baselines3 as sb3
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     envs = 2 if algo == "ppo" else 1
     vec = VecNormalize(
-        DummyVecEnv([partial(make_training_env, seed + i) for i in range(envs)]),
+        DummyVecEnv([partial(make_training_env, seed + i, residual=residual) for i in range(envs)]),
         norm_obs=True,
         norm_reward=False,
         clip_obs=10.0,
@@ -79,6 +84,13 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument("--ppo-steps", type=int, default=20_480)
     parser.add_argument("--sac-steps", type=int, default=3_000)
+    parser.add_argument(
+        "--residual",
+        nargs="*",
+        default=[],
+        metavar="METHOD",
+        help="also time the residual training env on these base methods (PPO)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     return parser
 
@@ -100,6 +112,18 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         share = 100.0 * rate / env  # env time / wall time = (steps / env) / (steps / rate)
         rows.append(
             f"| {algo.upper()} learn ({steps:,} steps) | {rate:,.0f} | "
+            f"{share:.0f} % env, {100 - share:.0f} % SB3 |"
+        )
+    for base in args.residual:
+        rate_env = env_rate(2000, residual=base)
+        rows.append(
+            f"| residual env on {base}, random residuals | {rate_env:,.0f} | "
+            f"100 % env ({env / rate_env:.1f}x the plain env's time per step) |"
+        )
+        rate = learn_rate("ppo", args.ppo_steps, residual=base)
+        share = 100.0 * rate / rate_env
+        rows.append(
+            f"| PPO learn on {base} ({args.ppo_steps:,} steps) | {rate:,.0f} | "
             f"{share:.0f} % env, {100 - share:.0f} % SB3 |"
         )
     write_report(
