@@ -36,11 +36,11 @@ def scenario_hash(text: str | bytes) -> str:
 
 
 def code_version() -> str:
-    """The installed project's version, or "unknown"."""
-    try:
-        return metadata.version("auv-gym")
-    except metadata.PackageNotFoundError:
-        return "unknown"
+    """The project's version, from the one place it is written (``auv_gym.__version__``: an
+    editable install's metadata keeps the version it was installed at)."""
+    import auv_gym
+
+    return auv_gym.__version__
 
 
 @cache
