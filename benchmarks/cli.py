@@ -12,6 +12,7 @@
     auv-bench study {convergence,ablations,measurement-noise,rl-validation,rl-seeds} [OPTIONS]
     auv-bench demo [--dofs 4|6] [--seed K]
     auv-bench train-rl --algo {sac,ppo} [--timesteps N] [--seed S] [--envs J] [--out DIR]
+    auv-bench train-rl --conf-file FILE [--family NAME] [--seed S] [--out DIR]
     auv-bench video RUN_DIR [--out FILE] [--stride N] [--start S] [--duration S]
     auv-bench replay LOG [--format recdata|csv] [--methods M ...] [--params P] [--out DIR]
     auv-bench calibrate [SCENARIO] [--seeds N] [--sensors PRESET] [--out DIR]
@@ -272,7 +273,17 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--dofs", type=int, choices=(4, 6), default=4, help="4- or 6-DOF")
     demo.add_argument("--seed", type=int, default=0, help="the episode's seed")
     rl = command("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
-    rl.add_argument("--algo", choices=("sac", "ppo"), default="sac")
+    rl.add_argument("--algo", choices=("sac", "ppo"), default=None, help="default sac")
+    rl.add_argument(
+        "--conf-file",
+        type=Path,
+        metavar="FILE",
+        help="the training setup from a file (benchmarks/rl/hyperparams/ppo.yml, sac.yml: "
+        "rl-zoo3's layout; then give only --family, --seed, --out, --force)",
+    )
+    rl.add_argument(
+        "--family", metavar="NAME", help="the file's entry (default: the file's algorithm)"
+    )
     rl.add_argument("--timesteps", type=_positive, default=100_000)
     rl.add_argument("--seed", type=int, default=0)
     rl.add_argument("--envs", type=_positive, default=1)
@@ -693,8 +704,50 @@ def _cmd_demo(args: argparse.Namespace, _invoked: str) -> None:
     _study_main("benchmarks.studies.demo", options, "auv-bench demo")
 
 
+#: The train-rl options a --conf-file sets (given with one, they are refused).
+_CONF_SETS = (
+    "algo",
+    "timesteps",
+    "envs",
+    "train_freq",
+    "gradient_steps",
+    "hyperparams",
+    "frame_stack",
+    "dofs",
+    "scenes",
+    "norm_reward",
+    "sensors",
+    "alive_bonus",
+    "extras",
+    "residual",
+)
+
+
+def _train_conf(args: argparse.Namespace) -> dict[str, Any] | None:
+    """``train``'s keywords from ``--conf-file`` (None without one)."""
+    if args.conf_file is None:
+        if args.family is not None:
+            raise UsageError("--family names an entry of --conf-file")
+        return None
+    from benchmarks.rl.conf import load_conf
+    from benchmarks.rl.train import from_conf
+
+    defaults = _parser().parse_args(["train-rl"])
+    given = [n for n in _CONF_SETS if getattr(args, n) != getattr(defaults, n)]
+    if given:
+        flags = ", ".join("--" + n.replace("_", "-") for n in given)
+        raise UsageError(f"--conf-file sets the training setup: drop {flags} (or edit the file)")
+    conf = load_conf(args.conf_file, args.family or args.conf_file.stem)
+    return from_conf(conf)
+
+
 def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
-    out = args.out or DEFAULT_OUT / "rl" / args.algo
+    try:
+        conf = _train_conf(args)
+    except ImportError as exc:
+        raise UsageError(f"train-rl needs the rl extra (pip install '.[rl]'): {exc}") from None
+    algo = conf["algo"] if conf is not None else (args.algo or "sac")
+    out = args.out or DEFAULT_OUT / "rl" / algo
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
         raise UsageError(
             f"{out} exists and is not empty (a policy trained there would replace its "
@@ -704,9 +757,12 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
         from benchmarks.rl.train import train
     except ImportError as exc:
         raise UsageError(f"train-rl needs the rl extra (pip install '.[rl]'): {exc}") from None
+    if conf is not None:
+        print(train(seed=args.seed, out=out, **conf))
+        return
     print(
         train(
-            args.algo,
+            algo,
             args.timesteps,
             args.seed,
             args.envs,

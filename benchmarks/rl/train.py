@@ -46,7 +46,7 @@ import io
 import json
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -73,6 +73,8 @@ from benchmarks.harness.scenarios import load_scenario
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.vec_env import VecNormalize
+
+    from benchmarks.rl.conf import TrainConf
 
 __all__ = [
     "HELD_OUT",
@@ -285,6 +287,47 @@ def _env_layout(
     return kinds, vehicles, places
 
 
+def algo_settings(
+    algo: str,
+    timesteps: int,
+    hyperparams: str = "sb3",
+    train_freq: int = 1,
+    gradient_steps: int = 1,
+) -> dict[str, Any]:
+    """The algorithm's constructor arguments of the ``train-rl`` flags: PPO ``n_steps`` 1024
+    and ``batch_size`` 256 (the rest SB3's defaults); SAC the set ``hyperparams`` of
+    :data:`SAC_HYPERPARAMS` (warm-up at most half the budget) with ``train_freq`` and
+    ``gradient_steps``."""
+    if algo == "ppo":
+        return {"n_steps": 1024, "batch_size": 256}
+    settings = {"learning_starts": 2_000, **SAC_HYPERPARAMS[hyperparams]}
+    settings["learning_starts"] = min(settings["learning_starts"], timesteps // 2)
+    return {**settings, "train_freq": train_freq, "gradient_steps": gradient_steps}
+
+
+def from_conf(conf: TrainConf) -> dict[str, Any]:
+    """:func:`train`'s keyword arguments (all but ``seed`` and ``out``) of a training setup
+    read from its file (:func:`benchmarks.rl.conf.load_conf`)."""
+    env = conf.env
+    return {
+        "algo": conf.algo,
+        "timesteps": conf.timesteps,
+        "envs": conf.envs,
+        "frame_stack": conf.frame_stack,
+        "norm_reward": conf.norm_reward,
+        "extras": tuple(env.get("extras", ())),
+        "alive_bonus": float(env.get("alive_bonus", 0.0)),
+        "sensors": tuple(env.get("sensors", ("ideal",))),
+        "dofs": tuple(env.get("dofs", (4,))),
+        "scenes": tuple(env.get("scenes", ("water",))),
+        "residual": env.get("residual"),
+        "train_freq": int(conf.algo_kwargs.get("train_freq", 1)),
+        "gradient_steps": int(conf.algo_kwargs.get("gradient_steps", 1)),
+        "algo_kwargs": conf.algo_kwargs,
+        "conf": conf,
+    }
+
+
 def train(
     algo: str,
     timesteps: int,
@@ -303,13 +346,20 @@ def train(
     dofs: tuple[int, ...] = (4,),
     scenes: tuple[str, ...] = ("water",),
     residual: str | None = None,
+    algo_kwargs: Mapping[str, Any] | None = None,
+    conf: TrainConf | None = None,
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts. The ``envs`` parallel
-    envs use ``sensors``, ``dofs`` and ``scenes`` in turn (each cycled on its own)."""
+    envs use ``sensors``, ``dofs`` and ``scenes`` in turn (each cycled on its own).
+    ``algo_kwargs``: the algorithm's constructor arguments (default :func:`algo_settings`
+    of ``hyperparams``, ``train_freq`` and ``gradient_steps``); ``conf``: the file they came
+    from, named with its hash in ``train.json`` (:func:`from_conf`)."""
     if hyperparams not in SAC_HYPERPARAMS:
         raise UsageError(
             f"hyperparams must be one of {', '.join(SAC_HYPERPARAMS)}, got {hyperparams!r}"
         )
+    if algo not in ("sac", "ppo"):
+        raise UsageError(f"algo must be sac or ppo, got {algo!r}")
     if algo == "ppo" and hyperparams != "sb3":
         raise UsageError(f"hyperparams {hyperparams!r} is a SAC set; PPO uses SB3's (sb3)")
     if not sensors:
@@ -348,37 +398,24 @@ def train(
     # norm_reward: rewards divided by the running std of the discounted return (SB3's
     # VecNormalize; rl-zoo3's ``normalize: true``): the tracking terms are ~1e-4 per step
     # against an alive bonus of 1, a scale that matters to SAC's entropy trade-off.
-    gamma = SAC_HYPERPARAMS[hyperparams].get("gamma", 0.99) if algo == "sac" else 0.99
+    settings = dict(
+        algo_kwargs
+        if algo_kwargs is not None
+        else algo_settings(algo, timesteps, hyperparams, train_freq, gradient_steps)
+    )
+    gamma = settings.get("gamma", 0.99)
     vec = VecNormalize(raw, norm_obs=True, norm_reward=norm_reward, clip_obs=10.0, gamma=gamma)
     tensorboard = str(out / "tensorboard") if find_spec("tensorboard") else None
-    model: sb3.SAC | sb3.PPO
-    if algo == "sac":
-        settings = {"learning_starts": 2_000, **SAC_HYPERPARAMS[hyperparams]}
-        settings["learning_starts"] = min(settings["learning_starts"], timesteps // 2)
-        model = sb3.SAC(
-            "MlpPolicy",
-            vec,
-            seed=seed,
-            verbose=0,
-            device="cpu",
-            train_freq=train_freq,
-            gradient_steps=gradient_steps,
-            tensorboard_log=tensorboard,
-            **settings,
-        )
-    elif algo == "ppo":
-        model = sb3.PPO(
-            "MlpPolicy",
-            vec,
-            seed=seed,
-            verbose=0,
-            device="cpu",
-            n_steps=1024,
-            batch_size=256,
-            tensorboard_log=tensorboard,
-        )
-    else:
-        raise UsageError(f"algo must be sac or ppo, got {algo!r}")
+    algorithm = {"sac": sb3.SAC, "ppo": sb3.PPO}[algo]
+    model = algorithm(
+        "MlpPolicy",
+        vec,
+        seed=seed,
+        verbose=0,
+        device="cpu",
+        tensorboard_log=tensorboard,
+        **settings,
+    )
     history: list[tuple[int, float, float]] = []
     start = time.perf_counter()
 
@@ -437,6 +474,12 @@ def train(
         "residual": residual,  # the base method of a residual policy (None: from scratch)
         "hyperparams": hyperparams,
         "norm_reward": norm_reward,
+        "algo_kwargs": settings,
+        "conf_file": (
+            None
+            if conf is None
+            else {"path": str(conf.file), "family": conf.family, "sha256": conf.sha256}
+        ),
         "wall_s": wall,
         "final_eval_return": history[-1][1] if history else None,
         "provenance": provenance(),  # commit, versions, command line
