@@ -138,6 +138,13 @@ RL_POLICIES = (
 )
 
 
+#: Residual policies over a base method (controllers.residual): name, algorithm, colour, what
+#: it is. None ships yet; a scenario runs them only when it names them (default_run=False).
+RESIDUAL_POLICIES = (
+    ("residual-ppo", "ppo", "#637939", "PPO residual on the nominal MPC (no-gp), 25 % authority"),
+    ("residual-sac", "sac", "#7b4173", "SAC residual on the nominal MPC (no-gp), 25 % authority"),
+)
+
 _M = "controllers.methods:"
 _LAMBDA_COLOURS = {1.0: "#9467bd", 0.8: "#e377c2", 0.6: "#8c6d31"}
 
@@ -240,6 +247,20 @@ _BUILTIN: dict[str, MethodSpec] = {
                 unavailable=functools.partial(_rl_unavailable, policy, algo),
             )
             for policy, algo, colour, description in RL_POLICIES
+        ),
+        *(
+            MethodSpec(
+                f"rl-{policy}",
+                f"RL residual ({algo.upper()})",
+                colour,
+                f"stable-baselines3 residual policy: {description}",
+                "controllers.residual:build",
+                {"algo": algo, "policy": policy, "base": "no-gp"},
+                group="rl",
+                default_run=False,
+                unavailable=functools.partial(_rl_unavailable, policy, algo),
+            )
+            for policy, algo, colour, description in RESIDUAL_POLICIES
         ),
     )
 }

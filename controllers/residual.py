@@ -49,6 +49,7 @@ __all__ = [
     "RESIDUAL_SHARE",
     "ResidualController",
     "ResidualEnv",
+    "build",
     "compose",
     "residual_features",
 ]
@@ -200,3 +201,17 @@ class ResidualController(Controller):
     def prepare(self) -> float:
         """The base's preparation."""
         return self.base.prepare()
+
+
+def build(name: str, algo: str, policy: str, base: str = "no-gp") -> ResidualController:
+    """The registry's entry point for ``rl-residual-<algo>``: the residual policy ``policy``
+    (an SB3 folder, :func:`controllers.rl.policy_dir`; loading it unpickles, so the rule of
+    :class:`~controllers.rl.RLController` applies) over the method ``base``."""
+    from controllers.rl import RLController
+
+    rl = RLController(algo, policy=policy)
+    controller = ResidualController(base, policy=rl.predict, name=name)
+    #: what acted, for the run summary (as an RLController's)
+    controller.policy_sha256 = rl.policy_sha256  # type: ignore[attr-defined]
+    controller.policy_files = rl.policy_files  # type: ignore[attr-defined]
+    return controller

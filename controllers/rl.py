@@ -199,10 +199,9 @@ class RLController(Controller):
         self._history.append(o)
         return np.concatenate(self._history)
 
-    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
-        """The policy's deterministic action (N, Nm) for this step's ``obs`` and ``info``."""
-        start = time.perf_counter()
-        o = self.policy_input(obs, info)
+    def predict(self, o: np.ndarray) -> np.ndarray:
+        """The deterministic action in the policy's own units, ``[-1, 1]^4``, for its input
+        ``o`` (:meth:`policy_input`; normalised here as in training)."""
         if self._obs_rms is not None:
             o = np.clip(
                 (o - self._obs_rms.mean) / np.sqrt(self._obs_rms.var + self._eps),
@@ -210,6 +209,12 @@ class RLController(Controller):
                 self._clip,
             )
         scaled, _ = self.model.predict(o.astype(np.float32), deterministic=True)
+        return np.asarray(scaled)
+
+    def act(self, obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
+        """The policy's deterministic action (N, Nm) for this step's ``obs`` and ``info``."""
+        start = time.perf_counter()
+        scaled = self.predict(self.policy_input(obs, info))
         context = self._episode_context()
         low, high = context.action_low, context.action_high
         action = low + (np.clip(scaled, -1.0, 1.0) + 1.0) * 0.5 * (high - low)

@@ -231,6 +231,27 @@ def test_sb3_env_checker_passes_on_the_residual_training_env():
 
 
 @pytest.mark.slow
-def test_residual_ppo_smoke_training(tmp_path):
-    facts = train("ppo", 1024, seed=0, envs=1, out=tmp_path, eval_every=100_000, residual="no-gp")
-    assert facts["residual"] == "no-gp" and (tmp_path / "policy.zip").is_file()
+def test_residual_ppo_smoke_training_and_method(tmp_path, monkeypatch):
+    """A residual PPO trains on no-gp, and rl-residual-ppo flies it over no-gp in the
+    harness: every action within a quarter of the bounds of the base's."""
+    from controllers.registry import make_method
+    from controllers.residual import RESIDUAL_SHARE
+
+    out = tmp_path / "residual-ppo"
+    facts = train("ppo", 1024, seed=0, envs=1, out=out, eval_every=100_000, residual="no-gp")
+    assert facts["residual"] == "no-gp" and (out / "policy.zip").is_file()
+    monkeypatch.setenv("AUV_GYM_RL_DIR", str(tmp_path))
+    monkeypatch.setenv("AUV_GYM_TRUST_POLICIES", "1")
+    env = gym.make("auv_gym/BlueROV2-v1", disturbance="paper")
+    high = env.unwrapped.action_space.high.astype(np.float64)
+    log = run_episode(env, make_method("rl-residual-ppo"), seed=0, max_steps=40)
+    base = run_episode(
+        gym.make("auv_gym/BlueROV2-v1", disturbance="paper"),
+        make_method("no-gp"),
+        seed=0,
+        max_steps=1,
+    )
+    actions = log[["X", "Y", "Z", "Mz"]].to_numpy()
+    first_base = base[["X", "Y", "Z", "Mz"]].to_numpy()[0]
+    assert np.all(np.abs(actions[0] - first_base) <= RESIDUAL_SHARE * high + 1e-9)
+    assert np.all(np.isfinite(actions))

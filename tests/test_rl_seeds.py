@@ -53,6 +53,14 @@ def test_discover_finds_seed_folders_and_names_a_missing_family(tmp_path):
         rl_seeds.discover(tmp_path, ["ppo", "td3"])
 
 
+def test_a_hyphenated_family_is_its_own(tmp_path):
+    for name in ("residual-ppo-seed0", "residual-ppo-seed200", "ppo-seed5"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "policy.zip").write_bytes(b"")
+    found = rl_seeds.discover(tmp_path, ["ppo", "residual-ppo"])
+    assert sorted(found["residual-ppo"]) == [0, 200] and sorted(found["ppo"]) == [5]
+
+
 def test_collect_scores_lost_vehicles_as_the_threshold_and_refuses_other_versions(tmp_path):
     digest = load_scenario("paper-sim").digest
     found = {"ppo": {0: tmp_path / "p0", 5: tmp_path / "p5"}}

@@ -79,7 +79,7 @@ MPC_METHODS = ("no-gp", "mhe-mpc", "fast-agp", "df-gp", "oracle")
 ENDED_EARLY_SCORE = 2.0
 #: Evaluation seeds per scenario in the cross-scenario aggregate (every scenario has >= 5).
 AGGREGATE_SEEDS = 5
-_SEED_DIR = re.compile(r"^(?P<family>[a-z0-9]+)-seed(?P<seed>\d+)$")
+_SEED_DIR = re.compile(r"^(?P<family>[a-z0-9]+(?:-[a-z0-9]+)*?)-seed(?P<seed>\d+)$")
 
 
 def discover(policies: Path, families: Iterable[str]) -> dict[str, dict[int, Path]]:
