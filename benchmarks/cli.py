@@ -8,7 +8,7 @@
     auv-bench table DIR
     auv-bench plot DIR
     auv-bench reproduce [--seeds N] [--jobs J] [--out DIR] [--force]
-    auv-bench perf {env,mpc,estimators,acados,rl,sweep,all} [OPTIONS]
+    auv-bench perf {env,mpc,estimators,acados,rl,sweep,prepare,reproduce,all} [OPTIONS]
     auv-bench study {convergence,ablations,measurement-noise,rl-validation,rl-seeds} [OPTIONS]
     auv-bench demo [--dofs 4|6] [--seed K]
     auv-bench train-rl --algo {sac,ppo} [--timesteps N] [--seed S] [--envs J] [--out DIR]
@@ -62,6 +62,7 @@ PERF: dict[str, tuple[str, list[str]]] = {
     "rl": ("benchmarks.studies.perf_rl", []),
     "sweep": ("benchmarks.studies.perf_sweep", []),
     "prepare": ("benchmarks.studies.perf_prepare", []),
+    "reproduce": ("benchmarks.studies.perf_reproduce", []),
 }
 #: ``auv-bench study NAME``: the module whose ``main(argv, prog)`` runs it.
 STUDIES: dict[str, str] = {
@@ -256,7 +257,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     perf = command(
         "perf",
-        help="speed: env, mpc, estimators, acados, rl, sweep; all = env + mpc + estimators",
+        help="speed: env, mpc, estimators, acados, rl, sweep, prepare, reproduce; "
+        "all = env + mpc + estimators",
         description="Speed benchmarks, each against a baseline measured in the same run. "
         "`auv-bench perf NAME --help` shows a benchmark's options.",
     )
