@@ -7,114 +7,12 @@ estimation (ref. [30]; the authors' ``MHE_ACADO_ROS2``, see
 noise), velocity measurements, horizon 40 steps of 0.01 s, ``|F| <= 6``, weights
 ``W = diag(1e3, 1e2, 1e4, 1e5, 1e4, 1e4)``, arrival cost on (an ACADO MHE, judging by the
 repository's name; its solver settings are not in our notes). This module
-follows that structure at our 20 Hz control rate. Every choice and its source:
+follows that structure at our 20 Hz control rate.
 
-Estimator state and model (authors' structure)
-    ``s = [u, v, w, F_a]`` -- body FRD velocities (m/s) and the disturbance forces on the
-    estimated axes ``a`` (default x, y, z; N). With ``3`` in ``axes`` the yaw rate ``r``
-    (rad/s) and the yaw moment ``Mz`` (Nm) are estimated too (our extension; the authors'
-    MHE has no yaw). Non-estimated disturbance axes are 0 in the model. The velocity
-    dynamics are the project's model, :func:`auv_gym.dynamics.casadi_dynamics`, i.e. the
-    rows eqs. (4)-(6) and (8) of eq. (9), not re-typed: the applied wrench ``u_prev`` is a
-    known input, and without yaw estimation the measured yaw rate is a known input too,
-    interpolated linearly over the interval between its two measurements (it enters the
-    surge/sway Coriolis terms). The heading and the position do not enter the body-velocity
-    dynamics and are not used.
-    ``dF/dt = 0``. Discretisation: one RK4 step of the control period ``dt``
-    (:func:`auv_gym.dynamics.rk4`), ``|.|`` smoothed as ``sqrt(.^2 + 1e-5)`` as in our MPC
-    (the authors' MPC model smooths it so; whether their MHE did is not recorded). ``F`` is
-    held over each interval (zero-order hold).
-
-Least-squares problem over the window of the last ``N_e = horizon`` intervals (nodes
-``j..k``, ``k`` = now)::
-
-    min  ||s_j - s_j^-||^2_{(P_j^-)^-1}                         arrival cost
-         + sum_{i=j..k} ||y_i - C s_i||^2_R                     velocity measurements
-         + sum_{i=j..k-1} ||w_i||^2_Q                           process noise
-    s.t. s_{i+1} = f_d(s_i, u_i, r_i, r_{i+1}) + w_i,   |F_i| <= delta_bound
-
-    ``y = [u, v, w(, r)]`` measured (m/s, rad/s); ``C`` selects them from ``s``.
-
-Weights (:class:`MHEWeights`) -- mapping the authors' ``W`` (given per 0.01 s sample)
-    All weights are read as inverse variances of *continuous-time* noises sampled at the
-    authors' 0.01 s (``reference_dt``) and rescaled to ``dt``, so that our 20 Hz estimator
-    is the same continuous-time filter as theirs at 100 Hz (the Kalman filter of the
-    linearised model settles a force step to 5% in about 3.4 / 5.0 / 1.4 s on x / y / z at
-    both rates; keeping the measurement weights per sample instead would slow it to
-    5.2 / 7.6 / 2.2 s).
-
-    * ``R`` (measurements): the authors' ``1e3, 1e2, 1e4`` (m/s)^-2 for ``u, v, w`` per
-      0.01 s sample; a sample at ``dt`` stands for the mean of ``dt / 0.01`` of them, so
-      the weight is ``W * dt / 0.01`` (``5e3, 5e2, 5e4`` at 0.05 s). ``r`` (yaw only): no
-      author value; ``1e4``, like ``w``.
-    * Random walk of ``F``: the authors' ``1e5, 1e4, 1e4`` N^-2 for ``Fx, Fy, Fz`` are the
-      inverse variances of the force increment per 0.01 s step. A random walk's increment
-      variance grows with the step, so at ``dt`` the weight is ``W * 0.01 / dt`` (``2e4,
-      2e3, 2e3`` at 0.05 s): the same diffusion in N^2/s. ``Mz``: no author value; ``1e5``
-      (Nm)^-2 per 0.01 s.
-    * Velocity process noise ("small"): the authors' measurement list is
-      ``[u, v, w, X, Y, Z]``, i.e. ACADO also weighs the applied force as a measured,
-      estimated input -- a white force error on the velocity equations. We use the same
-      numbers ``1e5, 1e4, 1e4`` N^-2 (``1e5`` (Nm)^-2 for yaw) as the weight of that
-      force-equivalent noise per 0.01 s; a white force's per-step mean has variance
-      ``S / dt``, so at ``dt`` the weight is ``W * dt / 0.01``, and a force error ``e`` held
-      over ``dt`` changes the velocity by ``e dt / m_i`` (``m_i = m - X_udot`` etc.), so the
-      weight of the velocity noise is ``W * dt / 0.01 * (m_i / dt)^2``. These are large:
-      the model is trusted, and model errors are attributed to ``F`` (the lumped ``Delta``
-      is by definition what makes the model fit).
-    * Consequence: the authors' tuning is a slow, low-noise observer. Noise-free, in the
-      env (tests/test_mhe.py), a step of the constant disturbance is tracked to 5% of the
-      step in about 110 / 160 / 36 control steps (x / y / z; at most 200 = 10 s), and with
-      the env's ``sensors="white"`` the estimate's standard deviation is about 0.02 /
-      0.05 / 0.1 N. Larger ``force_walk`` variances make it faster and noisier, e.g.
-      ``force_walk=(1e2, 1e1, 1e1, 1e2)``: 12 / 32 / 4 steps, 0.2 / 0.3 / 1.3 N.
-
-Arrival cost (authors: "arrival cost on"; the EKF-like update below is our choice)
-    The prior of the first node is the *filtering* prior: the one-step prediction
-    ``s_j^- = f_d(s_{j-1|j-1}, ...)`` made when node ``j`` was the newest one, and its
-    covariance ``P_j^-`` from an extended-Kalman covariance recursion run along the MHE's
-    estimates with the covariances ``R^-1`` and ``Q^-1`` (Rao, Rawlings & Lee 2003; for a
-    linear model this MHE equals the Kalman filter). The weight is therefore time-varying
-    and a full matrix; it converges to the steady-state Kalman information. The very first
-    prior is ``[y_0, F_0]`` with the velocity weight ``R`` and the force weight
-    ``initial_force`` (1e-2 N^-2, i.e. 10 N standard deviation), ``F_0 = 0`` after
-    :meth:`MHEEstimator.reset` and the current estimate after a gap in the data.
-
-Horizon
-    The authors' 40 steps of 0.01 s span 0.4 s (41 samples). At 0.05 s that would be 8
-    intervals, 9 samples; the default ``horizon = 20`` (1 s, 21 samples) keeps a
-    comparable number of samples for the nonlinear fit and the bounds. With the
-    Kalman arrival cost the window length matters only through the nonlinearity and active
-    bounds; the cost per update grows linearly in it.
-
-Bounds
-    ``|F_i| <= delta_bound`` on every node and estimated axis (N, or Nm for yaw). The
-    authors used 6 N; our paper disturbance reaches about 35 N, hence 60 N by default.
-
-Solver
-    Gauss-Newton real-time iteration, as ACADO's: per update one (``gn_iterations``) QP of
-    the problem linearised at the shifted previous solution (the new node initialised
-    with the one-step prediction), in the optimal-control structure (states ``s_i``,
-    "controls" ``w_i``), solved by HPIPM through CasADi. The iterate is kept feasible by
-    redefining ``w_i = s_{i+1} - f_d(s_i)``. The cost is quadratic, so the Gauss-Newton
-    Hessian is its exact Hessian; only the curvature of the dynamics is neglected.
-
-Start-up and gaps
-    Until the window holds ``horizon`` intervals it uses all samples since the start (the
-    first update has no interval: the estimate is the prior, 0). A non-finite measurement
-    or a time step different from ``dt`` restarts the window, keeping the force estimate.
-
-Prediction
-    The latest node's ``F`` (the random walk's mean), held for the next interval; ``Mz``
-    is 0 unless yaw is estimated. The variance is the EKF-recursion covariance of ``F``
-    plus one random-walk increment (N^2); NaN for axes that are not estimated and before
-    the first update.
-
-Speed (development machine, 2 shared CPU cores, CasADi VM without code generation), over
-    400 updates with a full window: median 0.7-1.1 ms, p99 0.9-1.5 ms per update at
-    ``horizon = 20`` (median 0.5-0.8 ms at 8, 1.0-1.4 ms at 40), varying with the load.
-    :meth:`MHEEstimator.reset` builds the QPs of all window lengths once per ``(params, dt)``
-    (about 0.1 s). :meth:`MHEEstimator.diagnostics` reports ``mhe_ms``.
+Every choice and its source -- the estimator's state and model, the least-squares problem,
+the weights mapped from the authors' ``W``, the arrival cost, horizon, bounds, solver,
+start-up and prediction -- is written out in ``docs/equations.md`` (*MHE: the problem and
+its choices*).
 """
 
 from __future__ import annotations

@@ -27,95 +27,9 @@ inputs ``a``::
 ``sigma`` is the fixed noise level of eqs. (20)-(23) (0.1 in the authors' code, independent
 of the optimised ``hyper.noise_std``). The variance is that of the latent ``f`` (no noise).
 
-Accumulators and their recursion (inducing modes ``"fixed"`` and ``"dynamic"``). Per
-``lambda`` the module keeps ``S = K_sa Lambda K_as`` (M, M) and ``w = K_sa Lambda y`` (M,),
-split as ``S = lambda^(n2) S1 + S2`` and ``w = lambda^(n2) w1 + w2`` with
-
-* ``S1 = sum_i lambda^(n1-1-i) k_i k_i^T`` over ``D^1`` (built once in ``fit``), and
-* ``S2 = sum_r lambda^r k_r k_r^T`` over ``D^2`` (age ``r``), ``k_i = k_s(a_i)``.
-
-An :meth:`~ForgettingSparseGP.add` of ``(a, y)`` with ``k = k_s(a)`` is O(K M^2), independent
-of ``n``:
-
-* ``D^2`` not yet full (``n2 < window``): ``S2 <- lambda S2 + k k^T``,
-  ``w2 <- lambda w2 + k y`` and ``n2 <- n2 + 1`` (so the ``D^1`` factor ``lambda^(n2)`` also
-  gains one power: every old point ages by one);
-* ``D^2`` full: the oldest ``D^2`` sample ``(a_o, y_o)`` (age ``window - 1``, weight
-  ``lambda^(window-1)``) leaves: ``S2 <- lambda S2 - lambda^window k_o k_o^T + k k^T``,
-  ``w2 <- lambda w2 - lambda^window k_o y_o + k y``; ``n2`` stays ``window``, so the ``D^1``
-  factor stays ``lambda^window``.
-
-``k_s`` of every ``D^2`` sample and its outer product ``[k; y] k^T`` are kept in a ring
-buffer, so the leaving term is not recomputed (``S2`` and ``w2`` are updated together as one
-(M+1, M) block per ``lambda``). The recursion's rounding error decays like ``lambda^t`` for
-``lambda < 1`` and random-walks (~ sqrt(t) eps) for ``lambda = 1``; ``S2, w2`` are
-nevertheless rebuilt from the ring every :data:`REBUILD_EVERY` adds (O(window M^2)).
-
-Solving (lazily, at the first :meth:`~ForgettingSparseGP.predict` after a change): per
-``lambda`` the lower Cholesky factor ``L`` of ``A = K_ss + jitter I + sigma^-2 S``
-(``jitter = 1e-8 sf^2``, LAPACK ``dpotrf``) and ``u = L^-1 sigma^-2 w`` (``dtrtrs``). Once
-``D^2`` is full, ``K_ss + jitter I + sigma^-2 lambda^window S1`` is a constant and is cached.
-``L_ss^-1`` (``L_ss L_ss^T = K_ss + jitter I``) is computed once per inducing set. A
-prediction with ``k = k_s(a_*)`` and ``v = L^-1 k`` then follows from eqs. (20) and (21),
-using ``k^T B k = |L^-1 k|^2``::
-
-    mu    = sigma^-2 k^T A^-1 w = v . u
-    Sigma = sf^2 - |L_ss^-1 k|^2 + |v|^2        (clipped at 0)
-
-Kernel vectors use ``k(s, a) = exp(log sf^2 - |s/l|^2/2 - |a/l|^2/2 + (s/l).(a/l))`` with the
-per-point constants cached (as :func:`controllers.gp.kernels.se_ard`, which builds the
-matrices).
-
-Inducing points (``inducing=``):
-
-* ``"fixed"`` (default): ``num_inducing`` points chosen once in ``fit`` from ``D^1`` by greedy
-  farthest-point selection in kernel distance (start: the ``D^1`` input nearest the centroid
-  of the length-scaled inputs; then repeatedly the ``D^1`` input whose largest kernel
-  correlation ``k(a, s)/sf^2`` with the chosen set is smallest; stop early when every
-  remaining input is a near duplicate, correlation >= ``1 - 1e-6``). Deterministic. The
-  recursion above applies. ``D^2`` samples far from ``D^1`` are represented only through the
-  fixed inducing set (the usual sparse-GP approximation).
-* ``"inputs"``: the inducing set is the current training set, ``s = a`` (the authors' choice
-  "for consistency"; M = n changes every step), so no recursion is possible and everything is
-  recomputed from the window at each ``add`` - the slow, exact reproduction. With ``s = a``,
-  eqs. (20)-(23) reduce exactly (``K`` invertible) to a dense GP with per-point noise
-  ``sigma^2 / Lambda_ii``::
-
-      mu_*    = k_*a (K + sigma^2 Lambda^-1)^-1 y
-      Sigma_* = k_** - k_*a (K + sigma^2 Lambda^-1)^-1 k_a*
-
-  (``K + sigma^-2 K Lambda K = K (K^-1 + sigma^-2 Lambda) K``). That form is what is computed,
-  as ``(Lambda^1/2 K Lambda^1/2 + sigma^2 I)`` with one Cholesky per ``lambda`` and no
-  jitter: it avoids ``K_ss^-1`` of the ill-conditioned n x n kernel matrix, whose explicit use
-  in eq. (21) cancels catastrophically. With ``lambda = 1`` it is the dense GP posterior of
-  eqs. (18) and (19) with noise ``sigma``. The kernel matrix of the window is cached (``D^1``
-  block once; one row/column per ``add``).
-* ``"dynamic"``: a Fast-AGP style online selection (the paper's ref. [19]; the paper does
-  not spell the rule out, so this is the documented variant used here), by *approximate
-  linear dependence* (Engel, Mannor, Meir 2004; Csato & Opper 2002): an input is novel when
-  the inducing set cannot represent it, i.e. when the Nystrom residual
-  ``delta(a) = k(a, a) - k_s(a)^T K_ss^-1 k_s(a)`` exceeds ``novelty * sf^2``. ``fit`` picks
-  the ``D^1`` inputs greedily by largest residual (pivoted Cholesky) until every residual is
-  below the threshold (or ``num_inducing`` points). At each ``add`` a novel input is appended
-  if fewer than ``num_inducing`` points are held; otherwise it replaces the inducing point with
-  the lowest accumulated weight ``max_j S_j[m, m] = max_j sum_i Lambda_j,ii k(s_m, a_i)^2``
-  (the forgetting-weighted data mass the point carries, evaluated on the window that already
-  contains ``a``; the max over the K factors keeps any point that one of the GPs still relies
-  on; ties -> lowest index), taking its slot. (A correlation threshold ``max_m k(a, s_m)`` is
-  not enough: with length scales longer than the data range every input correlates with one
-  point and the set collapses to M = 1, which cannot represent even a linear map.) After an
-  append everything is rebuilt from the window (batch, O(n M (M + d))); after a replacement
-  only row/column ``m`` of ``K_ss``, ``S1``, ``w1`` and of the ring terms is recomputed
-  (O(n M)), ``S2, w2`` are re-summed from the ring (O(window M^2)) and ``K_ss`` is
-  re-factorised (O(M^3)). Without a change the recursion applies.
-
-In the code, :class:`ForgettingSparseGP` keeps the data window and its weights; each mode is
-one strategy class chosen in the constructor (``_InputsInducing``; ``_FixedInducing`` and
-``_DynamicInducing``, which share the accumulators, the recursion and the Cholesky solve of
-``_SparseInducing``), doing that mode's ``fit``, ``add``, factorisation and ``predict``.
-
-With ``K = 3``, ``M = 30``, ``d = 6`` one ``add`` + ``predict`` takes a few tens of
-microseconds (``"fixed"``).
+The recursion of the accumulators, the lazy Cholesky solve, the three inducing modes
+(``"fixed"``, ``"inputs"``, ``"dynamic"``) and the classes that implement them are derived in
+``docs/equations.md`` (*ASGP: recursion, solve and inducing points*).
 """
 
 from __future__ import annotations
