@@ -42,14 +42,15 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from auv_gym._validation import check_registration, choice, finite_array, integer
+from auv_gym._validation import choice, finite_array, integer
 from auv_gym._validation import finite as _finite
 from auv_gym._validation import positive as _positive
+from auv_gym.registry import Registry
 
 __all__ = [
     "BUILTIN_TRAJECTORIES",
@@ -381,16 +382,17 @@ class Hover(Trajectory):
         return pos, zeros, zeros.copy()
 
 
-#: Registry of trajectory builders by name (a :class:`Trajectory` class or a function
-#: returning one, called with the ``trajectory_kwargs``); :func:`register_trajectory` adds.
-TRAJECTORIES: dict[str, Callable[..., Trajectory]] = {
-    "lemniscate": Lemniscate,
-    "circle": Circle,
-    "helix": Helix,
-    "hover": Hover,
-}
-#: The shipped ones, which a registration may not replace unless it says ``override``.
-BUILTIN_TRAJECTORIES = dict(TRAJECTORIES)
+#: Trajectory builders by name (a :class:`Trajectory` class or a function returning one,
+#: called with the ``trajectory_kwargs``), under the one rule of
+#: :class:`auv_gym.registry.Registry`; :func:`register_trajectory` or a package's entry point
+#: (group ``auv_gym.trajectories``) adds one.
+TRAJECTORIES: Registry[Callable[..., Trajectory]] = Registry(
+    "trajectory",
+    {"lemniscate": Lemniscate, "circle": Circle, "helix": Helix, "hover": Hover},
+    "auv_gym.trajectories",
+)
+#: The shipped ones (read-only).
+BUILTIN_TRAJECTORIES: Mapping[str, Callable[..., Trajectory]] = TRAJECTORIES.builtin
 
 
 def register_trajectory(
@@ -399,28 +401,22 @@ def register_trajectory(
     """Register ``factory`` (a :class:`Trajectory` subclass or a function returning one,
     called with the ``trajectory_kwargs``) as ``name``: then ``gym.make(...,
     trajectory=name)`` and a scenario's ``trajectory = "name"`` build it. The same rule as
-    :func:`auv_gym.disturbances.register_disturbance`.
+    :func:`auv_gym.disturbances.register_disturbance` (:class:`auv_gym.registry.Registry`).
 
     Raises:
         ValueError: ``name`` not of ``[a-z0-9_-]``, ``factory`` not callable, or ``name``
             registered already without ``override``.
     """
-    check_registration("trajectory", name, factory, name in TRAJECTORIES, override)
-    TRAJECTORIES[name] = factory
+    TRAJECTORIES.register(name, factory, override=override)
 
 
 def unregister_trajectory(name: str) -> None:
-    """Remove the registration of ``name`` (a built-in comes back as shipped).
+    """Remove the registration of ``name`` (an overridden built-in comes back as shipped).
 
     Raises:
-        ValueError: ``name`` is not registered.
+        ValueError: ``name`` is not registered, or is a built-in as shipped.
     """
-    if name not in TRAJECTORIES:
-        raise ValueError(f"trajectory {name!r} is not registered")
-    if name in BUILTIN_TRAJECTORIES:
-        TRAJECTORIES[name] = BUILTIN_TRAJECTORIES[name]
-    else:
-        del TRAJECTORIES[name]
+    TRAJECTORIES.unregister(name)
 
 
 def make_trajectory(name: str, **kwargs: Any) -> Trajectory:

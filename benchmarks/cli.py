@@ -204,10 +204,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--executor",
-        choices=("local", "ray"),
         default="local",
-        help="local processes, or Ray tasks (the ray extra; docs/benchmarks.md, 'Sweeps on a "
-        "cluster')",
+        help="local processes, ray tasks (the ray extra; docs/benchmarks.md, 'Sweeps on a "
+        "cluster') or a plugin's executor (auv-bench list)",
     )
     run.add_argument(
         "--address",
@@ -561,8 +560,8 @@ def _plot(folder: Path) -> None:
 def _listing() -> dict[str, list[dict[str, Any]]]:
     """What ``auv-bench list`` shows, as data: scenarios, methods (with why one cannot run
     here), disturbances, trajectories and executors, each marked built-in or plugin."""
-    from auv_gym.disturbances import BUILTIN_DISTURBANCES, DISTURBANCES
-    from auv_gym.trajectories import BUILTIN_TRAJECTORIES, TRAJECTORIES
+    from auv_gym.disturbances import DISTURBANCES
+    from auv_gym.trajectories import TRAJECTORIES
     from benchmarks.executors import EXECUTORS
     from benchmarks.harness.scenarios import list_scenarios, load_scenario
     from controllers.registry import METHODS
@@ -587,7 +586,7 @@ def _listing() -> dict[str, list[dict[str, Any]]]:
             {
                 "name": n,
                 "description": _first_line(f),
-                "origin": origin(BUILTIN_DISTURBANCES.get(n) is f),
+                "origin": origin(DISTURBANCES.is_builtin(n)),
             }
             for n, f in DISTURBANCES.items()
         ],
@@ -595,11 +594,18 @@ def _listing() -> dict[str, list[dict[str, Any]]]:
             {
                 "name": n,
                 "description": _first_line(f),
-                "origin": origin(BUILTIN_TRAJECTORIES.get(n) is f),
+                "origin": origin(TRAJECTORIES.is_builtin(n)),
             }
             for n, f in TRAJECTORIES.items()
         ],
-        "executors": [{"name": n, "entry_point": e} for n, e in EXECUTORS.items()],
+        "executors": [
+            {
+                "name": n,
+                "description": _first_line(f),
+                "origin": origin(EXECUTORS.is_builtin(n)),
+            }
+            for n, f in EXECUTORS.items()
+        ],
     }
 
 

@@ -9,11 +9,8 @@ Installed packages add theirs under the entry-point group :data:`ENTRY_POINT_GRO
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping
-from importlib.metadata import EntryPoint
-from types import MappingProxyType
+from collections.abc import Callable, Mapping
 
-from auv_gym._validation import check_registration
 from auv_gym.disturbances.composition import Sequence, Sum, sine_combined_square
 from auv_gym.disturbances.profiles import (
     CombinedSine,
@@ -24,7 +21,7 @@ from auv_gym.disturbances.profiles import (
     SquareWave,
     Zero,
 )
-from auv_gym.plugins import discover, entry_point_value
+from auv_gym.registry import Registry
 from auv_gym.tether import Cable, Tether
 
 __all__ = [
@@ -52,59 +49,15 @@ _FACTORIES: dict[str, Callable[..., Disturbance]] = {
     "paper": PaperDisturbance,
     "sine_combined_square": sine_combined_square,
 }
+#: Disturbance factories by name (see :func:`make_disturbance`), under the one rule of
+#: :class:`auv_gym.registry.Registry`: a read-only mapping; add to it with
+#: :func:`register_disturbance` or a package's entry point (group :data:`ENTRY_POINT_GROUP`).
+DISTURBANCES: Registry[Callable[..., Disturbance]] = Registry(
+    "disturbance", _FACTORIES, ENTRY_POINT_GROUP
+)
 #: The disturbances that ship with auv_gym, name -> factory (read-only). A name is built in
 #: only while it is registered to this very factory (a plugin may override a name).
-BUILTIN_DISTURBANCES: Mapping[str, Callable[..., Disturbance]] = MappingProxyType(dict(_FACTORIES))
-
-
-class _Registry(Mapping[str, Callable[..., Disturbance]]):
-    """Read-only view of the factories; the installed plugins join it on first use."""
-
-    _discovered = False
-
-    def discover(self) -> list[str]:
-        """Register the installed packages' disturbances (group :data:`ENTRY_POINT_GROUP`)
-        not registered yet; returns their names. Runs by itself on first use; call it
-        again after installing a plugin into a running process."""
-        type(self)._discovered = True
-
-        def add(ep: EntryPoint) -> None:
-            register_disturbance(ep.name, ep.load())
-
-        def same(ep: EntryPoint) -> bool:
-            return entry_point_value(_FACTORIES[ep.name]) == ep.value
-
-        return discover(ENTRY_POINT_GROUP, _FACTORIES, same, add)
-
-    def _ensure(self) -> None:
-        if not self._discovered:
-            self.discover()
-
-    def __getitem__(self, name: str) -> Callable[..., Disturbance]:
-        if name not in _FACTORIES:
-            self._ensure()
-        return _FACTORIES[name]
-
-    def __contains__(self, name: object) -> bool:
-        if name not in _FACTORIES:
-            self._ensure()
-        return name in _FACTORIES
-
-    def __iter__(self) -> Iterator[str]:
-        self._ensure()
-        return iter(list(_FACTORIES))
-
-    def __len__(self) -> int:
-        self._ensure()
-        return len(_FACTORIES)
-
-    def __repr__(self) -> str:
-        return f"DisturbanceRegistry({', '.join(self)})"
-
-
-#: Disturbance factories by name (see :func:`make_disturbance`): a read-only view of the
-#: registry; add to it with :func:`register_disturbance` or a package's entry point.
-DISTURBANCES = _Registry()
+BUILTIN_DISTURBANCES: Mapping[str, Callable[..., Disturbance]] = DISTURBANCES.builtin
 
 
 def register_disturbance(
@@ -122,19 +75,16 @@ def register_disturbance(
         ValueError: ``name`` is not a valid name, ``factory`` is not callable, or ``name``
             is registered already and ``override`` is false.
     """
-    check_registration("disturbance", name, factory, name in _FACTORIES, override)
-    _FACTORIES[name] = factory
+    DISTURBANCES.register(name, factory, override=override)
 
 
 def unregister_disturbance(name: str) -> None:
-    """Remove the registration of ``name`` (e.g. a test's own disturbance).
+    """Remove the registration of ``name`` (an overridden built-in comes back as shipped).
 
     Raises:
-        ValueError: ``name`` is not registered.
+        ValueError: ``name`` is not registered, or is a built-in as shipped.
     """
-    if name not in _FACTORIES:
-        raise ValueError(f"disturbance {name!r} is not registered")
-    del _FACTORIES[name]
+    DISTURBANCES.unregister(name)
 
 
 def make_disturbance(name: str, **kwargs: object) -> Disturbance:

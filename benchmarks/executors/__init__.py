@@ -8,17 +8,17 @@ comes. The sweep (:func:`benchmarks.harness.sweep.run_sweep`) picks one by name:
 - ``ray``: tasks on a Ray cluster (:class:`~benchmarks.executors.ray.RayExecutor`, the
   ``ray`` extra).
 
-Both keep the same folder, resume, locking and tables. An executor is resolved from its
-``"module:Class"`` entry only when asked for, so this package imports neither Ray nor the
-harness.
+Both keep the same folder, resume, locking and tables. An executor's module is imported only
+when it is asked for, so this package imports neither Ray nor the harness.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
+
+from auv_gym.registry import Registry
 
 if TYPE_CHECKING:
     from benchmarks.harness.errors import RunFailed
@@ -32,11 +32,27 @@ Finished = Callable[[Job, "dict | None"], None]
 #: Called with each failed job's error; it may raise to stop the executor.
 Failure = Callable[["RunFailed"], None]
 
-#: The executors by name: ``"module:Class"``, imported on first use.
-EXECUTORS: dict[str, str] = {
-    "local": "benchmarks.executors.local:LocalExecutor",
-    "ray": "benchmarks.executors.ray:RayExecutor",
-}
+
+def _local(jobs: int, address: str | None) -> Executor:
+    """This machine's worker processes (LocalExecutor)."""
+    from benchmarks.executors.local import LocalExecutor
+
+    return LocalExecutor(jobs=jobs, address=address)
+
+
+def _ray(jobs: int, address: str | None) -> Executor:
+    """Tasks on a Ray cluster (RayExecutor; the ray extra)."""
+    from benchmarks.executors.ray import RayExecutor  # imports ray only when chosen
+
+    return RayExecutor(jobs=jobs, address=address)
+
+
+#: Sweep executors by name, under the one rule of :class:`auv_gym.registry.Registry`: a
+#: factory ``(jobs, address) -> Executor``; a package adds one through the entry-point group
+#: ``auv_gym.executors`` (or ``EXECUTORS.register``).
+EXECUTORS: Registry[Callable[[int, str | None], Executor]] = Registry(
+    "executor", {"local": _local, "ray": _ray}, "auv_gym.executors"
+)
 
 
 class Executor(Protocol):
@@ -79,6 +95,4 @@ def make_executor(name: str, *, jobs: int = 1, address: str | None = None) -> Ex
         raise SweepError(f"jobs must be a whole number >= 1 (worker processes), got {jobs!r}")
     if name not in EXECUTORS:
         raise SweepError(f"executor must be one of {', '.join(EXECUTORS)}, got {name!r}")
-    module, _, cls = EXECUTORS[name].partition(":")
-    factory = getattr(importlib.import_module(module), cls)
-    return factory(jobs=jobs, address=address)
+    return EXECUTORS[name](jobs, address)
