@@ -64,7 +64,11 @@ def validate(folder: Path, episodes: int = 3, trust: bool | None = None) -> dict
         vec = pickle.load(fh)
     extras = tuple(facts.get("observation_extras", ()))
     stack = int(facts.get("frame_stack", 1))
-    out = {kind_name(*kind): evaluate(model, vec, episodes, extras, stack, *kind) for kind in KINDS}
+    residual = facts.get("residual")  # a residual policy flies over its base method
+    out = {
+        kind_name(*kind): evaluate(model, vec, episodes, extras, stack, *kind, residual)
+        for kind in KINDS
+    }
     out["mean"] = float(np.mean(list(out.values())))
     return out
 
