@@ -139,9 +139,11 @@ RL_POLICIES = (
 
 
 #: Residual policies over a base method (controllers.residual): name, algorithm, colour, what
-#: it is. None ships yet; a scenario runs them only when it names them (default_run=False).
+#: it is. residual-ppo ships (the median of 3 training seeds, results/rl/validation-residual.md);
+#: residual-sac is not trained yet. A scenario runs them only when it names them
+#: (default_run=False: the shipped scenarios' rows stay as committed).
 RESIDUAL_POLICIES = (
-    ("residual-ppo", "ppo", "#637939", "PPO residual on the nominal MPC (no-gp), 25 % authority"),
+    ("residual-ppo", "ppo", "#637939", "PPO residual on no-gp, 25 % authority, median of 3 seeds"),
     ("residual-sac", "sac", "#7b4173", "SAC residual on the nominal MPC (no-gp), 25 % authority"),
 )
 
