@@ -20,6 +20,7 @@ import numpy as np
 
 from auv_gym import native_env
 from auv_gym._build import twin_library
+from auv_gym.config import OBSERVATION_EXTRAS
 from auv_gym.dynamics import measured_delta
 from auv_gym.dynamics import rhs as model_rhs
 from auv_gym.params import VehicleParams
@@ -35,8 +36,6 @@ __all__ = [
     "observation_extras",
 ]
 
-#: Optional observation entries (``observation_extras``), 4 numbers each.
-OBSERVATION_EXTRAS = ("acceleration", "disturbance", "action")
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
 #: The most rows a reference table holds (longer episodes evaluate the trajectory per step).
 MAX_TABLE_ROWS = 100_000

@@ -41,6 +41,7 @@ import numpy as np
 from gymnasium import spaces
 
 from auv_gym.dynamics import rk4, state_derivative
+from auv_gym.observer import wrap
 from auv_gym.params import get_params
 from controllers.base import ControlContext, Controller
 
@@ -87,7 +88,7 @@ def residual_features(
         c * dx + s * dy,
         c * dy - s * dx,
         ref[2] - predicted[2],
-        (ref[6] - predicted[6] + math.pi) % (2.0 * math.pi) - math.pi,
+        wrap(ref[6] - predicted[6]),
     ]
     return np.concatenate((np.asarray(base) / high, error))
 
