@@ -8,7 +8,7 @@ generator and the ``acados_template`` Python interface, prebuilt) in ``.venv/aca
 :mod:`controllers.acados_libs` explains why, and makes its libraries loadable beside
 casadi's (:func:`~controllers.acados_libs.install`).
 
-The OCP is :class:`~controllers.mpc.NMPC`'s, term by term: the same CasADi model
+The OCP is :class:`~controllers.mpc.OCP`, term by term: the same CasADi model
 (:func:`auv_gym.dynamics.casadi_dynamics`, the parameters as the stage parameter ``p`` =
 ``Delta``), explicit RK4 (ERK, 4 stages, ``rk4_steps`` steps) on the same N and Ts, a linear
 least-squares cost on ``[x; u]`` with ``W = blkdiag(Q, R) / Ts`` (acados multiplies each
@@ -32,14 +32,14 @@ from auv_gym._build import cache_dir
 from auv_gym.dynamics import casadi_dynamics
 from auv_gym.params import VehicleParams
 from controllers.acados_libs import ENABLE_HINT, _acados_package, install
-from controllers.mpc import NMPC, NU, NX, MPCConfig, SolveResult
+from controllers.mpc import NU, NX, OCP, MPCConfig, SolveResult
 
 __all__ = ["AcadosMPC"]
 
 
 class AcadosMPC:
-    """acados SQP_RTI on :class:`~controllers.mpc.NMPC`'s OCP, with NMPC's interface
-    (``solve``, ``prepare``, ``reset``, ``f_d``, ``N``), so that
+    """acados SQP_RTI on :class:`~controllers.mpc.NMPC`'s problem (:class:`~controllers.mpc.OCP`),
+    with NMPC's interface (``solve``, ``prepare``, ``reset``, ``f_d``, ``N``), so that
     :class:`controllers.methods.MPCController` drives it unchanged.
 
     Args:
@@ -76,10 +76,10 @@ class AcadosMPC:
         template = importlib.import_module("acados.acados_template")
 
         self.config = config or MPCConfig()
-        # NMPC's own pieces: f_d, the bounds, weights and control reference (one definition)
-        self._nmpc = NMPC(params, dt, action_low, action_high, self.config)
-        self.f_d, self.N, self.dt = self._nmpc.f_d, self._nmpc.N, self._nmpc.dt
-        self.u_low, self.u_high = self._nmpc.u_low, self._nmpc.u_high
+        # NMPC's problem: f_d, the bounds, weights and control reference (one definition)
+        self.problem = OCP(params, dt, action_low, action_high, self.config)
+        self.f_d, self.N, self.dt = self.problem.f_d, self.problem.N, self.problem.dt
+        self.u_low, self.u_high = self.problem.u_low, self.problem.u_high
         self.codegen_used = True
         self.shift_iterate = shift
         self.label = f"acados {qp_solver.lower()}" + (
@@ -104,8 +104,8 @@ class AcadosMPC:
         ocp.cost.Vu = np.vstack([np.zeros((NX, NU)), np.eye(NU)])
         ocp.cost.Vx_e = np.eye(NX)
         # eq. (12a): acados scales stage k's cost by its time step Ts
-        ocp.cost.W = np.diag(np.r_[self._nmpc.Q, self._nmpc.R]) / self.dt
-        ocp.cost.W_e = np.diag(self._nmpc.Q_T)
+        ocp.cost.W = np.diag(np.r_[self.problem.Q, self.problem.R]) / self.dt
+        ocp.cost.W_e = np.diag(self.problem.Q_T)
         ocp.cost.yref, ocp.cost.yref_e = np.zeros(ny), np.zeros(NX)
         ocp.constraints.lbu, ocp.constraints.ubu = self.u_low, self.u_high  # eq. (12c)
         ocp.constraints.idxbu = np.arange(NU)
@@ -175,7 +175,7 @@ class AcadosMPC:
         )
         refs = refs.copy()
         refs[:, 6] = psi
-        u_refs = self._nmpc._u_refs(deltas)
+        u_refs = self.problem.u_refs(deltas)
         for k in range(N):
             s.set(k, "yref", np.r_[refs[k], u_refs[k]])
             s.set(k, "p", deltas[k])
@@ -188,7 +188,7 @@ class AcadosMPC:
         if not self._started:
             return 0.0
         refs = np.asarray(refs, dtype=float)
-        deltas = self._nmpc._deltas(delta)
+        deltas = self.problem.deltas(delta)
         self._set_data(refs, deltas)
         self.solver.options_set("rti_phase", 1)
         self.solver.solve()
@@ -204,10 +204,10 @@ class AcadosMPC:
         start = time.perf_counter()
         x0 = np.asarray(x0, dtype=float)
         refs = np.asarray(refs, dtype=float)
-        deltas = self._nmpc._deltas(delta)
+        deltas = self.problem.deltas(delta)
         s = self.solver
         if not self._started:
-            X, U = refs.copy(), np.tile(self._nmpc.u_ref, (self.N, 1))
+            X, U = refs.copy(), np.tile(self.problem.u_ref, (self.N, 1))
             X[0] = x0
             self.X, self.U = X, U
             self._set_iterate(X, U)

@@ -28,24 +28,30 @@ run (:data:`FLOWN`); ``sway-from-surge`` is the DF-GP runs' wiring alone (the tw
 runs were wired correctly; ``benchmarks/studies/gp_channels.py`` shows it in the logs), so a
 scenario gives it to the DF-GP method only. ``"all"`` stays the simulation's set.
 
-Where each switch acts:
+Where each switch acts: :class:`Pipeline` holds a spec's switches as the hooks that
+:class:`controllers.methods.MPCController` calls at each point of its step (settings,
+estimator, model step, measurement, the MPC's Delta and references), so the controller has
+no switch in its own code:
 
-* in :class:`controllers.methods.MPCController` (every MPC method, the nominal one too):
-  ``unit-mismatch``, ``zero-z``, ``zero-ref-velocity``, ``hover-cost``, ``mpc-horizon``,
-  ``measured-delta``, ``gp-rate``;
-* in :class:`controllers.estimators.GPEstimator` (the GP methods only): ``features``,
-  ``gp-data``;
-* flown, in :class:`controllers.methods.MPCController`: ``flown-horizon``,
-  ``flown-reference``, ``flown-units``, ``imu-offsets``, ``flown-noise``, ``flown-gp-rate``
-  (GP estimators only), ``sway-from-surge``.
+* at the MPC (every MPC method, the nominal one too): ``unit-mismatch``, ``zero-z``,
+  ``zero-ref-velocity``, ``hover-cost``, ``mpc-horizon``, ``measured-delta``, ``gp-rate``;
+* at the GP estimator (the GP methods only, through :func:`gp_options`,
+  :func:`asgp_options`, :func:`gp_window` and :func:`dense_library`, which the method
+  builders pass on): ``features``, ``gp-data``, ``gp-hyper`` and the ``code_state`` table;
+* flown, at the MPC: ``flown-horizon``, ``flown-reference``, ``flown-units``,
+  ``imu-offsets``, ``flown-noise``, ``flown-gp-rate`` (GP estimators only),
+  ``sway-from-surge``.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
+
+import numpy as np
 
 __all__ = [
     "ACCELERATION_LAG_S",
@@ -71,12 +77,18 @@ __all__ = [
     "IMU_OFFSETS",
     "NOMINAL_DELTA_NOISE",
     "SWITCHES",
+    "Pipeline",
     "Switch",
     "acceleration_lag",
     "acceleration_lag_split",
     "acceleration_lag_steps",
+    "asgp_options",
     "code_state",
+    "dense_library",
+    "flown_reference",
     "flown_unit_gain",
+    "gp_options",
+    "gp_window",
     "imu_offset_force",
     "nominal_noise",
     "resolve",
@@ -87,14 +99,14 @@ __all__ = [
 AUTHORS_MASS = 11.4
 #: The heave entry of their MPC's control reference, the hover wrench (N).
 AUTHORS_HOVER_Z = 3.95
-#: Their GP node: its loop rate (Hz, ``ros_loop_rate``), the rate while it fills D^1
+#: Their GP node -- its loop rate (Hz, ``ros_loop_rate``), the rate while it fills D^1
 #: (``rec_rate_factor`` 0.9 of it: 88 samples in 10 s) and the age (s) of the features a
 #: cycle uses: it predicts from the message received at the previous cycle's spin, one
 #: period earlier (``gp_wind_regression.cpp``).
 GP_RATE = 10.0
 GP_D1_RATE = 9.0
 GP_LATENCY = 0.1
-#: Their compiled sim solver (``bluerov2_nmpc/solver``): 30 stages of 0.02 s, and its
+#: Their compiled sim solver (``bluerov2_nmpc/solver``) -- 30 stages of 0.02 s, and its
 #: wrench bounds X, Y +-40 N, Z +-60 N, Mz +-100 Nm (the N = 100 / 0.05 s solver of the
 #: paper sits unused in ``solver/N100``).
 AUTHORS_HORIZON_S = 0.6
@@ -201,7 +213,7 @@ SWITCHES: dict[str, Switch] = {
 
 _REAL = "abdelhakim96/mobula_ros1@84ccf52 (the pool runs)"
 
-#: The real MPC (``bluerov2_nmpc``, compiled from ``solver/*.c``, ``CMakeLists.txt:48-51``):
+#: The real MPC (``bluerov2_nmpc``, compiled from ``solver/*.c``, ``CMakeLists.txt:48-51``) --
 #: 50 stages (``solver/nmpc_common.h:64``, ``NMPC_N 50``) of 0.01 s (one RK4 step per stage,
 #: ``solver/nmpc_integrator.c:688``), run every 0.02 s (``src/nmpc_bluerov2_2D_main.cpp:15``,
 #: ``sampleTime = 0.02``): the horizon is 0.5 s and the model step half the control period.
@@ -434,7 +446,7 @@ AUTHORS_HYPER: dict[str, dict[int, tuple[float, ...]]] = {
     },
 }
 
-#: Candidate mechanisms of the chatter calibration (issue #36): not in ``"all"`` (the
+#: Candidate mechanisms of the chatter calibration (issue #36) -- not in ``"all"`` (the
 #: committed pipeline), named one by one.
 CANDIDATE_SWITCHES: dict[str, Switch] = {
     s.name: s
@@ -583,3 +595,272 @@ def _check(name: str) -> None:
             f"authors: unknown switch {name!r}; switches: {', '.join(SWITCHES)}, "
             f"{', '.join(FLOWN_SWITCHES)}, {', '.join(CANDIDATE_SWITCHES)}, or 'all' / 'flown'"
         )
+
+
+# ---------------------------------------------------------------- the switches at work
+class Pipeline:
+    """The switches of one ``authors`` spec as the hooks
+    :class:`controllers.methods.MPCController` calls at each point of its step; with no
+    switch every hook is the identity, so the controller's own code has no switch in it.
+
+    Each hook applies the chosen switches that act at its point, in a fixed order (the
+    tables below), so switches compose: ``measured-delta`` first replaces the acceleration,
+    then ``imu-offsets`` and the noises add their forces to that measurement.
+
+    Args:
+        spec: an ``authors`` spec (:func:`resolve`).
+    """
+
+    def __init__(self, spec: str | Sequence[str] | Mapping[str, Any] | None = None) -> None:
+        self.spec = spec
+        self.switches = resolve(spec)
+        self._context: Any = None  # the ControlContext of :meth:`reset`
+
+    def __bool__(self) -> bool:
+        return bool(self.switches)
+
+    # -- construction and solver build
+    def mpc_config(self, config: Any) -> Any:
+        """The MPC's settings (:class:`~controllers.mpc.MPCConfig`) at construction:
+        ``hover-cost`` -> their cost ``u - (0, 0, 3.95, 0)``, eq. (12a)."""
+        if "hover-cost" in self.switches:
+            config = replace(config, u_ref_mode="hover", u_ref=(0.0, 0.0, AUTHORS_HOVER_Z, 0.0))
+        return config
+
+    def estimator(self, estimator: Any) -> Any:
+        """The disturbance estimator: ``gp-rate`` / ``flown-gp-rate`` hold a GP's
+        prediction between the GP node's cycles
+        (:class:`~controllers.estimators.SampledEstimator` at 10 / 20 Hz)."""
+        from controllers.estimators import GPEstimator, SampledEstimator
+
+        if "gp-rate" in self.switches and isinstance(estimator, GPEstimator):
+            estimator = SampledEstimator(estimator, GP_RATE, GP_LATENCY)
+        if "flown-gp-rate" in self.switches and isinstance(estimator, GPEstimator):
+            estimator = SampledEstimator(estimator, FLOWN_GP_RATE, FLOWN_GP_LATENCY)
+        return estimator
+
+    def model_step(self, control_period: float) -> tuple[float, int]:
+        """The MPC model's step (s) and model steps per control period: the control period
+        itself, or under ``flown-horizon`` the real MPC's 0.01 s.
+
+        Raises:
+            ValueError: ``flown-horizon`` with a control period that is not a whole number
+                of 0.01 s steps."""
+        if "flown-horizon" not in self.switches:
+            return control_period, 1
+        step = FLOWN_HORIZON[1]
+        substeps = round(control_period / step)
+        if substeps < 1 or abs(substeps * step - control_period) > 1e-9:
+            raise ValueError(
+                f"flown-horizon: the control period {control_period} s is not a whole number "
+                f"of the real MPC's {step} s steps (the pool runs: control_period = 0.02)"
+            )
+        return step, substeps
+
+    def solver_config(self, config: Any, control_period: float) -> Any:
+        """The settings the solver is built with: ``mpc-horizon`` -> their compiled sim
+        solver (0.6 s, tighter bounds); ``flown-horizon`` -> the real MPC (50 x 0.01 s)."""
+        if "mpc-horizon" in self.switches:
+            n = max(1, round(AUTHORS_HORIZON_S / control_period))
+            config = replace(config, N=n, u_bounds=AUTHORS_U_BOUNDS)
+        if "flown-horizon" in self.switches:
+            config = replace(config, N=FLOWN_HORIZON[0], u_bounds=FLOWN_U_BOUNDS)
+        return config
+
+    # -- episode
+    def reset(self, context: Any) -> None:
+        """Start an episode (a :class:`~controllers.base.ControlContext`): the model gain,
+        the acceleration history of ``measured-delta`` and the noise stream of
+        ``flown-noise`` / ``nominal-noise`` (from the episode's seed, 0 when none)."""
+        self._context = context
+        # unit-mismatch: the learned Delta / m acts as an acceleration over the inertia M
+        self.model_gain = np.ones(4)
+        if "unit-mismatch" in self.switches:
+            self.model_gain[:3] = np.asarray(context.params.mass_4dof)[:3] / AUTHORS_MASS
+        if "flown-units" in self.switches:  # the real MPC: Delta / 13.4 over 16.0, 31.9 kg
+            self.model_gain[:2] = flown_unit_gain()
+        # measured-delta: the accelerations of the last lag + 1 readings (+ 1 for a
+        # fractional lag), oldest first
+        lag, self._lag_fraction = acceleration_lag_split(self.spec, context.dt)
+        self._accelerations: deque[np.ndarray] = deque(maxlen=lag + 1 + (self._lag_fraction > 0))
+        seed = 0 if context.seed is None else context.seed
+        self._noise_rng = np.random.default_rng([seed, 35])
+
+    def measurement(self, m: Any) -> Any:
+        """The :class:`~controllers.measurement.Measurement` the estimator is given:
+        ``measured-delta``, ``imu-offsets``, ``flown-noise``, ``nominal-noise``, in that
+        order."""
+        for name, hook in _MEASUREMENT_HOOKS:
+            if name in self.switches:
+                m = hook(self, m)
+        return m
+
+    def stale_acceleration(self, m: Any) -> Any:
+        """``measured-delta``: eq. (9) with the acceleration of the reading ``n`` control
+        steps back and this reading's state and wrench,
+        ``Delta_k = M (a_{k-n} - f(x_k, u_{k-1}, 0))``, ``n`` =
+        :func:`acceleration_lag_steps` (the default 0.05 s: 1 step at 20 Hz, 2 at 50 Hz; a
+        spec may set ``acceleration_lag_s``, and with ``fractional_lag = true`` a lag of
+        ``n + f`` steps takes ``(1 - f) a_{k-n} + f a_{k-n-1}``).
+
+        Their feature generator combined the latest acceleration, velocity and command
+        whenever it ran; the simulator's acceleration still reflected earlier commands
+        while the new one was in use, so each sample mixed control intervals. The mismatch
+        is ``M (a_{k-n} - a_k)`` -- about minus the wrench's change over those steps -- which
+        is what their recordings show (``docs/authors-implementation.md``)."""
+        from auv_gym.dynamics import measured_delta
+
+        self._accelerations.append(np.array(m.acceleration))
+        stale = self._accelerations[0]  # the oldest held: lag steps back once filled
+        f = self._lag_fraction
+        if f > 0 and len(self._accelerations) == self._accelerations.maxlen:
+            # n + f steps back: between the readings n and n + 1 steps back
+            stale = (1.0 - f) * self._accelerations[1] + f * self._accelerations[0]
+        return replace(
+            m,
+            acceleration=stale,
+            disturbance=measured_delta(
+                np.asarray(m.state), stale, np.asarray(m.applied), self._context.params
+            ),
+        )
+
+    def add_force(self, m: Any, xy: Sequence[float]) -> Any:
+        """The measurement with ``xy`` (N, surge and sway) added to its measured disturbance
+        and the acceleration shifted by it over this model's inertia (still eq. (9)):
+        ``imu-offsets`` (:func:`imu_offset_force`, the real feature generator's -0.15 /
+        +0.15 m/s^2) and the noises (a standard normal draw times their std)."""
+        force = np.zeros(4)
+        force[:2] = xy
+        inertia = np.asarray(self._context.params.mass_4dof, dtype=float)
+        return replace(
+            m,
+            acceleration=np.asarray(m.acceleration) + force / inertia,
+            disturbance=np.asarray(m.disturbance) + force,
+        )
+
+    # -- the MPC's inputs
+    def wired(self, delta: np.ndarray) -> np.ndarray:
+        """The estimate as the MPC's disturbance inputs receive it (N, Nm): a copy, or under
+        ``sway-from-surge`` with the surge estimate in the sway input (the real DF-GP runs'
+        wiring)."""
+        delta = np.array(delta, dtype=float)
+        if "sway-from-surge" in self.switches:
+            delta[1] = delta[0]
+        return delta
+
+    def model_delta(self, delta: np.ndarray) -> np.ndarray:
+        """The ``Delta`` (N, Nm) the MPC's model receives for an estimate: the
+        :meth:`wired` estimate, scaled and zeroed (``unit-mismatch`` scales x, y, z by
+        ``M_ii / m``, ``flown-units`` x, y by ``M_ii / 13.4`` of the real MPC, ``zero-z``
+        zeroes heave)."""
+        delta = self.wired(delta) * self.model_gain
+        if "zero-z" in self.switches:
+            delta[2] = 0.0
+        return delta
+
+    def references(self, refs: np.ndarray) -> np.ndarray:
+        """The MPC's references (N + 1, 8): ``zero-ref-velocity`` zeroes u, v, w, r;
+        ``flown-reference`` holds the first reference with twice its world-frame velocity
+        (:func:`flown_reference`)."""
+        if "zero-ref-velocity" in self.switches:
+            refs[:, [3, 4, 5, 7]] = 0.0  # u, v, w, r
+        if "flown-reference" in self.switches:
+            refs = flown_reference(refs)
+        return refs
+
+
+def _imu_offsets(pipeline: Pipeline, m: Any) -> Any:
+    return pipeline.add_force(m, imu_offset_force())
+
+
+def _flown_noise(pipeline: Pipeline, m: Any) -> Any:
+    noise = pipeline._noise_rng.standard_normal(2)
+    return pipeline.add_force(m, np.asarray(FLOWN_DELTA_NOISE) * noise)
+
+
+def _nominal_noise(pipeline: Pipeline, m: Any) -> Any:
+    noise = pipeline._noise_rng.standard_normal(2)
+    return pipeline.add_force(m, np.asarray(nominal_noise(pipeline.spec)) * noise)
+
+
+#: The measurement's switches, in the order they act (one noise stream: the draws follow).
+_MEASUREMENT_HOOKS = (
+    ("measured-delta", Pipeline.stale_acceleration),
+    ("imu-offsets", _imu_offsets),
+    ("flown-noise", _flown_noise),
+    ("nominal-noise", _nominal_noise),
+)
+
+
+def flown_reference(refs: np.ndarray) -> np.ndarray:
+    """``flown-reference``: the first reference (8,) at every stage, its u, v replaced by
+    twice the world-frame reference velocity ``R(psi_ref) (u_ref, v_ref)`` (the real
+    trajectory node's output, which the MPC read as body-frame u, v)."""
+    first = np.array(refs[0], dtype=float)
+    c, s = math.cos(first[6]), math.sin(first[6])
+    u, v = first[3], first[4]
+    first[3], first[4] = 2.0 * (c * u - s * v), 2.0 * (s * u + c * v)
+    return np.tile(first, (refs.shape[0], 1))
+
+
+# ---------------------------------------------------------------- the estimator's switches
+# (the method builders of controllers.methods pass these to GPEstimator and the ASGP)
+def gp_options(
+    spec: str | Sequence[str] | Mapping[str, Any] | None, with_code_state: bool = True
+) -> dict[str, Any]:
+    """``GPEstimator`` keyword arguments of the estimator's switches: ``features`` -> first
+    differences; ``gp-data`` -> D^1 at their 9 Hz, no noise floor, no clip; ``gp-rate`` ->
+    every sample the 10 Hz GP loop takes joins D^1 (our 10 Hz); the table's ``code_state``
+    -> its D^1 rate; ``gp-hyper`` -> their stored hyperparameters (``with_code_state=False``:
+    neither of the last two, for Fast-AGP's own code)."""
+    from controllers.gp.kernels import SEHyper
+
+    switches = resolve(spec)
+    options: dict[str, Any] = {}
+    if "features" in switches:
+        options["differences"] = True
+    if "gp-rate" in switches:  # every sample of the 10 Hz loop, our D^1 rate
+        options.update(d1_stride=1)
+    if "gp-data" in switches:
+        options.update(d1_rate=GP_D1_RATE, min_noise_std=0.0, delta_bound=math.inf)
+    state = code_state(spec) if with_code_state else None
+    if state is not None:  # the node's rate while it records D^1 at that commit
+        options.update(d1_rate=state["d1_rate"])
+    if "gp-hyper" in switches and with_code_state:  # not Fast-AGP (3-D inputs, own code)
+        commit = "916ee98" if state is None else state["commit"]
+        options["hyper"] = {
+            j: SEHyper.from_theta(np.array(theta)) for j, theta in AUTHORS_HYPER[commit].items()
+        }
+    return options
+
+
+def gp_window(spec: str | Sequence[str] | Mapping[str, Any] | None, default: int) -> int:
+    """The D^2 window of the spec's ``code_state`` (:data:`CODE_STATES`), else
+    ``default``."""
+    state = code_state(spec)
+    return default if state is None else int(state["window"])
+
+
+def dense_library(
+    spec: str | Sequence[str] | Mapping[str, Any] | None, name: str, lambdas: Sequence[float]
+) -> bool:
+    """Whether the spec's ``code_state`` linked the dense GP library (c9ee287). There every
+    launch file sets lambda = 1, so the dense library's forgetting (``libgp_dense/src/gp.cc:
+    404-441``) never acted and is not emulated: other forgetting factors are refused.
+
+    Raises:
+        ValueError: the dense state with forgetting factors other than one lambda = 1."""
+    state = code_state(spec)
+    if state is None or state["library"] != "dense":
+        return False
+    if any(lam != 1.0 for lam in lambdas) or len(lambdas) != 1:
+        raise ValueError(
+            f"{name}: code_state {state['commit']} ran one GP with lambda = 1 (its dense "
+            f"library's forgetting is not emulated); got lambdas {list(lambdas)}"
+        )
+    return True
+
+
+def asgp_options(spec: str | Sequence[str] | Mapping[str, Any] | None) -> dict[str, Any]:
+    """ASGP overrides: ``gp-data`` -> inducing points = the current training inputs."""
+    return {"inducing": "inputs"} if "gp-data" in resolve(spec) else {}

@@ -35,7 +35,6 @@ instead of ours (:mod:`controllers.authors`; ``paper-sim-authors`` applies them 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections import deque
@@ -45,7 +44,6 @@ from typing import Any
 import numpy as np
 
 from auv_gym._validation import integer, unit_interval
-from auv_gym.dynamics import measured_delta
 from controllers import authors as authors_
 from controllers.base import ControlContext, Controller, StepStats
 from controllers.estimators import (
@@ -55,7 +53,6 @@ from controllers.estimators import (
     HoldLast,
     NoDisturbance,
     Oracle,
-    SampledEstimator,
 )
 from controllers.gp.asgp import ForgettingSparseGP
 from controllers.gp.dense import DenseGP
@@ -85,12 +82,9 @@ class MPCController(Controller):
             (:class:`~controllers.mpc.RTISolver`: ``solve``, ``prepare``, ``reset``, ``f_d``,
             ``N``); default :class:`NMPC`
             (``controllers.acados_mpc.AcadosMPC`` is the other one).
-        authors: the authors' switches (:mod:`controllers.authors`) this controller applies:
-            ``unit-mismatch``, ``zero-z``, ``zero-ref-velocity``, ``hover-cost``,
-            ``measured-delta`` and ``gp-rate`` (the last wraps a GP estimator in
-            :class:`~controllers.estimators.SampledEstimator`), and the real vehicle's
-            ``flown-*``, ``imu-offsets`` and ``sway-from-surge``; the estimator's own
-            switches are set by the builders below.
+        authors: the authors' switches (:mod:`controllers.authors`) this controller
+            applies, through :class:`controllers.authors.Pipeline` (:attr:`pipeline`); the
+            estimator's own switches are set by the builders below.
     """
 
     def __init__(
@@ -102,27 +96,21 @@ class MPCController(Controller):
         authors: AuthorsSpec = None,
     ) -> None:
         super().__init__()
-        self.switches = authors_.resolve(authors)
-        self.authors = authors  # the spec, for the measured-delta lag at reset
-        config = config or MPCConfig()
-        if "hover-cost" in self.switches:  # their cost: u - (0, 0, 3.95, 0), eq. (12a)
-            config = dataclasses.replace(
-                config, u_ref_mode="hover", u_ref=(0.0, 0.0, authors_.AUTHORS_HOVER_Z, 0.0)
-            )
-        self.config = config
+        #: the authors' switches at work (:class:`controllers.authors.Pipeline`)
+        self.pipeline = authors_.Pipeline(authors)
+        self.config = self.pipeline.mpc_config(config or MPCConfig())
         self.solver: Callable[..., RTISolver] = solver or NMPC
         estimator = estimator if estimator is not None else NoDisturbance()
-        if "gp-rate" in self.switches and isinstance(estimator, GPEstimator):
-            estimator = SampledEstimator(estimator, authors_.GP_RATE, authors_.GP_LATENCY)
-        if "flown-gp-rate" in self.switches and isinstance(estimator, GPEstimator):
-            estimator = SampledEstimator(
-                estimator, authors_.FLOWN_GP_RATE, authors_.FLOWN_GP_LATENCY
-            )
-        self.estimator = estimator
+        self.estimator = self.pipeline.estimator(estimator)
         self.name = name
         self.mpc: RTISolver | None = None
         self._mpc_key: tuple | None = None
         self._preview: tuple[float, np.ndarray] | None = None
+
+    @property
+    def switches(self) -> frozenset[str]:
+        """The names of the authors' switches this controller applies."""
+        return self.pipeline.switches
 
     def reset(self, context: ControlContext) -> None:
         super().reset(context)
@@ -133,20 +121,9 @@ class MPCController(Controller):
             tuple(context.action_high),
         )
         # the MPC's model step: the control period, or the real MPC's 0.01 s (flown-horizon)
-        self._model_dt, self._substeps = context.dt, 1
-        if "flown-horizon" in self.switches:
-            self._model_dt, self._substeps = _flown_step(context.dt)
+        self._model_dt, self._substeps = self.pipeline.model_step(context.dt)
         if self.mpc is None or key != self._mpc_key:  # rebuilding costs ~0.1-1 s
-            if "mpc-horizon" in self.switches:  # their compiled solver: 0.6 s, tighter bounds
-                self.config = dataclasses.replace(
-                    self.config,
-                    N=max(1, round(authors_.AUTHORS_HORIZON_S / context.dt)),
-                    u_bounds=authors_.AUTHORS_U_BOUNDS,
-                )
-            if "flown-horizon" in self.switches:  # the real MPC: 50 x 0.01 s
-                self.config = dataclasses.replace(
-                    self.config, N=authors_.FLOWN_HORIZON[0], u_bounds=authors_.FLOWN_U_BOUNDS
-                )
+            self.config = self.pipeline.solver_config(self.config, context.dt)
             self.mpc = self.solver(
                 context.params,
                 self._model_dt,
@@ -157,21 +134,9 @@ class MPCController(Controller):
             self._mpc_key = key
         self.mpc.reset()
         self.estimator.reset(context.params, context.dt)
-        # unit-mismatch: the learned Delta / m acts as an acceleration over the inertia M
-        self._model_gain = np.ones(4)
-        if "unit-mismatch" in self.switches:
-            self._model_gain[:3] = np.asarray(context.params.mass_4dof)[:3] / authors_.AUTHORS_MASS
-        if "flown-units" in self.switches:  # the real MPC: Delta / 13.4 over 16.0, 31.9 kg
-            self._model_gain[:2] = authors_.flown_unit_gain()
+        self.pipeline.reset(context)
         self._actions: deque[np.ndarray] = deque(maxlen=64)  # applied wrenches, newest last
         self._measurement: Measurement | None = None
-        # measured-delta: the accelerations of the last lag + 1 readings (+ 1 for a
-        # fractional lag), oldest first
-        lag, self._lag_fraction = authors_.acceleration_lag_split(self.authors, context.dt)
-        self._accelerations: deque[np.ndarray] = deque(maxlen=lag + 1 + (self._lag_fraction > 0))
-        # flown-noise: its own stream, from the episode's seed (0 when none is given)
-        seed = 0 if context.seed is None else context.seed
-        self._noise_rng = np.random.default_rng([seed, 35])
         # the last preview and its start time: prepare() makes the next act()'s preview
         self._preview = None
         # preparations the next solve threw away in a row (a new Delta every step), and the
@@ -199,100 +164,36 @@ class MPCController(Controller):
         if info["time"] > 0.0:
             self._actions.append(np.asarray(info["action"], dtype=float).copy())
         m = Measurement.from_info(info, context.params, truth=self.estimator.reads_truth)
-        if "measured-delta" in self.switches:
-            m = self._stale_acceleration(m)
-        if "imu-offsets" in self.switches:
-            m = self._add_force(m, authors_.imu_offset_force())
-        if "flown-noise" in self.switches:
-            noise = self._noise_rng.standard_normal(2)
-            m = self._add_force(m, np.asarray(authors_.FLOWN_DELTA_NOISE) * noise)
-        if "nominal-noise" in self.switches:
-            noise = self._noise_rng.standard_normal(2)
-            m = self._add_force(m, np.asarray(authors_.nominal_noise(self.authors)) * noise)
+        m = self.pipeline.measurement(m)  # the authors' measurement switches
         self._measurement = m
         if m.interval_ended or self.estimator.reads_truth:  # no reading before the 1st step
             self.estimator.update(m)
         delta, var = self.estimator.predict()
         return np.where(np.isfinite(delta), delta, 0.0), var
 
-    def _stale_acceleration(self, m: Measurement) -> Measurement:
-        """``measured-delta``: eq. (9) with the acceleration of the reading ``n`` control
-        steps back and this reading's state and wrench,
-        ``Delta_k = M (a_{k-n} - f(x_k, u_{k-1}, 0))``, ``n`` =
-        :func:`~controllers.authors.acceleration_lag_steps` (the default 0.05 s: 1 step at
-        20 Hz, 2 at 50 Hz; a spec may set ``acceleration_lag_s``, and with
-        ``fractional_lag = true`` a lag of ``n + f`` steps takes
-        ``(1 - f) a_{k-n} + f a_{k-n-1}``).
-
-        Their feature generator combined the latest acceleration, velocity and command
-        whenever it ran; the simulator's acceleration still reflected earlier commands
-        while the new one was in use, so each sample mixed control intervals. The mismatch
-        is ``M (a_{k-n} - a_k)`` -- about minus the wrench's change over those steps -- which
-        is what their recordings show (``docs/authors-implementation.md``)."""
-        self._accelerations.append(np.array(m.acceleration))
-        stale = self._accelerations[0]  # the oldest held: lag steps back once filled
-        f = self._lag_fraction
-        if f > 0 and len(self._accelerations) == self._accelerations.maxlen:
-            # n + f steps back: between the readings n and n + 1 steps back
-            stale = (1.0 - f) * self._accelerations[1] + f * self._accelerations[0]
-        _, context = self._episode()
-        return dataclasses.replace(
-            m,
-            acceleration=stale,
-            disturbance=measured_delta(
-                np.asarray(m.state), stale, np.asarray(m.applied), context.params
-            ),
-        )
-
-    def _add_force(self, m: Measurement, xy: Sequence[float]) -> Measurement:
-        """The measurement with ``xy`` (N, surge and sway) added to its measured disturbance
-        and the acceleration shifted by it over this model's inertia (still eq. (9)):
-        ``imu-offsets`` (:func:`~controllers.authors.imu_offset_force`, the real feature
-        generator's -0.15 / +0.15 m/s^2) and ``flown-noise``
-        (:data:`~controllers.authors.FLOWN_DELTA_NOISE` times a standard normal draw)."""
-        _, context = self._episode()
-        force = np.zeros(4)
-        force[:2] = xy
-        inertia = np.asarray(context.params.mass_4dof, dtype=float)
-        return dataclasses.replace(
-            m,
-            acceleration=np.asarray(m.acceleration) + force / inertia,
-            disturbance=np.asarray(m.disturbance) + force,
-        )
-
     def wired(self, delta: np.ndarray) -> np.ndarray:
-        """The estimate as the MPC's disturbance inputs receive it (N, Nm): the estimate
-        itself, or under ``sway-from-surge`` with the surge estimate in the sway input (the
-        real DF-GP runs' wiring). The step log's ``delta_pred`` is this, like the real
+        """The estimate as the MPC's disturbance inputs receive it (N, Nm)
+        (:meth:`controllers.authors.Pipeline.wired`: itself, or the real DF-GP runs' wiring
+        under ``sway-from-surge``). The step log's ``delta_pred`` is this, like the real
         recordings' GP columns (the topics the MPC read)."""
-        delta = np.array(delta, dtype=float)
-        if "sway-from-surge" in self.switches:
-            delta[1] = delta[0]
-        return delta
+        return self.pipeline.wired(delta)
 
     def model_delta(self, delta: np.ndarray) -> np.ndarray:
         """The ``Delta`` (N, Nm) the MPC's model receives for an estimate ``delta``: the
-        :meth:`wired` estimate, scaled and zeroed as authors' switches say
-        (``unit-mismatch`` scales x, y, z by ``M_ii / m``, ``flown-units`` x, y by
-        ``M_ii / 13.4`` of the real MPC, ``zero-z`` zeroes heave)."""
-        delta = self.wired(delta) * self._model_gain
-        if "zero-z" in self.switches:
-            delta[2] = 0.0
-        return delta
+        :meth:`wired` estimate, scaled and zeroed as the authors' switches say
+        (:meth:`controllers.authors.Pipeline.model_delta`)."""
+        return self.pipeline.model_delta(delta)
 
     def references(self, t: float) -> np.ndarray:
-        """The MPC's references (N + 1, 8) from time ``t`` (s): the trajectory's preview,
-        with zero velocities under ``zero-ref-velocity``. The last one is kept: the
+        """The MPC's references (N + 1, 8) from time ``t`` (s): the trajectory's preview
+        (as the authors' switches change it, :meth:`controllers.authors.Pipeline.references`).
+        The last one is kept: the
         preparation computes the preview from the next control instant, which the next
         step asks for again (a copy of the same function of the same ``t``)."""
         if self._preview is not None and self._preview[0] == t:
             return self._preview[1].copy()
         mpc, context = self._episode()
-        refs = context.trajectory.preview(t, mpc.N, self._model_dt)
-        if "zero-ref-velocity" in self.switches:
-            refs[:, [3, 4, 5, 7]] = 0.0  # u, v, w, r
-        if "flown-reference" in self.switches:
-            refs = _flown_reference(refs)
+        refs = self.pipeline.references(context.trajectory.preview(t, mpc.N, self._model_dt))
         self._preview = (t, refs.copy())
         return refs
 
@@ -361,32 +262,6 @@ DISCARDED_BEFORE_SKIP = 3
 PREPARE_RETRY = 20
 
 
-def _flown_step(control_period: float) -> tuple[float, int]:
-    """``flown-horizon``'s model step (s) and model steps per control period.
-
-    Raises:
-        ValueError: a control period that is not a whole number of 0.01 s steps."""
-    step = authors_.FLOWN_HORIZON[1]
-    substeps = round(control_period / step)
-    if substeps < 1 or abs(substeps * step - control_period) > 1e-9:
-        raise ValueError(
-            f"flown-horizon: the control period {control_period} s is not a whole number of "
-            f"the real MPC's {step} s steps (the pool runs: control_period = 0.02)"
-        )
-    return step, substeps
-
-
-def _flown_reference(refs: np.ndarray) -> np.ndarray:
-    """``flown-reference``: the first reference (8,) at every stage, its u, v replaced by
-    twice the world-frame reference velocity ``R(psi_ref) (u_ref, v_ref)`` (the real
-    trajectory node's output, which the MPC read as body-frame u, v)."""
-    first = np.array(refs[0], dtype=float)
-    c, s = math.cos(first[6]), math.sin(first[6])
-    u, v = first[3], first[4]
-    first[3], first[4] = 2.0 * (c * u - s * v), 2.0 * (s * u + c * v)
-    return np.tile(first, (refs.shape[0], 1))
-
-
 #: ASGP settings shared by the lambda-* and DF-GP methods. The authors' code used the current
 #: training inputs as inducing points (``inducing="inputs"``: exact but O(n^3) per step).
 #: The default selects up to 30 inducing points dynamically (novelty rule of
@@ -407,58 +282,6 @@ def _asgp(lambdas: tuple[float, ...], **overrides: Any) -> Callable[[SEHyper], A
         return ForgettingSparseGP(hyper, lambdas=lambdas, **{**ASGP_SETTINGS, **overrides})
 
     return build
-
-
-def _gp_options(authors: AuthorsSpec, code_state: bool = True) -> dict[str, Any]:
-    """``GPEstimator`` keyword arguments of the authors' estimator switches
-    (:mod:`controllers.authors`): ``features`` -> first differences; ``gp-data`` -> D^1 at
-    their 9 Hz, no noise floor, no clip; ``gp-rate`` -> every sample the 10 Hz GP loop
-    takes joins D^1 (our 10 Hz)."""
-    switches = authors_.resolve(authors)
-    options: dict[str, Any] = {}
-    if "features" in switches:
-        options["differences"] = True
-    if "gp-rate" in switches:  # every sample of the 10 Hz loop, our D^1 rate
-        options.update(d1_stride=1)
-    if "gp-data" in switches:
-        options.update(d1_rate=authors_.GP_D1_RATE, min_noise_std=0.0, delta_bound=math.inf)
-    state = authors_.code_state(authors) if code_state else None
-    if state is not None:  # the node's rate while it records D^1 at that commit
-        options.update(d1_rate=state["d1_rate"])
-    if "gp-hyper" in switches and code_state:  # not Fast-AGP (3-D inputs, own code)
-        commit = "916ee98" if state is None else state["commit"]
-        options["hyper"] = {
-            j: SEHyper.from_theta(np.array(theta))
-            for j, theta in authors_.AUTHORS_HYPER[commit].items()
-        }
-    return options
-
-
-def _code_state_window(authors: AuthorsSpec, default: int) -> int:
-    """The D^2 window of the spec's ``code_state`` (``controllers.authors.CODE_STATES``),
-    else ``default``."""
-    state = authors_.code_state(authors)
-    return default if state is None else int(state["window"])
-
-
-def _dense_state(authors: AuthorsSpec, name: str, lambdas: Sequence[float]) -> bool:
-    """Whether the spec's ``code_state`` linked the dense GP library (c9ee287). There every
-    launch file sets lambda = 1, so the dense library's forgetting (``libgp_dense/src/gp.cc:
-    404-441``) never acted and is not emulated: other forgetting factors are refused."""
-    state = authors_.code_state(authors)
-    if state is None or state["library"] != "dense":
-        return False
-    if any(lam != 1.0 for lam in lambdas) or len(lambdas) != 1:
-        raise ValueError(
-            f"{name}: code_state {state['commit']} ran one GP with lambda = 1 (its dense "
-            f"library's forgetting is not emulated); got lambdas {list(lambdas)}"
-        )
-    return True
-
-
-def _inducing(authors: AuthorsSpec) -> dict[str, Any]:
-    """ASGP overrides: ``gp-data`` -> inducing points = the current training inputs."""
-    return {"inducing": "inputs"} if "gp-data" in authors_.resolve(authors) else {}
 
 
 # ---------------------------------------------------------------- builders (the registry's
@@ -504,7 +327,7 @@ def gp_mpc(name: str, window: int = 10, authors: AuthorsSpec = None) -> MPCContr
     """Dense GP over D^1 and the last ``window`` samples (option ``window``, >= 1). With a
     ``code_state`` (:data:`controllers.authors.CODE_STATES`) the window is that commit's,
     and at 916ee98, whose node linked the sparse library, the GP is ``lambda-1.0``'s."""
-    window = _code_state_window(authors, integer("window", window, 1))
+    window = authors_.gp_window(authors, integer("window", window, 1))
     if window > MAX_DENSE_WINDOW:
         raise ValueError(
             f"window must be <= {MAX_DENSE_WINDOW} (the dense GP refactorises an (n, n) "
@@ -512,10 +335,11 @@ def gp_mpc(name: str, window: int = 10, authors: AuthorsSpec = None) -> MPCContr
         )
     state = authors_.code_state(authors)
     if state is not None and state["library"] == "sparse":  # that commit's GP: lambda-1.0's
-        make: Callable[[SEHyper], Any] = _asgp((1.0,), window=window, **_inducing(authors))
+        overrides = authors_.asgp_options(authors)
+        make: Callable[[SEHyper], Any] = _asgp((1.0,), window=window, **overrides)
     else:
         make = lambda h: DenseGP(h, window=window)  # noqa: E731
-    estimator = GPEstimator(make, name, **_gp_options(authors))
+    estimator = GPEstimator(make, name, **authors_.gp_options(authors))
     return MPCController(name=name, estimator=estimator, authors=authors)
 
 
@@ -526,7 +350,7 @@ def fast_agp(name: str, lam: float = 0.97, authors: AuthorsSpec = None) -> MPCCo
     ``gp-data`` leave it alone."""
     lam = unit_interval("lam", lam, closed_right=True)
     # separate code: the gp_regression node's code states do not apply to it
-    options = _gp_options(authors, code_state=False)
+    options = authors_.gp_options(authors, with_code_state=False)
     options.pop("differences", None)
     estimator = GPEstimator(_asgp((lam,)), name, **options)
     return MPCController(name=name, estimator=estimator, authors=authors)
@@ -534,14 +358,14 @@ def fast_agp(name: str, lam: float = 0.97, authors: AuthorsSpec = None) -> MPCCo
 
 def fixed_lambda(name: str, lam: float, authors: AuthorsSpec = None) -> MPCController:
     """One forgetting sparse GP (``lambda-*``); at ``code_state = "c9ee287"`` the exact dense
-    GP of that commit (lambda = 1 only, see :func:`_dense_state`)."""
+    GP of that commit (lambda = 1 only, see :func:`controllers.authors.dense_library`)."""
     lam = unit_interval("lam", lam, closed_right=True)
-    window = _code_state_window(authors, ASGP_SETTINGS["window"])
-    if _dense_state(authors, name, (lam,)):
+    window = authors_.gp_window(authors, ASGP_SETTINGS["window"])
+    if authors_.dense_library(authors, name, (lam,)):
         make: Callable[[SEHyper], Any] = lambda h: DenseGP(h, window=window)  # noqa: E731
     else:
-        make = _asgp((lam,), window=window, **_inducing(authors))
-    estimator = GPEstimator(make, name, **_gp_options(authors))
+        make = _asgp((lam,), window=window, **authors_.asgp_options(authors))
+    estimator = GPEstimator(make, name, **authors_.gp_options(authors))
     return MPCController(name=name, estimator=estimator, authors=authors)
 
 
@@ -557,14 +381,14 @@ def df_gp(
     lambdas = tuple(unit_interval("lambdas entry", lam, closed_right=True) for lam in lambdas)
     if not lambdas:
         raise ValueError("lambdas must name at least one forgetting factor")
-    _dense_state(authors, name, lambdas)  # no DF-GP at the dense state
-    window = _code_state_window(authors, ASGP_SETTINGS["window"])
+    authors_.dense_library(authors, name, lambdas)  # no DF-GP at the dense state
+    window = authors_.gp_window(authors, ASGP_SETTINGS["window"])
     estimator = DFGPEstimator(
-        _asgp(lambdas, window=window, **_inducing(authors)),
+        _asgp(lambdas, window=window, **authors_.asgp_options(authors)),
         name,
         num_models=len(lambdas),
         weights=weights,
         qp_solver=qp_solver,
-        **_gp_options(authors),
+        **authors_.gp_options(authors),
     )
     return MPCController(name=name, estimator=estimator, authors=authors)

@@ -83,8 +83,8 @@ def test_measured_delta_uses_the_previous_acceleration():
     state = np.zeros(8)
     first = Measurement.of(0.05, state, [0, 0, 0, 0], np.zeros(4), [0.1, 0, 0, 0])
     second = Measurement.of(0.10, state, [5.0, 0, 0, 0], np.zeros(4), [0.3, 0, 0, 0])
-    ctrl._stale_acceleration(first)
-    stale = ctrl._stale_acceleration(second)
+    ctrl.pipeline.stale_acceleration(first)
+    stale = ctrl.pipeline.stale_acceleration(second)
     assert stale.disturbance[0] == pytest.approx(14.0 * 0.1 - 5.0, abs=1e-9)
     plain = Measurement.from_info(
         {
@@ -278,7 +278,7 @@ def test_a_table_spec_sets_the_lag_and_is_checked():
     state = np.zeros(8)
     for k, a in enumerate((0.1, 0.2, 0.3)):  # lag 0.1 s = 2 steps: the third uses the first
         m = Measurement.of(0.05 * (k + 1), state, [5.0, 0, 0, 0], np.zeros(4), [a, 0, 0, 0])
-        out = ctrl._stale_acceleration(m)
+        out = ctrl.pipeline.stale_acceleration(m)
     assert out.disturbance[0] == pytest.approx(14.0 * 0.1 - 5.0, abs=1e-9)
 
 
@@ -298,7 +298,7 @@ def test_a_fractional_lag_interpolates_between_readings():
     state = np.zeros(8)
     for k in range(12):
         m = Measurement.of(0.02 * (k + 1), state, np.zeros(4), np.zeros(4), [0.1 * k, 0, 0, 0])
-        stale = ctrl._stale_acceleration(m)
+        stale = ctrl.pipeline.stale_acceleration(m)
     assert stale.acceleration[0] == pytest.approx(0.1 * (11 - 4.5))
     with pytest.raises(ValueError, match="fractional_lag"):
         resolve({"switches": "all", "fractional_lag": "yes"})

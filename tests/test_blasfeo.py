@@ -60,8 +60,8 @@ def test_hpipm_relinked_to_a_copy_of_casadis_blasfeo_is_the_default_bit_for_bit(
     shutil.copytree(CASADI / "include", tmp_path / "blasfeo" / "include")
     limits = wrench_limits(TABLE_I)
     relinked = NMPC(TABLE_I, 0.05, *limits, MPCConfig(blasfeo=str(own / "libblasfeo.so")))
-    assert relinked._direct is not None
-    assert relinked._direct.blasfeo_features == "generic"
+    assert relinked.hpipm is not None
+    assert relinked.hpipm.blasfeo_features == "generic"
     hpipm, lib = blasfeo.hpipm_libraries(own / "libblasfeo.so")
     mapped = Path("/proc/self/maps").read_text()
     assert str(hpipm) in mapped and str(lib) in mapped and str(CASADI / "libhpipm.so") in mapped
@@ -120,9 +120,9 @@ def test_direct_hpipm_on_acados_blasfeo_solves_the_same_qp():
     limits = wrench_limits(TABLE_I)
     fast = NMPC(TABLE_I, 0.05, *limits, MPCConfig(blasfeo="acados"))
     generic = NMPC(TABLE_I, 0.05, *limits, MPCConfig())
-    assert fast._direct is not None and generic._direct is not None
-    assert "AVX2" in fast._direct.blasfeo_features
-    assert generic._direct.blasfeo_features == "generic"
+    assert fast.hpipm is not None and generic.hpipm is not None
+    assert "AVX2" in fast.hpipm.blasfeo_features
+    assert generic.hpipm.blasfeo_features == "generic"
     assert fast.qp_backend.endswith("BLASFEO acados)")
     for x0, refs, deltas in _random_rti_qps(3, seed=7, spread=1.0):
         steps = [_qp_step(c, x0, refs, deltas) for c in (MPCConfig(blasfeo="acados"), MPCConfig())]

@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from controllers import mpc
+from controllers.mpc import qp
 
 pytestmark = pytest.mark.skipif(
     shutil.which("gcc") is None and shutil.which("cc") is None, reason="needs a C compiler"
@@ -26,7 +26,7 @@ def _fun() -> ca.Function:
 
 def test_cache_is_private_and_reused(tmp_path, monkeypatch):
     monkeypatch.setenv("AUV_GYM_CACHE", str(tmp_path / "cache"))
-    f = mpc._compile(_fun(), "probe")
+    f = qp.compiled(_fun(), "probe")
     assert f.name() == "cache_probe" and f is not None
     np.testing.assert_allclose(np.asarray(f([0.5, 1.0])).ravel(), 3.0 * np.sin([0.5, 1.0]))
     folder = tmp_path / "cache"
@@ -34,16 +34,16 @@ def test_cache_is_private_and_reused(tmp_path, monkeypatch):
     libs = list(folder.glob("probe_*.so"))
     assert len(libs) == 1 and libs[0].with_suffix(".sha256").is_file()
     mtime = libs[0].stat().st_mtime_ns
-    mpc._compile(_fun(), "probe")
+    qp.compiled(_fun(), "probe")
     assert libs[0].stat().st_mtime_ns == mtime  # verified and reused, not rebuilt
 
 
 def test_tampered_library_is_not_loaded(tmp_path, monkeypatch):
     monkeypatch.setenv("AUV_GYM_CACHE", str(tmp_path / "cache"))
-    mpc._compile(_fun(), "probe")
+    qp.compiled(_fun(), "probe")
     lib = next((tmp_path / "cache").glob("probe_*.so"))
     lib.write_bytes(b"not the library that was built")
-    f = mpc._compile(_fun(), "probe")  # hash mismatch: rebuilt, then loaded
+    f = qp.compiled(_fun(), "probe")  # hash mismatch: rebuilt, then loaded
     np.testing.assert_allclose(np.asarray(f([0.2, 0.0])).ravel(), 3.0 * np.sin([0.2, 0.0]))
     assert lib.read_bytes() != b"not the library that was built"
 
@@ -54,7 +54,7 @@ def test_unusable_cache_falls_back_to_the_virtual_machine(tmp_path, monkeypatch)
     monkeypatch.setenv("AUV_GYM_CACHE", str(blocker / "cache"))  # cannot be created
     fun = _fun()
     with pytest.warns(RuntimeWarning, match="virtual machine"):
-        out = mpc._compile(fun, "probe")
+        out = qp.compiled(fun, "probe")
     assert out is fun
 
 
@@ -63,16 +63,16 @@ def test_a_cache_others_could_write_is_refused_not_repaired(tmp_path, monkeypatc
     (with its SHA-256 stamp beside it: whoever writes one writes both) was loaded."""
     folder = tmp_path / "cache"
     monkeypatch.setenv("AUV_GYM_CACHE", str(folder))
-    mpc._compile(_fun(), "probe")
+    qp.compiled(_fun(), "probe")
     lib = next(folder.glob("probe_*.so"))
     folder.chmod(0o777)
     with pytest.warns(RuntimeWarning, match="not a private writable folder"):
-        f = mpc._compile(_fun(), "probe")
+        f = qp.compiled(_fun(), "probe")
     assert stat.S_IMODE(folder.stat().st_mode) == 0o777  # left as found, and not used
     np.testing.assert_allclose(np.asarray(f([0.3, 0.0])).ravel(), 3.0 * np.sin([0.3, 0.0]))
     folder.chmod(0o700)
     lib.chmod(0o666)  # a library others could have rewritten is not trusted either
-    mpc._compile(_fun(), "probe")
+    qp.compiled(_fun(), "probe")
     assert stat.S_IMODE(lib.stat().st_mode) & 0o022 == 0  # rebuilt, not loaded as found
 
 

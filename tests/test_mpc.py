@@ -221,10 +221,10 @@ def test_direct_qp_data_equal_casadi_evaluation():
     nmpc = NMPC(TABLE_I, 0.05, *wrench_limits(TABLE_I), MPCConfig())
     nmpc._init(x0, refs)
     nmpc.X += np.random.default_rng(1).normal(0.0, 0.01, nmpc.X.shape)  # off the reference
-    u_refs = nmpc._u_refs(deltas)
-    nmpc._direct.prepare(nmpc.X, nmpc.U, deltas, refs, u_refs)
-    evaluated = nmpc._prep_ocp(nmpc.X.T, nmpc.U.T, deltas.T, refs.T, u_refs.T)
-    for c_data, casadi_data in zip(nmpc._direct.data(), evaluated, strict=True):
+    u_refs = nmpc.ocp.u_refs(deltas)
+    nmpc.hpipm.prepare(nmpc.X, nmpc.U, deltas, refs, u_refs)
+    evaluated = nmpc.qp.data_function(nmpc.X.T, nmpc.U.T, deltas.T, refs.T, u_refs.T)
+    for c_data, casadi_data in zip(nmpc.hpipm.data(), evaluated, strict=True):
         np.testing.assert_array_equal(c_data, np.asarray(casadi_data).ravel())
 
 
@@ -290,9 +290,10 @@ def test_a_qp_solver_that_raises_falls_back_to_the_shifted_plan():
         def name(self):
             return "rti_qp_osqp"
 
-    nmpc._osqp = Raising()
-    if nmpc._qp is not nmpc._osqp and nmpc._direct is None:
-        nmpc._qp = Raising()
+    # every CasADi interface the back end would try raises (the direct HPIPM's fallback
+    # OSQP, or CasADi's HPIPM and OSQP)
+    conics = nmpc.qp.fallback if nmpc.hpipm is not None else nmpc.qp
+    conics.conics = tuple(Raising() for _ in conics.conics)
     result = nmpc.solve(x0, refs, deltas)
     assert not result.ok
     assert "raised Problem in osqp_update_P_A" in result.status

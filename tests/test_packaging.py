@@ -130,3 +130,29 @@ def test_method_registry_is_light_and_complete():
     for name, spec in METHODS.items():
         if spec.unavailable() is None:
             assert spec.build().name == name
+
+
+def test_controllers_exports_its_public_names_lazily():
+    """``import controllers`` loads no CasADi; each exported name is the object its own
+    module defines (so the two import paths give one class), and an unknown name is an
+    AttributeError naming it."""
+    probe = (
+        "import sys\n"
+        "import controllers\n"
+        "print(sorted(m for m in ('casadi', 'controllers.mpc', 'mujoco') if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, check=True, capture_output=True, text=True
+    )
+    assert out.stdout.strip() == "[]"
+    import importlib
+
+    import controllers
+
+    for name in controllers.__all__:
+        home = importlib.import_module(controllers._LAZY[name])
+        assert getattr(controllers, name) is getattr(home, name), name
+        assert name in getattr(home, "__all__", ()), f"{name} is not public in {home.__name__}"
+    assert set(controllers._LAZY) == set(controllers.__all__)
+    with pytest.raises(AttributeError, match="no_such_name"):
+        _ = controllers.no_such_name

@@ -43,12 +43,12 @@ TRACKING_TOL = 0.01
 ACADOS_COND_N = (5, 10, 20)
 SHIFTED = "our shifted iterate"
 PREVIOUS = "previous solution (acados default)"
-#: The goal of issue #25: ours / acados' best at most this, step and feedback, every repeat.
+#: The goal of issue #25 -- ours / acados' best at most this, step and feedback, every repeat.
 GOAL_RATIO = 0.8
 #: What ours' second timing row measures.
 OURS_C = "C calls only (timed around the HPIPM wrapper's foreign calls)"
 OURS = "ours: NMPC, HPIPM direct, N_cond=20 (default)"
-#: Ours on the BLASFEO build acados links (``MPCConfig.blasfeo = "acados"``): like for like.
+#: Ours on the BLASFEO build acados links (``MPCConfig.blasfeo = "acados"``) -- like for like.
 OURS_SAME_BLASFEO = "ours: NMPC, HPIPM direct, N_cond=20, on acados' BLASFEO (blasfeo='acados')"
 
 
@@ -90,7 +90,7 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
         if hasattr(mpc, "c_feedback_ms") and hasattr(mpc, "c_prepare_ms"):  # acados' solver
             c_feedback.append(mpc.c_feedback_ms)
             c_step.append(mpc.c_feedback_ms + mpc.c_prepare_ms)
-        elif isinstance(mpc, NMPC) and mpc._direct is not None:  # ours: its foreign calls
+        elif isinstance(mpc, NMPC) and mpc.hpipm is not None:  # ours: its foreign calls
             c_feedback.append(mpc.foreign_feedback_ms)
             c_step.append(mpc.foreign_feedback_ms + mpc.foreign_prepare_ms)
         obs, _, terminated, truncated, info = env.step(action)
@@ -110,7 +110,7 @@ def _episode(scenario: str, solver: Callable, steps: int | None) -> dict:
         "first": first,
         "failures": controller.failures,
         # the instruction sets of the BLASFEO ours calls (read through its own resolution)
-        "blasfeo": getattr(getattr(mpc, "_direct", None), "blasfeo_features", None),
+        "blasfeo": getattr(getattr(mpc, "hpipm", None), "blasfeo_features", None),
     }
 
 
