@@ -1,5 +1,7 @@
 """``auv-bench``: run scenarios x methods x seeds, build Table II, draw the figures.
 
+Usage::
+
     auv-bench list
     auv-bench run SCENARIO [--methods M ...] [--seeds N|A,B|A-B] [--jobs J] [--out DIR]
                   [--force] [--keep-going] [--executor local|ray [--address ADDR]]
@@ -670,7 +672,38 @@ def _cmd_reproduce(args: argparse.Namespace, invoked: str) -> None:
     out = _run("paper-sim", None, args.seeds, args.jobs, args.out, args.force)
     _table(out, invoked)
     _plot(out)
+    note = committed_version_note("paper-sim")
+    if note:
+        print(note)
     print(f"reproduce: {time.perf_counter() - start:.1f} s")
+
+
+def committed_version_note(name: str, results: Path = Path("results")) -> str | None:
+    """A sentence when the committed table ``results/<name>`` (in this folder, a checkout)
+    was made from another version of the shipped scenario ``name``: whether the two versions
+    run the same (then its numbers are the ones to expect) or in what they differ. None when
+    there is no committed table here or it was made from the shipped file itself."""
+    from benchmarks.harness.scenarios import load_scenario, load_scenario_text
+
+    label = results / name / "scenario.toml"
+    if not label.is_file():
+        return None
+    shipped = load_scenario(name)
+    try:
+        committed = load_scenario_text(label.read_bytes(), str(label))
+    except UsageError as exc:
+        return f"note: {label} cannot be read as a scenario ({exc}); not compared"
+    if committed.digest == shipped.digest:
+        return None
+    differ = shipped.version_differences(committed)
+    where = f"{results / name} was made from another version of the scenario {name!r} (hash "
+    where += f"{committed.digest}; the shipped file's is {shipped.digest})"
+    if not differ:
+        return (
+            f"note: {where}, which runs the same (they differ in wording or the format's "
+            "aliases only): its numbers are the ones to expect"
+        )
+    return f"note: {where}, which differs in {', '.join(differ)}: its numbers need not match"
 
 
 def _study_main(module: str, argv: list[str], prog: str) -> None:

@@ -102,3 +102,45 @@ def test_equation_tags_have_one_form():
             if re.search(r"\beqs?\. ?\d", line):
                 loose.append(f"{rel}:{n}: {line.strip()}")
     assert not loose, "\n".join(loose)
+
+
+def _shipped_with_committed_label() -> list[str]:
+    from benchmarks.harness.scenarios import list_scenarios
+
+    return [n for n in list_scenarios() if (ROOT / "results" / n / "scenario.toml").is_file()]
+
+
+@pytest.mark.parametrize("name", _shipped_with_committed_label())
+def test_a_shipped_scenario_runs_what_its_committed_label_ran(name):
+    """Shipped scenario files may move on from the labels of their committed sweeps (the
+    ``sensor_noise`` alias became ``sensors``), but only in wording: each loads to the same
+    scenario as it runs, aliases resolved, so the committed numbers stay the ones to expect."""
+    from benchmarks.harness.scenarios import load_scenario, load_scenario_text
+
+    label = ROOT / "results" / name / "scenario.toml"
+    shipped = load_scenario(name)
+    committed = load_scenario_text(label.read_bytes(), str(label))
+    assert shipped.version_differences(committed) == []
+    assert "sensor_noise" not in shipped.env  # the retired keyword is gone from shipped files
+
+
+def test_reproduce_says_when_the_committed_table_came_from_another_version(tmp_path):
+    """``auv-bench reproduce``'s note: nothing for the same file; "runs the same" for an
+    alias-only change (``sensor_noise = false`` is ``sensors = "ideal"``); the differing
+    field for a real change."""
+    from benchmarks.cli import committed_version_note
+    from benchmarks.harness.scenarios import SCENARIO_DIR
+
+    shipped = (SCENARIO_DIR / "paper-sim.toml").read_text()
+    label = tmp_path / "paper-sim" / "scenario.toml"
+    label.parent.mkdir()
+    label.write_text(shipped)
+    assert committed_version_note("paper-sim", tmp_path) is None
+    assert 'sensors = "ideal"' in shipped
+    label.write_text(shipped.replace('sensors = "ideal"', "sensor_noise = false"))
+    note = committed_version_note("paper-sim", tmp_path)
+    assert note is not None and "runs the same" in note
+    label.write_text(shipped.replace('sensors = "ideal"', "sensor_noise = true"))
+    note = committed_version_note("paper-sim", tmp_path)
+    assert note is not None and "differs in env.sensors" in note
+    assert committed_version_note("paper-sim", tmp_path / "none") is None

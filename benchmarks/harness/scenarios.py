@@ -134,14 +134,14 @@ class Scenario:
     prediction_metric: str = "model"
     #: content hash of the exact bytes it was parsed from (``provenance.scenario_hash``)
     digest: str = ""
-    #: wall-clock limit of one run (s; ``[run] timeout_s``): a run past it is a failed run
+    #: wall-clock limit of one run (s; ``[run] timeout_s``) -- a run past it is a failed run
     timeout_s: float | None = None
-    #: whether ``[run] methods`` named the methods (else: the built-in ones)
+    #: whether ``[run] methods`` named the methods (else the built-in ones)
     methods_given: bool = True
     #: why the scenario is post hoc (built after the data that judge it were seen; every
     #: table it makes says so), ``""`` for a scenario fixed before its validation data
     post_hoc: str = ""
-    #: the constraints scored per run: the scene's defaults and ``[constraints]``
+    #: the constraints scored per run -- the scene's defaults and ``[constraints]``
     #: (:func:`benchmarks.harness.constraints.resolve`)
     constraints: dict[str, float | bool] = field(default_factory=dict)
 
@@ -154,17 +154,53 @@ class Scenario:
             options.setdefault("authors", self.controller_authors)
         return options
 
+    def normalised_env(self) -> dict[str, Any]:
+        """The ``[env]`` table with the format's aliases resolved (``sensor_noise = true`` ->
+        ``sensors = "white"``, ``false`` -> ``"ideal"``): what the env is given."""
+        env = dict(self.env)
+        if "sensor_noise" in env:  # the scenario-file alias of v0's keyword
+            env["sensors"] = "white" if env.pop("sensor_noise") else "ideal"
+        return env
+
+    def version_differences(self, other: Scenario) -> list[str]:
+        """What two versions of a scenario differ in *as they run*: the names of the fields
+        (``env.<key>`` for the env's) whose values differ, aliases resolved. Empty when both
+        run the same scenario (the files may still differ in comments, the description,
+        layout or an alias): then their runs agree number for number."""
+        mine, theirs = self.normalised_env(), other.normalised_env()
+        differ = [
+            f"env.{k}" for k in sorted(set(mine) | set(theirs)) if mine.get(k) != theirs.get(k)
+        ]
+        for name in _RUN_FIELDS:
+            if getattr(self, name) != getattr(other, name):
+                differ.append(name)
+        return differ
+
     def env_kwargs(self, disturbance_free: bool = False) -> dict[str, Any]:
         """Keyword arguments for ``gym.make`` (fresh objects each call)."""
-        kwargs = dict(self.env)
-        if "sensor_noise" in kwargs:  # the scenario-file alias of v0's keyword
-            kwargs["sensors"] = "white" if kwargs.pop("sensor_noise") else "ideal"
+        kwargs = self.normalised_env()
         spec_kwargs = kwargs.pop("disturbance_kwargs", {})
         name = kwargs.pop("disturbance", "zero")
         kwargs["disturbance"] = (
             "zero" if disturbance_free else from_spec({"type": name, **spec_kwargs})
         )
         return kwargs
+
+
+#: The fields besides ``env`` that decide what a scenario's runs compute.
+_RUN_FIELDS = (
+    "name",
+    "controller_params",
+    "methods",
+    "seeds",
+    "disturbed_axes",
+    "method_options",
+    "grid",
+    "controller_authors",
+    "prediction_metric",
+    "timeout_s",
+    "constraints",
+)
 
 
 def random_sources(scenario: Scenario) -> list[str]:
