@@ -84,7 +84,7 @@ def __dir__() -> list[str]:
 
 __version__ = "0.2.0"
 
-#: Keyword arguments of ``auv_gym/BlueROV2Pool-v1``: tether anchor on the y = -2.5 m wall,
+#: Keyword arguments of ``auv_gym/BlueROV2Pool-v1`` -- tether anchor on the y = -2.5 m wall,
 #: 1 m deep, 2.5 m long, so it is taut over the part of the circle farthest from the wall.
 #: The tether is one spec (``disturbance``), not a name plus ``disturbance_kwargs``: Gymnasium
 #: merges a caller's keywords key by key, so ``gym.make(id, disturbance="paper")`` replaces

@@ -36,7 +36,7 @@ __all__ = [
     "resolve_backend",
 ]
 
-#: What a compiled piece may run on: the compiled twin, the Python reference, or ``"auto"``.
+#: What a compiled piece may run on -- the compiled twin, the Python reference, or ``"auto"``.
 BACKENDS = ("auto", "native", "python")
 
 #: Compiler flags of the compiled twins that must give their Python reference's floats.

@@ -43,7 +43,7 @@ __all__ = ["OBSERVATION_EXTRAS", "RENDER_MODES", "EnvConfig", "FrozenDict", "tom
 MAX_MEASUREMENT_DELAY = 1_000
 #: The most physics steps per control period (a valid-looking value must not overflow).
 MAX_SUBSTEPS = 100_000
-#: Default physics steps (s). Pool: the largest step at which both tethers are accurate, from
+#: Default physics steps (s). Pool -- the largest step at which both tethers are accurate, from
 #: the accuracy study `auv-bench study convergence --scenario pool-tether pool-real`
 #: (results/physics_step.md, which gives the errors at each step).
 SCENE_TIMESTEP = {"open_water": 0.05, "pool": 0.01}
@@ -53,7 +53,7 @@ DAMPING_NAMES = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")
 REWARD_WEIGHTS = {"position": 1.0, "heading": 0.1, "effort": 1e-3}
 #: Optional observation entries (``observation_extras``), 4 numbers each.
 OBSERVATION_EXTRAS = ("acceleration", "disturbance", "action")
-#: The render modes (None: no rendering).
+#: The render modes (None for no rendering).
 RENDER_MODES = ("rgb_array", "human")
 
 

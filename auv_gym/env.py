@@ -37,7 +37,8 @@ __all__ = ["OBSERVATION_EXTRAS", "POOL_HALF_EXTENT", "BlueROV2Env", "EnvConfig"]
 class BlueROV2Env(gym.Env):
     """BlueROV2 Heavy tracking a reference trajectory in MuJoCo, with disturbances.
 
-    ## Description
+    .. rubric:: Description
+
     A MuJoCo model of the Blue Robotics BlueROV2 Heavy (8 thrusters) with the hydrodynamics of
     the paper's Table I: exact anisotropic added mass, linear + quadratic damping, buoyancy
     above the centre of gravity, Coriolis of rigid body and added mass (see
@@ -51,7 +52,8 @@ class BlueROV2Env(gym.Env):
     T200 thrusters, and an onboard attitude hold (ArduSub's roll/pitch stabiliser,
     :mod:`auv_gym.autopilot`) keeps the vehicle level unless ``attitude_hold=False``.
 
-    ## Action Space
+    .. rubric:: Action Space
+
     ``Box(-a_max, a_max, (4,), float32)``: the body wrench ``[X, Y, Z, Mz]`` about the CG, in
     N, N, N, Nm, held for one control period. ``a_max`` (:func:`auv_gym.thrusters.wrench_limits`)
     is what the 8 T200 thrusters produce per axis: about 129.7, 129.7, 183.4 N and 34.6 Nm.
@@ -61,28 +63,31 @@ class BlueROV2Env(gym.Env):
     minimum-norm allocation with attitude priority may deliver less when saturated
     (``info["thrusters_saturated"]``, ``info["thrust_wrench"]`` = what was produced).
 
-    ## Observation Space
+    .. rubric:: Observation Space
+
     ``Box(-inf, inf, (8 + 4 P + 4 E,), float64)``, measured (noise, delay) quantities, with
     ``P = len(preview_times)`` and ``E = len(observation_extras)``:
 
-    | index | quantity | unit |
-    |---|---|---|
-    | 0-2 | NED position ``x, y, z`` | m |
-    | 3-5 | body velocity ``u, v, w`` (DVL) | m/s |
-    | 6 | heading ``psi``, wrapped to [-pi, pi) | rad |
-    | 7 | yaw rate ``r`` | rad/s |
-    | 8+4k .. 10+4k | reference minus position at ``t + preview_times[k]``, body frame | m |
-    | 11+4k | reference heading minus heading there, wrapped | rad |
-    | then, per ``observation_extras`` entry in its order: | | |
-    | ``"acceleration"`` | measured body ``u_dot, v_dot, w_dot, r_dot`` (IMU) | m/s^2, rad/s^2 |
-    | ``"disturbance"`` | measured ``Delta``: eq. (9), Table I model (the learners') | N, Nm |
-    | ``"action"`` | the wrench applied over the last step (clipped) | N, Nm |
+    ================== =========================================================== ==============
+    index              quantity                                                    unit
+    ================== =========================================================== ==============
+    0-2                NED position ``x, y, z``                                    m
+    3-5                body velocity ``u, v, w`` (DVL)                             m/s
+    6                  heading ``psi``, wrapped to [-pi, pi)                       rad
+    7                  yaw rate ``r``                                              rad/s
+    8+4k .. 10+4k      reference minus position at ``t + preview_times[k]`` (body) m
+    11+4k              reference heading minus heading there, wrapped              rad
+    ``"acceleration"`` extra: body ``u_dot, v_dot, w_dot, r_dot`` (IMU)            m/s^2, rad/s^2
+    ``"disturbance"``  extra: measured ``Delta``, eq. (9), Table I model           N, Nm
+    ``"action"``       extra: the wrench applied over the last step (clipped)      N, Nm
+    ================== =========================================================== ==============
 
     A history of observations is Gymnasium's ``FrameStackObservation`` (+
     ``FlattenObservation``), not an env keyword: ``auv-bench train-rl --frame-stack N``
     trains with the last N, and the RL adapter (``controllers.rl``) stacks them alike.
 
-    ## Info
+    .. rubric:: Info
+
     What the vehicle's sensors report (all a real controller could use): ``measured_state``
     (8, the observation's first 8 entries), ``measured_acceleration`` (4, body ``u_dot, v_dot,
     w_dot, r_dot``), ``measurement_time`` (s, when taken), ``measurement_age`` (control steps
@@ -95,20 +100,23 @@ class BlueROV2Env(gym.Env):
     ``reward_terms``; in 6-DOF the thruster keys, in the pool the tether's.
     ``controllers.measurement`` turns these into a controller's ``Measurement`` and ``Truth``.
 
-    ## Rewards
+    .. rubric:: Rewards
+
     ``reward = -(w_p |e_p|^2 + w_psi e_psi^2 + w_u |a / a_max|^2)`` with the true position error
     ``e_p`` (m) and heading error ``e_psi`` (rad) after the step, and the applied (clipped)
     action ``a``; defaults ``w_p = 1, w_psi = 0.1, w_u = 1e-3`` (``reward_weights``). The terms
     are in ``info["reward_terms"]``.
 
-    ## Starting State
+    .. rubric:: Starting State
+
     The reference state at ``t = 0`` (position, body velocity, heading, yaw rate), plus uniform
     noise of ``+-reset_noise_scale`` (m, m/s, rad) on each component; ``options={"state": x8}``
     sets the 4-DOF state ``[x, y, z, u, v, w, psi, r]`` instead; with ``dofs=6`` it may also
     be the 6-DOF state ``[x, y, z, phi, theta, psi, u, v, w, p, q, r]`` (ZYX Euler angles,
     body rates).
 
-    ## Episode End
+    .. rubric:: Episode End
+
     Terminated when the state is not finite, MuJoCo reports an unstable simulation (it would
     otherwise reset the vehicle silently), the position error exceeds
     ``max_position_error`` (m), or, in the pool, the vehicle's centre leaves the water (above
@@ -116,30 +124,33 @@ class BlueROV2Env(gym.Env):
     submerged); ``info["termination_reason"]`` says which. Truncated when
     ``t`` reaches the trajectory's duration.
 
-    ## Arguments
-    | argument | default | meaning |
-    |---|---|---|
-    | ``trajectory`` | ``"lemniscate"`` | name in ``TRAJECTORIES`` or a ``Trajectory`` |
-    | ``trajectory_kwargs`` | ``{}`` | passed to the trajectory class |
-    | ``disturbance`` | ``"zero"`` | name in ``DISTURBANCES``, a spec dict or a ``Disturbance`` |
-    | ``disturbance_kwargs`` | ``{}`` | to the factory, over a spec's keys; may be ranges (below) |
-    | ``params`` | ``"table_i"`` | plant parameters: name in ``PARAMETER_SETS`` or dataclass |
-    | ``unmodelled_damping`` | None | body-frame linear damping added to the plant (below) |
-    | ``dofs`` | 4 | 4 (roll/pitch locked) or 6 |
-    | ``attitude_hold`` | True | 6-DOF: True (ArduSub gains), False (passive), an ``AttitudeHold`` |
-    | ``scene`` | ``"open_water"`` | or ``"pool"`` (3 x 5 x 4 m, walls) |
-    | ``sensors`` | ``"ideal"`` | ``"ideal"``, ``"white"``, ``"bluerov2"`` or a ``SensorSpec`` |
-    | ``measurement_delay`` | 0 | observation delay in control steps |
-    | ``control_period`` | 0.05 | s |
-    | ``physics_timestep`` | None | s; None: 0.05 open water, 0.01 pool; at most the period |
-    | ``physics_backend`` | ``"auto"`` | ``"native"`` (compiled step), ``"python"`` |
-    | ``preview_times`` | (0, 0.5, 1, 1.5) | s ahead for the tracking-error features |
-    | ``reward_weights`` | see Rewards | dict with keys position, heading, effort |
-    | ``max_position_error`` | 2.0 | m |
-    | ``reset_noise_scale`` | 0.0 | see Starting State |
-    | ``observation_extras`` | () | any of ``"acceleration"``, ``"disturbance"``, ``"action"`` |
-    | ``render_mode`` | None | ``"rgb_array"`` or ``"human"`` |
-    | ``width``, ``height`` | 640, 480 | image size (px) |
+    .. rubric:: Arguments
+
+    ====================== ================ ========================================================
+    argument               default          meaning
+    ====================== ================ ========================================================
+    ``trajectory``         ``"lemniscate"`` name in ``TRAJECTORIES`` or a ``Trajectory``
+    ``trajectory_kwargs``  ``{}``           passed to the trajectory class
+    ``disturbance``        ``"zero"``       name in ``DISTURBANCES``, a spec dict, a ``Disturbance``
+    ``disturbance_kwargs`` ``{}``           to the factory, over a spec's keys; ranges allowed
+    ``params``             ``"table_i"``    plant: a name in ``PARAMETER_SETS`` or a dataclass
+    ``unmodelled_damping`` None             body-frame linear damping added to the plant (below)
+    ``dofs``               4                4 (roll/pitch locked) or 6
+    ``attitude_hold``      True             6-DOF: True (ArduSub), False (passive), ``AttitudeHold``
+    ``scene``              ``"open_water"`` or ``"pool"`` (3 x 5 x 4 m, walls)
+    ``sensors``            ``"ideal"``      ``"ideal"``, ``"white"``, ``"bluerov2"``, ``SensorSpec``
+    ``measurement_delay``  0                observation delay in control steps
+    ``control_period``     0.05             s
+    ``physics_timestep``   None             s; None: 0.05 open water, 0.01 pool; at most the period
+    ``physics_backend``    ``"auto"``       ``"native"`` (compiled step), ``"python"``
+    ``preview_times``      (0, 0.5, 1, 1.5) s ahead for the tracking-error features
+    ``reward_weights``     see Rewards      dict with keys position, heading, effort
+    ``max_position_error`` 2.0              m
+    ``reset_noise_scale``  0.0              see Starting State
+    ``observation_extras`` ()               of ``"acceleration"``, ``"disturbance"``, ``"action"``
+    ``render_mode``        None             ``"rgb_array"`` or ``"human"``
+    ``width``, ``height``  640, 480         image size (px)
+    ====================== ================ ========================================================
 
     ``unmodelled_damping`` maps damping derivatives ``X_u, Y_v, Z_w, K_p, M_q, N_r`` to a
     value added to the plant's own (N s/m or N m s/rad, negative opposes the body-frame
@@ -149,7 +160,8 @@ class BlueROV2Env(gym.Env):
     The reset ``info["unmodelled_damping"]`` gives the values in force. It stands for an
     unmodelled force opposing the motion identified on real runs (``pool-replica``).
 
-    ## Version History
+    .. rubric:: Version History
+
     * v1 (2026-12-18): today's behaviour, held to the bit by golden rollouts
       (``tests/data/golden_v1.npz``, both backends). ``auv_gym/BlueROV2-v0`` and
       ``BlueROV2Pool-v0`` are retired (Gymnasium refuses them, naming v1). What changed
@@ -224,7 +236,7 @@ class BlueROV2Env(gym.Env):
 
     @property
     def episode_steps(self) -> int:
-        """Control steps after which :meth:`step` truncates the episode: the first ``k`` with
+        """Control steps after which :meth:`step` truncates the episode -- the first ``k`` with
         ``k * control_period >= trajectory.duration`` (the registered ids' ``TimeLimit``,
         :class:`TrajectoryTimeLimit`, follows it)."""
         return episode_steps(self.control_period, self.trajectory.duration)
@@ -253,6 +265,9 @@ class BlueROV2Env(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode: the state of *Starting State* (``options={"state": x}`` sets
+        it), the disturbance, damping ranges and sensors drawn from ``seed``'s generator.
+        Returns the first observation and ``info`` (see *Info*)."""
         super().reset(seed=seed)
         dist_rng, noise_rng = self.np_random.spawn(2)
         self.disturbance.reset(dist_rng)
@@ -424,6 +439,8 @@ class BlueROV2Env(gym.Env):
 
     # ------------------------------------------------------------------ rendering, pickling
     def render(self) -> np.ndarray | None:
+        """The frame of ``render_mode``: an RGB image (H, W, 3) for ``"rgb_array"``, None
+        for ``"human"`` (drawn in MuJoCo's viewer) and without a render mode."""
         return self._renderer.render(self.plant.model, self.plant.data, self.time)
 
     def draw_reference(self, scene: mujoco.MjvScene) -> None:
@@ -440,6 +457,7 @@ class BlueROV2Env(gym.Env):
         self._observer.bind(self.plant, self._sensors, self.measurement_delay)
 
     def close(self) -> None:
+        """Free the renderer, the viewer and the compiled plant; the env is unusable after."""
         self._closed = True
         self._renderer.close()
         self.plant.close()

@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["POOL_HALF_EXTENT", "episode_steps", "initial_state", "termination_reason"]
 
-#: Half the pool's inner size (m, x and y; ``assets/pool.xml``: walls at 1.5 and 2.5 m, the
+#: Half the pool's inner size (m, x and y; ``assets/pool.xml`` -- walls at 1.5 and 2.5 m, the
 #: water from the surface z = 0 down to the floor at z = 4).
 POOL_HALF_EXTENT = (1.5, 2.5)
 

@@ -52,13 +52,13 @@ __all__ = [
     "wrench6",
 ]
 
-#: Stability interval of classical RK4 on the negative real axis: ``|lambda h| < 2.785``.
+#: Stability interval of classical RK4 on the negative real axis -- ``|lambda h| < 2.785``.
 RK4_STABILITY = 2.785
 _B = ALLOCATION.tolist()
 _B_PINV_ROLL = ALLOCATION_PINV[:, 3].tolist()
 _B_PINV_PITCH = ALLOCATION_PINV[:, 4].tolist()
 
-#: The views into ``MjData`` the callback reads and writes, for the vehicle's dofs: its
+#: The views into ``MjData`` the callback reads and writes, for the vehicle's dofs -- its
 #: ``xmat`` (9,), ``qvel``, ``qfrc_passive``, ``qfrc_applied`` and ``qfrc_bias`` entries.
 Views = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 

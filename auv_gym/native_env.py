@@ -54,7 +54,7 @@ RHS_PARAMS = (
     "buoyancy",
 )
 
-#: Fields of the per-env array (name, length). TAIL is last and sized per env: the reference
+#: Fields of the per-env array (name, length). TAIL is last and sized per env -- the reference
 #: rows' offsets (1 + P), the reference rows ((1 + P) x 8), the observation (8 + 4 P).
 LAYOUT: tuple[tuple[str, int], ...] = (
     ("N_PREVIEW", 1),  # P, the number of preview times
@@ -170,7 +170,7 @@ class NativeObserver:
         self._call = lib.auv_observe
         self._ptr = ctypes.c_void_p(self.par.ctypes.data)
         self._args = (np.array(ref_index), tuple(weights), np.array(high), params)
-        #: the reference rows (1 + P, 8): the caller writes them when there is no table
+        #: the reference rows (1 + P, 8) -- the caller writes them when there is no table
         self.refs = self.par[self._out.start : self._out.start + 8 * n].reshape(n, 8)
         self._sources: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
         self.bind(None, None)

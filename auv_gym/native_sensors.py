@@ -124,7 +124,7 @@ class NativeSensors:
         self._call = lib.auv_sensors
         self._ptr = ctypes.c_void_p(self.par.ctypes.data)
         at, par = offsets(), self.par
-        #: views of the per-measurement fields (the truth: ETA, NU, V_WORLD in one)
+        #: views of the per-measurement fields (the truth -- ETA, NU, V_WORLD in one)
         self.truth = par[at["ETA"].start : at["V_WORLD"].stop]
         self.n_imu = par[at["N_IMU"]]
         self.n_dvl = par[at["N_DVL"]]

@@ -98,12 +98,12 @@ class VehicleParams:
 
     @property
     def M_RB(self) -> np.ndarray:
-        """Rigid-body inertia matrix (6, 6) about the CG: ``diag(m, m, m, Ixx, Iyy, Izz)``."""
+        """Rigid-body inertia matrix (6, 6) about the CG -- ``diag(m, m, m, Ixx, Iyy, Izz)``."""
         return np.diag([self.m, self.m, self.m, self.Ixx, self.Iyy, self.Izz])
 
     @property
     def M_A(self) -> np.ndarray:
-        """Added-mass matrix (6, 6), diagonal, positive: ``-diag(X_udot, ..., N_rdot)``."""
+        """Added-mass matrix (6, 6), diagonal, positive -- ``-diag(X_udot, ..., N_rdot)``."""
         return -np.diag(
             [self.X_udot, self.Y_vdot, self.Z_wdot, self.K_pdot, self.M_qdot, self.N_rdot]
         )

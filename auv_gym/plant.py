@@ -228,7 +228,7 @@ class Plant:
         self._stepping: Stepping = (
             PythonStepping(self) if lib is None else CompiledStepping(lib, self)
         )
-        #: ``"native"`` or ``"python"``: the stepping in use
+        #: ``"native"`` or ``"python"`` -- the stepping in use
         self.backend = self._stepping.backend
         _PLANTS[id(self.model)] = self
 

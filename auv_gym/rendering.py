@@ -15,7 +15,7 @@ from auv_gym.trajectories import Trajectory
 
 __all__ = ["RENDER_MODES", "Renderer", "draw_reference"]
 
-#: The render modes the env takes (None: no rendering).
+#: The render modes the env takes (None for no rendering).
 RENDER_MODES = ("rgb_array", "human")
 _PATH_POINTS = 300
 _PATH_RGBA = np.array([0.1, 0.9, 0.3, 0.9], dtype=np.float32)

@@ -123,7 +123,7 @@ class SensorSpec:
             nonnegative(f"white[{key!r}]", value)
 
 
-#: The white-noise stds of the ``"white"`` preset (the former ``DEFAULT_SENSOR_NOISE``):
+#: The white-noise stds of the ``"white"`` preset (the former ``DEFAULT_SENSOR_NOISE``) --
 #: position (m), DVL velocity (m/s), IMU acceleration (m/s^2), heading (rad), yaw rate (rad/s).
 WHITE_NOISE: dict[str, float] = {
     "position": 0.01,
@@ -196,7 +196,7 @@ class SensorSuite:
         resolve_backend(backend)  # checked for every suite
         if lib is not None:
             self._native = NativeSensors(lib, spec, self.g)
-        #: ``"native"`` or ``"python"``: the path the physical suite runs on
+        #: ``"native"`` or ``"python"`` -- the path the physical suite runs on
         self.backend = "python" if self._native is None else "native"
 
     @property

@@ -30,7 +30,7 @@ from auv_gym.disturbances.profiles import (
 
 __all__ = ["POOL_WALL_ANCHOR", "Cable", "CableSpec", "Tether", "TetherSpec"]
 
-#: Where the pool scenes tie a tether (world NED, m): on the y = -2.5 m wall, 1 m deep. The
+#: Where the pool scenes tie a tether (world NED, m) -- on the y = -2.5 m wall, 1 m deep. The
 #: one definition of the default anchor of TetherSpec, CableSpec and auv_gym/BlueROV2Pool-v1.
 POOL_WALL_ANCHOR: tuple[float, float, float] = (0.0, -2.5, 1.0)
 

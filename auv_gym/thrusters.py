@@ -74,7 +74,7 @@ THRUSTER_DIRECTIONS = np.array(
     ]
 )  # unit vectors of positive (forward) thrust, body FRD
 
-#: Allocation matrix (6, 8): column i is ``[d_i, r_i x d_i]``.
+#: Allocation matrix (6, 8) -- column i is ``[d_i, r_i x d_i]``.
 ALLOCATION = np.vstack(
     [
         THRUSTER_DIRECTIONS.T,
@@ -82,7 +82,7 @@ ALLOCATION = np.vstack(
     ]
 )
 
-#: Minimum-norm allocation (8, 6): ``f = ALLOCATION_PINV tau``; ``ALLOCATION`` has full row
+#: Minimum-norm allocation (8, 6) -- ``f = ALLOCATION_PINV tau``; ``ALLOCATION`` has full row
 #: rank, so ``ALLOCATION @ ALLOCATION_PINV`` is the identity (to ~1e-14).
 ALLOCATION_PINV = np.linalg.pinv(ALLOCATION)
 

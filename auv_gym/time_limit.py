@@ -36,6 +36,8 @@ class TrajectoryTimeLimit(gym.wrappers.TimeLimit):
         return base.episode_steps
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        """Reset the env (``kwargs`` passed on) and the step count; the limit follows a
+        trajectory that ``set_task`` changed."""
         limit = self._limit(self.env)
         if limit != self._max_episode_steps:  # set_task changed the trajectory
             self._max_episode_steps = limit

@@ -51,10 +51,10 @@ if TYPE_CHECKING:
 
 __all__ = ["main", "parse_command"]
 
-#: Where every command writes unless given ``--out``: not committed (``results/`` holds the
+#: Where every command writes unless given ``--out`` -- not committed (``results/`` holds the
 #: committed tables, written only when asked for by path).
 DEFAULT_OUT = Path("runs")
-#: ``auv-bench perf NAME``: the module whose ``main(argv, prog)`` runs it, and the arguments
+#: ``auv-bench perf NAME`` -- the module whose ``main(argv, prog)`` runs it, and the arguments
 #: put before the user's.
 PERF: dict[str, tuple[str, list[str]]] = {
     "env": ("benchmarks.studies.perf", ["env"]),
@@ -66,7 +66,7 @@ PERF: dict[str, tuple[str, list[str]]] = {
     "prepare": ("benchmarks.studies.perf_prepare", []),
     "reproduce": ("benchmarks.studies.perf_reproduce", []),
 }
-#: ``auv-bench study NAME``: the module whose ``main(argv, prog)`` runs it.
+#: ``auv-bench study NAME`` -- the module whose ``main(argv, prog)`` runs it.
 STUDIES: dict[str, str] = {
     "convergence": "benchmarks.studies.convergence",
     "ablations": "benchmarks.studies.ablations",

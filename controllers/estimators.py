@@ -77,7 +77,7 @@ class DisturbanceEstimator(ABC):
     """
 
     name = "estimator"
-    #: True for oracles: their measurements carry the simulator's truth (never a vehicle's).
+    #: True for oracles -- their measurements carry the simulator's truth (never a vehicle's).
     reads_truth: ClassVar[bool] = False
     #: the MPC's model, set by :meth:`reset` (the MHE sets None before it)
     params: VehicleParams | None

@@ -318,7 +318,7 @@ def mhe(name: str, qp_solver: str = "hpipm", authors: AuthorsSpec = None) -> MPC
     return MPCController(name=name, estimator=MHEEstimator(qp_solver=qp_solver), authors=authors)
 
 
-#: The largest D^2 window of GP-MPC's dense GP: each step updates an (n, n) Cholesky factor
+#: The largest D^2 window of GP-MPC's dense GP -- each step updates an (n, n) Cholesky factor
 #: (n = |D^1| + window), O(n^2) time and memory; 2000 samples are 100 s at 20 Hz.
 MAX_DENSE_WINDOW = 2000
 

@@ -129,7 +129,7 @@ def _rl_unavailable(policy: str, algo: str) -> str | None:
     return None
 
 
-#: The shipped RL policies (folder under controllers/policies): name, algorithm, colour, what
+#: The shipped RL policies (folder under controllers/policies) -- name, algorithm, colour, what
 #: it observes (results/rl/README.md has how each was trained).
 RL_POLICIES = (
     ("sac", "sac", "#6b6ecf", "SAC, observation extras; open water and pool, median of 3 seeds"),
@@ -138,7 +138,7 @@ RL_POLICIES = (
 )
 
 
-#: Residual policies over a base method (controllers.residual): name, algorithm, colour, what
+#: Residual policies over a base method (controllers.residual) -- name, algorithm, colour, what
 #: it is. residual-ppo ships (the median of 3 training seeds, results/rl/validation-residual.md);
 #: residual-sac is not trained yet. A scenario runs them only when it names them
 #: (default_run=False: the shipped scenarios' rows stay as committed).
@@ -290,7 +290,7 @@ class _MethodRegistry(Mapping[str, MethodSpec]):
 
     @property
     def defaults(self) -> tuple[str, ...]:
-        """What a scenario without ``[run] methods`` runs: the built-in methods with
+        """What a scenario without ``[run] methods`` runs -- the built-in methods with
         ``default_run``, in the registry's order (installing a plugin changes no shipped
         scenario's runs)."""
         return tuple(n for n in self.builtin if self._specs[n].default_run)
@@ -485,7 +485,7 @@ def unregister_method(name: str) -> None:
     METHODS._remove(name)
 
 
-#: Every method: the built-ins in the order of the tables and figures, then those registered
+#: Every method -- the built-ins in the order of the tables and figures, then those registered
 #: (:func:`register_method`, scenarios' ``entry_point``, installed packages' entry points).
 METHODS = _MethodRegistry(_BUILTIN)
 

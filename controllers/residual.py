@@ -142,6 +142,8 @@ class ResidualEnv(gym.Wrapper):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the env and the base controller on its context; the observation with the
+        residual features (:func:`residual_features`)."""
         # the env first: a task wrapper inside may draw a new trajectory at its reset
         obs, info = self.env.reset(seed=seed, options=options)
         self._context = ControlContext.from_env(self.env, seed=seed)
@@ -149,6 +151,8 @@ class ResidualEnv(gym.Wrapper):
         return self._observe(obs, info), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply the base controller's wrench plus the bounded residual ``action``
+        (:func:`compose`); the base acts again on the new measurement."""
         assert self._context is not None, "reset() first"
         base = self._base_action
         applied = compose(base, action, self._context.action_high)

@@ -159,7 +159,7 @@ class RLController(Controller):
         _check_trust(self.folder, self.policy_files, trust)
         import stable_baselines3 as sb3
 
-        #: which policy file acted (recorded in every run summary): its SHA-256, 16 hex digits
+        #: which policy file acted (recorded in every run summary) -- its SHA-256, 16 hex digits
         self.policy_sha256 = self.policy_files["policy.zip"][:16]
         algorithms: dict[str, type[BaseAlgorithm]] = {"sac": sb3.SAC, "ppo": sb3.PPO}
         self.model = algorithms[algo].load(str(model_path), device="cpu")

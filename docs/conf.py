@@ -48,7 +48,6 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.napoleon",
     "sphinx.ext.viewcode",
-    "docstring_compat",  # docs/_ext/docstring_compat.py: see its docstring
     "results_pages",  # docs/_ext/results_pages.py
     "catalogue",  # docs/_ext/catalogue.py: the method and scenario tables
 ]

@@ -542,10 +542,12 @@ def test_help_prints_plain_text_not_rest(capsys):
     from benchmarks.harness.helptext import plain
 
     assert plain("see ``x`` and :func:`~a.b.f`, :mod:`m`") == "see x and a.b.f, m"
+    assert plain("Usage::\n\n    auv-bench list") == "Usage:\n\n    auv-bench list"
     with pytest.raises(SystemExit):
         cli.main(["--help"])
     text = capsys.readouterr().out
     assert "``" not in text and ":func:" not in text and "auv-bench run" in text
+    assert "Usage:\n" in text and "::" not in text
 
 
 def test_the_table_says_the_papers_prediction_error_is_another_metric():

@@ -23,7 +23,7 @@ def test_v0_ids_are_refused_naming_v1(name):
 
 def test_every_keyword_is_documented_in_the_arguments_table():
     doc = auv_gym.BlueROV2Env.__doc__ or ""
-    table = doc[doc.index("## Arguments") : doc.index("## Version History")]
+    table = doc[doc.index(".. rubric:: Arguments") : doc.index(".. rubric:: Version History")]
     documented = set(re.findall(r"``(\w+)``", table))
     missing = [k for k in EnvConfig.keywords() if k not in documented]
     assert not missing, f"keywords missing from the Arguments table: {missing}"

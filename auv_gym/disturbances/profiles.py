@@ -76,7 +76,7 @@ __all__ = [
 
 _TWO_PI = 2.0 * math.pi
 
-#: Default axis mask for scalar amplitudes: force on body x and y only.
+#: Default axis mask for scalar amplitudes -- force on body x and y only.
 DEFAULT_AXES: tuple[float, float, float, float] = (1.0, 1.0, 0.0, 0.0)
 
 # Fourier decomposition of the oscillatory part of the authors' 30-60 s profile

@@ -22,7 +22,7 @@ from auv_gym.tether import CableSpec, TetherSpec
 
 __all__ = ["RANGE_KEY", "Randomized", "from_spec"]
 
-#: The one form of a declared range in a spec: ``{"uniform": [low, high]}``.
+#: The one form of a declared range in a spec -- ``{"uniform": [low, high]}``.
 RANGE_KEY = "uniform"
 _Path = tuple[str | int, ...]
 

@@ -25,9 +25,9 @@ if TYPE_CHECKING:
 
 __all__ = ["EXECUTORS", "Executor", "Failure", "Finished", "Job", "make_executor"]
 
-#: One run of a sweep: ``(method, seed)``.
+#: One run of a sweep -- ``(method, seed)``.
 Job = tuple[str, int]
-#: Called with each job and its summary as it finishes (None: another sweep ran it).
+#: Called with each job and its summary as it finishes (None when another sweep ran it).
 Finished = Callable[[Job, "dict | None"], None]
 #: Called with each failed job's error; it may raise to stop the executor.
 Failure = Callable[["RunFailed"], None]
@@ -47,7 +47,7 @@ def _ray(jobs: int, address: str | None) -> Executor:
     return RayExecutor(jobs=jobs, address=address)
 
 
-#: Sweep executors by name, under the one rule of :class:`auv_gym.registry.Registry`: a
+#: Sweep executors by name, under the one rule of :class:`auv_gym.registry.Registry` -- a
 #: factory ``(jobs, address) -> Executor``; a package adds one through the entry-point group
 #: ``auv_gym.executors`` (or ``EXECUTORS.register``).
 EXECUTORS: Registry[Callable[[int, str | None], Executor]] = Registry(

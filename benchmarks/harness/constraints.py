@@ -35,7 +35,7 @@ from auv_gym.env import POOL_HALF_EXTENT
 
 __all__ = ["KEYS", "POOL", "constraint_metrics", "margins", "resolve"]
 
-#: Every key and its kind: a limit (float > 0 in its unit) or a switch (bool).
+#: Every key and its kind -- a limit (float > 0 in its unit) or a switch (bool).
 KEYS: dict[str, type] = {
     "walls": float,
     "surface": float,
@@ -44,7 +44,7 @@ KEYS: dict[str, type] = {
     "speed": float,
     "saturation": bool,
 }
-#: The pool scene's defaults: 0.3 m from each wall and the floor (about the hull's half
+#: The pool scene's defaults -- 0.3 m from each wall and the floor (about the hull's half
 #: length), 0.2 m below the surface, 15 deg of tilt, 1 m/s, no saturation.
 POOL: dict[str, float | bool] = {
     "walls": 0.3,

@@ -13,11 +13,13 @@ import re
 __all__ = ["PlainHelpFormatter", "plain"]
 
 _ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")  # :func:`x`, :mod:`~a.b` -> x, a.b
+_LITERAL_MARKER = re.compile(r"::$", re.M)  # "Usage::" opens a literal block
 
 
 def plain(text: str) -> str:
-    """``text`` without reST roles and double backticks (``x`` -> x, :func:`f` -> f)."""
-    return _ROLE.sub(r"\1", text).replace("``", "")
+    """``text`` without reST roles and double backticks (``x`` -> x, :func:`f` -> f), a
+    literal block's marker read as docutils prints it (``Usage::`` -> Usage:)."""
+    return _LITERAL_MARKER.sub(":", _ROLE.sub(r"\1", text).replace("``", ""))
 
 
 class PlainHelpFormatter(argparse.RawDescriptionHelpFormatter):

@@ -14,8 +14,8 @@
   vehicle to the closest point of the reference *path* (not a time-synchronised error).
 * **Tracking error** [m]: the time-synchronised 3-D position error (mean, RMS, max) -- the
   stricter figure.
-* **Attitude** (6-DOF scenarios): max |roll| and max |pitch| [deg] over the run, the share of
-  steps tilted more than 10 deg (tilt = angle of the body z axis from the vertical,
+* **Attitude** (6-DOF scenarios): max ``|roll|`` and max ``|pitch|`` [deg] over the run, the
+  share of steps tilted more than 10 deg (tilt = angle of the body z axis from the vertical,
   ``acos(cos(roll) cos(pitch))``), and the share of steps with a thruster at its limit.
 * **Computation** [ms]: estimator ms per step (mean, p99; the paper's column) and MPC ms
   (mean), and the number of solver failures.
@@ -94,8 +94,8 @@ def path_error(log: pd.DataFrame, trajectory: Trajectory, samples: int = 20_000)
 
 
 def attitude(log: pd.DataFrame) -> dict[str, float]:
-    """Max |roll|, max |pitch| (deg), share of steps tilted > ``TILT_LIMIT_DEG`` and share of
-    steps with a saturated thruster (0 when the log has no such column)."""
+    """Max ``|roll|``, max ``|pitch|`` (deg), share of steps tilted > ``TILT_LIMIT_DEG`` and
+    share of steps with a saturated thruster (0 when the log has no such column)."""
     roll, pitch = log["roll"].to_numpy(), log["pitch"].to_numpy()
     tilt = np.degrees(np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0)))
     saturated = (

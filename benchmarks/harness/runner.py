@@ -27,7 +27,7 @@ def base_env(env: gym.Env) -> BlueROV2Env:
     return base
 
 
-#: The step log's wall-clock columns (ms): they differ between two runs of one seed.
+#: The step log's wall-clock columns (ms) -- they differ between two runs of one seed.
 TIMING_COLUMNS = ("act_ms", "mpc_ms", "prepare_ms", "estimator_ms")
 #: The namespace of a controller's own diagnostics in the step log.
 EXTRA_PREFIX = "extra_"

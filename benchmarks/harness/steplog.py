@@ -21,9 +21,9 @@ import pandas as pd
 
 __all__ = ["FLOAT_FORMAT", "GZIP_LEVEL", "step_log_csv", "step_log_gzip"]
 
-#: The step logs' float format: 9 significant digits (a float32-exact value stays exact).
+#: The step logs' float format -- 9 significant digits (a float32-exact value stays exact).
 FLOAT_FORMAT = "%.9g"
-#: zlib's own default: level 9 (gzip's) took 0.2 s of a 1676-step log for 1 % less size.
+#: zlib's own default -- level 9 (gzip's) took 0.2 s of a 1676-step log for 1 % less size.
 GZIP_LEVEL = 6
 
 

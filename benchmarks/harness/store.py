@@ -65,9 +65,9 @@ def _json(obj: dict) -> str:
 STEPS_SHA256 = "steps.csv.gz.sha256"
 
 
-#: The largest summary a reader opens (bytes): a summary is a few kB.
+#: The largest summary a reader opens (bytes) -- a summary is a few kB.
 MAX_SUMMARY_BYTES = 1 << 20
-#: A run folder's name: ``seed<k>``, ``k`` written canonically (no sign, no leading zero),
+#: A run folder's name -- ``seed<k>``, ``k`` written canonically (no sign, no leading zero),
 #: so that a copy ``seed01`` of ``seed1`` is not a second run.
 SEED_FOLDER = re.compile(r"seed(0|[1-9][0-9]*)")
 

@@ -5,7 +5,7 @@ trajectory error [m] (closest point of the path, the paper's) and its improvemen
 ``no-gp``, tracking error [m] (time-synchronised 3-D), estimator ms (the paper's computation
 column) and MPC ms (both as the controller reports them), step ms (its whole ``act()``,
 timed by the harness: what a controller cannot report for itself), solver failures, the
-paper's values beside ours, and for 6-DOF scenarios the attitude (max |roll|, max |pitch|,
+paper's values beside ours, and for 6-DOF scenarios the attitude (max ``|roll|``, max ``|pitch|``,
 share of steps tilted > 10 deg, share saturated).
 Improvements are computed from the seed means: ``100 (baseline - method) / baseline``.
 """
@@ -254,7 +254,7 @@ def _constraints_markdown(table: pd.DataFrame) -> list[str]:
 
 
 def _attitude_columns(runs: pd.DataFrame) -> dict[str, float]:
-    """6-DOF runs: worst |roll| and |pitch| over the seeds (deg), mean tilted and saturated
+    """6-DOF runs: worst ``|roll|`` and ``|pitch|`` over the seeds (deg), mean tilted and saturated
     shares (%)."""
     if _ATTITUDE[0] not in runs:
         return {}

@@ -91,7 +91,7 @@ EPISODE_S = 30.0
 SCENES = ("water", "pool", "replica")
 #: The scenario whose env each pool scene is (``[env]`` less its trajectory).
 SCENE_SCENARIOS = {"pool": "pool-real", "replica": "pool-replica"}
-#: Families no training task draws: the benchmark's out-of-distribution split.
+#: Families no training task draws -- the benchmark's out-of-distribution split.
 HELD_OUT = {"trajectory": ("helix",), "disturbance": ("current",)}
 
 #: SAC hyperparameter sets (see the module docstring for their sources).
@@ -129,12 +129,15 @@ class RandomTask(gym.Wrapper):
         self._standing = base_env(env).disturbance
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """The env's step, with ``alive_bonus`` added to the reward (training only)."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         return obs, float(reward) + self.alive_bonus, terminated, truncated, info
 
     def reset(
         self, *, seed: int | None = None, options: dict | None = None
     ) -> tuple[Any, dict[str, Any]]:
+        """Draw this episode's task (trajectory and disturbance of the scene, from the env's
+        generator seeded by ``seed``) and reset the env on it."""
         base = base_env(self.env)
         if seed is not None:
             base.reset(seed=seed)  # seed the env's generator before drawing the task

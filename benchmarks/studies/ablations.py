@@ -56,7 +56,7 @@ def _gp_mpc(**estimator: Any) -> Callable[[], Controller]:
     return build
 
 
-#: (row label, builder): the registered methods and their ablations.
+#: (row label, builder) -- the registered methods and their ablations.
 VARIANTS: tuple[tuple[str, Callable[[], Controller]], ...] = (
     ("no-gp", lambda: make_method("no-gp")),
     ("df-gp", lambda: make_method("df-gp")),

@@ -46,10 +46,10 @@ from benchmarks.report.tables import variant_results
 
 __all__ = ["FACTORS", "METHODS", "design", "effects", "factorial_table", "run_factorial"]
 
-#: The load-bearing factors: five switches and the control rate ("50hz": the authors' 0.02 s
+#: The load-bearing factors -- five switches and the control rate (``"50hz"`` is the authors' 0.02 s
 #: control period on, our 0.05 s off). The sixth column is the generator F = ABCDE.
 FACTORS = ("unit-mismatch", "measured-delta", "gp-rate", "hover-cost", "mpc-horizon", "50hz")
-#: The rows each configuration runs: DF-GP and the best and worst fixed lambda of the authors'
+#: The rows each configuration runs -- DF-GP and the best and worst fixed lambda of the authors'
 #: pipeline (results/authors-ablation).
 METHODS = ("df-gp", "lambda-1.0", "lambda-0.6")
 _PERIOD = {True: 0.02, False: 0.05}

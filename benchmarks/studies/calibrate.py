@@ -62,7 +62,7 @@ from controllers.methods import make_method
 
 __all__ = ["NOMINAL_RUNS", "TARGETS", "calibrate", "disturbance_features", "real_features"]
 
-#: quantity -> (kind, tolerance): "rel" = within +-tol relative, "factor" = within x tol.
+#: quantity -> (kind, tolerance) -- "rel" = within +-tol relative, "factor" = within x tol.
 TARGETS = {
     "closest_point_error": ("rel", 0.30),
     "delta_circle_rms": ("factor", 1.5),

@@ -81,7 +81,7 @@ ONSET_WINDOW_S = 1.0
 #: quiet std before the GP's first prediction. The recordings fall in two groups with a gap
 #: between them: 25-60x (the three lambdas, Fast-AGP's y) and 3-7x (DF-GP, Fast-AGP's x).
 CHATTER_FACTOR = 10.0
-#: The acceptance band of a candidate, per method and axis, against the recording's value:
+#: The acceptance band of a candidate, per method and axis, against the recording's value --
 #: high-pass std within a factor 2; for the rows that chatter, the spectral peak inside
 #: [lowest, highest] of the recorded chattering rows' peaks on that axis, widened by
 #: 0.25 Hz, and the onset within 2 s; no-gp's high-pass std within a factor 2 of nogpnn's

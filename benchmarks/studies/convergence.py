@@ -1,5 +1,7 @@
 """Time-step convergence of the plant: the default physics step against a fine reference.
 
+Usage::
+
     auv-bench study convergence [--reference-step 0.0005] [--out results/convergence.md]
     auv-bench study convergence --scenario pool-tether pool-real [--steps 0.001 ...]
                                      [--reference-step 0.0005] [--out results/physics_step.md]

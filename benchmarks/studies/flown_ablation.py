@@ -200,7 +200,7 @@ def ablation_table(out: Path, command: str = "") -> pd.DataFrame:
     return table
 
 
-#: The counterfactuals: DF-GP as the replica predicts it in the pool under each pipeline.
+#: The counterfactuals -- DF-GP as the replica predicts it in the pool under each pipeline.
 COUNTERFACTUALS = {
     "flown": "as flown (crossed wiring, flown units)",
     "remove-sway-from-surge": "flown, DF-GP wired correctly",

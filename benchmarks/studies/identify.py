@@ -64,7 +64,7 @@ __all__ = [
     "select",
 ]
 
-#: The authors' logger's model, per body axis (surge, sway): total inertia (kg), linear and
+#: The authors' logger's model, per body axis (surge, sway) -- total inertia (kg), linear and
 #: quadratic damping (N s/m, N s^2/m^2).
 LOGGER_MODEL = {
     "inertia": np.array([13.4 + 2.6, 13.4 + 18.5]),

@@ -1,5 +1,7 @@
 """Speed benchmarks, reported as ratios against a baseline measured in the same run.
 
+Usage::
+
     auv-bench perf env [--steps N] [--repeats R] [--out results/perf_env.md]
     auv-bench perf mpc [--scenario paper-sim] [--steps N] [--ipopt-stride 8]
                                   [--compare results/paper-sim] [--out results/perf_mpc.md]

@@ -132,12 +132,12 @@ class Recording:
 
     @cached_property
     def velocity_world(self) -> np.ndarray:
-        """Horizontal velocity (n, 2) m/s, world: the body twist rotated by the heading."""
+        """Horizontal velocity (n, 2) m/s, world -- the body twist rotated by the heading."""
         return rotate(self.twist[:, :2], self.psi)
 
     @cached_property
     def delta_world(self) -> np.ndarray:
-        """Measured disturbance (n, 2) N, world: ``R(psi) delta_body``."""
+        """Measured disturbance (n, 2) N, world -- ``R(psi) delta_body``."""
         return rotate(self.delta_body, self.psi)
 
 

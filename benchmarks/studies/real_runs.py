@@ -61,7 +61,7 @@ __all__ = [
 
 #: real-run method -> the replica methods that predict it (the first is the prediction).
 MAPPING = {"nominal": ("no-gp",), "df-gp": ("df-gp",), "single-gp": ("lambda-1.0", "gp-mpc")}
-#: The runs the paper plots: "No-GP (Mean: 0.0593)" and "DF-GP (Mean: 0.0386)".
+#: The runs the paper plots -- ``"No-GP (Mean: 0.0593)"`` and ``"DF-GP (Mean: 0.0386)"``.
 PAPER_PAIR = ("real_nogp1", "23")
 N_BOOT = 10_000
 

@@ -75,7 +75,7 @@ SPLITS: dict[str, tuple[str, str]] = {
 }
 #: The MPC rows shown beside the RL rows.
 MPC_METHODS = ("no-gp", "last-delta", "mhe-mpc", "fast-agp", "df-gp", "oracle")
-#: Score (m) of an episode that ended early: the env's max_position_error.
+#: Score (m) of an episode that ended early -- the env's max_position_error.
 ENDED_EARLY_SCORE = 2.0
 #: Evaluation seeds per scenario in the cross-scenario aggregate (every scenario has >= 5).
 AGGREGATE_SEEDS = 5

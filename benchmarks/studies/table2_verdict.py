@@ -6,8 +6,8 @@
 its seeds: the trajectory error (m, mean x-y distance to the reference path,
 :func:`benchmarks.harness.metrics.path_error`) of the whole run and of the window from
 :data:`WINDOW_START` s to the end (the sine phase after D^1 and the first transients), the
-prediction error in both metrics (ours: mean |Delta_pred - Delta| / M_ii on the disturbed
-axes after D^1; the authors': mean |F - Delta_pred| / 11.4 kg on x over the whole run, as
+prediction error in both metrics (ours: mean ``|Delta_pred - Delta| / M_ii`` on the disturbed
+axes after D^1; the authors': mean ``|F - Delta_pred|`` / 11.4 kg on x over the whole run, as
 their ``plot_traj.py``; m/s^2, body frame), Table II's values and our ratio to them, and the
 runs that ended early.
 
@@ -49,7 +49,7 @@ from benchmarks.report.tables import load_results
 
 __all__ = ["LAMBDAS", "WINDOW_START", "pair_verdict", "row_table", "verdict", "window_errors"]
 
-#: Start (s) of the window scored beside the whole run: the runs end at the trajectory's end.
+#: Start (s) of the window scored beside the whole run -- the runs end at the trajectory's end.
 WINDOW_START = 30.0
 #: The fixed-lambda rows DF-GP is compared with.
 LAMBDAS = ("lambda-1.0", "lambda-0.8", "lambda-0.6")

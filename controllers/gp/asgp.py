@@ -200,7 +200,7 @@ class ForgettingSparseGP:
 
     @property
     def training_inputs(self) -> np.ndarray:
-        """Training inputs (n, d): ``D^1`` then ``D^2`` oldest .. newest (copy)."""
+        """Training inputs (n, d) -- ``D^1`` then ``D^2`` oldest .. newest (copy)."""
         if not self._fitted:
             return np.zeros((0, self._dim))
         return np.concatenate([self._x1, self._x2[self._ring_order()]])
@@ -214,7 +214,7 @@ class ForgettingSparseGP:
 
     @property
     def weights(self) -> np.ndarray:
-        """Diagonal of ``Lambda``, eq. (22), per factor, (K, n), oldest first:
+        """Diagonal of ``Lambda``, eq. (22), per factor, (K, n), oldest first --
         ``lambda^(n-1-i)``."""
         return self._lam[:, None] ** np.arange(self.n - 1, -1, -1, dtype=float)[None, :]  # eq. (22)
 
@@ -238,7 +238,7 @@ class ForgettingSparseGP:
             raise RuntimeError("ForgettingSparseGP: call fit(a, y) first")
 
     def _scaled_point(self, name: str, value: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """Validate a (d,) input -> (input, input / l, |input / l|^2 / 2)."""
+        """Validate a (d,) input -> (input, input / l, ``|input / l|^2 / 2``)."""
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError) as exc:

@@ -30,7 +30,7 @@ from controllers.mpc.ocp import OCP
 
 __all__ = ["ConicQP", "DirectHpipm", "QPBackend", "QPStep", "compiled", "conic", "qp_backend"]
 
-#: ``(dX (N+1, 8), dU (N, 4), status, QP iterations)``: dX and dU both None on failure;
+#: ``(dX (N+1, 8), dU (N, 4), status, QP iterations)`` -- dX and dU both None on failure;
 #: status ``"ok"`` (or ``"ok (osqp after <failure>)"``) or the failures, ``"; "``-joined;
 #: iterations None when no solver reported any (every one raised).
 QPStep = tuple[np.ndarray | None, np.ndarray | None, str, int | None]

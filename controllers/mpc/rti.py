@@ -71,7 +71,7 @@ class NMPC:
         action_high: np.ndarray,
         config: MPCConfig | None = None,
     ) -> None:
-        #: the problem: model, dims, cost and constraints
+        #: the problem -- model, dims, cost and constraints
         self.ocp = ocp = OCP(params, dt, action_low, action_high, config)
         self.config, self.params, self.dt, self.N = ocp.config, params, ocp.dt, ocp.N
         self.f_d = ocp.f_d  # eq. (12b)
