@@ -54,29 +54,33 @@ __all__ = ["main", "parse_command"]
 #: Where every command writes unless given ``--out`` -- not committed (``results/`` holds the
 #: committed tables, written only when asked for by path).
 DEFAULT_OUT = Path("runs")
-#: ``auv-bench perf NAME`` -- the module whose ``main(argv, prog)`` runs it, and the arguments
-#: put before the user's.
-PERF: dict[str, tuple[str, list[str]]] = {
-    "env": ("benchmarks.studies.perf", ["env"]),
-    "mpc": ("benchmarks.studies.perf", ["mpc"]),
-    "estimators": ("benchmarks.studies.perf", ["estimators"]),
-    "acados": ("benchmarks.studies.perf", ["acados"]),
-    "rl": ("benchmarks.studies.perf_rl", []),
-    "sweep": ("benchmarks.studies.perf_sweep", []),
-    "prepare": ("benchmarks.studies.perf_prepare", []),
-    "reproduce": ("benchmarks.studies.perf_reproduce", []),
+#: ``auv-bench perf NAME`` -- the module, its options dataclass and the function that runs
+#: them (:mod:`benchmarks.harness.options`: the parser is built from the dataclass).
+PERF: dict[str, tuple[str, str, str]] = {
+    "env": ("benchmarks.studies.perf", "EnvOptions", "env"),
+    "mpc": ("benchmarks.studies.perf", "MpcOptions", "mpc"),
+    "estimators": ("benchmarks.studies.perf", "EstimatorsOptions", "estimators"),
+    "acados": ("benchmarks.studies.perf", "AcadosOptions", "acados"),
+    "rl": ("benchmarks.studies.perf_rl", "PerfRLOptions", "run"),
+    "sweep": ("benchmarks.studies.perf_sweep", "PerfSweepOptions", "run"),
+    "prepare": ("benchmarks.studies.perf_prepare", "PerfPrepareOptions", "run"),
+    "reproduce": ("benchmarks.studies.perf_reproduce", "PerfReproduceOptions", "run"),
 }
-#: ``auv-bench study NAME`` -- the module whose ``main(argv, prog)`` runs it.
-STUDIES: dict[str, str] = {
-    "convergence": "benchmarks.studies.convergence",
-    "ablations": "benchmarks.studies.ablations",
-    "measurement-noise": "benchmarks.studies.measurement_noise",
-    "rl-validation": "benchmarks.studies.rl_validation",
-    "rl-seeds": "benchmarks.studies.rl_seeds",
-    "flown-ablation": "benchmarks.studies.flown_ablation",
-    "chatter-target": "benchmarks.studies.chatter",
-    "flown-calibration": "benchmarks.studies.flown",
-    "table2-verdict": "benchmarks.studies.table2_verdict",
+#: ``auv-bench study NAME`` -- likewise.
+STUDIES: dict[str, tuple[str, str, str]] = {
+    "convergence": ("benchmarks.studies.convergence", "ConvergenceOptions", "run"),
+    "ablations": ("benchmarks.studies.ablations", "AblationsOptions", "run"),
+    "measurement-noise": (
+        "benchmarks.studies.measurement_noise",
+        "MeasurementNoiseOptions",
+        "run",
+    ),
+    "rl-validation": ("benchmarks.studies.rl_validation", "RLValidationOptions", "run"),
+    "rl-seeds": ("benchmarks.studies.rl_seeds", "RLSeedsOptions", "run"),
+    "flown-ablation": ("benchmarks.studies.flown_ablation", "FlownAblationOptions", "run"),
+    "chatter-target": ("benchmarks.studies.chatter", "ChatterOptions", "run"),
+    "flown-calibration": ("benchmarks.studies.flown", "FlownCalibrationOptions", "run"),
+    "table2-verdict": ("benchmarks.studies.table2_verdict", "Table2VerdictOptions", "run"),
 }
 #: The most seeds one sweep takes (``--seeds``, a scenario's ``seeds``).
 MAX_SEEDS = 10_000
@@ -273,8 +277,10 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("name", choices=list(STUDIES), help="which study")
     study.add_argument("options", nargs=argparse.REMAINDER, help="the study's options")
     demo = command("demo", help="one seed of the PD baseline and every method (a quick look)")
-    demo.add_argument("--dofs", type=int, choices=(4, 6), default=4, help="4- or 6-DOF")
-    demo.add_argument("--seed", type=int, default=0, help="the episode's seed")
+    from benchmarks.harness.options import add_arguments
+    from benchmarks.studies.demo import DemoOptions
+
+    add_arguments(demo, DemoOptions)
     rl = command("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
     rl.add_argument("--algo", choices=("sac", "ppo"), default=None, help="default sac")
     rl.add_argument(
@@ -706,20 +712,30 @@ def committed_version_note(name: str, results: Path = Path("results")) -> str | 
     return f"note: {where}, which differs in {', '.join(differ)}: its numbers need not match"
 
 
-def _study_main(module: str, argv: list[str], prog: str) -> None:
-    """Run a study module's ``main(argv, prog)``; its non-zero exit becomes this one's."""
+def _study(entry: tuple[str, str, str], argv: list[str], prog: str) -> Any:
+    """The options of a study's command line ``argv`` (parsed by the parser built from its
+    options dataclass, ``prog`` its name in messages) and the function that runs them."""
     import importlib
 
-    code = importlib.import_module(module).main(argv, prog=prog)
+    from benchmarks.harness.options import parse
+
+    module_name, options_name, run_name = entry
+    module = importlib.import_module(module_name)
+    options = parse(getattr(module, options_name), argv, prog, module.__doc__)
+    return options, getattr(module, run_name)
+
+
+def _run_study(entry: tuple[str, str, str], argv: list[str], prog: str) -> None:
+    """Parse and run a study; its non-zero exit status becomes this one's."""
+    options, run = _study(entry, argv, prog)
+    code = run(options)
     if code:
         raise SystemExit(code)
 
 
 def _cmd_perf(args: argparse.Namespace, _invoked: str) -> None:
     if args.name != "all":
-        module, first = PERF[args.name]
-        prog = "auv-bench perf" + ("" if first else f" {args.name}")
-        _study_main(module, [*first, *args.options], prog)
+        _run_study(PERF[args.name], args.options, f"auv-bench perf {args.name}")
         return
     every = _Parser(prog="auv-bench perf all", allow_abbrev=False)
     every.add_argument("--out", type=_out_dir, default=DEFAULT_OUT / "perf")
@@ -737,12 +753,16 @@ def _cmd_perf(args: argparse.Namespace, _invoked: str) -> None:
 
 
 def _cmd_study(args: argparse.Namespace, _invoked: str) -> None:
-    _study_main(STUDIES[args.name], args.options, f"auv-bench study {args.name}")
+    _run_study(STUDIES[args.name], args.options, f"auv-bench study {args.name}")
 
 
-def _cmd_demo(args: argparse.Namespace, _invoked: str) -> None:
-    options = ["--dofs", str(args.dofs), "--seed", str(args.seed)]
-    _study_main("benchmarks.studies.demo", options, "auv-bench demo")
+def _cmd_demo(args: argparse.Namespace, invoked: str) -> None:
+    from benchmarks.harness.options import from_namespace
+    from benchmarks.studies.demo import DemoOptions, run
+
+    code = run(from_namespace(DemoOptions, args, invoked))
+    if code:
+        raise SystemExit(code)
 
 
 #: The train-rl options a --conf-file sets (given with one, they are refused).
@@ -950,24 +970,22 @@ COMMANDS = {
 
 def parse_command(argv: list[str]) -> argparse.Namespace:
     """Parse ``auv-bench ARGV`` as today's CLI would, running nothing: the top-level
-    options, and for ``perf`` / ``study`` the options of the module that runs it (its
-    ``build_parser``); what committed reports' commands are checked with
+    options, and for ``perf`` / ``study`` the options of the module that runs it (the
+    parser built from its options dataclass); what committed reports' commands are checked
+    with
     (tests/test_committed_records.py).
 
     Raises:
         SystemExit: the command does not parse (argparse's message on stderr).
     """
-    import importlib
-
     args = _parser().parse_args(argv)
     if args.command == "perf" and args.name == "all":
         every = _Parser(prog="auv-bench perf all", allow_abbrev=False)
         every.add_argument("--out")
         every.parse_args(args.options)
     elif args.command in ("perf", "study"):
-        module, first = PERF[args.name] if args.command == "perf" else (STUDIES[args.name], [])
-        parser = importlib.import_module(module).build_parser(f"auv-bench {args.command}")
-        parser.parse_args([*first, *args.options])
+        entry = (PERF if args.command == "perf" else STUDIES)[args.name]
+        _study(entry, args.options, f"auv-bench {args.command} {args.name}")
     return args
 
 

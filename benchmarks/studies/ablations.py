@@ -16,19 +16,18 @@ estimators' docstrings quote:
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 
 import auv_gym  # noqa: F401  (registers the environments)
-from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.metrics import summarise
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_report
-from benchmarks.harness.provenance import command_text
 from benchmarks.harness.runner import base_env, run_episode
 from benchmarks.harness.scenarios import load_scenario
 from controllers.base import ControlContext, Controller
@@ -67,7 +66,7 @@ VARIANTS: tuple[tuple[str, Callable[[], Controller]], ...] = (
 )
 
 
-def run(scenario_name: str, seed: int) -> list[dict[str, Any]]:
+def ablate(scenario_name: str, seed: int) -> list[dict[str, Any]]:
     """One row per variant: its label and the run's metrics, or why it failed."""
     scenario = load_scenario(scenario_name)
     rows: list[dict[str, Any]] = []
@@ -88,26 +87,18 @@ def run(scenario_name: str, seed: int) -> list[dict[str, Any]]:
     return rows
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study ablations",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("--scenario", default="paper-sim-nominal")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
-    return parser
+@dataclass(frozen=True)
+class AblationsOptions(Options):
+    """``auv-bench study ablations``'s options."""
+
+    scenario: str = option("paper-sim-nominal", help="the scenario of every row")
+    seed: int = option(0, help="the episode's seed")
+    out: Path | None = option(None, help="also write the table here")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    rows = run(args.scenario, args.seed)
+def run(options: AblationsOptions) -> int:
+    """One closed-loop episode per variant; the table."""
+    rows = ablate(options.scenario, options.seed)
     lines = [
         f"| {r['variant']} | failed: {r['failed']} | - | - | - |"
         if "failed" in r
@@ -118,7 +109,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ]
     write_report(
         "GP pipeline ablations",
-        f": scenario `{args.scenario}`, seed {args.seed}, one closed-loop episode per row.",
+        f": scenario `{options.scenario}`, seed {options.seed}, one closed-loop episode per row.",
         [
             "variant",
             "trajectory error [m]",
@@ -127,12 +118,14 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
             "ended early",
         ],
         lines,
-        args.out,
+        options.out,
         print,
-        command=command_text(prog or "auv-bench study ablations", argv),
+        command=options.command,
     )
     return 0
 
+
+main = command_line(AblationsOptions, run, "auv-bench study ablations", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

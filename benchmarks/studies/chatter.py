@@ -32,18 +32,18 @@ each passes; a sweep missing rows is reported as partial.
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy import signal
 
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import command_text, report_line
+from benchmarks.harness.provenance import report_line
 from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.studies.flown import high_pass
 from benchmarks.studies.pool_recording import RECDATA_DT, load_recording
@@ -55,7 +55,10 @@ __all__ = [
     "HIGH_PASS_HZ",
     "RECORDINGS",
     "WINDOW",
+    "ChatterOptions",
     "chatter_stats",
+    "main",
+    "run",
     "score",
     "signal_stats",
     "sweep_stats",
@@ -344,44 +347,38 @@ def _stand_in(item: str) -> tuple[str, str]:
     return method, row
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study chatter-target",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("--out", type=Path, default=Path("runs/chatter-calibration"))
-    parser.add_argument("--score", type=Path, metavar="SWEEP", help="score a candidate sweep")
-    parser.add_argument(
-        "--stand-in",
-        nargs="+",
-        default=[],
+@dataclass(frozen=True)
+class ChatterOptions(Options):
+    """``auv-bench study chatter-target``'s options."""
+
+    out: Path = option(Path("runs/chatter-calibration"), help="the study's folder")
+    score: Path | None = option(None, metavar="SWEEP", help="score a candidate sweep")
+    stand_in: tuple[str, ...] = option(
+        (),
         metavar="METHOD=ROW",
         help="score METHOD against the target row ROW (e.g. df-gp-qp=df-gp)",
     )
-    return parser
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    stand_in = dict(_stand_in(item) for item in args.stand_in)
+def run(options: ChatterOptions) -> int:
+    """The calibration target (or, ``--score``, a candidate's score against it)."""
+    stand_in = dict(_stand_in(item) for item in options.stand_in)
     table = target()
-    args.out.mkdir(parents=True, exist_ok=True)
-    words = command_text(prog or "auv-bench study chatter-target", argv)
-    if args.score is not None:
-        result = score(sweep_stats(args.score), table, stand_in)
-        write_atomic(args.out / "score.csv", result.to_csv(index=False, float_format="%.6g"))
+    options.out.mkdir(parents=True, exist_ok=True)
+    words = options.command
+    if options.score is not None:
+        result = score(sweep_stats(options.score), table, stand_in)
+        write_atomic(options.out / "score.csv", result.to_csv(index=False, float_format="%.6g"))
         rows = set(zip(table.method, table.axis, strict=True))
-        text = _score_markdown(result, args.score, words, rows)
-        write_atomic(args.out / "score.md", text)
+        text = _score_markdown(result, options.score, words, rows)
+        write_atomic(options.out / "score.md", text)
         print(text)
         return 0
-    write_atomic(args.out / "target.csv", table.to_csv(index=False, float_format="%.6g"))
+    write_atomic(options.out / "target.csv", table.to_csv(index=False, float_format="%.6g"))
     text = _markdown(table, words)
-    write_atomic(args.out / "target.md", text)
+    write_atomic(options.out / "target.md", text)
     print(text)
     return 0
+
+
+main = command_line(ChatterOptions, run, "auv-bench study chatter-target", __doc__)

@@ -23,8 +23,8 @@ reference is both the finest discretisation and the most physical cable.
 
 from __future__ import annotations
 
-import argparse
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypedDict
 
@@ -33,8 +33,9 @@ import numpy as np
 import pandas as pd
 
 import auv_gym  # noqa: F401  (registers the environments)
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.errors import UsageError
 from benchmarks.harness.metrics import path_error
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import code_version, git_commit
 from benchmarks.harness.runner import base_env
@@ -169,7 +170,7 @@ def _scenario_rows(
     return rows, ref_path
 
 
-def run(reference_step: float, out: Path | None) -> list[str]:
+def step_table(reference_step: float, out: Path | None) -> list[str]:
     rows = []
     for label, kwargs in MODES.items():
         kwargs = {"disturbance": "paper", **kwargs}
@@ -203,39 +204,35 @@ def run(reference_step: float, out: Path | None) -> list[str]:
     return rows
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study convergence",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
+@dataclass(frozen=True)
+class ConvergenceOptions(Options):
+    """``auv-bench study convergence``'s options."""
+
+    reference_step: float = option(0.0005, help="the fine physics step (s)")
+    scenario: tuple[str, ...] | None = option(None, help="pool scenarios: the step study")
+    steps: tuple[float, ...] = option(
+        (0.001, 0.0025, 0.005, 0.01, 0.0125, 0.025), help="physics steps (s) of the step study"
     )
-    parser.add_argument("--reference-step", type=float, default=0.0005)
-    parser.add_argument(
-        "--scenario", nargs="+", default=None, help="pool scenarios: the step study"
-    )
-    parser.add_argument(
-        "--steps", type=float, nargs="+", default=[0.001, 0.0025, 0.005, 0.01, 0.0125, 0.025]
-    )
-    parser.add_argument("--out", type=Path, default=None)
-    return parser
+    out: Path | None = option(None, help="also write the table here")
+
+    def __post_init__(self) -> None:
+        ratio = 0.05 / self.reference_step if self.reference_step > 0 else 0.0
+        if self.scenario is None and (ratio < 1 or abs(ratio - round(ratio)) > 1e-6):
+            raise UsageError("--reference-step must be positive and divide 0.05 s")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    if args.scenario is not None:
-        run_scenarios(args.scenario, args.steps, args.reference_step, args.out)
+def run(options: ConvergenceOptions) -> int:
+    """The open-water convergence table, or the pool's step study (``--scenario``)."""
+    if options.scenario is not None:
+        run_scenarios(
+            list(options.scenario), list(options.steps), options.reference_step, options.out
+        )
         return 0
-    ratio = 0.05 / args.reference_step if args.reference_step > 0 else 0.0
-    if ratio < 1 or abs(ratio - round(ratio)) > 1e-6:
-        parser.error("--reference-step must be positive and divide 0.05 s")
-    run(args.reference_step, args.out)
+    step_table(options.reference_step, options.out)
     return 0
 
+
+main = command_line(ConvergenceOptions, run, "auv-bench study convergence", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

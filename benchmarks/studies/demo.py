@@ -2,21 +2,21 @@
 PD baseline and by every registered method that can run here; prints the mean tracking
 error of each.
 
+Usage::
+
     auv-bench demo [--dofs 4] [--seed 0]
+
+The module imports no simulator until it runs: the CLI builds ``demo``'s parser from
+:class:`DemoOptions`.
 """
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
-import gymnasium as gym
-import numpy as np
-
-import auv_gym  # noqa: F401
-from benchmarks.harness.helptext import PlainHelpFormatter
-from benchmarks.harness.runner import run_episode
-from controllers.methods import METHODS, make_method
+from benchmarks.harness.options import Options, command_line, option
+from controllers.registry import METHODS
 
 
 def names() -> tuple[str, ...]:
@@ -26,7 +26,14 @@ def names() -> tuple[str, ...]:
 
 
 def rows(dofs: int = 4, seed: int = 0) -> Iterator[tuple[str, dict[str, float]]]:
-    """``(method, metrics)`` as each method's episode finishes (see :func:`run`)."""
+    """``(method, metrics)`` as each method's episode finishes (see :func:`run_all`)."""
+    import gymnasium as gym
+    import numpy as np
+
+    import auv_gym  # noqa: F401  (registers the environments)
+    from benchmarks.harness.runner import run_episode
+    from controllers.methods import make_method
+
     for name in names():
         disturbance = "zero" if name in METHODS and METHODS[name].disturbance_free else "paper"
         env = gym.make("auv_gym/BlueROV2-v1", dofs=dofs, disturbance=disturbance)
@@ -46,7 +53,7 @@ def rows(dofs: int = 4, seed: int = 0) -> Iterator[tuple[str, dict[str, float]]]
         )
 
 
-def run(
+def run_all(
     dofs: int = 4,
     seed: int = 0,
     each: Callable[[str, dict[str, float]], None] | None = None,
@@ -63,24 +70,18 @@ def run(
     return results
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench demo", description=__doc__, formatter_class=PlainHelpFormatter
-    )
-    parser.add_argument("--dofs", type=int, default=4, choices=(4, 6))
-    parser.add_argument("--seed", type=int, default=0)
-    return parser
+@dataclass(frozen=True)
+class DemoOptions(Options):
+    """``auv-bench demo``'s options."""
+
+    dofs: int = option(4, choices=(4, 6), help="4- or 6-DOF")
+    seed: int = option(0, help="the episode's seed")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
+def run(options: DemoOptions) -> int:
+    """Print a row per method as its episode finishes."""
     print(
-        f"lemniscate (83.8 s), paper disturbance, dofs={args.dofs}, seed={args.seed}; "
+        f"lemniscate (83.8 s), paper disturbance, dofs={options.dofs}, seed={options.seed}; "
         "position error after the first 2 s"
     )
     width = max(len("method"), *(len(n) for n in names()))
@@ -93,9 +94,11 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
             flush=True,
         )
 
-    run(args.dofs, args.seed, each=row)
+    run_all(options.dofs, options.seed, each=row)
     return 0
 
+
+main = command_line(DemoOptions, run, "auv-bench demo", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

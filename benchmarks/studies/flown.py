@@ -22,8 +22,8 @@ the learner recordings never enter this module. Two things are measured on them:
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +31,9 @@ import pandas as pd
 from scipy import signal
 
 from auv_gym.params import get_params
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import command_text, report_line
+from benchmarks.harness.provenance import report_line
 from benchmarks.studies.pool_recording import (
     DATA_DIR,
     RECDATA_DT,
@@ -44,12 +44,15 @@ from benchmarks.studies.pool_recording import (
 __all__ = [
     "HIGH_PASS_HZ",
     "WINDOW",
+    "FlownCalibrationOptions",
     "high_pass",
     "high_pass_std",
+    "main",
     "noise_to_add",
     "nominal_noise",
     "reference_velocity_fit",
     "replica_noise",
+    "run",
     "white_fraction",
 ]
 
@@ -205,23 +208,19 @@ def report(sweep: Path | None, out: Path, command: str = "") -> str:
     return text
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study flown-calibration",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("sweep", nargs="?", type=Path, help="a sweep with no-gp step logs")
-    parser.add_argument("--out", type=Path, default=Path("runs/flown-calibration"))
-    return parser
+@dataclass(frozen=True)
+class FlownCalibrationOptions(Options):
+    """``auv-bench study flown-calibration``'s options."""
+
+    sweep: Path | None = option(None, positional=True, help="a sweep with no-gp step logs")
+    out: Path = option(Path("runs/flown-calibration"), help="the study's folder")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    words = command_text(prog or "auv-bench study flown-calibration", argv)
-    print(report(args.sweep, args.out, words))
+def run(options: FlownCalibrationOptions) -> int:
+    """The calibration report."""
+    words = options.command
+    print(report(options.sweep, options.out, words))
     return 0
+
+
+main = command_line(FlownCalibrationOptions, run, "auv-bench study flown-calibration", __doc__)

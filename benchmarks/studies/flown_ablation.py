@@ -34,9 +34,9 @@ from typing import Any
 import pandas as pd
 
 from benchmarks.harness.grids import variant_text
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import command_text, report_line
+from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
 from benchmarks.harness.store import finished_runs
 from benchmarks.harness.sweep import sweep_variants
@@ -47,9 +47,11 @@ from controllers.authors import FLOWN
 __all__ = [
     "COUNTERFACTUALS",
     "METHODS",
+    "FlownAblationOptions",
     "FlownVariant",
     "ablation_table",
     "counterfactuals",
+    "main",
     "run",
     "variants",
 ]
@@ -146,7 +148,7 @@ def _scenario_text(variant: FlownVariant, seeds: int) -> str:
     )
 
 
-def run(out: Path, seeds: int = 10, jobs: int = 1, force: bool = False) -> None:
+def sweep(out: Path, seeds: int = 10, jobs: int = 1, force: bool = False) -> None:
     """Write every variant's scenario and sweep the missing runs (resumable)."""
     texts = ((v.name, _scenario_text(v, seeds)) for v in variants())
     sweep_variants(out, texts, jobs=jobs, force=force)
@@ -329,29 +331,25 @@ def _positive(text: str) -> int:
     return value
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study flown-ablation",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("--out", type=Path, default=Path("runs/flown-ablation"))
-    parser.add_argument("--seeds", type=_positive, default=10)
-    parser.add_argument("--jobs", type=_positive, default=1)
-    parser.add_argument("--force", action="store_true", help="replace runs of other settings")
-    parser.add_argument("--table-only", action="store_true", help="rebuild the table only")
-    return parser
+@dataclass(frozen=True)
+class FlownAblationOptions(Options):
+    """``auv-bench study flown-ablation``'s options."""
+
+    out: Path = option(Path("runs/flown-ablation"), help="the study's folder")
+    seeds: int = option(10, type=_positive, help="seeds per variant")
+    jobs: int = option(1, type=_positive, help="sweep workers")
+    force: bool = option(False, help="replace runs of other settings")
+    table_only: bool = option(False, help="rebuild the table only")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    if not args.table_only:
-        run(args.out, seeds=args.seeds, jobs=args.jobs, force=args.force)
-    words = command_text(prog or "auv-bench study flown-ablation", argv)
-    ablation_table(args.out, words)
-    print((args.out / "ablation.md").read_text())
+def run(options: FlownAblationOptions) -> int:
+    """Sweep the variants (unless ``--table-only``) and write the ablation table."""
+    if not options.table_only:
+        sweep(options.out, seeds=options.seeds, jobs=options.jobs, force=options.force)
+    words = options.command
+    ablation_table(options.out, words)
+    print((options.out / "ablation.md").read_text())
     return 0
+
+
+main = command_line(FlownAblationOptions, run, "auv-bench study flown-ablation", __doc__)

@@ -17,7 +17,7 @@ recordings (:data:`RECORDED_STD`).
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,7 @@ import pandas as pd
 from scipy.signal import welch
 
 from auv_gym.params import get_params
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.studies.replay import from_steps
@@ -105,46 +105,41 @@ def authors_noise(sweep: Path, method: str) -> list[tuple[float, float]]:
     return [(float(a), float(b)) for a, b in mean]
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study measurement-noise",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("sweep", type=Path)
-    parser.add_argument("--method", nargs="+", default=["no-gp"])
-    parser.add_argument("--params", default="table_i")
-    parser.add_argument("--authors", action="store_true", help="the measured-delta switch's")
-    return parser
+@dataclass(frozen=True)
+class MeasurementNoiseOptions(Options):
+    """``auv-bench study measurement-noise``'s options."""
+
+    sweep: Path = option(positional=True, help="a sweep with step logs")
+    method: tuple[str, ...] = option(("no-gp",), help="the method(s) whose runs to read")
+    params: str = option("table_i", help="the model the measured Delta is computed with")
+    authors: bool = option(False, help="the measured-delta switch's")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    if args.authors:
+def run(options: MeasurementNoiseOptions) -> int:
+    """The measured-Delta error's spread (or, ``--authors``, per window against the
+    recordings)."""
+    if options.authors:
         head = " | ".join(f"{lo:g}-{hi:g} s" for lo, hi in WINDOWS)
         print(f"| method | source | {head} |\n|---|---|" + "---:|" * len(WINDOWS))
-        for method in args.method:
-            ours = authors_noise(args.sweep, method)
+        for method in options.method:
+            ours = authors_noise(options.sweep, method)
             cells = " | ".join(f"{a:.2g} / {b:.2g}" for a, b in ours)
-            print(f"| {method} | {args.sweep} | {cells} |")
+            print(f"| {method} | {options.sweep} | {cells} |")
             if method in RECORDED_STD:
                 rec = " | ".join(f"{a:.2g} / {b:.2g}" for a, b in RECORDED_STD[method])
                 print(f"| {method} | recordings | {rec} |")
         return 0
-    args.method = args.method[0]
-    out = measurement_noise(args.sweep, args.method, args.params)
+    method = options.method[0]
+    out = measurement_noise(options.sweep, method, options.params)
     print(
-        f"{args.sweep} {args.method}, {out['seeds']} seeds: measured-Delta error std "
+        f"{options.sweep} {method}, {out['seeds']} seeds: measured-Delta error std "
         f"{out['std_x']:.3g} N (x), {out['std_y']:.3g} N (y); half of its power below "
         f"{out['half_power_hz']:.2g} Hz"
     )
     return 0
 
+
+main = command_line(MeasurementNoiseOptions, run, "auv-bench study measurement-noise", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -37,10 +37,11 @@ Both compare their mean with the ms columns of the scenario's sweep (``--compare
 
 from __future__ import annotations
 
-import argparse
 import statistics
+import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -49,7 +50,8 @@ import numpy as np
 
 import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.disturbances import POOL_WALL_ANCHOR
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.errors import UsageError
+from benchmarks.harness.options import Options, option
 from benchmarks.harness.outputs import write_report  # write_report: re-exported
 from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import scenario_env
@@ -100,7 +102,9 @@ BASELINE: tuple[str, tuple[str, dict[str, Any]]] = (
     "HalfCheetah-v5 (baseline)",
     ("HalfCheetah-v5", {}),
 )
-RESULTS = Path(__file__).resolve().parents[2] / "results"
+#: The committed results of the checkout the command runs in (a folder of the working
+#: directory, not of the installed package): the default ``--compare`` sweeps.
+RESULTS = Path("results")
 
 
 def _timed_rollout(env: gym.Env, actions: np.ndarray, seed: int) -> float:
@@ -415,97 +419,114 @@ def _acados(scenario: str, steps: int | None, repeats: int, out: Path | None) ->
     return True
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench perf",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
+def _positive(name: str, value: int | None) -> None:
+    if value is not None and value < 1:
+        raise UsageError(f"--{name} must be >= 1")
+
+
+@dataclass(frozen=True)
+class EnvOptions(Options):
+    """``auv-bench perf env``: environment steps per second vs HalfCheetah-v5."""
+
+    steps: int = option(5000, help="env steps per timed rollout")
+    repeats: int = option(3, help="timed rollouts per env")
+    out: Path | None = option(None, help="also write the table here")
+
+    def __post_init__(self) -> None:
+        _positive("steps", self.steps)
+        _positive("repeats", self.repeats)
+
+
+@dataclass(frozen=True)
+class EstimatorsOptions(Options):
+    """``auv-bench perf estimators``: the disturbance estimators' ms per step."""
+
+    scenario: str = option("paper-sim", help="scenario whose closed loop is timed")
+    steps: int | None = option(None, help="control steps (default: the whole episode)")
+    compare: Path | None = option(
+        None,
+        help="sweep folder whose ms columns to compare with (default results/SCENARIO when "
+        "it exists)",
     )
-    sub = parser.add_subparsers(dest="what", required=True)
-    p_env = sub.add_parser("env", help="environment steps per second vs HalfCheetah-v5")
-    p_env.add_argument("--steps", type=int, default=5000)
-    p_env.add_argument("--repeats", type=int, default=3)
-    p_env.add_argument("--out", type=Path, default=None, help="also write the table here")
+    out: Path | None = option(None, help="also write the table here")
 
-    def _workload(p: argparse.ArgumentParser, stride: bool) -> None:
-        p.add_argument(
-            "--scenario",
-            default="paper-sim",
-            help="scenario whose closed loop is timed (default paper-sim)",
-        )
-        p.add_argument(
-            "--steps",
-            type=int,
-            default=None,
-            help="control steps (default: the whole episode, as a sweep)",
-        )
-        if stride:
-            p.add_argument(
-                "--ipopt-stride",
-                type=int,
-                default=8,
-                help="solve IPOPT at every k-th closed-loop state (default 8)",
-            )
-        p.add_argument(
-            "--compare",
-            type=Path,
-            default=None,
-            help="sweep folder whose ms columns to compare with (default "
-            "results/SCENARIO when it exists)",
-        )
-        p.add_argument("--out", type=Path, default=None, help="also write the table here")
+    def __post_init__(self) -> None:
+        _positive("steps", self.steps)
 
-    _workload(sub.add_parser("mpc", help="RTI NMPC ms per step vs the IPOPT reference"), True)
-    _workload(sub.add_parser("estimators", help="disturbance estimators' ms per step"), False)
-    p_acados = sub.add_parser("acados", help="the RTI beside acados, same OCP, same process")
-    p_acados.add_argument("--scenario", default="paper-sim")
-    p_acados.add_argument("--steps", type=int, default=None)
-    p_acados.add_argument("--repeats", type=int, default=5)
-    p_acados.add_argument("--out", type=Path, default=None)
-    return parser
+    def compared(self) -> Path | None:
+        """The sweep to compare with: ``compare``, else the committed ``results/SCENARIO``
+        of this checkout when there is one."""
+        if self.compare is None and (RESULTS / self.scenario).is_dir():
+            return RESULTS / self.scenario
+        return self.compare
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
+@dataclass(frozen=True)
+class MpcOptions(EstimatorsOptions):
+    """``auv-bench perf mpc``: RTI NMPC ms per step vs the IPOPT reference."""
+
+    ipopt_stride: int = option(8, help="solve IPOPT at every k-th closed-loop state")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _positive("ipopt-stride", self.ipopt_stride)
+
+
+@dataclass(frozen=True)
+class AcadosOptions(Options):
+    """``auv-bench perf acados``: the RTI beside acados, same OCP, same process."""
+
+    scenario: str = option("paper-sim", help="scenario whose closed loop is timed")
+    steps: int | None = option(None, help="control steps (default: the whole episode)")
+    repeats: int = option(5, help="timed episodes per solver")
+    out: Path | None = option(None, help="also write the table here")
+
+    def __post_init__(self) -> None:
+        _positive("steps", self.steps)
+        _positive("repeats", self.repeats)
+
+
+def _pinned() -> None:
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)  # BLAS/OpenMP pools pinned: timings measure code, not contention
-    if args.what == "env":
-        if args.steps < 1 or args.repeats < 1:
-            parser.error("--steps and --repeats must be >= 1")
-        run_env(args.steps, args.repeats, args.out)
-    elif args.what == "acados":
-        if args.repeats < 1 or (args.steps is not None and args.steps < 1):
-            parser.error("--steps and --repeats must be >= 1")
-        if not _acados(args.scenario, args.steps, args.repeats, args.out):
-            parser.exit(2, "auv-bench perf acados: acados is not installed\n")
-    else:
-        if args.steps is not None and args.steps < 1:
-            parser.error("--steps must be >= 1")
-        compare = args.compare
-        if compare is None and (RESULTS / args.scenario).is_dir():
-            compare = RESULTS / args.scenario
-        if args.what == "mpc":
-            if args.ipopt_stride < 1:
-                parser.error("--ipopt-stride must be >= 1")
-            run_mpc(
-                args.steps, args.ipopt_stride, args.out, scenario=args.scenario, compare=compare
-            )
-            _acados(
-                args.scenario,
-                args.steps,
-                3,
-                None if args.out is None else args.out.with_name("perf_mpc_acados.md"),
-            )
-        else:
-            run_estimators(args.steps, args.out, scenario=args.scenario, compare=compare)
+
+
+def env(options: EnvOptions) -> int:
+    """``auv-bench perf env``."""
+    _pinned()
+    run_env(options.steps, options.repeats, options.out)
     return 0
 
 
-if __name__ == "__main__":
-    raise SystemExit(main())
+def mpc(options: MpcOptions) -> int:
+    """``auv-bench perf mpc`` (and acados beside it, 3 repeats, when installed)."""
+    _pinned()
+    run_mpc(
+        options.steps,
+        options.ipopt_stride,
+        options.out,
+        scenario=options.scenario,
+        compare=options.compared(),
+    )
+    beside = None if options.out is None else options.out.with_name("perf_mpc_acados.md")
+    _acados(options.scenario, options.steps, 3, beside)
+    return 0
+
+
+def estimators(options: EstimatorsOptions) -> int:
+    """``auv-bench perf estimators``."""
+    _pinned()
+    run_estimators(
+        options.steps, options.out, scenario=options.scenario, compare=options.compared()
+    )
+    return 0
+
+
+def acados(options: AcadosOptions) -> int:
+    """``auv-bench perf acados``: exit status 2 when acados is not installed."""
+    _pinned()
+    if not _acados(options.scenario, options.steps, options.repeats, options.out):
+        print("auv-bench perf acados: acados is not installed", file=sys.stderr)
+        return 2
+    return 0

@@ -14,22 +14,27 @@ their ratio (on / off), measured in the same run.
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 
 import auv_gym  # noqa: F401  (registers the ids)
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.errors import UsageError
 from benchmarks.harness.job import pin_threads
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_report
-from benchmarks.harness.provenance import command_text
 from benchmarks.harness.runner import run_episode
 from benchmarks.harness.scenarios import load_scenario
 
-__all__ = ["episode_seconds", "main"]
+__all__ = [
+    "PerfPrepareOptions",
+    "episode_seconds",
+    "main",
+    "run",
+]
 
 
 def episode_seconds(method: str, seed: int, skip: bool) -> float:
@@ -52,51 +57,50 @@ def episode_seconds(method: str, seed: int, skip: bool) -> float:
     return seconds
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench perf prepare",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
+@dataclass(frozen=True)
+class PerfPrepareOptions(Options):
+    """``auv-bench perf prepare``'s options."""
+
+    methods: tuple[str, ...] = option(
+        ("df-gp", "lambda-1.0", "gp-mpc", "no-gp"), help="methods timed, in this order"
     )
-    parser.add_argument("--methods", nargs="+", default=["df-gp", "lambda-1.0", "gp-mpc", "no-gp"])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--out", type=Path, default=None, help="also write the report here")
-    return parser
+    repeats: int = option(3, help="episodes (seeds) per method and setting")
+    out: Path | None = option(None, help="also write the report here")
+
+    def __post_init__(self) -> None:
+        if self.repeats < 1:
+            raise UsageError("--repeats must be >= 1")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    if args.repeats < 1:
-        parser.error("--repeats must be >= 1")
+def run(options: PerfPrepareOptions) -> int:
+    """Time episodes with the skip of thrown-away preparations off and on."""
     pin_threads()
     times: dict[tuple[str, bool], list[float]] = {}
-    for seed in range(args.repeats):
+    for seed in range(options.repeats):
         for skip in (False, True):  # alternating: drifts of the machine hit both alike
-            for method in args.methods:
+            for method in options.methods:
                 times.setdefault((method, skip), []).append(episode_seconds(method, seed, skip))
     rows = []
-    for method in args.methods:
+    for method in options.methods:
         off = statistics.median(times[(method, False)])
         on = statistics.median(times[(method, True)])
         rows.append(f"| {method} | {off:.2f} | {on:.2f} | {on / off:.3f} |")
     write_report(
         "Skipping thrown-away RTI preparations",
-        f": one `paper-sim` episode per method and seed (seeds 0-{args.repeats - 1}), skip off "
+        f": one `paper-sim` episode per method and seed (seeds 0-{options.repeats - 1}), skip off "
         "and on alternating in one process, one BLAS thread; median wall time. no-gp is the "
         "null control: its preparations are used every step (its Delta is always 0), so the "
         "skip never acts and its ratio shows the machine's noise.",
         ["method", "off [s]", "on [s]", "on / off"],
         rows,
-        args.out,
+        options.out,
         print,
-        command=command_text(prog or "auv-bench perf prepare", argv),
+        command=options.command,
     )
     return 0
 
+
+main = command_line(PerfPrepareOptions, run, "auv-bench perf prepare", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

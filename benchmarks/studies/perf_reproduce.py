@@ -14,18 +14,22 @@ the report says which commit ran it.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 from benchmarks.harness.errors import UsageError
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_report
-from benchmarks.harness.provenance import command_text
 
-__all__ = ["build_parser", "main", "method_rows"]
+__all__ = [
+    "PerfReproduceOptions",
+    "main",
+    "method_rows",
+    "run",
+]
 
 #: The baseline of the ratios.
 BASELINE = "no-gp"
@@ -56,23 +60,17 @@ def method_rows(sweep: Path) -> tuple[dict[str, dict[str, float]], set[str]]:
     return means, commits
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench perf reproduce",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("sweep", nargs="?", type=Path, default=Path("runs/paper-sim"))
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
-    return parser
+@dataclass(frozen=True)
+class PerfReproduceOptions(Options):
+    """``auv-bench perf reproduce``'s options."""
+
+    sweep: Path = option(Path("runs/paper-sim"), positional=True, help="a reproduce sweep")
+    out: Path | None = option(None, help="also write the table here")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
-    args = build_parser(prog).parse_args(argv)
-    means, commits = method_rows(args.sweep)
+def run(options: PerfReproduceOptions) -> int:
+    """Where the sweep's time went, per method."""
+    means, commits = method_rows(options.sweep)
     base = means.get(BASELINE, {}).get("wall", math.nan)
     total = sum(row["wall"] * row["runs"] for row in means.values())
     rows = []
@@ -89,7 +87,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         f"| all | {sum(r['runs'] for r in means.values()):.0f} | {total:.0f} (sum) | | | | |"
     )
     note = (
-        f": the runs of `{args.sweep}` (made on commit {', '.join(sorted(commits))}), "
+        f": the runs of `{options.sweep}` (made on commit {', '.join(sorted(commits))}), "
         f"each method's mean run; ratio = its wall time over {BASELINE}'s. The rest is the env's "
         "steps, the harness, the run's set-up and its step log."
     )
@@ -98,12 +96,14 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         note,
         ["method", "runs", "wall [s]", f"/ {BASELINE}", "controller act", "prepare", "rest"],
         rows,
-        args.out,
+        options.out,
         print,
-        command=command_text(prog or "auv-bench perf reproduce", argv),
+        command=options.command,
     )
     return 0
 
+
+main = command_line(PerfReproduceOptions, run, "auv-bench perf reproduce", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -16,16 +16,15 @@ the env at every step), PPO only -- what a residual family's training costs per 
 
 from __future__ import annotations
 
-import argparse
 import time
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_report
-from benchmarks.harness.provenance import command_text
 from benchmarks.rl.train import make_training_env
 
 
@@ -74,32 +73,23 @@ def learn_rate(algo: str, steps: int, seed: int = 0, residual: str | None = None
     return rate
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench perf rl",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("--ppo-steps", type=int, default=20_480)
-    parser.add_argument("--sac-steps", type=int, default=3_000)
-    parser.add_argument(
-        "--residual",
+@dataclass(frozen=True)
+class PerfRLOptions(Options):
+    """``auv-bench perf rl``'s options."""
+
+    ppo_steps: int = option(20_480, help="PPO steps timed")
+    sac_steps: int = option(3_000, help="SAC steps timed")
+    residual: tuple[str, ...] = option(
+        (),
         nargs="*",
-        default=[],
         metavar="METHOD",
         help="also time the residual training env on these base methods (PPO)",
     )
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
-    return parser
+    out: Path | None = option(None, help="also write the table here")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
+def run(options: PerfRLOptions) -> int:
+    """Time the training env and SB3's learn calls (one process, one thread)."""
     import torch
     from threadpoolctl import threadpool_limits
 
@@ -107,23 +97,23 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     threadpool_limits(1)
     env = env_rate()
     rows = [f"| training env, random actions | {env:,.0f} | 100 % env |"]
-    for algo, steps in (("ppo", args.ppo_steps), ("sac", args.sac_steps)):
+    for algo, steps in (("ppo", options.ppo_steps), ("sac", options.sac_steps)):
         rate = learn_rate(algo, steps)
         share = 100.0 * rate / env  # env time / wall time = (steps / env) / (steps / rate)
         rows.append(
             f"| {algo.upper()} learn ({steps:,} steps) | {rate:,.0f} | "
             f"{share:.0f} % env, {100 - share:.0f} % SB3 |"
         )
-    for base in args.residual:
+    for base in options.residual:
         rate_env = env_rate(2000, residual=base)
         rows.append(
             f"| residual env on {base}, random residuals | {rate_env:,.0f} | "
             f"100 % env ({env / rate_env:.1f}x the plain env's time per step) |"
         )
-        rate = learn_rate("ppo", args.ppo_steps, residual=base)
+        rate = learn_rate("ppo", options.ppo_steps, residual=base)
         share = 100.0 * rate / rate_env
         rows.append(
-            f"| PPO learn on {base} ({args.ppo_steps:,} steps) | {rate:,.0f} | "
+            f"| PPO learn on {base} ({options.ppo_steps:,} steps) | {rate:,.0f} | "
             f"{share:.0f} % env, {100 - share:.0f} % SB3 |"
         )
     write_report(
@@ -132,12 +122,14 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         "count divided by the env's own rate.",
         ["what", "env steps/s", "where the time goes"],
         rows,
-        args.out,
+        options.out,
         print,
-        command=command_text(prog or "auv-bench perf rl", argv),
+        command=options.command,
     )
     return 0
 
+
+main = command_line(PerfRLOptions, run, "auv-bench perf rl", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

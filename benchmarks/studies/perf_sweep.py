@@ -12,14 +12,14 @@ imports; the two local sweeps bound the noise. Each run pins its BLAS/torch thre
 
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.errors import UsageError
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_report
-from benchmarks.harness.provenance import command_text
 from benchmarks.harness.scenarios import Scenario, load_scenario
 from benchmarks.harness.sweep import run_sweep
 
@@ -43,47 +43,43 @@ def _timed_sweep(scenario: Scenario, out: Path, seeds: int, jobs: int, executor:
     return time.perf_counter() - start
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench perf sweep",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
-    return parser
+@dataclass(frozen=True)
+class PerfSweepOptions(Options):
+    """``auv-bench perf sweep``'s options."""
+
+    seeds: int = option(10, help="seeds per method (2 methods)")
+    jobs: int = option(2, help="workers of each executor")
+    out: Path | None = option(None, help="also write the table here")
+
+    def __post_init__(self) -> None:
+        if self.jobs < 1 or self.seeds < 1:
+            raise UsageError(f"--jobs and --seeds must be >= 1, got {self.jobs} and {self.seeds}")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    if args.jobs < 1 or args.seeds < 1:
-        parser.error(f"--jobs and --seeds must be >= 1, got {args.jobs} and {args.seeds}")
+def run(options: PerfSweepOptions) -> int:
+    """Time the local and the Ray executors on the same small sweep."""
     from benchmarks.executors.ray import ray_session, require_ray
 
     require_ray()
-    runs = 2 * args.seeds
+    runs = 2 * options.seeds
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "perf-sweep.toml"
         path.write_text(SCENARIO)
         scenario = load_scenario(path)
-        times = {"local": _timed_sweep(scenario, Path(tmp, "a"), args.seeds, args.jobs, "local")}
+        times = {
+            "local": _timed_sweep(scenario, Path(tmp, "a"), options.seeds, options.jobs, "local")
+        }
         start = time.perf_counter()
-        with ray_session(None, args.jobs):
+        with ray_session(None, options.jobs):
             init = time.perf_counter() - start
             times["ray, cold workers"] = _timed_sweep(
-                scenario, Path(tmp, "b"), args.seeds, args.jobs, "ray"
+                scenario, Path(tmp, "b"), options.seeds, options.jobs, "ray"
             )
             times["ray, warm workers"] = _timed_sweep(
-                scenario, Path(tmp, "c"), args.seeds, args.jobs, "ray"
+                scenario, Path(tmp, "c"), options.seeds, options.jobs, "ray"
             )
         times["local, again"] = _timed_sweep(
-            scenario, Path(tmp, "d"), args.seeds, args.jobs, "local"
+            scenario, Path(tmp, "d"), options.seeds, options.jobs, "local"
         )
     base = (times["local"] + times["local, again"]) / 2
     rows = [
@@ -95,16 +91,18 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     rows.append(f"| starting the local Ray instance (once) | {init:.2f} | - | - |")
     write_report(
         "Sweep executors: Ray against the local process pool",
-        f": {runs} runs (2 methods x {args.seeds} seeds of a 5 s episode), {args.jobs} "
+        f": {runs} runs (2 methods x {options.seeds} seeds of a 5 s episode), {options.jobs} "
         "workers; overhead = (ray - mean of the two local sweeps) / runs.",
         ["sweep", "wall [s]", "per run [s]", "Ray overhead per run [s]"],
         rows,
-        args.out,
+        options.out,
         print,
-        command=command_text(prog or "auv-bench perf sweep", argv),
+        command=options.command,
     )
     return 0
 
+
+main = command_line(PerfSweepOptions, run, "auv-bench perf sweep", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

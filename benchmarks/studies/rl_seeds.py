@@ -28,11 +28,11 @@ trained families, but a plant, tether model or sensor model the training never h
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 from collections.abc import Iterable
 from contextlib import AbstractContextManager
+from dataclasses import dataclass
 from pathlib import Path
 from unittest import mock
 
@@ -40,9 +40,9 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.harness.errors import UsageError
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import command_text, report_line
+from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import read_summary
 from benchmarks.report.aggregate import iqm, performance_profile, stratified_bootstrap_ci
@@ -52,10 +52,12 @@ __all__ = [
     "ENDED_EARLY_SCORE",
     "MPC_METHODS",
     "SPLITS",
+    "RLSeedsOptions",
     "collect",
     "discover",
     "evaluate",
     "main",
+    "run",
     "scenario_rows",
 ]
 
@@ -388,58 +390,49 @@ def plot_profiles(runs: pd.DataFrame, path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study rl-seeds",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
+@dataclass(frozen=True)
+class RLSeedsOptions(Options):
+    """``auv-bench study rl-seeds``'s options."""
+
+    policies: Path = option(positional=True, help="folder of <family>-seed<k> runs")
+    families: tuple[str, ...] = option(("ppo", "sac"), help="the families to judge")
+    scenarios: tuple[str, ...] = option(tuple(SPLITS), choices=tuple(SPLITS), help="where")
+    jobs: int = option(2, help="sweep workers")
+    results: Path = option(Path("results"), help="MPC sweeps")
+    out: Path = option(Path("runs/rl-seeds-eval"), help="the study's folder")
+    reps: int = option(2000, help="bootstrap resamples")
+    trust_policies: bool = option(
+        False, help="load POLICIES' pickles (they can run code: only policies you trained)"
     )
-    parser.add_argument("policies", type=Path, help="folder of <family>-seed<k> runs")
-    parser.add_argument("--families", nargs="+", default=["ppo", "sac"])
-    parser.add_argument("--scenarios", nargs="+", default=list(SPLITS), choices=list(SPLITS))
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--results", type=Path, default=Path("results"), help="MPC sweeps")
-    parser.add_argument("--out", type=Path, default=Path("runs/rl-seeds-eval"))
-    parser.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
-    parser.add_argument(
-        "--trust-policies",
-        action="store_true",
-        help="load POLICIES' pickles (they can run code: only policies you trained)",
-    )
-    return parser
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    found = discover(args.policies, args.families)
-    trusted = args.trust_policies or os.environ.get("AUV_GYM_TRUST_POLICIES") == "1"
+def run(options: RLSeedsOptions) -> int:
+    """Evaluate every seed of the families in the scenarios and write the tables."""
+    found = discover(options.policies, options.families)
+    trusted = options.trust_policies or os.environ.get("AUV_GYM_TRUST_POLICIES") == "1"
     if not trusted:
-        parser.exit(
-            2,
-            f"{parser.prog}: error: the policies under {args.policies} are pickles (SB3's "
-            "files and vecnormalize.pkl can run code when loaded); pass --trust-policies "
-            "if you trained them, or set AUV_GYM_TRUST_POLICIES=1\n",
+        raise UsageError(
+            f"the policies under {options.policies} are pickles (SB3's files and "
+            "vecnormalize.pkl can run code when loaded); pass --trust-policies if you trained "
+            "them, or set AUV_GYM_TRUST_POLICIES=1"
         )
-    if args.trust_policies:
+    if options.trust_policies:
         os.environ["AUV_GYM_TRUST_POLICIES"] = "1"  # this process and its sweep's workers
-    evaluate(found, args.scenarios, args.out, args.jobs)
-    runs = collect(found, args.scenarios, args.out, args.results)
-    write_atomic(args.out / "runs.csv", runs.to_csv(index=False))
-    table = scenario_rows(runs, args.reps)
-    agg = aggregate_rows(runs, args.reps)
-    plot_profiles(runs, args.out / "profiles.png")
-    command = command_text(prog or "auv-bench study rl-seeds", argv)
+    evaluate(found, options.scenarios, options.out, options.jobs)
+    runs = collect(found, options.scenarios, options.out, options.results)
+    write_atomic(options.out / "runs.csv", runs.to_csv(index=False))
+    table = scenario_rows(runs, options.reps)
+    agg = aggregate_rows(runs, options.reps)
+    plot_profiles(runs, options.out / "profiles.png")
+    command = options.command
     facts = {
         "policies": sorted(p.name for by in found.values() for p in by.values()),
     }
-    print(write_tables(table, agg, args.out, command, facts))
+    print(write_tables(table, agg, options.out, command, facts))
     return 0
 
+
+main = command_line(RLSeedsOptions, run, "auv-bench study rl-seeds", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -17,16 +17,16 @@ the luckiest).
 
 from __future__ import annotations
 
-import argparse
 import json
 import pickle
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.errors import UsageError
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_report
-from benchmarks.harness.provenance import command_text
 from benchmarks.rl.train import SCENE_SCENARIOS, evaluate
 
 #: (sensors, dofs, scene) of each validation kind (the pool scene uses its scenario's own).
@@ -82,38 +82,28 @@ def median_run(means: dict[str, float]) -> str:
     return ranked[(len(ranked) - 1) // 2]
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study rl-validation",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
+@dataclass(frozen=True)
+class RLValidationOptions(Options):
+    """``auv-bench study rl-validation``'s options."""
+
+    dirs: tuple[Path, ...] = option(positional=True, help="training folders (train.json)")
+    episodes: int = option(3, help="fixed random tasks per kind")
+    out: Path | None = option(None, help="also write the table here")
+    trust_policies: bool = option(
+        False, help="load these folders' pickles (they can run code: only policies you trained)"
     )
-    parser.add_argument("dirs", nargs="+", type=Path)
-    parser.add_argument("--episodes", type=int, default=3)
-    parser.add_argument("--out", type=Path, default=None, help="also write the table here")
-    parser.add_argument(
-        "--trust-policies",
-        action="store_true",
-        help="load these folders' pickles (they can run code: only policies you trained)",
-    )
-    return parser
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line: ``argv`` (default ``sys.argv[1:]``), ``prog`` its name in
-    usage messages (``auv-bench ...`` when run from there)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
+def run(options: RLValidationOptions) -> int:
+    """Score each folder's policy on the validation tasks; name each algorithm's median."""
     rows = []
     by_algo: dict[str, dict[str, float]] = {}
-    for folder in args.dirs:
+    for folder in options.dirs:
         facts = json.loads((folder / "train.json").read_text())
         try:
-            scores = validate(folder, args.episodes, trust=args.trust_policies or None)
+            scores = validate(folder, options.episodes, trust=options.trust_policies or None)
         except PermissionError as exc:
-            parser.exit(2, f"{parser.prog}: error: {exc} (or pass --trust-policies)\n")
+            raise UsageError(f"{exc} (or pass --trust-policies)") from None
         by_algo.setdefault(facts["algo"], {})[str(folder)] = scores["mean"]
         rows.append(
             f"| {folder} | {facts['algo']} | {facts['timesteps']:,} | "
@@ -123,19 +113,21 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     kinds = [kind_name(*kind) for kind in KINDS]
     write_report(
         "RL validation returns",
-        f": {args.episodes} fixed random tasks per kind (seeds 10,000+), deterministic "
+        f": {options.episodes} fixed random tasks per kind (seeds 10,000+), deterministic "
         "policy, the env's reward without the training bonus (0 is perfect tracking at zero "
         "effort). Median run of each algorithm (the one to ship): "
         + "; ".join(f"{algo}: `{median_run(m)}`" for algo, m in sorted(by_algo.items()))
         + ".",
         ["policy", "algo", "steps", *(f"return ({k})" for k in kinds), "mean"],
         rows,
-        args.out,
+        options.out,
         print,
-        command=command_text(prog or "auv-bench study rl-validation", argv),
+        command=options.command,
     )
     return 0
 
+
+main = command_line(RLValidationOptions, run, "auv-bench study rl-validation", __doc__)
 
 if __name__ == "__main__":
     raise SystemExit(main())

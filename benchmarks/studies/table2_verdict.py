@@ -28,26 +28,36 @@ reproduced.
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pandas as pd
 
-from benchmarks.harness.helptext import PlainHelpFormatter
 from benchmarks.harness.metrics import path_error
+from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_atomic
-from benchmarks.harness.provenance import command_text, report_line
+from benchmarks.harness.provenance import report_line
 from benchmarks.harness.runner import base_env
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.harness.store import finished_runs, read_steps
 from benchmarks.report.intervals import detectable_difference, paired_intervals, welch_interval
 from benchmarks.report.tables import load_results
 
-__all__ = ["LAMBDAS", "WINDOW_START", "pair_verdict", "row_table", "verdict", "window_errors"]
+__all__ = [
+    "LAMBDAS",
+    "WINDOW_START",
+    "Table2VerdictOptions",
+    "main",
+    "pair_verdict",
+    "row_table",
+    "run",
+    "verdict",
+    "window_errors",
+]
 
 #: Start (s) of the window scored beside the whole run -- the runs end at the trajectory's end.
 WINDOW_START = 30.0
@@ -249,33 +259,29 @@ def _markdown(
     return "\n".join(lines) + "\n"
 
 
-def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
-    """The study's options (``prog``: its name in usage messages); :func:`main` parses
-    and runs them, and every committed ``Command:`` line is checked against it."""
-    parser = argparse.ArgumentParser(
-        prog=prog or "auv-bench study table2-verdict",
-        description=__doc__,
-        formatter_class=PlainHelpFormatter,
-    )
-    parser.add_argument("sweep", type=Path, help="a finished sweep of the Table II rows")
-    parser.add_argument("--out", type=Path, default=None, help="default: the sweep folder")
-    parser.add_argument("--label", default="", help="a line under the heading")
-    return parser
+@dataclass(frozen=True)
+class Table2VerdictOptions(Options):
+    """``auv-bench study table2-verdict``'s options."""
+
+    sweep: Path = option(positional=True, help="a finished sweep of the Table II rows")
+    out: Path | None = option(None, help="default: the sweep folder")
+    label: str = option("", help="a line under the heading")
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    """The study's command line (module docstring)."""
-    parser = build_parser(prog)
-    args = parser.parse_args(argv)
-    out = args.out or args.sweep
-    results = load_results(args.sweep).merge(window_errors(args.sweep), on=["method", "seed"])
-    paper = load_scenario(args.sweep / "scenario.toml").paper
+def run(options: Table2VerdictOptions) -> int:
+    """The verdict tables of the sweep."""
+    out = options.out or options.sweep
+    results = load_results(options.sweep).merge(window_errors(options.sweep), on=["method", "seed"])
+    paper = load_scenario(options.sweep / "scenario.toml").paper
     rows, pairs = row_table(results, paper), verdict(results, paper)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "verdict-rows.csv", rows.to_csv(index=False, float_format="%.6g"))
     write_atomic(out / "verdict-pairs.csv", pairs.to_csv(index=False, float_format="%.6g"))
-    words = command_text(prog or "auv-bench study table2-verdict", argv)
-    text = _markdown(rows, pairs, args.sweep, args.label, words)
+    words = options.command
+    text = _markdown(rows, pairs, options.sweep, options.label, words)
     write_atomic(out / "verdict.md", text)
     print(text)
     return 0
+
+
+main = command_line(Table2VerdictOptions, run, "auv-bench study table2-verdict", __doc__)
