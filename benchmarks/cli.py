@@ -82,6 +82,59 @@ STUDIES: dict[str, tuple[str, str, str]] = {
     "flown-calibration": ("benchmarks.studies.flown", "FlownCalibrationOptions", "run"),
     "table2-verdict": ("benchmarks.studies.table2_verdict", "Table2VerdictOptions", "run"),
 }
+#: The commands that are studies -- name -> (module, options dataclass, run function, help).
+#: The parser of the one being run is built from its dataclass (:func:`_parser`), so only
+#: that module is imported.
+TOP_STUDIES: dict[str, tuple[str, str, str, str]] = {
+    "demo": (
+        "benchmarks.studies.demo",
+        "DemoOptions",
+        "run",
+        "one seed of the PD baseline and every method (a quick look)",
+    ),
+    "replay": (
+        "benchmarks.studies.replay",
+        "ReplayOptions",
+        "run",
+        "step the estimators offline through a recorded log",
+    ),
+    "calibrate": (
+        "benchmarks.studies.calibrate",
+        "CalibrateOptions",
+        "run",
+        "fit a pool scenario's nominal run to the real one",
+    ),
+    "identify": (
+        "benchmarks.studies.identify",
+        "IdentifyOptions",
+        "run",
+        "fit the unmodelled force of real nominal recordings",
+    ),
+    "prediction": (
+        "benchmarks.studies.real_runs",
+        "PredictionOptions",
+        "run_prediction",
+        "a replica sweep's prediction of the real runs",
+    ),
+    "real-runs": (
+        "benchmarks.studies.real_runs",
+        "RealRunsOptions",
+        "run",
+        "the real pool runs as evidence (table, tests, figure)",
+    ),
+    "power": (
+        "benchmarks.studies.power",
+        "PowerOptions",
+        "run",
+        "runs per arm a two-arm test needs (two-sided Welch), or what n runs can detect",
+    ),
+    "authors-ablation": (
+        "benchmarks.studies.authors_ablation",
+        "AuthorsAblationOptions",
+        "run",
+        "each authors' switch added to ours / removed",
+    ),
+}
 #: The most seeds one sweep takes (``--seeds``, a scenario's ``seeds``).
 MAX_SEEDS = 10_000
 
@@ -155,6 +208,11 @@ class _DefaultsFormatter(argparse.HelpFormatter):
         return text
 
 
+class _StudyFormatter(PlainHelpFormatter, _DefaultsFormatter):
+    """A study command's help: its module docstring as plain text, line breaks kept, and
+    the options' defaults."""
+
+
 def _version() -> str:
     from benchmarks.harness.provenance import code_version, git_commit
 
@@ -162,7 +220,9 @@ def _version() -> str:
     return f"auv-bench {code_version()}" + (f" (commit {commit})" if commit else "")
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
+    """The CLI's parser; the arguments of the study command ``wanted`` (a key of
+    :data:`TOP_STUDIES`) are built from its options dataclass, the others' are not needed."""
     parser = _Parser(
         prog="auv-bench",
         description=__doc__,
@@ -276,11 +336,6 @@ def _parser() -> argparse.ArgumentParser:
     )
     study.add_argument("name", choices=list(STUDIES), help="which study")
     study.add_argument("options", nargs=argparse.REMAINDER, help="the study's options")
-    demo = command("demo", help="one seed of the PD baseline and every method (a quick look)")
-    from benchmarks.harness.options import add_arguments
-    from benchmarks.studies.demo import DemoOptions
-
-    add_arguments(demo, DemoOptions)
     rl = command("train-rl", help="train a stable-baselines3 policy (needs the rl extra)")
     rl.add_argument("--algo", choices=("sac", "ppo"), default=None, help="default sac")
     rl.add_argument(
@@ -378,68 +433,17 @@ def _parser() -> argparse.ArgumentParser:
     video.add_argument("--width", type=_positive, default=480)
     video.add_argument("--height", type=_positive, default=360)
     video.add_argument("--arrow-scale", type=float, default=0.15, help="m per N of disturbance")
-    replay = command("replay", help="step the estimators offline through a recorded log")
-    replay.add_argument(
-        "log", help="log file (benchmarks/data/pool-recording/real_nogp1.txt is the real pool run)"
-    )
-    replay.add_argument("--format", choices=("recdata", "csv"), default="recdata")
-    replay.add_argument("--methods", nargs="+", help="subset of the estimator methods")
-    replay.add_argument(
-        "--params",
-        default="table_i",
-        help="model parameters for csv logs (m/s^2 scale; default table_i)",
-    )
-    replay.add_argument("--out", type=Path, help="default runs/replay/<log name>")
-    cal = command("calibrate", help="fit a pool scenario's nominal run to the real one")
-    cal.add_argument("scenario", nargs="?", default="pool-tether")
-    cal.add_argument("--seeds", type=_positive, default=3)
-    cal.add_argument("--sensors", help="sensor preset replacing the scenario's (e.g. bluerov2)")
-    cal.add_argument("--out", type=Path, help="default runs/calibration/SCENARIO[-SENSORS]")
-    ident = command("identify", help="fit the unmodelled force of real nominal recordings")
-    ident.add_argument("logs", nargs="*", type=Path, help="recdata files (default: nominal/)")
-    ident.add_argument("--out", type=Path, default=Path("runs/identify"))
-    pred = command("prediction", help="a replica sweep's prediction of the real runs")
-    pred.add_argument("sweep", type=Path)
-    pred.add_argument("--out", type=Path, help="default: the sweep folder")
-    real = command("real-runs", help="the real pool runs as evidence (table, tests, figure)")
-    real.add_argument("logs", nargs="*", type=Path, help="recdata files (default: all shipped)")
-    real.add_argument("--replica", type=Path, help="a replica sweep to compare with")
-    real.add_argument("--out", type=Path, default=Path("runs/real-runs"))
-    power = command(
-        "power",
-        help="runs per arm a two-arm test needs (two-sided Welch), or what n runs can detect",
-    )
-    power.add_argument(
-        "--sd",
-        type=float,
-        nargs=2,
-        required=True,
-        metavar=("SD_A", "SD_B"),
-        help="standard deviation of each arm (the unit of the difference)",
-    )
-    power.add_argument("--diff", type=float, help="the true difference to detect")
-    power.add_argument(
-        "--n",
-        type=int,
-        nargs=2,
-        metavar=("N_A", "N_B"),
-        help="runs per arm: print the smallest detectable difference",
-    )
-    power.add_argument("--power", type=float, default=0.8)
-    power.add_argument("--alpha", type=float, default=0.05)
-    ablate = command("authors-ablation", help="each authors' switch added to ours / removed")
-    ablate.add_argument("--seeds", type=_positive, default=None, help="default 5 (3: --factorial)")
-    ablate.add_argument("--jobs", type=_positive, default=1)
-    ablate.add_argument(
-        "--out", type=Path, default=None, help="default runs/authors-ablation (-factorial)"
-    )
-    ablate.add_argument(
-        "--factorial",
-        action="store_true",
-        help="main effects and interactions of the load-bearing switches (2^(6-1) design)",
-    )
-    ablate.add_argument("--force", action="store_true", help="replace runs of other settings")
-    ablate.add_argument("--table-only", action="store_true", help="rebuild the table, run nothing")
+    for name, (module_name, options_name, _, help_text) in TOP_STUDIES.items():
+        study_parser = command(name, help=help_text)
+        if name == wanted:
+            import importlib
+
+            from benchmarks.harness.options import add_arguments
+
+            module = importlib.import_module(module_name)
+            study_parser.description = module.__doc__
+            study_parser.formatter_class = _StudyFormatter
+            add_arguments(study_parser, getattr(module, options_name))
     return parser
 
 
@@ -756,13 +760,22 @@ def _cmd_study(args: argparse.Namespace, _invoked: str) -> None:
     _run_study(STUDIES[args.name], args.options, f"auv-bench study {args.name}")
 
 
-def _cmd_demo(args: argparse.Namespace, invoked: str) -> None:
-    from benchmarks.harness.options import from_namespace
-    from benchmarks.studies.demo import DemoOptions, run
+def _train_conf(args: argparse.Namespace) -> dict[str, Any] | None:
+    """``train``'s keywords from ``--conf-file`` (None without one)."""
+    if args.conf_file is None:
+        if args.family is not None:
+            raise UsageError("--family names an entry of --conf-file")
+        return None
+    from benchmarks.rl.conf import load_conf
+    from benchmarks.rl.train import from_conf
 
-    code = run(from_namespace(DemoOptions, args, invoked))
-    if code:
-        raise SystemExit(code)
+    defaults = _parser().parse_args(["train-rl"])
+    given = [n for n in _CONF_SETS if getattr(args, n) != getattr(defaults, n)]
+    if given:
+        flags = ", ".join("--" + n.replace("_", "-") for n in given)
+        raise UsageError(f"--conf-file sets the training setup: drop {flags} (or edit the file)")
+    conf = load_conf(args.conf_file, args.family or args.conf_file.stem)
+    return from_conf(conf)
 
 
 #: The train-rl options a --conf-file sets (given with one, they are refused).
@@ -782,24 +795,6 @@ _CONF_SETS = (
     "extras",
     "residual",
 )
-
-
-def _train_conf(args: argparse.Namespace) -> dict[str, Any] | None:
-    """``train``'s keywords from ``--conf-file`` (None without one)."""
-    if args.conf_file is None:
-        if args.family is not None:
-            raise UsageError("--family names an entry of --conf-file")
-        return None
-    from benchmarks.rl.conf import load_conf
-    from benchmarks.rl.train import from_conf
-
-    defaults = _parser().parse_args(["train-rl"])
-    given = [n for n in _CONF_SETS if getattr(args, n) != getattr(defaults, n)]
-    if given:
-        flags = ", ".join("--" + n.replace("_", "-") for n in given)
-        raise UsageError(f"--conf-file sets the training setup: drop {flags} (or edit the file)")
-    conf = load_conf(args.conf_file, args.family or args.conf_file.stem)
-    return from_conf(conf)
 
 
 def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
@@ -861,90 +856,6 @@ def _cmd_video(args: argparse.Namespace, _invoked: str) -> None:
     print(f"{frames} frames -> {path}")
 
 
-def _cmd_replay(args: argparse.Namespace, invoked: str) -> None:
-    from benchmarks.studies.replay import main_args
-
-    out = args.out or DEFAULT_OUT / "replay" / Path(args.log).stem
-    main_args(args.log, args.format, args.methods, out, invoked, args.params)
-
-
-def _cmd_calibrate(args: argparse.Namespace, invoked: str) -> None:
-    from benchmarks.studies.calibrate import calibrate
-
-    name = Path(args.scenario).stem + (f"-{args.sensors}" if args.sensors else "")
-    out = args.out or DEFAULT_OUT / "calibration" / name
-    calibrate(args.scenario, args.seeds, args.sensors, out, invoked)
-    print((out / "fit.md").read_text())
-
-
-def _cmd_identify(args: argparse.Namespace, invoked: str) -> None:
-    from benchmarks.studies.identify import default_logs, identify
-
-    identify(args.logs or default_logs(), args.out, invoked)
-    print((args.out / "report.md").read_text())
-
-
-def _cmd_prediction(args: argparse.Namespace, invoked: str) -> None:
-    from benchmarks.studies.real_runs import prediction
-
-    out = args.out or args.sweep
-    prediction(args.sweep, out, invoked)
-    print((out / "prediction.md").read_text())
-
-
-def _cmd_authors_ablation(args: argparse.Namespace, invoked: str) -> None:
-    if args.factorial:
-        from benchmarks.studies.authors_factorial import factorial_table, run_factorial
-
-        out = args.out or Path("runs/authors-factorial")
-        if not args.table_only:
-            run_factorial(out, seeds=args.seeds or 3, jobs=args.jobs, force=args.force)
-        factorial_table(out, invoked)
-        print((out / "factorial.md").read_text())
-        return
-    from benchmarks.studies.authors_ablation import ablation_table, run_ablation
-
-    out = args.out or Path("runs/authors-ablation")
-    if not args.table_only:
-        run_ablation(out, seeds=args.seeds or 5, jobs=args.jobs, force=args.force)
-    ablation_table(out, invoked)
-    print((out / "ablation.md").read_text())
-
-
-def _cmd_power(args: argparse.Namespace, _invoked: str) -> None:
-    from benchmarks.report.intervals import detectable_difference, runs_needed
-
-    if (args.diff is None) == (args.n is None):
-        raise UsageError("give --diff (runs needed) or --n N_A N_B (detectable difference)")
-    if not (0.0 < args.power < 1.0 and 0.0 < args.alpha < 1.0):
-        raise UsageError("--power and --alpha must be in (0, 1)")
-    sd_a, sd_b = args.sd
-    how = f"two-sided Welch, alpha {args.alpha:g}, power {args.power:g}"
-    try:
-        if args.diff is not None:
-            n_a, n_b = runs_needed(args.diff, sd_a, sd_b, args.power, args.alpha)
-            print(
-                f"runs per arm to detect {args.diff:g} (sd {sd_a:g} / {sd_b:g}; {how}): "
-                f"{n_a} and {n_b}"
-            )
-        else:
-            n_a, n_b = args.n
-            d = detectable_difference(sd_a, sd_b, n_a, n_b, args.power, args.alpha)
-            print(
-                f"smallest difference {n_a} + {n_b} runs detect (sd {sd_a:g} / {sd_b:g}; "
-                f"{how}): {d:.4g}"
-            )
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-
-
-def _cmd_real_runs(args: argparse.Namespace, invoked: str) -> None:
-    from benchmarks.studies.real_runs import default_paths, report
-
-    report(args.logs or default_paths(), args.out, args.replica, invoked)
-    print((args.out / "report.md").read_text())
-
-
 #: One function per sub-command, each ``(args, invoked command line) -> None``.
 COMMANDS = {
     "list": _cmd_list,
@@ -955,30 +866,43 @@ COMMANDS = {
     "reproduce": _cmd_reproduce,
     "perf": _cmd_perf,
     "study": _cmd_study,
-    "demo": _cmd_demo,
     "train-rl": _cmd_train_rl,
     "video": _cmd_video,
-    "replay": _cmd_replay,
-    "calibrate": _cmd_calibrate,
-    "identify": _cmd_identify,
-    "prediction": _cmd_prediction,
-    "real-runs": _cmd_real_runs,
-    "power": _cmd_power,
-    "authors-ablation": _cmd_authors_ablation,
 }
+
+
+def _wanted(argv: list[str]) -> str | None:
+    """The command of ``argv`` (its first word that is not an option: the top-level
+    options take no values)."""
+    return next((word for word in argv if not word.startswith("-")), None)
+
+
+def _run_top_study(args: argparse.Namespace, argv: list[str]) -> None:
+    """Run the study command ``args.command`` on its parsed options; its non-zero exit
+    status becomes this one's."""
+    import importlib
+
+    from benchmarks.harness.options import from_namespace
+    from benchmarks.harness.provenance import command_text
+
+    module_name, options_name, run_name, _ = TOP_STUDIES[args.command]
+    module = importlib.import_module(module_name)
+    options = from_namespace(getattr(module, options_name), args, command_text("auv-bench", argv))
+    code = getattr(module, run_name)(options)
+    if code:
+        raise SystemExit(code)
 
 
 def parse_command(argv: list[str]) -> argparse.Namespace:
     """Parse ``auv-bench ARGV`` as today's CLI would, running nothing: the top-level
-    options, and for ``perf`` / ``study`` the options of the module that runs it (the
-    parser built from its options dataclass); what committed reports' commands are checked
-    with
-    (tests/test_committed_records.py).
+    options, and for ``perf`` / ``study`` and the study commands (:data:`TOP_STUDIES`) the
+    options of the module that runs it (the parser built from its options dataclass); what
+    committed reports' commands are checked with (tests/test_committed_records.py).
 
     Raises:
         SystemExit: the command does not parse (argparse's message on stderr).
     """
-    args = _parser().parse_args(argv)
+    args = _parser(_wanted(argv)).parse_args(argv)
     if args.command == "perf" and args.name == "all":
         every = _Parser(prog="auv-bench perf all", allow_abbrev=False)
         every.add_argument("--out")
@@ -991,14 +915,18 @@ def parse_command(argv: list[str]) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     """``auv-bench``: 0 on success, 2 on bad input (one line on stderr)."""
-    args = _parser().parse_args(argv)
-    invoked = " ".join(["auv-bench", *(argv if argv is not None else sys.argv[1:])])
+    words = list(sys.argv[1:] if argv is None else argv)
+    args = _parser(_wanted(words)).parse_args(words)
+    invoked = " ".join(["auv-bench", *words])
     trusted = args.trust_plugins_all or getattr(args, "trust_plugins", False)
     before = os.environ.get(TRUST_PLUGINS_ENV)
     if trusted:  # for this command, its worker processes included
         os.environ[TRUST_PLUGINS_ENV] = "1"
     try:
-        COMMANDS[args.command](args, invoked)
+        if args.command in TOP_STUDIES:
+            _run_top_study(args, words)
+        else:
+            COMMANDS[args.command](args, invoked)
     except (UsageError, FileNotFoundError) as exc:  # bad input; anything else is a bug
         sys.stderr.write(f"auv-bench: error: {str(exc).splitlines()[0]}\n")
         return 2

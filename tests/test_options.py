@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.cli import PERF, STUDIES
+from benchmarks.cli import PERF, STUDIES, TOP_STUDIES
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.options import Options, command_line, option, parse
 
@@ -64,8 +64,10 @@ def test_a_refusal_while_running_exits_2_with_its_message(capsys):
     assert command_line(Probe, lambda _: None, "auv-bench x", None)(["s"]) == 0
 
 
-@pytest.mark.parametrize("entry", [*PERF.values(), *STUDIES.values()], ids=str)
-def test_every_perf_and_study_command_is_an_options_dataclass_and_run(entry):
+@pytest.mark.parametrize(
+    "entry", [*PERF.values(), *STUDIES.values(), *(e[:3] for e in TOP_STUDIES.values())], ids=str
+)
+def test_every_study_command_is_an_options_dataclass_and_run(entry):
     import importlib
 
     module_name, options_name, run_name = entry
@@ -73,3 +75,22 @@ def test_every_perf_and_study_command_is_an_options_dataclass_and_run(entry):
     cls = getattr(module, options_name)
     assert issubclass(cls, Options) and callable(getattr(module, run_name))
     assert not hasattr(module, "build_parser")  # no private parser beside the dataclass
+
+
+def test_a_study_command_parses_from_its_dataclass_and_imports_only_its_module():
+    """``auv-bench power``'s flags come from PowerOptions; building the CLI for another
+    command imports no study module (nor CasADi)."""
+    import subprocess
+    import sys
+
+    from benchmarks.cli import parse_command
+
+    args = parse_command(["power", "--sd", "1", "2", "--n", "5", "6"])
+    assert args.sd == [1.0, 2.0] and args.n == [5, 6] and args.power == 0.8
+    probe = (
+        "import sys; from benchmarks.cli import _parser; _parser('list')\n"
+        "print(sorted(m for m in sys.modules if m.startswith('benchmarks.studies') "
+        "or m == 'casadi'))"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -35,6 +35,7 @@ __all__ = [
     "from_namespace",
     "option",
     "parse",
+    "positive_int",
 ]
 
 _CLI = "auv_bench_cli"  # the metadata key of a field's command-line form
@@ -61,7 +62,7 @@ def option(
     flag: str | None = None,
     nargs: str | int | None = None,
     choices: Sequence[Any] | None = None,
-    metavar: str | None = None,
+    metavar: str | tuple[str, ...] | None = None,
     type: Callable[[str], Any] | None = None,  # argparse's name
 ) -> Any:
     """A dataclass field with its command-line form: ``help``; ``positional`` (an argument,
@@ -79,6 +80,14 @@ def option(
         "type": type,
     }
     return field(default=default, metadata={_CLI: cli})
+
+
+def positive_int(text: str) -> int:
+    """An argparse converter: an integer >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
 
 
 def _form(annotation: Any) -> tuple[Callable[[str], Any] | None, bool, bool]:

@@ -32,6 +32,7 @@ from typing import Any
 import pandas as pd
 
 from benchmarks.harness.grids import variant_text
+from benchmarks.harness.options import Options, option, positive_int
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
@@ -39,7 +40,15 @@ from benchmarks.harness.sweep import sweep_variants
 from benchmarks.report.tables import mean_ci, variant_results
 from controllers.authors import SWITCHES
 
-__all__ = ["LEARNERS", "AblationVariant", "ablation_table", "run_ablation", "variants"]
+__all__ = [
+    "LEARNERS",
+    "AblationVariant",
+    "AuthorsAblationOptions",
+    "ablation_table",
+    "run",
+    "run_ablation",
+    "variants",
+]
 
 #: The learner rows of Table II, and the nominal MPC for reference.
 LEARNERS = ("gp-mpc", "fast-agp", "lambda-1.0", "lambda-0.8", "lambda-0.6", "df-gp")
@@ -233,3 +242,36 @@ def _markdown(table: pd.DataFrame, results: dict, command: str) -> str:
             lines.append(f"| {variant.name} | {_ranking(frame)} | {_paper_order(frame)} |")
     lines += ["", report_line(command)]
     return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class AuthorsAblationOptions(Options):
+    """``auv-bench authors-ablation``'s options."""
+
+    seeds: int | None = option(None, type=positive_int, help="default 5 (3: --factorial)")
+    jobs: int = option(1, type=positive_int, help="sweep workers")
+    out: Path | None = option(None, help="default runs/authors-ablation (-factorial)")
+    factorial: bool = option(
+        False,
+        help="main effects and interactions of the load-bearing switches (2^(6-1) design)",
+    )
+    force: bool = option(False, help="replace runs of other settings")
+    table_only: bool = option(False, help="rebuild the table, run nothing")
+
+
+def run(options: AuthorsAblationOptions) -> int:
+    """Sweep the variants (unless ``--table-only``) and print the table: each switch added
+    to ours and removed from theirs, or (``--factorial``) the factorial design's effects."""
+    if options.factorial:
+        from benchmarks.studies.authors_factorial import factorial_table, run_factorial
+
+        design = ("authors-factorial", run_factorial, factorial_table, 3, "factorial.md")
+    else:
+        design = ("authors-ablation", run_ablation, ablation_table, 5, "ablation.md")
+    folder, sweep, table, seeds, report = design
+    out = options.out or Path("runs") / folder
+    if not options.table_only:
+        sweep(out, seeds=options.seeds or seeds, jobs=options.jobs, force=options.force)
+    table(out, options.command)
+    print((out / report).read_text())
+    return 0

@@ -31,6 +31,7 @@ measured body-frame disturbance over time, sim and real).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
@@ -41,6 +42,7 @@ import auv_gym  # noqa: F401  (registers the environments)
 from auv_gym.env import BlueROV2Env
 from auv_gym.params import get_params
 from benchmarks.harness.metrics import path_error
+from benchmarks.harness.options import Options, option, positive_int
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.runner import base_env, run_episode
@@ -60,7 +62,15 @@ from benchmarks.studies.replay import from_steps
 from controllers.base import ControlContext
 from controllers.methods import make_method
 
-__all__ = ["NOMINAL_RUNS", "TARGETS", "calibrate", "disturbance_features", "real_features"]
+__all__ = [
+    "NOMINAL_RUNS",
+    "TARGETS",
+    "CalibrateOptions",
+    "calibrate",
+    "disturbance_features",
+    "real_features",
+    "run",
+]
 
 #: quantity -> (kind, tolerance) -- "rel" = within +-tol relative, "factor" = within x tol.
 TARGETS = {
@@ -303,3 +313,24 @@ def _plot(
     fig.suptitle(f"{scenario} (nominal MPC) against the real nominal pool runs")
     fig.tight_layout()
     save_figure_atomic(fig, path, dpi=110)
+
+
+@dataclass(frozen=True)
+class CalibrateOptions(Options):
+    """``auv-bench calibrate``'s options."""
+
+    scenario: str = option("pool-tether", positional=True, help="the pool scenario to fit")
+    seeds: int = option(3, type=positive_int, help="sim seeds")
+    sensors: str | None = option(
+        None, help="sensor preset replacing the scenario's (e.g. bluerov2)"
+    )
+    out: Path | None = option(None, help="default runs/calibration/SCENARIO[-SENSORS]")
+
+
+def run(options: CalibrateOptions) -> int:
+    """The fit table of the scenario's nominal runs against the real ones; printed."""
+    name = Path(options.scenario).stem + (f"-{options.sensors}" if options.sensors else "")
+    out = options.out or Path("runs") / "calibration" / name
+    calibrate(options.scenario, options.seeds, options.sensors, out, options.command)
+    print((out / "fit.md").read_text())
+    return 0

@@ -47,6 +47,7 @@ import numpy as np
 import pandas as pd
 from scipy.signal import savgol_filter
 
+from benchmarks.harness.options import Options, option
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.studies.pool_recording import DATA_DIR, RECDATA_DT, Recording, load_recording
@@ -55,12 +56,14 @@ __all__ = [
     "LOGGER_MODEL",
     "MODELS",
     "SELECTION_RULE",
+    "IdentifyOptions",
     "Model",
     "acceleration",
     "default_logs",
     "identify",
     "linear_drag",
     "regressors",
+    "run",
     "select",
 ]
 
@@ -493,3 +496,20 @@ def _plot(runs: Sequence[_Run], coef: pd.DataFrame, path: Path) -> None:
 def default_logs() -> list[Path]:
     """The shipped nominal recordings."""
     return sorted((DATA_DIR / "nominal").glob("*.txt"))
+
+
+@dataclass(frozen=True)
+class IdentifyOptions(Options):
+    """``auv-bench identify``'s options."""
+
+    logs: tuple[Path, ...] = option(
+        (), positional=True, nargs="*", help="recdata files (default: nominal/)"
+    )
+    out: Path = option(Path("runs/identify"), help="the report's folder")
+
+
+def run(options: IdentifyOptions) -> int:
+    """Fit the models to the recordings; print the report."""
+    identify(list(options.logs) or default_logs(), options.out, options.command)
+    print((options.out / "report.md").read_text())
+    return 0

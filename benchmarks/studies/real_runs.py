@@ -26,11 +26,13 @@ beside the real distributions (table and figure).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from benchmarks.harness.options import Options, option
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.store import finished_runs
@@ -53,10 +55,14 @@ from benchmarks.studies.pool_recording import (
 __all__ = [
     "MAPPING",
     "PAPER_PAIR",
+    "PredictionOptions",
+    "RealRunsOptions",
     "comparison_line",
     "evidence",
     "prediction",
     "replica_errors",
+    "run",
+    "run_prediction",
 ]
 
 #: real-run method -> the replica methods that predict it (the first is the prediction).
@@ -433,3 +439,37 @@ def _plot(
     ax.set_title(f"Real pool runs (blue) and {which} seeds (orange); bar: mean")
     fig.tight_layout()
     save_figure_atomic(fig, path, dpi=110)
+
+
+@dataclass(frozen=True)
+class RealRunsOptions(Options):
+    """``auv-bench real-runs``'s options."""
+
+    logs: tuple[Path, ...] = option(
+        (), positional=True, nargs="*", help="recdata files (default: all shipped)"
+    )
+    replica: Path | None = option(None, help="a replica sweep to compare with")
+    out: Path = option(Path("runs/real-runs"), help="the report's folder")
+
+
+def run(options: RealRunsOptions) -> int:
+    """The real runs' report; printed."""
+    report(list(options.logs) or default_paths(), options.out, options.replica, options.command)
+    print((options.out / "report.md").read_text())
+    return 0
+
+
+@dataclass(frozen=True)
+class PredictionOptions(Options):
+    """``auv-bench prediction``'s options."""
+
+    sweep: Path = option(positional=True, help="a replica sweep")
+    out: Path | None = option(None, help="default: the sweep folder")
+
+
+def run_prediction(options: PredictionOptions) -> int:
+    """The sweep's prediction of the real runs; printed."""
+    out = options.out or options.sweep
+    prediction(options.sweep, out, options.command)
+    print((out / "prediction.md").read_text())
+    return 0

@@ -46,6 +46,7 @@ import pandas as pd
 from auv_gym.dynamics import STATE_NAMES
 from auv_gym.params import VehicleParams, get_params
 from benchmarks.harness.errors import UsageError
+from benchmarks.harness.options import Options, option
 from benchmarks.harness.outputs import save_figure_atomic, write_atomic
 from benchmarks.studies.pool_recording import (
     DATA_DIR,
@@ -65,9 +66,11 @@ __all__ = [
     "POOL_RECORDING",
     "LogError",
     "ReplayLog",
+    "ReplayOptions",
     "from_steps",
     "load_log",
     "replay",
+    "run",
     "run_replay",
     "score",
 ]
@@ -417,3 +420,27 @@ def main_args(
     table = run_replay(loaded, tuple(methods or ESTIMATOR_METHODS), out, command)
     print((out / "table.md").read_text())
     return table
+
+
+@dataclass(frozen=True)
+class ReplayOptions(Options):
+    """``auv-bench replay``'s options."""
+
+    log: str = option(
+        positional=True,
+        help="log file (benchmarks/data/pool-recording/real_nogp1.txt is the real pool run)",
+    )
+    format: str = option("recdata", choices=("recdata", "csv"), help="the log's format")
+    methods: tuple[str, ...] | None = option(None, help="subset of the estimator methods")
+    params: str = option(
+        "table_i", help="model parameters for csv logs (m/s^2 scale; default table_i)"
+    )
+    out: Path | None = option(None, help="default runs/replay/<log name>")
+
+
+def run(options: ReplayOptions) -> int:
+    """Replay the log through the estimators; print the table."""
+    out = options.out or Path("runs") / "replay" / Path(options.log).stem
+    methods = None if options.methods is None else list(options.methods)
+    main_args(options.log, options.format, methods, out, options.command, options.params)
+    return 0
