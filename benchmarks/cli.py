@@ -343,7 +343,7 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
         type=Path,
         metavar="FILE",
         help="the training setup from a file (benchmarks/rl/hyperparams/ppo.yml, sac.yml: "
-        "rl-zoo3's layout; then give only --family, --seed, --out, --force)",
+        "rl-zoo3's layout; then give only --family, --seed, --out, --force, --vec-env)",
     )
     rl.add_argument(
         "--family", metavar="NAME", help="the file's entry (default: the file's algorithm)"
@@ -392,6 +392,13 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
         default=["water"],
         help="scene of each parallel env, in turn: open water, the pool-real env or the "
         "pool-replica env (identified drag, no cable)",
+    )
+    rl.add_argument(
+        "--vec-env",
+        choices=("dummy", "subproc"),
+        default="dummy",
+        help="how the parallel envs step: one process, or one process each (the same "
+        "policy; faster where an env step is dear, e.g. a residual env's MPC)",
     )
     rl.add_argument(
         "--residual",
@@ -814,7 +821,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
     except ImportError as exc:
         raise UsageError(f"train-rl needs the rl extra (pip install '.[rl]'): {exc}") from None
     if conf is not None:
-        print(train(seed=args.seed, out=out, **conf))
+        print(train(seed=args.seed, out=out, vec_env=args.vec_env, **conf))
         return
     print(
         train(
@@ -834,6 +841,7 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
             dofs=tuple(args.dofs),
             scenes=tuple(args.scenes),
             residual=args.residual,
+            vec_env=args.vec_env,
         )
     )
 

@@ -12,6 +12,7 @@ pytest.importorskip(
 
 import auv_gym  # noqa: F401
 from auv_gym.params import get_params
+from benchmarks.harness.errors import UsageError
 from benchmarks.harness.runner import run_episode
 from benchmarks.harness.scenarios import load_scenario
 from benchmarks.rl.train import make_training_env, train
@@ -255,3 +256,25 @@ def test_residual_ppo_smoke_training_and_method(tmp_path, monkeypatch):
     first_base = base[["X", "Y", "Z", "Mz"]].to_numpy()[0]
     assert np.all(np.abs(actions[0] - first_base) <= RESIDUAL_SHARE * high + 1e-9)
     assert np.all(np.isfinite(actions))
+
+
+@pytest.mark.slow
+def test_subprocess_envs_train_the_same_policy(tmp_path):
+    """vec_env="subproc" steps the same envs in their own processes: the same transitions,
+    so PPO learns the same parameters to the bit (here on the residual env, whose MPC makes
+    an env step dear), and train.json says how the envs stepped."""
+    import torch
+    from stable_baselines3 import PPO
+
+    kwargs = dict(eval_every=100_000, residual="no-gp", algo_kwargs={"n_steps": 64})
+    params = {}
+    for vec_env in ("dummy", "subproc"):
+        out = tmp_path / vec_env
+        facts = train("ppo", 128, seed=3, envs=2, out=out, vec_env=vec_env, **kwargs)
+        assert facts["vec_env"] == vec_env
+        params[vec_env] = PPO.load(out / "policy.zip", device="cpu").policy.state_dict()
+    assert params["dummy"].keys() == params["subproc"].keys()
+    for name, value in params["dummy"].items():
+        assert torch.equal(value, params["subproc"][name]), name
+    with pytest.raises(UsageError, match="vec_env"):
+        train("ppo", 64, seed=0, envs=1, out=tmp_path / "bad", vec_env="threads")

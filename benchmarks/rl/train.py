@@ -222,6 +222,10 @@ def scene_env_kwargs(scene: str) -> dict[str, Any]:
     return kwargs
 
 
+#: How the parallel training envs step (:func:`train`'s ``vec_env``).
+VEC_ENVS = ("dummy", "subproc")
+
+
 def make_training_env(
     seed: int = 0,
     extras: tuple[str, ...] = (),
@@ -351,12 +355,16 @@ def train(
     residual: str | None = None,
     algo_kwargs: Mapping[str, Any] | None = None,
     conf: TrainConf | None = None,
+    vec_env: str = "dummy",
 ) -> dict:
     """Train and save the policy into ``out``; returns the run facts. The ``envs`` parallel
     envs use ``sensors``, ``dofs`` and ``scenes`` in turn (each cycled on its own).
     ``algo_kwargs``: the algorithm's constructor arguments (default :func:`algo_settings`
     of ``hyperparams``, ``train_freq`` and ``gradient_steps``); ``conf``: the file they came
-    from, named with its hash in ``train.json`` (:func:`from_conf`)."""
+    from, named with its hash in ``train.json`` (:func:`from_conf`). ``vec_env``: how the
+    envs step -- ``"dummy"`` (one process) or ``"subproc"`` (one process each, SB3's
+    ``SubprocVecEnv``): the same transitions, so the same policy, in less time where each env
+    step is dear (a residual env runs its base MPC; ``auv-bench perf rl --residual``)."""
     if hyperparams not in SAC_HYPERPARAMS:
         raise UsageError(
             f"hyperparams must be one of {', '.join(SAC_HYPERPARAMS)}, got {hyperparams!r}"
@@ -365,6 +373,8 @@ def train(
         raise UsageError(f"algo must be sac or ppo, got {algo!r}")
     if algo == "ppo" and hyperparams != "sb3":
         raise UsageError(f"hyperparams {hyperparams!r} is a SAC set; PPO uses SB3's (sb3)")
+    if vec_env not in VEC_ENVS:
+        raise UsageError(f"vec_env must be one of {', '.join(VEC_ENVS)}, got {vec_env!r}")
     if not sensors:
         raise UsageError("sensors must name at least one measurement model")
     if not scenes or any(scene not in SCENES for scene in scenes):
@@ -374,7 +384,7 @@ def train(
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     torch.set_num_threads(1)  # small networks: threads only contend with the simulator
     out.mkdir(parents=True, exist_ok=True)
@@ -395,9 +405,9 @@ def train(
         )
         for i in range(envs)
     ]
-    # One process for all envs: the env steps at ~8,000/s, so subprocesses only add IPC
-    # (PPO with 2 envs: 1,150 steps/s in subprocesses, 1,970 in one; benchmarks.studies.perf_rl).
-    raw = DummyVecEnv(factories)
+    # One process for all envs by default: the plain env steps at ~8,000/s, so subprocesses
+    # only add IPC; a residual env runs an MPC per step, where they pay (perf rl --residual).
+    raw = DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories)
     # norm_reward: rewards divided by the running std of the discounted return (SB3's
     # VecNormalize; rl-zoo3's ``normalize: true``): the tracking terms are ~1e-4 per step
     # against an alive bonus of 1, a scale that matters to SAC's entropy trade-off.
@@ -465,6 +475,7 @@ def train(
         "timesteps": timesteps,
         "seed": seed,
         "envs": envs,
+        "vec_env": vec_env,
         "observation_extras": list(extras),
         "frame_stack": frame_stack,
         "alive_bonus": alive_bonus,

@@ -45,15 +45,19 @@ def env_rate(steps: int = 6000, seed: int = 0, residual: str | None = None) -> f
     return rate
 
 
-def learn_rate(algo: str, steps: int, seed: int = 0, residual: str | None = None) -> float:
+def learn_rate(
+    algo: str, steps: int, seed: int = 0, residual: str | None = None, vec_env: str = "dummy"
+) -> float:
     """Environment steps per second of ``algo``'s ``learn`` (SB3 settings of train_rl;
-    ``residual``: on that base method)."""
+    ``residual``: on that base method; ``vec_env``: the envs in this process or in one
+    process each, as ``train-rl --vec-env``)."""
     import stable_baselines3 as sb3
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     envs = 2 if algo == "ppo" else 1
+    factories = [partial(make_training_env, seed + i, residual=residual) for i in range(envs)]
     vec = VecNormalize(
-        DummyVecEnv([partial(make_training_env, seed + i, residual=residual) for i in range(envs)]),
+        DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories),
         norm_obs=True,
         norm_reward=False,
         clip_obs=10.0,
@@ -115,6 +119,11 @@ def run(options: PerfRLOptions) -> int:
         rows.append(
             f"| PPO learn on {base} ({options.ppo_steps:,} steps) | {rate:,.0f} | "
             f"{share:.0f} % env, {100 - share:.0f} % SB3 |"
+        )
+        parallel = learn_rate("ppo", options.ppo_steps, residual=base, vec_env="subproc")
+        rows.append(
+            f"| PPO learn on {base}, the 2 envs in subprocesses (`--vec-env subproc`) | "
+            f"{parallel:,.0f} | {parallel / rate:.2f}x the one-process rate |"
         )
     write_report(
         "RL training throughput",
