@@ -17,10 +17,12 @@ the env at every step), PPO only -- what a residual family's training costs per 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
 from benchmarks.harness.options import Options, command_line, option
@@ -55,7 +57,9 @@ def learn_rate(
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     envs = 2 if algo == "ppo" else 1
-    factories = [partial(make_training_env, seed + i, residual=residual) for i in range(envs)]
+    factories: list[Callable[[], gym.Env]] = [
+        partial(make_training_env, seed + i, residual=residual) for i in range(envs)
+    ]
     vec = VecNormalize(
         DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories),
         norm_obs=True,
