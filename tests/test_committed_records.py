@@ -144,3 +144,22 @@ def test_reproduce_says_when_the_committed_table_came_from_another_version(tmp_p
     note = committed_version_note("paper-sim", tmp_path)
     assert note is not None and "differs in env.sensors" in note
     assert committed_version_note("paper-sim", tmp_path / "none") is None
+
+
+def test_a_study_evaluates_a_migrated_scenario_as_its_committed_sweep_ran_it(tmp_path):
+    """committed_version: the committed label when it runs the same as the shipped file
+    (paper-sim's label still says sensor_noise = false), so new runs share the committed
+    runs' digest; the shipped file when the label differs in what runs, or there is none."""
+    from benchmarks.harness.scenarios import SCENARIO_DIR, committed_version, load_scenario
+
+    label = ROOT / "results" / "paper-sim" / "scenario.toml"
+    assert "sensor_noise = false" in label.read_text()  # the older wording, kept as label
+    chosen = committed_version("paper-sim", ROOT / "results")
+    assert chosen.source == str(label) and chosen.digest != load_scenario("paper-sim").digest
+    changed = tmp_path / "paper-sim" / "scenario.toml"
+    changed.parent.mkdir()
+    changed.write_text(
+        (SCENARIO_DIR / "paper-sim.toml").read_text().replace("seeds = 10", "seeds = 3")
+    )
+    assert committed_version("paper-sim", tmp_path).digest == load_scenario("paper-sim").digest
+    assert committed_version("paper-sim", tmp_path / "none").source.endswith("paper-sim.toml")

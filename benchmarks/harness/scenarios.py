@@ -70,6 +70,7 @@ __all__ = [
     "SCENARIO_DIR",
     "Scenario",
     "ScenarioError",
+    "committed_version",
     "describe_randomness",
     "list_scenarios",
     "load_scenario",
@@ -576,6 +577,24 @@ def load_scenario_text(text: bytes, source: str) -> Scenario:
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
     return _parse(data, source, scenario_hash(text))
+
+
+def committed_version(name_or_path: str | Path, results: Path = Path("results")) -> Scenario:
+    """The scenario as its committed sweep ran it: the label ``results/<name>/scenario.toml``
+    when that runs the same as the shipped file (a later wording of it, such as the
+    ``sensor_noise`` -> ``sensors`` migration: :meth:`Scenario.version_differences` is
+    empty), else the shipped file (or the path given). New runs then join the committed ones
+    under one scenario version, and a study that mixes them (``study rl-seeds``) finds one
+    digest."""
+    shipped = load_scenario(name_or_path)
+    label = results / shipped.name / "scenario.toml"
+    if Path(shipped.source).resolve() == label.resolve() or not label.is_file():
+        return shipped
+    try:
+        committed = load_scenario_text(label.read_bytes(), str(label))
+    except ScenarioError:
+        return shipped
+    return committed if not shipped.version_differences(committed) else shipped
 
 
 def scenario_env(name_or_path: str | Path) -> gym.Env:

@@ -43,7 +43,7 @@ from benchmarks.harness.errors import UsageError
 from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
-from benchmarks.harness.scenarios import load_scenario
+from benchmarks.harness.scenarios import committed_version
 from benchmarks.harness.store import read_summary
 from benchmarks.report.aggregate import iqm, performance_profile, stratified_bootstrap_ci
 
@@ -103,9 +103,15 @@ def discover(policies: Path, families: Iterable[str]) -> dict[str, dict[int, Pat
 
 
 def evaluate(
-    found: dict[str, dict[int, Path]], scenarios: Iterable[str], out: Path, jobs: int = 2
+    found: dict[str, dict[int, Path]],
+    scenarios: Iterable[str],
+    out: Path,
+    jobs: int = 2,
+    results: Path = Path("results"),
 ) -> None:
-    """Run every training seed's policy on every scenario (missing runs only)."""
+    """Run every training seed's policy on every scenario (missing runs only), each as its
+    committed MPC sweep under ``results`` ran it
+    (:func:`~benchmarks.harness.scenarios.committed_version`)."""
     import tempfile
 
     from benchmarks.harness.sweep import run_sweep
@@ -122,7 +128,7 @@ def evaluate(
                     methods.append(f"rl-{family}")
             with _policies_from(layout):
                 for name in scenarios:
-                    scenario = load_scenario(name)  # a shipped name or a file
+                    scenario = committed_version(name, results)  # a shipped name or a file
                     out_dir = out / "runs" / f"seed{seed}" / scenario.name
                     run_sweep(scenario, out_dir, methods, jobs=jobs, progress=False)
 
@@ -143,9 +149,10 @@ def collect(
 ) -> pd.DataFrame:
     """One row per run: scenario, method, training seed (-1 for MPC), evaluation seed,
     score (m), ended_early. MPC runs come from ``results/<scenario>/runs``; a scenario
-    version that differs from the evaluated one is refused."""
+    version that differs from the evaluated one is refused (the evaluated one:
+    :func:`~benchmarks.harness.scenarios.committed_version`)."""
     rows = []
-    for scenario in map(load_scenario, scenarios):
+    for scenario in (committed_version(name, results) for name in scenarios):
         name, digest = scenario.name, scenario.digest
         for family, by_seed in sorted(found.items()):
             for seed in sorted(by_seed):
@@ -418,7 +425,7 @@ def run(options: RLSeedsOptions) -> int:
         )
     if options.trust_policies:
         os.environ["AUV_GYM_TRUST_POLICIES"] = "1"  # this process and its sweep's workers
-    evaluate(found, options.scenarios, options.out, options.jobs)
+    evaluate(found, options.scenarios, options.out, options.jobs, options.results)
     runs = collect(found, options.scenarios, options.out, options.results)
     write_atomic(options.out / "runs.csv", runs.to_csv(index=False))
     table = scenario_rows(runs, options.reps)
