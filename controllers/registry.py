@@ -144,7 +144,7 @@ RL_POLICIES = (
 #: (default_run=False: the shipped scenarios' rows stay as committed).
 RESIDUAL_POLICIES = (
     ("residual-ppo", "ppo", "#637939", "PPO residual on no-gp, 25 % authority, median of 3 seeds"),
-    ("residual-sac", "sac", "#7b4173", "SAC residual on the nominal MPC (no-gp), 25 % authority"),
+    ("residual-sac", "sac", "#7b4173", "SAC residual on no-gp, 25 % authority, median of 3 seeds"),
 )
 
 _M = "controllers.methods:"
