@@ -19,7 +19,7 @@ mkdir -p "$(dirname "$out")"
 {
   echo "# Fresh-clone \`make bench\`"
   echo
-  echo "Command: \`benchmarks/fresh_clone_bench.sh $runs\`, commit $rev, $(nproc) logical cores, $(date -u '+%F %H:%M') UTC."
+  echo "Command: \`benchmarks/fresh_clone_bench.sh $*\`, commit $rev, $(nproc) logical cores, $(date -u '+%F %H:%M') UTC."
   echo "Wall time of \`make bench\` in a fresh clone (venv, install, \`auv-bench reproduce\`), one run after the other."
   echo
   echo "| run | make bench (s) | of which reproduce (s) | load before | load after | summaries equal to results/paper-sim |"
