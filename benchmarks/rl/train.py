@@ -226,6 +226,26 @@ def scene_env_kwargs(scene: str) -> dict[str, Any]:
 VEC_ENVS = ("dummy", "subproc")
 
 
+def pinned_env(factory: Callable[[], gym.Env]) -> gym.Env:
+    """``factory()`` in a worker process with one BLAS/OpenMP thread (and one torch thread),
+    as the main process runs: a subprocess env's estimator would otherwise spread its
+    linear algebra over every core and contend with the other workers."""
+    from benchmarks.harness.job import pin_threads
+
+    pin_threads()
+    return factory()
+
+
+def vec_env_of(factories: list[Callable[[], gym.Env]], vec_env: str) -> Any:
+    """The SB3 vector env of ``factories``: ``"dummy"`` (this process) or ``"subproc"``
+    (one pinned worker process each)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    if vec_env == "dummy":
+        return DummyVecEnv(factories)
+    return SubprocVecEnv([partial(pinned_env, f) for f in factories])
+
+
 def make_training_env(
     seed: int = 0,
     extras: tuple[str, ...] = (),
@@ -384,7 +404,7 @@ def train(
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)  # small networks: threads only contend with the simulator
     out.mkdir(parents=True, exist_ok=True)
@@ -407,7 +427,7 @@ def train(
     ]
     # One process for all envs by default: the plain env steps at ~8,000/s, so subprocesses
     # only add IPC; a residual env runs an MPC per step, where they pay (perf rl --residual).
-    raw = DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories)
+    raw = vec_env_of(factories, vec_env)
     # norm_reward: rewards divided by the running std of the discounted return (SB3's
     # VecNormalize; rl-zoo3's ``normalize: true``): the tracking terms are ~1e-4 per step
     # against an alive bonus of 1, a scale that matters to SAC's entropy trade-off.

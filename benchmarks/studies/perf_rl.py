@@ -27,7 +27,7 @@ import numpy as np
 
 from benchmarks.harness.options import Options, command_line, option
 from benchmarks.harness.outputs import write_report
-from benchmarks.rl.train import make_training_env
+from benchmarks.rl.train import make_training_env, vec_env_of
 
 
 def env_rate(steps: int = 6000, seed: int = 0, residual: str | None = None) -> float:
@@ -54,14 +54,14 @@ def learn_rate(
     ``residual``: on that base method; ``vec_env``: the envs in this process or in one
     process each, as ``train-rl --vec-env``)."""
     import stable_baselines3 as sb3
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import VecNormalize
 
     envs = 2 if algo == "ppo" else 1
     factories: list[Callable[[], gym.Env]] = [
         partial(make_training_env, seed + i, residual=residual) for i in range(envs)
     ]
     vec = VecNormalize(
-        DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories),
+        vec_env_of(factories, vec_env),
         norm_obs=True,
         norm_reward=False,
         clip_obs=10.0,
