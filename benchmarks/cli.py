@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 from benchmarks.harness.errors import UsageError
 from benchmarks.harness.helptext import PlainHelpFormatter
+from benchmarks.harness.options import positive_int
 from benchmarks.harness.trust import TRUST_PLUGINS_ENV
 
 if TYPE_CHECKING:
@@ -155,13 +156,6 @@ def _seconds(value: str) -> float:
     return seconds
 
 
-def _positive(value: str) -> int:
-    n = int(value)
-    if n < 1:
-        raise argparse.ArgumentTypeError("must be >= 1")
-    return n
-
-
 def _seeds(value: str) -> list[int]:
     """``N`` (seeds 0..N-1), a list ``A,B,C`` or a range ``A-B`` (inclusive)."""
     seeds: list[int] | range
@@ -174,7 +168,7 @@ def _seeds(value: str) -> list[int]:
                 raise ValueError
             seeds = range(first, last + 1)  # a list only once its length is checked
         else:
-            seeds = range(_positive(value))
+            seeds = range(positive_int(value))
     except (ValueError, argparse.ArgumentTypeError):
         raise argparse.ArgumentTypeError(
             f"{value!r}: give a count N (seeds 0..N-1), a list A,B or a range A-B"
@@ -260,7 +254,10 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
         help="N (seeds 0..N-1), a list A,B or a range A-B; default: the scenario's",
     )
     run.add_argument(
-        "--jobs", type=_positive, default=max(1, (os.cpu_count() or 1)), help="parallel processes"
+        "--jobs",
+        type=positive_int,
+        default=max(1, (os.cpu_count() or 1)),
+        help="parallel processes",
     )
     run.add_argument("--out", type=_out_dir, help="sweep directory (default runs/SCENARIO)")
     run.add_argument(
@@ -312,7 +309,7 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
         action="store_true",
         help="remove runs of another scenario version from DIR instead of refusing",
     )
-    rep.add_argument("--jobs", type=_positive, default=max(1, (os.cpu_count() or 1)))
+    rep.add_argument("--jobs", type=positive_int, default=max(1, (os.cpu_count() or 1)))
     rep.add_argument(
         "--out",
         type=Path,
@@ -348,20 +345,20 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
     rl.add_argument(
         "--family", metavar="NAME", help="the file's entry (default: the file's algorithm)"
     )
-    rl.add_argument("--timesteps", type=_positive, default=100_000)
+    rl.add_argument("--timesteps", type=positive_int, default=100_000)
     rl.add_argument("--seed", type=int, default=0)
-    rl.add_argument("--envs", type=_positive, default=1)
+    rl.add_argument("--envs", type=positive_int, default=1)
     rl.add_argument("--out", type=Path, help="default runs/rl/ALGO")
     rl.add_argument("--force", action="store_true", help="train into a folder that has files")
     rl.add_argument(
         "--train-freq",
-        type=_positive,
+        type=positive_int,
         default=1,
         help="SAC: train every N env steps (per env; 1 = SB3's default)",
     )
     rl.add_argument(
         "--gradient-steps",
-        type=_positive,
+        type=positive_int,
         default=1,
         help="SAC: gradient steps each time it trains (1 = SB3's default)",
     )
@@ -373,7 +370,7 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
     )
     rl.add_argument(
         "--frame-stack",
-        type=_positive,
+        type=positive_int,
         default=1,
         help="observe the last N observations (Gymnasium's FrameStackObservation)",
     )
@@ -434,11 +431,11 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
     video = command("video", help="render a run's step log into a GIF/MP4 clip")
     video.add_argument("run_dir", type=Path, help="a sweep's runs/<method>/seed<k> folder")
     video.add_argument("--out", type=Path, help="default RUN_DIR/episode.gif")
-    video.add_argument("--stride", type=_positive, default=2, help="every N-th logged step")
+    video.add_argument("--stride", type=positive_int, default=2, help="every N-th logged step")
     video.add_argument("--start", type=float, default=0.0, help="first second of the clip")
     video.add_argument("--duration", type=float, help="seconds of the clip (default: to the end)")
-    video.add_argument("--width", type=_positive, default=480)
-    video.add_argument("--height", type=_positive, default=360)
+    video.add_argument("--width", type=positive_int, default=480)
+    video.add_argument("--height", type=positive_int, default=360)
     video.add_argument("--arrow-scale", type=float, default=0.15, help="m per N of disturbance")
     for name, (module_name, options_name, _, help_text) in TOP_STUDIES.items():
         study_parser = command(name, help=help_text)

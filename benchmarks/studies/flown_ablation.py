@@ -25,7 +25,6 @@ variant's base over the seeds both ran with a paired-t, a Welch and a sign-flip 
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +33,7 @@ from typing import Any
 import pandas as pd
 
 from benchmarks.harness.grids import variant_text
-from benchmarks.harness.options import Options, command_line, option
+from benchmarks.harness.options import Options, command_line, option, positive_int
 from benchmarks.harness.outputs import write_atomic
 from benchmarks.harness.provenance import report_line
 from benchmarks.harness.scenarios import SCENARIO_DIR
@@ -324,20 +323,13 @@ def _markdown(table: pd.DataFrame, command: str, extra: list[str] | None = None)
     return "\n".join(lines) + "\n"
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError("must be >= 1")
-    return value
-
-
 @dataclass(frozen=True)
 class FlownAblationOptions(Options):
     """``auv-bench study flown-ablation``'s options."""
 
     out: Path = option(Path("runs/flown-ablation"), help="the study's folder")
-    seeds: int = option(10, type=_positive, help="seeds per variant")
-    jobs: int = option(1, type=_positive, help="sweep workers")
+    seeds: int = option(10, type=positive_int, help="seeds per variant")
+    jobs: int = option(1, type=positive_int, help="sweep workers")
     force: bool = option(False, help="replace runs of other settings")
     table_only: bool = option(False, help="rebuild the table only")
 
