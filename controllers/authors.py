@@ -616,9 +616,6 @@ class Pipeline:
         self.switches = resolve(spec)
         self._context: Any = None  # the ControlContext of :meth:`reset`
 
-    def __bool__(self) -> bool:
-        return bool(self.switches)
-
     # -- construction and solver build
     def mpc_config(self, config: Any) -> Any:
         """The MPC's settings (:class:`~controllers.mpc.MPCConfig`) at construction:
