@@ -16,8 +16,7 @@ when first used (PEP 562), as in :mod:`auv_gym`.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from auv_gym._lazy import lazy_names
 
 __all__ = [
     "METHODS",
@@ -63,19 +62,4 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    """A public name (imported from its module at first use) or a submodule."""
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    try:
-        return importlib.import_module(f"{__name__}.{name}")
-    except ModuleNotFoundError as exc:
-        if exc.name != f"{__name__}.{name}":
-            raise
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)

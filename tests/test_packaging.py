@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import re
 import subprocess
 import sys
@@ -95,33 +96,38 @@ def test_wheel_contains_assets_and_loads_them(tmp_path):
     assert pool.startswith(str(target))
 
 
-def test_core_imports_do_not_need_torch():
-    """The rl extra is optional: nothing outside controllers.rl / benchmarks.rl.train imports
-    torch or stable-baselines3."""
-    probe = (
-        "import sys\n"
-        "import auv_gym, controllers.methods, benchmarks.cli, benchmarks.harness.sweep, "
-        "benchmarks.report.tables, benchmarks.report.figures, benchmarks.studies.perf\n"
-        "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))\n"
-    )
+def _loaded_by(imports: str, modules: tuple[str, ...]) -> list[str]:
+    """Which of ``modules`` a fresh interpreter has loaded after ``imports``."""
+    probe = f"import sys\n{imports}\nprint(sorted(m for m in {modules!r} if m in sys.modules))"
     out = subprocess.run(
         [sys.executable, "-c", probe], cwd=ROOT, check=True, capture_output=True, text=True
     )
-    assert out.stdout.strip() == "[]"
+    return ast.literal_eval(out.stdout)  # a printed list of module names
+
+
+def test_core_imports_do_not_need_torch():
+    """The rl extra is optional: nothing outside controllers.rl / benchmarks.rl.train imports
+    torch or stable-baselines3."""
+    assert (
+        _loaded_by(
+            "import auv_gym, controllers.methods, benchmarks.cli, benchmarks.harness.sweep, "
+            "benchmarks.report.tables, benchmarks.report.figures, benchmarks.studies.perf",
+            ("torch", "stable_baselines3"),
+        )
+        == []
+    )
 
 
 def test_method_registry_is_light_and_complete():
     """Tables, figures and the CLI read method metadata without importing CasADi or the MPC;
     each method has its own label and colour, and its builder names the controller after it."""
-    probe = (
-        "import sys\n"
-        "import controllers.registry, benchmarks.report.figures, benchmarks.cli\n"
-        "print(sorted(m for m in ('casadi', 'controllers.mpc', 'torch') if m in sys.modules))\n"
+    assert (
+        _loaded_by(
+            "import controllers.registry, benchmarks.report.figures, benchmarks.cli",
+            ("casadi", "controllers.mpc", "torch"),
+        )
+        == []
     )
-    out = subprocess.run(
-        [sys.executable, "-c", probe], cwd=ROOT, check=True, capture_output=True, text=True
-    )
-    assert out.stdout.strip() == "[]"
     from controllers.registry import METHODS
 
     colours = [spec.colour for spec in METHODS.values()]
@@ -136,15 +142,7 @@ def test_controllers_exports_its_public_names_lazily():
     """``import controllers`` loads no CasADi; each exported name is the object its own
     module defines (so the two import paths give one class), and an unknown name is an
     AttributeError naming it."""
-    probe = (
-        "import sys\n"
-        "import controllers\n"
-        "print(sorted(m for m in ('casadi', 'controllers.mpc', 'mujoco') if m in sys.modules))\n"
-    )
-    out = subprocess.run(
-        [sys.executable, "-c", probe], cwd=ROOT, check=True, capture_output=True, text=True
-    )
-    assert out.stdout.strip() == "[]"
+    assert _loaded_by("import controllers", ("casadi", "controllers.mpc", "mujoco")) == []
     import importlib
 
     import controllers
