@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import casadi as ca
@@ -28,12 +29,38 @@ from controllers.hpipm_qp import HpipmOcpQP
 from controllers.mpc.config import NU, NX
 from controllers.mpc.ocp import OCP
 
-__all__ = ["ConicQP", "DirectHpipm", "QPBackend", "QPStep", "compiled", "conic", "qp_backend"]
+__all__ = [
+    "ConicQP",
+    "DirectHpipm",
+    "QPBackend",
+    "QPPoint",
+    "QPStep",
+    "compiled",
+    "conic",
+    "qp_backend",
+]
 
 #: ``(dX (N+1, 8), dU (N, 4), status, QP iterations)`` -- dX and dU both None on failure;
 #: status ``"ok"`` (or ``"ok (osqp after <failure>)"``) or the failures, ``"; "``-joined;
 #: iterations None when no solver reported any (every one raised).
 QPStep = tuple[np.ndarray | None, np.ndarray | None, str, int | None]
+
+
+@dataclass(frozen=True)
+class QPPoint:
+    """What one RTI QP's data depend on besides the measured state: the iterate ``X``
+    (N+1, 8), ``U`` (N, 4), the disturbance ``D`` (N, 4), the references ``refs`` (N+1, 8)
+    and the control references ``urefs`` (N, 4), stage per row (body frame; N, Nm)."""
+
+    X: np.ndarray
+    U: np.ndarray
+    D: np.ndarray
+    refs: np.ndarray
+    urefs: np.ndarray
+
+    def stages(self) -> tuple[np.ndarray, ...]:
+        """``(X, U, D, refs, urefs)``, in the order the data functions take them."""
+        return self.X, self.U, self.D, self.refs, self.urefs
 
 
 class QPBackend(Protocol):
@@ -42,25 +69,13 @@ class QPBackend(Protocol):
     label: str  # the QP path, for tables
     foreign_ms: float  # wall time (ms) inside foreign C calls in the last prepare/step
 
-    def prepare(
-        self, X: np.ndarray, U: np.ndarray, D: np.ndarray, refs: np.ndarray, urefs: np.ndarray
-    ) -> None:
-        """Assemble the QP at the iterate ``X`` (N+1, 8), ``U`` (N, 4) for the disturbance
-        ``D`` (N, 4), references ``refs`` (N+1, 8) and control references ``urefs`` (N, 4),
-        all but x0; kept for the next :meth:`step` with ``prepared=True``."""
+    def prepare(self, point: QPPoint) -> None:
+        """Assemble the QP at ``point``, all but x0; kept for the next :meth:`step` with
+        ``prepared=True``."""
 
-    def step(
-        self,
-        x0: np.ndarray,
-        X: np.ndarray,
-        U: np.ndarray,
-        D: np.ndarray,
-        refs: np.ndarray,
-        urefs: np.ndarray,
-        prepared: bool,
-    ) -> QPStep:
+    def step(self, x0: np.ndarray, point: QPPoint, prepared: bool) -> QPStep:
         """Embed the measured state ``x0`` (8,) and solve: the QP of :meth:`prepare` when
-        ``prepared`` (its inputs equal these to the bit), else assembled here."""
+        ``prepared`` (its point equal to this one to the bit), else assembled here."""
 
 
 def compiled(fun: ca.Function, tag: str) -> ca.Function:
@@ -155,42 +170,26 @@ class ConicQP:
         self.ocp, self.assemble, self.conics, self.label = ocp, assemble, conics, label
         self._prepared: tuple | None = None
 
-    def prepare(
-        self, X: np.ndarray, U: np.ndarray, D: np.ndarray, refs: np.ndarray, urefs: np.ndarray
-    ) -> None:
-        g, a, gap, lbx, ubx = self.assemble(X.T, U.T, D.T, X[0], refs.T, urefs.T)
+    def _assemble(self, x0: np.ndarray, point: QPPoint) -> tuple:
+        X, U, D, refs, urefs = point.stages()
+        return self.assemble(X.T, U.T, D.T, x0, refs.T, urefs.T)
+
+    def prepare(self, point: QPPoint) -> None:
+        g, a, gap, lbx, ubx = self._assemble(point.X[0], point)
         self._prepared = (g, a, gap, np.asarray(lbx).ravel(), np.asarray(ubx).ravel())
 
-    def _data(
-        self,
-        x0: np.ndarray,
-        X: np.ndarray,
-        U: np.ndarray,
-        D: np.ndarray,
-        refs: np.ndarray,
-        urefs: np.ndarray,
-        prepared: bool,
-    ) -> tuple:
+    def _data(self, x0: np.ndarray, point: QPPoint, prepared: bool) -> tuple:
         """The QP data: :meth:`prepare`'s with x0 embedded when ``prepared``, else
         assembled."""
         if prepared and self._prepared is not None:
             g, a, gap, lbx, ubx = self._prepared
             lbx, ubx = lbx.copy(), ubx.copy()
-            lbx[:NX] = ubx[:NX] = x0 - X[0]  # dx0: eq. (12) initial-state constraint
+            lbx[:NX] = ubx[:NX] = x0 - point.X[0]  # dx0: eq. (12) initial-state constraint
             return g, a, gap, lbx, ubx
-        return self.assemble(X.T, U.T, D.T, x0, refs.T, urefs.T)
+        return self._assemble(x0, point)
 
-    def step(
-        self,
-        x0: np.ndarray,
-        X: np.ndarray,
-        U: np.ndarray,
-        D: np.ndarray,
-        refs: np.ndarray,
-        urefs: np.ndarray,
-        prepared: bool,
-    ) -> QPStep:
-        g, a, gap, lbx, ubx = self._data(x0, X, U, D, refs, urefs, prepared)
+    def step(self, x0: np.ndarray, point: QPPoint, prepared: bool) -> QPStep:
+        g, a, gap, lbx, ubx = self._data(x0, point, prepared)
         self._prepared = None
         failures: list[str] = []
         iters: int | None = None
@@ -271,32 +270,21 @@ class DirectHpipm:
             return None
         return cls(ocp, hpipm, data_function, fallback)
 
-    def prepare(
-        self, X: np.ndarray, U: np.ndarray, D: np.ndarray, refs: np.ndarray, urefs: np.ndarray
-    ) -> None:
-        self.hpipm.prepare(X, U, D, refs, urefs)
+    def prepare(self, point: QPPoint) -> None:
+        self.hpipm.prepare(*point.stages())
         self.foreign_ms = self.hpipm.c_ms
 
-    def step(
-        self,
-        x0: np.ndarray,
-        X: np.ndarray,
-        U: np.ndarray,
-        D: np.ndarray,
-        refs: np.ndarray,
-        urefs: np.ndarray,
-        prepared: bool,
-    ) -> QPStep:
+    def step(self, x0: np.ndarray, point: QPPoint, prepared: bool) -> QPStep:
         foreign = 0.0
         if not prepared:
-            self.hpipm.prepare(X, U, D, refs, urefs)
+            self.hpipm.prepare(*point.stages())
             foreign = self.hpipm.c_ms
-        dX, dU, code, iters = self.hpipm.feedback(x0 - X[0])
+        dX, dU, code, iters = self.hpipm.feedback(x0 - point.X[0])
         self.foreign_ms = foreign + self.hpipm.c_ms
         if code == 0 and math.isfinite(dX.sum() + dU.sum()):
             return dX, dU, "ok", iters
         failure = f"hpipm: status {code}"
-        dX2, dU2, status, iters2 = self.fallback.step(x0, X, U, D, refs, urefs, prepared=False)
+        dX2, dU2, status, iters2 = self.fallback.step(x0, point, prepared=False)
         iters = iters if iters2 is None else iters2
         if dX2 is not None:
             return dX2, dU2, f"ok (osqp after {failure})", iters

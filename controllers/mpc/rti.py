@@ -19,7 +19,7 @@ from controllers.hpipm_qp import HpipmOcpQP
 from controllers.mpc.config import MPCConfig
 from controllers.mpc.ipopt import IpoptReference
 from controllers.mpc.ocp import OCP
-from controllers.mpc.qp import DirectHpipm, QPStep, qp_backend
+from controllers.mpc.qp import DirectHpipm, QPPoint, QPStep, qp_backend
 
 __all__ = ["NMPC", "RTISolver", "SolveResult"]
 
@@ -170,11 +170,15 @@ class NMPC:
         # one sum, as in solve: a NaN or inf anywhere makes it non-finite
         if self.X is None or not math.isfinite(refs.sum() + deltas.sum()):
             return 0.0
-        X, U = self._iterate()
-        self.qp.prepare(X, U, deltas, refs, self.ocp.u_refs(deltas))
+        self.qp.prepare(self._point(refs, deltas))
         self.foreign_prepare_ms = self.qp.foreign_ms
         self._prepared_key = self._inputs_key(refs, deltas)
         return (time.perf_counter() - start) * 1e3
+
+    def _point(self, refs: np.ndarray, deltas: np.ndarray) -> QPPoint:
+        """The QP's inputs besides x0 at the current iterate."""
+        X, U = self._iterate()
+        return QPPoint(X, U, deltas, refs, self.ocp.u_refs(deltas))
 
     def _inputs_key(self, refs: np.ndarray, deltas: np.ndarray) -> tuple:
         """What the QP data depend on besides x0 -- the iterate, ``refs`` and ``deltas`` --
@@ -189,8 +193,7 @@ class NMPC:
         key, self._prepared_key = self._prepared_key, None
         prepared = key is not None and key == self._inputs_key(refs, deltas)
         self.used_preparation = prepared
-        X, U = self._iterate()
-        step = self.qp.step(x0, X, U, deltas, refs, self.ocp.u_refs(deltas), prepared)
+        step = self.qp.step(x0, self._point(refs, deltas), prepared)
         self.foreign_feedback_ms = self.qp.foreign_ms
         return step
 
