@@ -13,10 +13,11 @@ $(PY):
 	$(PIP) install --quiet --upgrade pip
 
 # The test suite includes the RL smoke tests, so it installs the rl extra too (torch first,
-# pinned: otherwise pip resolves stable-baselines3's torch to a multi-GB CUDA build).
+# pinned: otherwise pip resolves stable-baselines3's torch to a multi-GB CUDA build), and
+# rl-zoo3 (zoo), whose rerun of a shipped training setup is tested.
 $(VENV)/.test-installed: $(PY) pyproject.toml
 	$(PIP) install --quiet "torch==$(TORCH_VERSION)"
-	$(PIP) install --quiet -e ".[rl,ray,test,dev]"
+	$(PIP) install --quiet -e ".[rl,ray,test,dev,zoo]"
 	touch $@
 
 $(VENV)/.rl-installed: $(PY) pyproject.toml

@@ -1,6 +1,7 @@
 """auv_gym: a MuJoCo BlueROV2 Heavy Gymnasium environment with pluggable disturbances.
 
-``import auv_gym`` registers two environments:
+``import auv_gym`` registers two environments (and the ids installed packages declare in the
+entry-point group ``auv_gym.envs``, :func:`auv_gym.plugins.register_envs`):
 
 * ``auv_gym/BlueROV2-v1`` -- open water, 4-DOF, lemniscate, no disturbance by default;
 * ``auv_gym/BlueROV2Pool-v1`` -- the 3 x 5 x 4 m pool, 6-DOF, 1 m circle at 1 m depth,
@@ -17,6 +18,7 @@ from gymnasium.envs.registration import register
 
 from auv_gym._lazy import lazy_names
 from auv_gym.disturbances import POOL_WALL_ANCHOR
+from auv_gym.plugins import register_envs
 
 __all__ = [
     "DISTURBANCES",
@@ -87,3 +89,6 @@ register(id="auv_gym/BlueROV2-v1", entry_point="auv_gym.time_limit:make_env")
 register(
     id="auv_gym/BlueROV2Pool-v1", entry_point="auv_gym.time_limit:make_env", kwargs=POOL_KWARGS
 )
+# and the ids installed packages add (entry points "auv_gym.envs", e.g. the benchmark's
+# training env auv_bench/BlueROV2Train-v1): registered, not imported
+register_envs()

@@ -8,8 +8,14 @@ A package declares what it adds in its ``pyproject.toml``::
     [project.entry-points."auv_gym.methods"]
     my-mpc = "my_pkg.methods:build"
 
+    [project.entry-points."auv_gym.envs"]
+    "my_pkg/MyScene-v0" = "my_pkg.envs:make_env"
+
 and the registry (:mod:`auv_gym.disturbances.registry`, :mod:`controllers.registry`) loads
-them on first use. A plugin that fails to load, or whose name another one holds, is skipped
+them on first use. The ``auv_gym.envs`` group is Gymnasium ids: ``import auv_gym``
+registers each (:func:`register_envs`; the name is the id, the value its entry point, not
+imported until the env is made), so ``--gym-packages auv_gym`` (rl-zoo3) or ``import
+auv_gym`` finds them. A plugin that fails to load, or whose name another one holds, is skipped
 with a warning: one broken package must not stop the rest.
 """
 
@@ -19,7 +25,10 @@ import warnings
 from collections.abc import Callable, Container
 from importlib.metadata import EntryPoint, entry_points
 
-__all__ = ["discover", "entry_point_value", "installed"]
+__all__ = ["ENV_GROUP", "discover", "entry_point_value", "installed", "register_envs"]
+
+#: The entry-point group of Gymnasium ids that installed packages add.
+ENV_GROUP = "auv_gym.envs"
 
 
 def installed(group: str) -> list[EntryPoint]:
@@ -66,3 +75,19 @@ def discover(
             continue
         added.append(ep.name)
     return added
+
+
+def register_envs() -> list[str]:
+    """Register every installed :data:`ENV_GROUP` entry point as a Gymnasium id (its name)
+    whose entry point is its value; nothing is imported. Returns the ids added; an id
+    registered already is skipped (with a warning when another entry point holds it), and
+    one Gymnasium refuses (a malformed id) is skipped with a warning naming why."""
+    from gymnasium.envs.registration import register, registry
+
+    def same(ep: EntryPoint) -> bool:
+        return registry[ep.name].entry_point == ep.value
+
+    def add(ep: EntryPoint) -> None:
+        register(id=ep.name, entry_point=ep.value)
+
+    return discover(ENV_GROUP, registry, same, add)

@@ -15,6 +15,7 @@ Usage::
     auv-bench demo [--dofs 4|6] [--seed K]
     auv-bench train-rl --algo {sac,ppo} [--timesteps N] [--seed S] [--envs J] [--out DIR]
     auv-bench train-rl --conf-file FILE [--family NAME] [--seed S] [--out DIR]
+    auv-bench train-rl --conf-file FILE [--family NAME] --export-zoo OUT
     auv-bench video RUN_DIR [--out FILE] [--stride N] [--start S] [--duration S]
     auv-bench replay LOG [--format recdata|csv] [--methods M ...] [--params P] [--out DIR]
     auv-bench calibrate [SCENARIO] [--seeds N] [--sensors PRESET] [--out DIR]
@@ -344,6 +345,13 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
     )
     rl.add_argument(
         "--family", metavar="NAME", help="the file's entry (default: the file's algorithm)"
+    )
+    rl.add_argument(
+        "--export-zoo",
+        type=Path,
+        metavar="OUT",
+        help="train nothing: write the --conf-file entry as rl-zoo3's file OUT and print the "
+        "rl_zoo3.train command that trains it (benchmarks/rl/zoo.py)",
     )
     rl.add_argument("--timesteps", type=positive_int, default=100_000)
     rl.add_argument("--seed", type=int, default=0)
@@ -806,6 +814,15 @@ def _cmd_train_rl(args: argparse.Namespace, _invoked: str) -> None:
         conf = _train_conf(args)
     except ImportError as exc:
         raise UsageError(f"train-rl needs the rl extra (pip install '.[rl]'): {exc}") from None
+    if args.export_zoo is not None:
+        if conf is None:
+            raise UsageError("--export-zoo writes a --conf-file entry: give --conf-file")
+        from benchmarks.rl.zoo import write_zoo_conf, zoo_command
+
+        path = write_zoo_conf(conf["conf"], args.export_zoo)
+        print(f"wrote {path}; train it with rl-zoo3 (pip install '.[zoo]'):")
+        print(zoo_command(conf["conf"], path, seed=args.seed))
+        return
     algo = conf["algo"] if conf is not None else (args.algo or "sac")
     out = args.out or DEFAULT_OUT / "rl" / algo
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
