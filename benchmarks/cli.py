@@ -299,6 +299,20 @@ def _parser(wanted: str | None = None) -> argparse.ArgumentParser:
     table.add_argument("dir", type=Path)
     plot = command("plot", help="draw the figures of a sweep into DIR/figures")
     plot.add_argument("dir", type=Path)
+    plot.add_argument("--out", type=Path, help="where the PNGs go (default DIR/figures)")
+    plot.add_argument("--seed", type=int, help="the seed to plot (default: each method's first)")
+    plot.add_argument(
+        "--axis",
+        default="x",
+        help="the disturbance axis of Figs. 3, 4 and the DF-GP weights: x, y, z or mz",
+    )
+    plot.add_argument(
+        "--pred-shift",
+        type=int,
+        default=0,
+        help="compare each row's prediction with the disturbance N rows later (0 for this "
+        "harness's logs; benchmarks.report.figures explains)",
+    )
     rep = command("reproduce", help="run + table + plot for paper-sim")
     rep.add_argument(
         "--seeds",
@@ -562,7 +576,13 @@ def _table(folder: Path, command: str) -> None:
     print((folder / "table.md").read_text())
 
 
-def _plot(folder: Path) -> None:
+def _plot(
+    folder: Path,
+    out: Path | None = None,
+    seed: int | None = None,
+    axis: str = "x",
+    pred_shift: int = 0,
+) -> None:
     from benchmarks.harness.scenarios import load_scenario
     from benchmarks.harness.store import finished_runs
     from benchmarks.report.figures import make_figures
@@ -577,8 +597,10 @@ def _plot(folder: Path) -> None:
     from benchmarks.report.tables import load_results
 
     load_results(folder)  # the same checks as table: labels, seed folders, one version
-    paths = make_figures(folder, title=scenario.name)
-    print(f"{len(paths)} figures -> {folder / 'figures'}")
+    paths = make_figures(
+        folder, out, seed=seed, axis=axis, title=scenario.name, pred_shift=pred_shift
+    )
+    print(f"{len(paths)} figures -> {out or folder / 'figures'}")
 
 
 def _listing() -> dict[str, list[dict[str, Any]]]:
@@ -884,7 +906,7 @@ COMMANDS = {
     "run": _cmd_run,
     "check": _cmd_check,
     "table": lambda args, invoked: _table(args.dir, invoked),
-    "plot": lambda args, _invoked: _plot(args.dir),
+    "plot": lambda args, _invoked: _plot(args.dir, args.out, args.seed, args.axis, args.pred_shift),
     "reproduce": _cmd_reproduce,
     "perf": _cmd_perf,
     "study": _cmd_study,

@@ -62,6 +62,11 @@ def test_cli_end_to_end(tmp_path, short_scenario):
     assert "| no-gp |" in md and "trajectory error [m]" in md
     steps = pd.read_csv(out / "runs" / "oracle" / "seed0" / "steps.csv.gz")
     assert len(steps) == 101 and steps.position_error.notna().all()
+    # plot's options: another folder, one seed, another axis (figures need only the logs)
+    figures = tmp_path / "figures"
+    assert cli.main(["plot", str(out), "--out", str(figures), "--seed", "1", "--axis", "y"]) == 0
+    assert (figures / "fig5_trajectories.png").is_file() and not (out / "figures").exists()
+    assert cli.main(["plot", str(out), "--axis", "roll"]) == 2
 
 
 def test_resume_runs_only_missing_and_table_matches(tmp_path, short_scenario):

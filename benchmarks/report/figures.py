@@ -41,12 +41,11 @@ written; the paths written are returned. The pool figures (paper Figs. 7, 8) are
 the pool sweep. Figures are drawn through :class:`matplotlib.figure.Figure` (Agg canvas), so
 the module neither needs a display nor changes the pyplot backend of the caller.
 
-Command line: ``python -m benchmarks.report.figures DIR [--out OUT] [--seed K] [--axis x]``.
+Command line: ``auv-bench plot DIR [--out OUT] [--seed K] [--axis x] [--pred-shift N]``.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
@@ -61,7 +60,7 @@ from matplotlib.figure import Figure
 from benchmarks.harness.errors import UsageError
 from controllers.registry import AXES, DFGP_LAMBDAS, METHODS
 
-__all__ = ["FIGURE_FILES", "load_runs", "main", "make_figures", "model_mass"]
+__all__ = ["FIGURE_FILES", "load_runs", "make_figures", "model_mass"]
 
 #: Figure file names, in the order they are written.
 FIGURE_FILES = (
@@ -561,28 +560,3 @@ def make_figures(
     _weights(logs, style, axis, out_dir, title, written)
     _computation(logs, style, out_dir, title, written)
     return written
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="Figures of a benchmark sweep directory.")
-    parser.add_argument("sweep_dir", type=Path)
-    parser.add_argument("--out", type=Path, default=None, help="default SWEEP_DIR/figures")
-    parser.add_argument("--seed", type=int, default=None, help="default: smallest per method")
-    parser.add_argument("--axis", choices=AXES, default="x")
-    parser.add_argument("--title", default="")
-    parser.add_argument("--pred-shift", type=int, default=0)
-    args = parser.parse_args(argv)
-    for path in make_figures(
-        args.sweep_dir,
-        args.out,
-        seed=args.seed,
-        axis=args.axis,
-        title=args.title,
-        pred_shift=args.pred_shift,
-    ):
-        print(path)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
