@@ -139,9 +139,9 @@ RL_POLICIES = (
 
 
 #: Residual policies over a base method (controllers.residual) -- name, algorithm, colour, what
-#: it is. residual-ppo ships (the median of 3 training seeds, results/rl/validation-residual.md);
-#: residual-sac is not trained yet. A scenario runs them only when it names them
-#: (default_run=False: the shipped scenarios' rows stay as committed).
+#: it is. Each ships as the median of 3 training seeds (results/rl/validation-residual*.md). A
+#: scenario runs them only when it names them (default_run=False: the shipped scenarios' rows
+#: stay as committed).
 RESIDUAL_POLICIES = (
     ("residual-ppo", "ppo", "#637939", "PPO residual on no-gp, 25 % authority, median of 3 seeds"),
     ("residual-sac", "sac", "#7b4173", "SAC residual on no-gp, 25 % authority, median of 3 seeds"),

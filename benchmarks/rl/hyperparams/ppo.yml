@@ -42,3 +42,19 @@ residual-ppo:  # a residual on the nominal MPC (controllers.residual); no frame 
     sensors: [ideal, bluerov2]
     alive_bonus: 1.0
     residual: no-gp
+
+residual-dfgp-ppo:  # a residual on DF-GP, the best learner (issue #40 item 2); seeds 0, 100, 200
+  # 500k steps: the residual on no-gp had 97-103 % of its 1M gain over its base by 500k
+  # (results/rl/seeds/residual-ppo-seed*/training.csv), and DF-GP in the loop costs about
+  # 1.5x per step (results/perf_rl_residual.md)
+  n_timesteps: 500000
+  n_envs: 4
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: false}
+  n_steps: 1024
+  batch_size: 256
+  training_env:
+    scenes: [water, water, pool, replica]
+    sensors: [ideal, bluerov2]
+    alive_bonus: 1.0
+    residual: df-gp
