@@ -155,6 +155,32 @@ def _qp_step(config: MPCConfig, x0, refs, deltas):
     return nmpc._qp_step(x0, refs, deltas)
 
 
+def test_an_nmpcs_steps_do_not_depend_on_an_nmpc_solved_before_it():
+    """Each NMPC owns its QP solver: OSQP keeps its last solution (primal, dual, step size)
+    as the next solve's warm start, so NMPCs sharing one solver would start a run from the
+    previous run's QP, and a sweep's numbers would depend on its order (they did while the
+    conics were shared per process). The same QPs solved by a new NMPC after another NMPC
+    solved other QPs give the same steps, to the bit."""
+    config = MPCConfig(qp_solver="osqp")
+    qps = list(_random_rti_qps(3, seed=1))
+
+    def steps() -> list[np.ndarray]:
+        nmpc = NMPC(TABLE_I, 0.05, *wrench_limits(TABLE_I), config)
+        out = []
+        for x0, refs, deltas in qps:
+            nmpc._init(x0, refs)
+            out.append(nmpc._qp_step(x0, refs, deltas)[0])
+        return out
+
+    first = steps()
+    other = NMPC(TABLE_I, 0.05, *wrench_limits(TABLE_I), config)
+    for x0, refs, deltas in _random_rti_qps(2, seed=2, spread=0.5):
+        other._init(x0, refs)
+        other._qp_step(x0, refs, deltas)
+    for a, b in zip(first, steps(), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 @needs_direct_hpipm
 def test_qp_solvers_solve_the_same_rti_qp():
     """The same random RTI QPs through three paths: HPIPM called directly with partial

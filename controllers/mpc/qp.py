@@ -90,23 +90,14 @@ def compiled(fun: ca.Function, tag: str) -> ca.Function:
     return fun if lib is None else ca.external(fun.name(), str(lib))
 
 
-#: CasADi's QP interfaces built in this process, by their definition (see :func:`conic`).
-_CONICS: dict[tuple[str, ...], ca.Function] = {}
-
-
 def conic(name: str, plugin: str, structure: dict[str, ca.Sparsity], options: dict) -> ca.Function:
-    """``ca.conic(name, plugin, structure, options)``, built once per process: a conic keeps
-    no state between calls (every input is passed), so the NMPCs of a sweep worker's runs
-    can share one (building one took a third of an NMPC's set-up)."""
-    key = (
-        name,
-        plugin,
-        repr(sorted(options.items())),
-        *(structure[k].serialize() for k in sorted(structure)),
-    )
-    if key not in _CONICS:
-        _CONICS[key] = ca.conic(name, plugin, structure, options)
-    return _CONICS[key]
+    """``ca.conic(name, plugin, structure, options)``, a new one for every NMPC. Not shared,
+    though building one is a third of an NMPC's set-up: CasADi's OSQP interface keeps OSQP's
+    workspace in the Function, and with it the last solution (primal, dual, step size) that
+    warm-starts the next solve, so a shared one would carry one run's QPs into the next
+    run's (it did from 12f48af to 46833bc, where a sweep's numbers depended on the order of
+    its runs; ``tests/test_mpc.py`` holds it)."""
+    return ca.conic(name, plugin, structure, options)
 
 
 def _sparse_qp_data(ocp: OCP) -> ca.Function:
