@@ -138,13 +138,21 @@ RL_POLICIES = (
 )
 
 
-#: Residual policies over a base method (controllers.residual) -- name, algorithm, colour, what
-#: it is. Each ships as the median of 3 training seeds (results/rl/validation-residual*.md). A
-#: scenario runs them only when it names them (default_run=False: the shipped scenarios' rows
-#: stay as committed).
+#: Residual policies over a base method (controllers.residual) -- name, algorithm, base,
+#: label, colour, what it is. Each ships as the median of 3 training seeds
+#: (results/rl/validation-residual*.md). A scenario runs them only when it names them
+#: (default_run=False: the shipped scenarios' rows stay as committed).
 RESIDUAL_POLICIES = (
-    ("residual-ppo", "ppo", "#637939", "PPO residual on no-gp, 25 % authority, median of 3 seeds"),
-    ("residual-sac", "sac", "#7b4173", "SAC residual on no-gp, 25 % authority, median of 3 seeds"),
+    ("residual-ppo", "ppo", "no-gp", "RL residual (PPO)", "#637939", "PPO residual on no-gp"),
+    ("residual-sac", "sac", "no-gp", "RL residual (SAC)", "#7b4173", "SAC residual on no-gp"),
+    (
+        "residual-dfgp-ppo",
+        "ppo",
+        "df-gp",
+        "RL residual on DF-GP (PPO)",
+        "#bd9e39",
+        "PPO residual on df-gp",
+    ),
 )
 
 _M = "controllers.methods:"
@@ -253,16 +261,16 @@ _BUILTIN: dict[str, MethodSpec] = {
         *(
             MethodSpec(
                 f"rl-{policy}",
-                f"RL residual ({algo.upper()})",
+                label,
                 colour,
-                f"stable-baselines3 residual policy: {description}",
+                f"stable-baselines3 residual policy: {description}, 25 % authority",
                 "controllers.residual:build",
-                {"algo": algo, "policy": policy, "base": "no-gp"},
+                {"algo": algo, "policy": policy, "base": base},
                 group="rl",
                 default_run=False,
                 unavailable=functools.partial(_rl_unavailable, policy, algo),
             )
-            for policy, algo, colour, description in RESIDUAL_POLICIES
+            for policy, algo, base, label, colour, description in RESIDUAL_POLICIES
         ),
     )
 }
