@@ -41,13 +41,23 @@ def test_the_rl_paragraph_counts_a_hand_built_table(tmp_path):
             ("s1", "no-gp", 0, False, "worse"),
         ],
     )
+    # residual families say their base, the registry's
+    _study(
+        tmp_path / "rl-seeds-residual",
+        [
+            ("s1", "rl-residual-ppo", 0, True, "worse"),
+            ("s1", "rl-residual-dfgp-ppo", 0, True, "overlap"),
+        ],
+    )
     text = " ".join(rl_paragraph(tmp_path).split())  # unwrapped
-    assert "is met by `rl-a`." in text
+    assert "is met by `rl-a`, `rl-residual-dfgp-ppo`, `rl-residual-ppo`." in text
     assert (
-        "`rl-a` (model-free): every episode in 3 of 3 scenarios, below no-gp's mean in 3 of 3; "
+        "`rl-a` (model-free): every episode in 3/3 scenarios, below no-gp's mean in 3/3; "
         "against df-gp better in 1 (s1), overlapping in 1, worse in 1." in text
     )
-    assert "every episode in 2 of 3 scenarios, below no-gp's mean in 1 of 3" in text
+    assert "every episode in 2/3 scenarios, below no-gp's mean in 1/3" in text
+    assert "`rl-residual-ppo` (residual on no-gp): every episode in 1/1" in text
+    assert "`rl-residual-dfgp-ppo` (residual on df-gp): every episode in 1/1" in text
     assert "no-gp` (" not in text  # only the RL rows get a line
 
 

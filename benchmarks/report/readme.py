@@ -36,8 +36,8 @@ def _family(method: str, kind: str, rows: pd.DataFrame) -> tuple[str, bool]:
     worse = int((rows.vs_learner == "worse").sum())
     overlap = int((rows.vs_learner == "overlap").sum())
     text = (
-        f"`{method}` ({kind}): every episode in {finished} of {n} scenarios, below no-gp's "
-        f"mean in {below} of {n}; against {LEARNER} better in {len(better)}"
+        f"`{method}` ({kind}): every episode in {finished}/{n} scenarios, below no-gp's mean "
+        f"in {below}/{n}; against {LEARNER} better in {len(better)}"
         + (f" ({', '.join(better)})" if better else "")
         + f", overlapping in {overlap}, worse in {worse}."
     )
@@ -55,18 +55,26 @@ def _wrap(text: str, first: str, rest: str) -> str:
     )
 
 
+def _kind(method: str) -> str:
+    """``"model-free"``, or ``"residual on BASE"`` for a residual family (its registry entry's
+    base method)."""
+    from controllers.registry import METHODS
+
+    base = METHODS[method].kwargs.get("base") if method in METHODS else None
+    return f"residual on {base}" if base else "model-free"
+
+
 def rl_paragraph(results: Path = Path("results")) -> str:
     """The README's RL bullet from the committed rl-seeds studies under ``results``."""
-    studies = (("rl-seeds", "model-free"), ("rl-seeds-residual", "residual on no-gp"))
     links, lines, met = [], [], []
-    for folder, kind in studies:
+    for folder in ("rl-seeds", "rl-seeds-residual"):
         table = results / folder / "scenarios.csv"
         if not table.is_file():
             continue
         links.append(f"[{folder}](results/{folder}/README.md)")
         frame = pd.read_csv(table)
         for method in sorted(m for m in set(frame.method) if m.startswith("rl-")):
-            text, ok = _family(method, kind, frame[frame.method == method])
+            text, ok = _family(method, _kind(method), frame[frame.method == method])
             lines.append(_wrap(text, "  - ", "    "))
             if ok:
                 met.append(f"`{method}`")
