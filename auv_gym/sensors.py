@@ -39,7 +39,9 @@ comparison), ``"bluerov2"`` (above).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -51,6 +53,8 @@ from auv_gym.native_sensors import library as native_library
 __all__ = ["PRESETS", "DvlSpec", "ImuSpec", "SensorSpec", "SensorSuite", "make_sensor_spec"]
 
 _G_UG = 9.80665e-6  # m/s^2 per micro-g
+#: A suite's measurement: ``(eta, nu, nu_dot, v_world, dt, t, truth) -> estimate (12,)``.
+_Measure = Callable[..., np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -171,6 +175,10 @@ def _rotation(phi: float, theta: float, psi: float) -> list[float]:
     ]
 
 
+def _keeps_its_state(v_world: list[float], dvl: list[float], position: list[float]) -> None:
+    """The Python reference's start: its state is the suite's own attributes, set already."""
+
+
 class SensorSuite:
     """Runs a :class:`SensorSpec` over an episode (one instance per env).
 
@@ -198,6 +206,17 @@ class SensorSuite:
             self._native = NativeSensors(lib, spec, self.g)
         #: ``"native"`` or ``"python"`` -- the path the physical suite runs on
         self.backend = "python" if self._native is None else "native"
+        # the measurement of this suite's kind, chosen once: ideal, white, or the physical
+        # suite as the Python reference or its compiled twin (same floats)
+        self._measure: _Measure = {
+            "ideal": self._ideal,
+            "white": self._white_noise,
+            "physical": self._physical_reference if self._native is None else self._compiled,
+        }[spec.kind]
+        #: the episode's first state handed to the compiled suite (the reference keeps it)
+        self._start: Callable[[list[float], list[float], list[float]], None] = (
+            _keeps_its_state if self._native is None else self._native.start
+        )
 
     @property
     def native(self) -> NativeSensors | None:
@@ -224,8 +243,7 @@ class SensorSuite:
         self._position = [float(v) for v in eta[:3]]
         self._r_prev: float | None = None
         self.readings = {}
-        if self._native is not None:  # the state the C carries
-            self._native.start(self._v_world, self._dvl, self._position)
+        self._start(self._v_world, self._dvl, self._position)
         return self.measure(eta, nu, np.zeros(6), v_world, 0.0, t)
 
     def measure(
@@ -241,15 +259,46 @@ class SensorSuite:
         """Navigation estimate (12,) after a control period of ``dt`` s ending at ``t``;
         ``truth``, optional: ``eta``, ``nu`` and ``v_world`` concatenated (15,) where the
         caller has them so (the compiled suite copies them in one go)."""
-        if self._native is not None:  # the compiled physical suite
-            return self._native.physical(self, eta, nu, v_world, dt, t, truth)
-        kind = self.spec.kind
-        if kind == "physical":
-            return self._physical(eta, nu, v_world, dt, t)
-        exact = np.concatenate([eta[:3], nu[:3], [eta[5], nu[5]], nu_dot[[0, 1, 2, 5]]])
-        if kind == "ideal":
-            return exact
-        return self._white(exact, dt > 0)
+        return self._measure(eta, nu, nu_dot, v_world, dt, t, truth)
+
+    @staticmethod
+    def _exact(eta: np.ndarray, nu: np.ndarray, nu_dot: np.ndarray) -> np.ndarray:
+        return np.concatenate([eta[:3], nu[:3], [eta[5], nu[5]], nu_dot[[0, 1, 2, 5]]])
+
+    def _ideal(self, eta: np.ndarray, nu: np.ndarray, nu_dot: np.ndarray, *_: Any) -> np.ndarray:
+        return self._exact(eta, nu, nu_dot)
+
+    def _white_noise(
+        self, eta: np.ndarray, nu: np.ndarray, nu_dot: np.ndarray, _v: Any, dt: float, *_: Any
+    ) -> np.ndarray:
+        return self._white(self._exact(eta, nu, nu_dot), dt > 0)
+
+    def _physical_reference(
+        self,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        _nu_dot: np.ndarray,
+        v_world: np.ndarray,
+        dt: float,
+        t: float,
+        _truth: np.ndarray | None = None,
+    ) -> np.ndarray:
+        return self._physical(eta, nu, v_world, dt, t)
+
+    def _compiled(
+        self,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        _nu_dot: np.ndarray,
+        v_world: np.ndarray,
+        dt: float,
+        t: float,
+        truth: np.ndarray | None = None,
+    ) -> np.ndarray:
+        native = self._native
+        if native is None:  # chosen only with a compiled suite (__init__)
+            raise RuntimeError("SensorSuite._compiled needs the compiled suite")
+        return native.physical(self, eta, nu, v_world, dt, t, truth)
 
     def _white(self, out: np.ndarray, with_acceleration: bool) -> np.ndarray:
         n, rng = self.spec.white, self.rng
