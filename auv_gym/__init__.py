@@ -71,15 +71,15 @@ __version__ = "0.2.0"
 
 #: Keyword arguments of ``auv_gym/BlueROV2Pool-v1`` -- tether anchor on the y = -2.5 m wall,
 #: 1 m deep, 2.5 m long, so it is taut over the part of the circle farthest from the wall.
-#: The tether is one spec (``disturbance``), not a name plus ``disturbance_kwargs``: Gymnasium
-#: merges a caller's keywords key by key, so ``gym.make(id, disturbance="paper")`` replaces
-#: the whole spec instead of handing the tether's anchor to another disturbance.
+#: The tether is part of the scene (``tether``), not the disturbance: ``gym.make(id,
+#: disturbance="paper")`` flies the paper's disturbance *and* the tether
+#: (:meth:`~auv_gym.config.EnvConfig.build_disturbance`); ``tether=None`` removes it.
 POOL_KWARGS = {
     "scene": "pool",
     "dofs": 6,
     "trajectory": "circle",
     "trajectory_kwargs": {"depth": 1.0},
-    "disturbance": {"type": "tether", "anchor": POOL_WALL_ANCHOR, "length": 2.5},
+    "tether": {"type": "tether", "anchor": POOL_WALL_ANCHOR, "length": 2.5},
     "sensors": "white",
 }
 

@@ -32,7 +32,7 @@ import numpy as np
 from auv_gym._build import BACKENDS
 from auv_gym._validation import bounded, choice, integer
 from auv_gym.autopilot import AttitudeHold
-from auv_gym.disturbances import RANGE_KEY, Disturbance, from_spec
+from auv_gym.disturbances import RANGE_KEY, Disturbance, Sum, Zero, from_spec
 from auv_gym.params import VehicleParams
 from auv_gym.sensors import SensorSpec
 from auv_gym.trajectories import Trajectory, make_trajectory
@@ -121,6 +121,7 @@ class EnvConfig:
     trajectory_kwargs: Mapping[str, Any] | None = None
     disturbance: str | Mapping[str, Any] | Disturbance = "zero"
     disturbance_kwargs: Mapping[str, Any] | None = None
+    tether: str | Mapping[str, Any] | Disturbance | None = None
     params: str | VehicleParams = "table_i"
     unmodelled_damping: Mapping[str, Any] | None = None
     dofs: int = 4
@@ -190,6 +191,7 @@ class EnvConfig:
             "trajectory_kwargs",
             "disturbance",
             "disturbance_kwargs",
+            "tether",
             "unmodelled_damping",
             "preview_times",
             "reward_weights",
@@ -221,31 +223,37 @@ class EnvConfig:
         return make_trajectory(self.trajectory, **dict(self.trajectory_kwargs or {}))
 
     def build_disturbance(self) -> Disturbance:
-        """The env's own disturbance: a copy of a given object, or one made from a spec or a
-        name with ``disturbance_kwargs`` over the spec's keys (they may declare ranges,
-        ``{"uniform": [lo, hi]}``; ``BlueROV2Pool-v1``'s ``disturbance_kwargs={"length":
-        3.0}`` keeps its tether's anchor).
+        """The env's own disturbance: the chosen one (:meth:`chosen_disturbance`) with the
+        scene's ``tether`` added. With a ``tether`` (the pool id's spring-chain tether) the
+        result is the tether alone while the chosen disturbance is ``zero``, else
+        ``Sum(tether, chosen)``; a chosen disturbance that brings its own tether or cable
+        (``disturbance="cable"``) replaces the scene's, and ``tether=None`` removes it.
+
+        Raises:
+            ValueError: as :meth:`chosen_disturbance`, or a ``tether`` that is not a tether
+                or cable (a spec ``{"type": "tether" | "cable", ...}``).
+        """
+        chosen = self.chosen_disturbance()
+        if self.tether is None or chosen.tether() is not None:
+            return chosen
+        scene = _built(self.tether, {})
+        if scene.tether() is None:
+            raise ValueError(
+                "tether must be a tether or cable ({'type': 'tether' | 'cable', ...}), got "
+                f"{self.tether!r}"
+            )
+        return scene if isinstance(chosen, Zero) else Sum(scene, chosen)
+
+    def chosen_disturbance(self) -> Disturbance:
+        """The ``disturbance`` keyword's disturbance: a copy of a given object, or one made
+        from a spec or a name with ``disturbance_kwargs`` over the spec's keys (they may
+        declare ranges, ``{"uniform": [lo, hi]}``).
 
         Raises:
             ValueError: an unknown name (the message lists them), a bad keyword, or
                 ``disturbance_kwargs`` beside a ``Disturbance`` object.
         """
-        disturbance, kwargs = self.disturbance, dict(self.disturbance_kwargs or {})
-        if isinstance(disturbance, Disturbance):
-            if kwargs:
-                raise ValueError(
-                    "disturbance_kwargs apply to a disturbance given by name, "
-                    "not to a Disturbance object"
-                )
-            return copy.deepcopy(disturbance)  # own copy: vector envs must not share state
-        if isinstance(disturbance, Mapping):
-            return from_spec({**dict(disturbance), **kwargs})
-        if not isinstance(disturbance, str):
-            raise ValueError(
-                "disturbance must be a name, a spec {type = name, ...} or a "
-                f"Disturbance, got {type(disturbance).__name__}"
-            )
-        return from_spec({"type": disturbance, **kwargs})
+        return _built(self.disturbance, dict(self.disturbance_kwargs or {}))
 
     def physics_step(self) -> tuple[float, int]:
         """The physics step (s) and the substeps per control period: ``physics_timestep``,
@@ -355,6 +363,26 @@ def _toml_types(annotation: Any) -> tuple[type, ...]:
     if base is Mapping or base is dict:
         return (dict,)
     return (_TOML[base],) if base in _TOML else ()
+
+
+def _built(disturbance: object, kwargs: dict[str, Any]) -> Disturbance:
+    """A disturbance from a ``Disturbance`` (copied: vector envs must not share state), a
+    spec mapping (``kwargs`` over its keys) or a name with ``kwargs``."""
+    if isinstance(disturbance, Disturbance):
+        if kwargs:
+            raise ValueError(
+                "disturbance_kwargs apply to a disturbance given by name, "
+                "not to a Disturbance object"
+            )
+        return copy.deepcopy(disturbance)
+    if isinstance(disturbance, Mapping):
+        return from_spec({**dict(disturbance), **kwargs})
+    if not isinstance(disturbance, str):
+        raise ValueError(
+            "disturbance must be a name, a spec {type = name, ...} or a "
+            f"Disturbance, got {type(disturbance).__name__}"
+        )
+    return from_spec({"type": disturbance, **kwargs})
 
 
 def toml_schema() -> dict[str, tuple[type, ...]]:

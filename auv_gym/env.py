@@ -133,6 +133,7 @@ class BlueROV2Env(gym.Env):
     ``trajectory_kwargs``  ``{}``           passed to the trajectory class
     ``disturbance``        ``"zero"``       name in ``DISTURBANCES``, a spec dict, a ``Disturbance``
     ``disturbance_kwargs`` ``{}``           to the factory, over a spec's keys; ranges allowed
+    ``tether``             None             the scene's tether or cable spec, added to it
     ``params``             ``"table_i"``    plant: a name in ``PARAMETER_SETS`` or a dataclass
     ``unmodelled_damping`` None             body-frame linear damping added to the plant (below)
     ``dofs``               4                4 (roll/pitch locked) or 6

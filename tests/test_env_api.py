@@ -220,7 +220,8 @@ def test_absurd_initial_states_raise(kwargs, options, message):
 
 def test_tether_anchored_out_of_reach_raises():
     env = gym.make(
-        "auv_gym/BlueROV2Pool-v1", disturbance_kwargs={"anchor": [100.0, 0.0, 1.0], "length": 2.5}
+        "auv_gym/BlueROV2Pool-v1",
+        tether={"type": "tether", "anchor": [100.0, 0.0, 1.0], "length": 2.5},
     ).unwrapped
     with pytest.raises(ValueError, match="twice the tether's length"):
         env.reset(seed=0)

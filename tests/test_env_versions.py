@@ -12,6 +12,12 @@ import pytest
 
 import auv_gym
 from auv_gym.config import EnvConfig, toml_schema
+from auv_gym.disturbances import (
+    Disturbance,
+    DisturbanceSample,
+    register_disturbance,
+    unregister_disturbance,
+)
 from benchmarks.harness.scenarios import ScenarioError, load_scenario
 
 
@@ -84,27 +90,54 @@ def test_the_scenario_alias_sensor_noise_reads_as_sensors(tmp_path):
         load_scenario(path)
 
 
-def test_the_pool_takes_any_disturbance():
-    """Issue #39: the pool id's tether kwargs leaked into whatever disturbance was chosen
-    (``gym.make(pool, disturbance="paper")`` raised TypeError: unexpected 'anchor')."""
-    import numpy as np
+class _Push(Disturbance):
+    """A plugin disturbance: a constant 2 N push on x."""
 
+    def sample(self, _t: float, _dt: float) -> DisturbanceSample:
+        return DisturbanceSample(np.array([2.0, 0.0, 0.0, 0.0]), np.zeros(3))
+
+
+def test_the_pool_takes_any_disturbance_and_keeps_its_tether():
+    """Issue #39: the pool's tether is part of the scene. Every built-in disturbance that
+    needs no arguments and a plugin one fly on both ids; on the pool id the tether stays
+    (the plant builds its chain: ``tether()``), and the force the vehicle feels is the
+    tether's plus the disturbance's."""
     from auv_gym.disturbances import DISTURBANCES, POOL_WALL_ANCHOR, make_disturbance
 
-    tried = 0
-    for name in DISTURBANCES:
-        if name == "tether":
-            continue
-        try:  # a disturbance that needs arguments fails in open water too: not the pool's
-            gym.make("auv_gym/BlueROV2-v1", disturbance=name).close()
-        except (TypeError, ValueError):
-            continue
-        tried += 1
-        env = gym.make("auv_gym/BlueROV2Pool-v1", disturbance=name)
-        env.reset(seed=0)
-        assert type(env.unwrapped.disturbance).__name__ != "Tether"
-        env.close()
-    assert tried >= 3  # paper, zero, current at least
+    register_disturbance("push-for-test", _Push)
+    try:
+        names = [n for n in DISTURBANCES if n not in ("tether", "cable")]
+        tried = 0
+        for name in names:
+            try:  # a disturbance that needs arguments fails in open water too
+                gym.make("auv_gym/BlueROV2-v1", disturbance=name).close()
+            except (TypeError, ValueError):
+                continue
+            tried += 1
+            env = gym.make("auv_gym/BlueROV2Pool-v1", disturbance=name)
+            env.reset(seed=0)
+            assert env.unwrapped.disturbance.tether() is not None, name
+            env.close()
+        assert tried >= 4 and "push-for-test" in names  # paper, zero, current, the plugin
+        pushed = gym.make("auv_gym/BlueROV2Pool-v1", disturbance="push-for-test").unwrapped
+        alone = gym.make("auv_gym/BlueROV2Pool-v1").unwrapped
+        for env in (pushed, alone):
+            env.reset(seed=0)
+        a, b = pushed.disturbance.sample(0.0, 0.05), alone.disturbance.sample(0.0, 0.05)
+        np.testing.assert_array_equal(a.wrench - b.wrench, [2.0, 0.0, 0.0, 0.0])
+        free = gym.make("auv_gym/BlueROV2Pool-v1", disturbance="push-for-test", tether=None)
+        assert free.unwrapped.disturbance.tether() is None
+        # a disturbance that brings its own cable replaces the scene's tether
+        cable = gym.make(
+            "auv_gym/BlueROV2Pool-v1",
+            disturbance="cable",
+            disturbance_kwargs={"anchor": [0.0, -2.5, 1.0], "length": 3.1},
+        ).unwrapped
+        assert type(cable.disturbance).__name__ == "Cable"
+    finally:
+        unregister_disturbance("push-for-test")
+    with pytest.raises(ValueError, match="tether must be a tether or cable"):
+        gym.make("auv_gym/BlueROV2Pool-v1", tether="paper")
     # the default is still the tether as registered before (same anchor and length)
     pool = gym.make("auv_gym/BlueROV2Pool-v1").unwrapped
     before = make_disturbance("tether", anchor=POOL_WALL_ANCHOR, length=2.5)
