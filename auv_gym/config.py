@@ -236,7 +236,7 @@ class EnvConfig:
         chosen = self.chosen_disturbance()
         if self.tether is None or chosen.tether() is not None:
             return chosen
-        scene = _built(self.tether, {})
+        scene = _built(self.tether, {}, "tether")
         if scene.tether() is None:
             raise ValueError(
                 "tether must be a tether or cable ({'type': 'tether' | 'cable', ...}), got "
@@ -365,9 +365,10 @@ def _toml_types(annotation: Any) -> tuple[type, ...]:
     return (_TOML[base],) if base in _TOML else ()
 
 
-def _built(disturbance: object, kwargs: dict[str, Any]) -> Disturbance:
+def _built(disturbance: object, kwargs: dict[str, Any], field: str = "disturbance") -> Disturbance:
     """A disturbance from a ``Disturbance`` (copied: vector envs must not share state), a
-    spec mapping (``kwargs`` over its keys) or a name with ``kwargs``."""
+    spec mapping (``kwargs`` over its keys) or a name with ``kwargs``; errors name
+    ``field``."""
     if isinstance(disturbance, Disturbance):
         if kwargs:
             raise ValueError(
@@ -379,7 +380,7 @@ def _built(disturbance: object, kwargs: dict[str, Any]) -> Disturbance:
         return from_spec({**dict(disturbance), **kwargs})
     if not isinstance(disturbance, str):
         raise ValueError(
-            "disturbance must be a name, a spec {type = name, ...} or a "
+            f"{field} must be a name, a spec {{type = name, ...}} or a "
             f"Disturbance, got {type(disturbance).__name__}"
         )
     return from_spec({"type": disturbance, **kwargs})

@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -208,11 +209,16 @@ class SensorSuite:
         self.backend = "python" if self._native is None else "native"
         # the measurement of this suite's kind, chosen once: ideal, white, or the physical
         # suite as the Python reference or its compiled twin (same floats)
-        self._measure: _Measure = {
+        measures: dict[str, _Measure] = {
             "ideal": self._ideal,
             "white": self._white_noise,
-            "physical": self._physical_reference if self._native is None else self._compiled,
-        }[spec.kind]
+            "physical": self._physical_suite,
+        }
+        self._measure = measures[spec.kind]
+        #: the physical suite's step: the Python reference or its compiled twin
+        self._physical_step: Callable[..., np.ndarray] = self._physical
+        if self._native is not None:
+            self._physical_step = partial(self._native.physical, self)
         #: the episode's first state handed to the compiled suite (the reference keeps it)
         self._start: Callable[[list[float], list[float], list[float]], None] = (
             _keeps_its_state if self._native is None else self._native.start
@@ -273,19 +279,7 @@ class SensorSuite:
     ) -> np.ndarray:
         return self._white(self._exact(eta, nu, nu_dot), dt > 0)
 
-    def _physical_reference(
-        self,
-        eta: np.ndarray,
-        nu: np.ndarray,
-        _nu_dot: np.ndarray,
-        v_world: np.ndarray,
-        dt: float,
-        t: float,
-        _truth: np.ndarray | None = None,
-    ) -> np.ndarray:
-        return self._physical(eta, nu, v_world, dt, t)
-
-    def _compiled(
+    def _physical_suite(
         self,
         eta: np.ndarray,
         nu: np.ndarray,
@@ -295,10 +289,7 @@ class SensorSuite:
         t: float,
         truth: np.ndarray | None = None,
     ) -> np.ndarray:
-        native = self._native
-        if native is None:  # chosen only with a compiled suite (__init__)
-            raise RuntimeError("SensorSuite._compiled needs the compiled suite")
-        return native.physical(self, eta, nu, v_world, dt, t, truth)
+        return self._physical_step(eta, nu, v_world, dt, t, truth)
 
     def _white(self, out: np.ndarray, with_acceleration: bool) -> np.ndarray:
         n, rng = self.spec.white, self.rng
@@ -335,7 +326,13 @@ class SensorSuite:
             self._fix = [x + s.fix_std * nx, y + s.fix_std * ny]
 
     def _physical(
-        self, eta: np.ndarray, nu: np.ndarray, v_world: np.ndarray, dt: float, t: float
+        self,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        v_world: np.ndarray,
+        dt: float,
+        t: float,
+        _truth: np.ndarray | None = None,
     ) -> np.ndarray:
         """The reference: every expression in the order ``native/sensors.c`` follows."""
         s, rng, g = self.spec, self.rng, self.g

@@ -138,6 +138,8 @@ def test_the_pool_takes_any_disturbance_and_keeps_its_tether():
         unregister_disturbance("push-for-test")
     with pytest.raises(ValueError, match="tether must be a tether or cable"):
         gym.make("auv_gym/BlueROV2Pool-v1", tether="paper")
+    with pytest.raises(ValueError, match="tether must be a name, a spec"):
+        gym.make("auv_gym/BlueROV2Pool-v1", tether=5)
     # the default is still the tether as registered before (same anchor and length)
     pool = gym.make("auv_gym/BlueROV2Pool-v1").unwrapped
     before = make_disturbance("tether", anchor=POOL_WALL_ANCHOR, length=2.5)
